@@ -1,0 +1,35 @@
+# Every dependency is a Debian 12 package, found the CMake way. Nothing is
+# vendored and nothing is downloaded at build time.
+find_package(PkgConfig REQUIRED)
+find_package(Threads REQUIRED)
+
+if(MPCAL_BUILD_FIRMWARE)
+  # libgpiod: the 1.6 API (Debian 12) or the 2.x API (Debian 13, Raspberry Pi OS
+  # trixie), chosen by the pkg-config version. adisd compiles one small backend
+  # file for the one it found.
+  pkg_check_modules(GPIOD IMPORTED_TARGET libgpiod)
+  if(GPIOD_FOUND)
+    if(GPIOD_VERSION VERSION_GREATER_EQUAL 2.0)
+      set(MPCAL_GPIOD_API 2)
+    else()
+      set(MPCAL_GPIOD_API 1)
+    endif()
+    message(STATUS "libgpiod ${GPIOD_VERSION}: using the v${MPCAL_GPIOD_API} API")
+  else()
+    set(MPCAL_GPIOD_API 0)
+    message(WARNING "libgpiod not found: adisd is built without the data-ready GPIO backend "
+                    "(install libgpiod-dev)")
+  endif()
+  pkg_check_modules(INIH REQUIRED IMPORTED_TARGET inih)
+endif()
+
+if(MPCAL_BUILD_HOST)
+  find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+  find_package(nlohmann_json 3.10 REQUIRED)
+  find_package(CLI11 REQUIRED)
+endif()
+
+if(MPCAL_BUILD_TESTS)
+  find_package(GTest REQUIRED)
+  include(GoogleTest)
+endif()

@@ -1,0 +1,14 @@
+# What both halves share: datasheet constants, physics, wire and file formats,
+# the ADIS16350 emulator, SPI traces, fixed-point helpers.
+add_library(mpcal_common_headers INTERFACE)
+target_include_directories(mpcal_common_headers INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/include)
+find_library(MPCAL_LIBM m)
+if(MPCAL_LIBM)
+  target_link_libraries(mpcal_common_headers INTERFACE ${MPCAL_LIBM})
+endif()
+
+foreach(part formats emulator spitrace)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${part}/CMakeLists.txt)
+    add_subdirectory(${part})
+  endif()
+endforeach()
