@@ -32,6 +32,7 @@ list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(GNUInstallDirs)
 include(MpcalWarnings)
 include(MpcalDependencies)
+include(MpcalTesting)
 
 if(MPCAL_BUILD_TESTS)
   enable_testing()

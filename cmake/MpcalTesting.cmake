@@ -1,0 +1,33 @@
+# mpcal_add_gtest(NAME SOURCES a.cpp b.cpp LIBS lib1 lib2 [LABELS l1 l2] [TIMEOUT s])
+# A GoogleTest program whose cases are discovered when ctest runs (PRE_TEST), so
+# cross builds discover them under CMAKE_CROSSCOMPILING_EMULATOR (qemu-user).
+# GTEST_SKIP() is reported as skipped, never as passed.
+function(mpcal_add_gtest name)
+  cmake_parse_arguments(T "" "TIMEOUT" "SOURCES;LIBS;LABELS" ${ARGN})
+  if(NOT T_TIMEOUT)
+    set(T_TIMEOUT 300)
+  endif()
+  add_executable(${name} ${T_SOURCES})
+  target_link_libraries(${name} PRIVATE GTest::gtest GTest::gtest_main Threads::Threads ${T_LIBS})
+  target_compile_definitions(${name} PRIVATE
+    MPCAL_TEST_DATA_DIR="${PROJECT_SOURCE_DIR}/tests/data"
+    MPCAL_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    MPCAL_BINARY_DIR="${PROJECT_BINARY_DIR}")
+  gtest_discover_tests(${name}
+    DISCOVERY_MODE PRE_TEST
+    DISCOVERY_TIMEOUT 120
+    TEST_PREFIX "${name}."
+    PROPERTIES LABELS "${T_LABELS}" TIMEOUT ${T_TIMEOUT}
+               SKIP_REGULAR_EXPRESSION "\\[  SKIPPED \\]")
+endfunction()
+
+# mpcal_add_program_test(NAME COMMAND prog args... [LABELS ...]): a plain ctest
+# program; exit 0 passes, 77 is skipped, anything else fails.
+function(mpcal_add_program_test name)
+  cmake_parse_arguments(T "" "TIMEOUT" "COMMAND;LABELS" ${ARGN})
+  if(NOT T_TIMEOUT)
+    set(T_TIMEOUT 300)
+  endif()
+  add_test(NAME ${name} COMMAND ${T_COMMAND})
+  set_tests_properties(${name} PROPERTIES SKIP_RETURN_CODE 77 LABELS "${T_LABELS}" TIMEOUT ${T_TIMEOUT})
+endfunction()
