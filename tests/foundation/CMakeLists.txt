@@ -1,0 +1,1 @@
+mpcal_add_gtest(test_foundation SOURCES test_constants.cpp LIBS mpcal_common_headers LABELS foundation)
