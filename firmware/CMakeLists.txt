@@ -5,3 +5,28 @@ foreach(part kalman)
     add_subdirectory(${part})
   endif()
 endforeach()
+
+# adisd_core: all the daemon logic, as a static library so the tests link the
+# same code the executable runs.
+set(ADISD_CORE_SOURCES
+  src/clock.c
+  src/spidev.c
+  src/drdy_timer.c
+  src/adis.c
+)
+if(MPCAL_GPIOD_API EQUAL 2)
+  list(APPEND ADISD_CORE_SOURCES src/gpiod_v2.c)
+elseif(MPCAL_GPIOD_API EQUAL 1)
+  list(APPEND ADISD_CORE_SOURCES src/gpiod_v1.c)
+else()
+  list(APPEND ADISD_CORE_SOURCES src/gpiod_none.c)
+endif()
+
+add_library(adisd_core STATIC ${ADISD_CORE_SOURCES})
+target_include_directories(adisd_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(adisd_core PUBLIC mpcal_common_headers)
+if(MPCAL_GPIOD_API GREATER 0)
+  target_link_libraries(adisd_core PUBLIC PkgConfig::GPIOD)
+endif()
+target_compile_definitions(adisd_core PUBLIC ADISD_VERSION="${PROJECT_VERSION}"
+                                             MPCAL_GPIOD_API=${MPCAL_GPIOD_API})
