@@ -1,0 +1,302 @@
+/* Saturating, round-to-nearest fixed-point helpers shared by the firmware
+ * (calibration of raw words, the fixed-point Kalman filter) and their tests.
+ *
+ * Conventions
+ * - A value "in Qn" is the integer round(x * 2^n). Formats are named by their
+ *   fractional bits only; the integer range is whatever the container holds.
+ * - Every product is formed exactly (int64 for 32x32, a 96-bit split for 64x32)
+ *   and every right shift rounds to nearest, ties to even, so the rounding error
+ *   is symmetric and has zero mean even for inputs that hit exact ties (plain `>>`
+ *   truncates and biases integrating states by -0.5 LSB per operation).
+ * - Results that do not fit their container are clamped to its limit and the
+ *   caller's saturation counter `*sat` is incremented. The counter is sticky: it
+ *   is only ever incremented (saturating at UINT32_MAX itself), so a caller can
+ *   run a whole block of arithmetic and check once. `sat` may not be NULL.
+ * - No signed overflow, no left shift of negative values, no division by zero
+ *   (undefined behaviour in C). Right shifts of negative values are
+ *   implementation-defined in C11; the static assertion below refuses a compiler
+ *   that does not shift arithmetically.
+ * - No __int128: the armhf (32-bit) build has none.
+ */
+#ifndef MPCAL_FIXED_POINT_H
+#define MPCAL_FIXED_POINT_H
+
+#include <math.h>
+#include <stdint.h>
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#ifdef __cplusplus
+static_assert((-8 >> 1) == -4, "mpcal fixed point needs arithmetic right shift of signed values");
+#else
+_Static_assert((-8 >> 1) == -4, "mpcal fixed point needs arithmetic right shift of signed values");
+#endif
+
+/* Sticky saturation report: count one more saturation event. */
+static inline void mpcal_fx_note_sat(uint32_t *sat)
+{
+	if (*sat != UINT32_MAX)
+		(*sat)++;
+}
+
+/* --- Saturating casts ----------------------------------------------------- */
+
+static inline int32_t mpcal_fx_sat32(int64_t v, uint32_t *sat)
+{
+	if (v > INT32_MAX) {
+		mpcal_fx_note_sat(sat);
+		return INT32_MAX;
+	}
+	if (v < INT32_MIN) {
+		mpcal_fx_note_sat(sat);
+		return INT32_MIN;
+	}
+	return (int32_t)v;
+}
+
+static inline int16_t mpcal_fx_sat16(int64_t v, uint32_t *sat)
+{
+	if (v > INT16_MAX) {
+		mpcal_fx_note_sat(sat);
+		return INT16_MAX;
+	}
+	if (v < INT16_MIN) {
+		mpcal_fx_note_sat(sat);
+		return INT16_MIN;
+	}
+	return (int16_t)v;
+}
+
+/* Clamp to [lo, hi] (lo <= hi), counting a saturation when clamped. Used for
+ * documented range limits that are narrower than the container. */
+static inline int64_t mpcal_fx_clamp64(int64_t v, int64_t lo, int64_t hi, uint32_t *sat)
+{
+	if (v > hi) {
+		mpcal_fx_note_sat(sat);
+		return hi;
+	}
+	if (v < lo) {
+		mpcal_fx_note_sat(sat);
+		return lo;
+	}
+	return v;
+}
+
+/* --- Saturating add / subtract ------------------------------------------- */
+
+static inline int64_t mpcal_fx_add64(int64_t a, int64_t b, uint32_t *sat)
+{
+	if (b > 0 && a > INT64_MAX - b) {
+		mpcal_fx_note_sat(sat);
+		return INT64_MAX;
+	}
+	if (b < 0 && a < INT64_MIN - b) {
+		mpcal_fx_note_sat(sat);
+		return INT64_MIN;
+	}
+	return a + b;
+}
+
+static inline int64_t mpcal_fx_sub64(int64_t a, int64_t b, uint32_t *sat)
+{
+	if (b < 0 && a > INT64_MAX + b) {
+		mpcal_fx_note_sat(sat);
+		return INT64_MAX;
+	}
+	if (b > 0 && a < INT64_MIN + b) {
+		mpcal_fx_note_sat(sat);
+		return INT64_MIN;
+	}
+	return a - b;
+}
+
+static inline int32_t mpcal_fx_add32(int32_t a, int32_t b, uint32_t *sat)
+{
+	return mpcal_fx_sat32((int64_t)a + (int64_t)b, sat);
+}
+
+static inline int32_t mpcal_fx_sub32(int32_t a, int32_t b, uint32_t *sat)
+{
+	return mpcal_fx_sat32((int64_t)a - (int64_t)b, sat);
+}
+
+/* --- Shifts ----------------------------------------------------------------- */
+
+/* round(v / 2^s), ties to even, for 0 <= s <= 62. Never overflows: the
+ * quotient is at most INT64_MAX >> s, so adding one cannot wrap. */
+static inline int64_t mpcal_fx_rshift_round(int64_t v, unsigned s)
+{
+	if (s == 0)
+		return v;
+	const int64_t q = v >> s; /* floor */
+	const uint64_t rem = (uint64_t)v & ((UINT64_C(1) << s) - 1u);
+	const uint64_t half = UINT64_C(1) << (s - 1u);
+	if (rem > half || (rem == half && (q & 1)))
+		return q + 1;
+	return q;
+}
+
+/* v * 2^s, saturating, for 0 <= s <= 62 (defined for negative v, unlike <<). */
+static inline int64_t mpcal_fx_lshift_sat(int64_t v, unsigned s, uint32_t *sat)
+{
+	const int64_t lim = INT64_MAX >> s;
+	if (v > lim) {
+		mpcal_fx_note_sat(sat);
+		return INT64_MAX;
+	}
+	if (v < -lim - 1) {
+		mpcal_fx_note_sat(sat);
+		return INT64_MIN;
+	}
+	return v * ((int64_t)1 << s);
+}
+
+/* Change the number of fractional bits from `from` to `to` (each 0..62). */
+static inline int64_t mpcal_fx_requant(int64_t v, unsigned from, unsigned to, uint32_t *sat)
+{
+	if (to >= from)
+		return mpcal_fx_lshift_sat(v, to - from, sat);
+	return mpcal_fx_rshift_round(v, from - to);
+}
+
+/* --- Multiplication ------------------------------------------------------- */
+
+/* round(a * b / 2^s) for 32-bit factors, 0 <= s <= 62: the int64 product is
+ * exact (|a*b| <= 2^62), only the shift rounds. */
+static inline int64_t mpcal_fx_mul32(int32_t a, int32_t b, unsigned s)
+{
+	return mpcal_fx_rshift_round((int64_t)a * (int64_t)b, s);
+}
+
+/* The same, saturated to int32. */
+static inline int32_t mpcal_fx_mul32_sat(int32_t a, int32_t b, unsigned s, uint32_t *sat)
+{
+	return mpcal_fx_sat32(mpcal_fx_mul32(a, b, s), sat);
+}
+
+/* round(a * b / 2^s), ties to even, for a 64-bit and a 32-bit factor and
+ * 0 <= s <= 63, saturated to int64. The 95-bit product is formed exactly from
+ * two 32x32 partial products of the magnitudes (sign-magnitude rounding with
+ * ties to even is the same as two's complement ties to even). */
+static inline int64_t mpcal_fx_mul64x32(int64_t a, int32_t b, unsigned s, uint32_t *sat)
+{
+	const int neg = (a < 0) != (b < 0);
+	const uint64_t ma = a < 0 ? (uint64_t)0 - (uint64_t)a : (uint64_t)a;
+	const uint64_t mb = b < 0 ? (uint64_t)0 - (uint64_t)(int64_t)b : (uint64_t)b;
+	/* ma < 2^64, mb <= 2^31: hi < 2^63, lo < 2^63 */
+	const uint64_t hi = (ma >> 32) * mb;
+	const uint64_t lo = (ma & 0xffffffffu) * mb;
+	/* product = H * 2^32 + L with 0 <= L < 2^32; H < 2^63 + 2^31 cannot wrap */
+	const uint64_t h = hi + (lo >> 32);
+	const uint64_t l = lo & 0xffffffffu;
+	uint64_t q, rem, half;
+	if (s >= 32) {
+		const unsigned t = s - 32u; /* 0..31 */
+		q = h >> t;
+		/* the remainder has s <= 63 bits: (h mod 2^t) * 2^32 + l */
+		rem = ((h & ((UINT64_C(1) << t) - 1u)) << 32) | l;
+		half = UINT64_C(1) << (s - 1u);
+	} else {
+		const unsigned t = 32u - s; /* 1..32 */
+		if (h >> (63u - t)) {       /* q >= 2^63: does not fit */
+			mpcal_fx_note_sat(sat);
+			return neg ? INT64_MIN : INT64_MAX;
+		}
+		q = (h << t) | (l >> s);
+		if (s == 0) {
+			rem = 0;
+			half = 1;
+		} else {
+			rem = l & ((UINT64_C(1) << s) - 1u);
+			half = UINT64_C(1) << (s - 1u);
+		}
+	}
+	if (rem > half || (rem == half && (q & 1u)))
+		q++;
+	if (neg) {
+		if (q > (uint64_t)INT64_MAX + 1u) {
+			mpcal_fx_note_sat(sat);
+			return INT64_MIN;
+		}
+		return q == (uint64_t)INT64_MAX + 1u ? INT64_MIN : -(int64_t)q;
+	}
+	if (q > (uint64_t)INT64_MAX) {
+		mpcal_fx_note_sat(sat);
+		return INT64_MAX;
+	}
+	return (int64_t)q;
+}
+
+/* --- Division ------------------------------------------------------------- */
+
+/* round(num / den), ties away from zero, den != 0. A zero denominator
+ * saturates towards the sign of num (0 / 0 gives 0) and is counted. */
+static inline int64_t mpcal_fx_div_round(int64_t num, int64_t den, uint32_t *sat)
+{
+	if (den == 0) {
+		mpcal_fx_note_sat(sat);
+		return num > 0 ? INT64_MAX : (num < 0 ? INT64_MIN : 0);
+	}
+	if (num == INT64_MIN && den == -1) {
+		mpcal_fx_note_sat(sat);
+		return INT64_MAX;
+	}
+	const uint64_t un = num < 0 ? (uint64_t)0 - (uint64_t)num : (uint64_t)num;
+	const uint64_t ud = den < 0 ? (uint64_t)0 - (uint64_t)den : (uint64_t)den;
+	uint64_t q = un / ud;
+	const uint64_t r = un % ud;
+	if (r >= ud - r) /* r >= ud / 2 without overflow */
+		q++;
+	if ((num < 0) != (den < 0))
+		return q > (uint64_t)INT64_MAX ? INT64_MIN : -(int64_t)q;
+	return q > (uint64_t)INT64_MAX ? INT64_MAX : (int64_t)q;
+}
+
+/* Number of significant bits of a non-negative value (0 for 0). */
+static inline unsigned mpcal_fx_bitlen(uint64_t v)
+{
+	unsigned n = 0;
+	while (v) {
+		v >>= 1;
+		n++;
+	}
+	return n;
+}
+
+/* --- Conversion at start-up (not for the sample loop: uses libm) --------- */
+
+/* round(x * 2^frac) as int64, saturating (NaN counts and gives 0). */
+static inline int64_t mpcal_fx_from_double(double x, unsigned frac, uint32_t *sat)
+{
+	const double v = ldexp(x, (int)frac);
+	if (v != v) {
+		mpcal_fx_note_sat(sat);
+		return 0;
+	}
+	/* 2^63 is exactly representable; anything >= it does not fit */
+	if (v >= 9223372036854775808.0) {
+		mpcal_fx_note_sat(sat);
+		return INT64_MAX;
+	}
+	if (v < -9223372036854775808.0) {
+		mpcal_fx_note_sat(sat);
+		return INT64_MIN;
+	}
+	const double r = nearbyint(v); /* current rounding mode: to nearest, ties to even */
+	if (r >= 9223372036854775808.0)
+		return INT64_MAX;
+	return (int64_t)r;
+}
+
+static inline double mpcal_fx_to_double(int64_t v, unsigned frac)
+{
+	return ldexp((double)v, -(int)frac);
+}
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif
