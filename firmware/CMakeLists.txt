@@ -13,6 +13,9 @@ set(ADISD_CORE_SOURCES
   src/spidev.c
   src/drdy_timer.c
   src/adis.c
+  src/resampler.c
+  src/json.c
+  src/calib.c
 )
 if(MPCAL_GPIOD_API EQUAL 2)
   list(APPEND ADISD_CORE_SOURCES src/gpiod_v2.c)

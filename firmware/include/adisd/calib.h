@@ -1,0 +1,63 @@
+/* The calibration of eq. 10 (Artese & Trecroci), applied on board in fixed point.
+ *
+ * mpcal writes l = M f + b with M = [1+sx 0 0; -t_yz 1+sy 0; t_zx -t_zy 1+sz],
+ * l the sensor output in the input unit after the nominal count conversion
+ * (g for the accelerometer, deg/s for the gyro) and f the true quantity. adisd
+ * inverts it: f = M^-1 (l - b). M^-1 is computed once at load time (double) and
+ * kept as Q30; per sample, with l in sample units (1e-6 g, 1e-6 deg/s, see
+ * mpcal/sample.h) formed exactly from the raw count:
+ *   d_j = l_j - b_j - kb_j dT_j             (int64, sample units)
+ *   f_i = round(sum_j Minv_ij d_j / 2^30)    (6 products, lower triangle)
+ *   f_i -= f_i * ks_i/(1+s_i) * dT_i         (only with temperature terms)
+ * then saturated to int32 (counted, MPCAL_SF_CAL_SAT). The optional temperature
+ * terms are first order around reference_c with the axis's own temperature
+ * sensor. The file format is the "Output" of the mpcal issue; README.md
+ * ("Calibration file") lists what adisd reads and checks. */
+#ifndef ADISD_CALIB_H
+#define ADISD_CALIB_H
+
+#include <stdbool.h>
+#include <stddef.h>
+#include <stdint.h>
+
+#include "mpcal/sample.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+struct adisd_calib_triad {
+	bool calibrated;        /* from a file, else nominal datasheet scale */
+	bool temp;              /* temperature terms present */
+	int32_t units_per_lsb;  /* nominal count conversion (exact) */
+	int32_t minv_q30[3][3]; /* lower triangle used */
+	int64_t bias_units[3];  /* b in sample units */
+	int32_t kb_q12[3];      /* bias tempco, sample units per temperature LSB, Q12 */
+	int32_t ks_q36[3];      /* ks/(1+s) per temperature LSB, Q36 */
+	int32_t t0_q4;          /* reference temperature in temperature LSB (0 = 25 C), Q4 */
+	/* as read, for the log and --check-config */
+	double bias[3], scale[3], misalign[3];
+};
+
+struct adisd_calib {
+	char id[64]; /* "created/crc32" of the file, "" when nominal */
+	struct adisd_calib_triad accel, gyro;
+};
+
+/* Nominal datasheet conversion only (no file). */
+void adisd_calib_nominal(struct adisd_calib *c, int32_t gyro_units_per_lsb);
+/* Parses and checks a calibration file; on failure *c is untouched and err says
+ * why (file:line:column for syntax, the key for content). */
+int adisd_calib_load(const char *path, int32_t gyro_units_per_lsb, struct adisd_calib *c, char *err,
+                     size_t errlen);
+int adisd_calib_parse(const char *text, size_t len, const char *name, int32_t gyro_units_per_lsb,
+                      struct adisd_calib *c, char *err, size_t errlen);
+
+/* Fills s->accel and s->gyro from s->raw; sets the CAL/TEMP_COMP/CAL_SAT flags
+ * and the MPCAL_P_ACCEL/GYRO bits. *sat counts saturations. */
+void adisd_calib_apply(const struct adisd_calib *c, struct mpcal_sample *s, uint32_t *sat);
+
+#ifdef __cplusplus
+}
+#endif
+#endif

@@ -1,0 +1,363 @@
+/* Calibration file reader and fixed-point apply (see adisd/calib.h). */
+#include "adisd/calib.h"
+
+#include <errno.h>
+#include <fcntl.h>
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+#include <unistd.h>
+
+#include "adisd/json.h"
+#include "mpcal/adis16350_regs.h"
+#include "mpcal/fixed_point.h"
+#include "mpcal/physics.h"
+
+/* Plausibility limits: a fit outside them is a wrong file or a wrong unit,
+ * not a sensor (datasheet errors are a few percent, a few tenths of a degree). */
+#define MAX_ABS_SCALE    0.5
+#define MAX_ABS_ANGLE    0.2 /* rad */
+#define MAX_ABS_BIAS_G   5.0
+#define MAX_ABS_BIAS_DPS 300.0
+#define CALIB_FILE_MAX   (256 * 1024)
+
+static void triad_nominal(struct adisd_calib_triad *t, int32_t units_per_lsb)
+{
+	memset(t, 0, sizeof(*t));
+	t->units_per_lsb = units_per_lsb;
+	for (int i = 0; i < 3; i++) {
+		t->minv_q30[i][i] = 1 << 30;
+		t->scale[i] = 0;
+	}
+}
+
+void adisd_calib_nominal(struct adisd_calib *c, int32_t gyro_units_per_lsb)
+{
+	memset(c, 0, sizeof(*c));
+	triad_nominal(&c->accel, MPCAL_ACCEL_UNITS_PER_LSB);
+	triad_nominal(&c->gyro, gyro_units_per_lsb);
+}
+
+static uint32_t crc32_of(const char *s, size_t n)
+{
+	uint32_t crc = 0xFFFFFFFFu;
+	for (size_t i = 0; i < n; i++) {
+		crc ^= (uint8_t)s[i];
+		for (int k = 0; k < 8; k++)
+			crc = (crc >> 1) ^ (0xEDB88320u & (0u - (crc & 1u)));
+	}
+	return ~crc;
+}
+
+static int get_vec(const struct adisd_json *j, int32_t obj, const char *key, double out[3],
+                   const char *where, char *err, size_t errlen)
+{
+	int32_t a = adisd_json_get(j, obj, key);
+	if (a < 0 || j->nodes[a].type != ADISD_JSON_ARRAY || j->nodes[a].n_children != 3) {
+		snprintf(err, errlen, "%s.%s: an array of 3 numbers is required", where, key);
+		return -1;
+	}
+	for (uint32_t i = 0; i < 3; i++) {
+		int32_t v = adisd_json_at(j, a, i);
+		if (j->nodes[v].type != ADISD_JSON_NUMBER || !isfinite(j->nodes[v].number)) {
+			snprintf(err, errlen, "%s.%s[%u]: a finite number is required", where, key,
+			         i);
+			return -1;
+		}
+		out[i] = j->nodes[v].number;
+	}
+	return 0;
+}
+
+static int get_num(const struct adisd_json *j, int32_t obj, const char *key, double *out,
+                   const char *where, char *err, size_t errlen)
+{
+	int32_t v = adisd_json_get(j, obj, key);
+	if (v < 0 || j->nodes[v].type != ADISD_JSON_NUMBER || !isfinite(j->nodes[v].number)) {
+		snprintf(err, errlen, "%s.%s: a finite number is required", where, key);
+		return -1;
+	}
+	*out = j->nodes[v].number;
+	return 0;
+}
+
+/* unit_scale converts the file's input unit to the sample unit's base (g or
+ * deg/s). */
+static int parse_triad(const struct adisd_json *j, int32_t obj, const char *where,
+                       const char *const *units, const double *unit_scale, double max_bias,
+                       int32_t units_per_lsb, struct adisd_calib_triad *t, char *err, size_t errlen)
+{
+	if (j->nodes[obj].type != ADISD_JSON_OBJECT) {
+		snprintf(err, errlen, "%s: an object is required", where);
+		return -1;
+	}
+	int32_t model = adisd_json_get(j, obj, "model");
+	if (!adisd_json_str_eq(j, model, "eq10")) {
+		snprintf(err, errlen, "%s.model: \"eq10\" is the only model adisd applies", where);
+		return -1;
+	}
+	int32_t in = adisd_json_get(j, obj, "input_unit");
+	int32_t outu = adisd_json_get(j, obj, "output_unit");
+	int ui = -1;
+	for (int i = 0; units[i]; i++)
+		if (adisd_json_str_eq(j, in, units[i]))
+			ui = i;
+	char got[32];
+	if (ui < 0) {
+		adisd_json_str_copy(j, in, got, sizeof(got));
+		snprintf(err, errlen,
+		         "%s.input_unit \"%s\": adisd applies this triad in \"%s\"%s%s", where, got,
+		         units[0], units[1] ? " or \"" : "", units[1] ? units[1] : "");
+		if (units[1])
+			strncat(err, "\"", errlen - strlen(err) - 1);
+		return -1;
+	}
+	if (!adisd_json_str_eq(j, outu, units[ui])) {
+		adisd_json_str_copy(j, outu, got, sizeof(got));
+		snprintf(err, errlen, "%s.output_unit \"%s\" differs from input_unit \"%s\"", where,
+		         got, units[ui]);
+		return -1;
+	}
+	double b[3], s[3], th[3];
+	if (get_vec(j, obj, "bias", b, where, err, errlen) ||
+	    get_vec(j, obj, "scale", s, where, err, errlen))
+		return -1;
+	int32_t mis = adisd_json_get(j, obj, "misalignment");
+	if (mis < 0 || j->nodes[mis].type != ADISD_JSON_OBJECT) {
+		snprintf(err, errlen, "%s.misalignment: an object {yz, zx, zy} is required", where);
+		return -1;
+	}
+	char w2[64];
+	snprintf(w2, sizeof(w2), "%s.misalignment", where);
+	if (get_num(j, mis, "yz", &th[0], w2, err, errlen) ||
+	    get_num(j, mis, "zx", &th[1], w2, err, errlen) ||
+	    get_num(j, mis, "zy", &th[2], w2, err, errlen))
+		return -1;
+	int32_t fit = adisd_json_get(j, obj, "fit");
+	if (fit >= 0) {
+		int32_t conv = adisd_json_get(j, fit, "converged");
+		if (conv >= 0 && j->nodes[conv].type != ADISD_JSON_TRUE) {
+			snprintf(err, errlen,
+			         "%s.fit.converged is not true: refusing an unconverged fit",
+			         where);
+			return -1;
+		}
+	}
+	for (int i = 0; i < 3; i++) {
+		b[i] *= unit_scale[ui];
+		if (fabs(s[i]) > MAX_ABS_SCALE) {
+			snprintf(err, errlen, "%s.scale[%d] = %g: implausible (|s| > %g)", where, i,
+			         s[i], MAX_ABS_SCALE);
+			return -1;
+		}
+		if (fabs(th[i]) > MAX_ABS_ANGLE) {
+			snprintf(err, errlen,
+			         "%s.misalignment angle %d = %g rad: implausible (> %g rad)", where,
+			         i, th[i], MAX_ABS_ANGLE);
+			return -1;
+		}
+		if (fabs(b[i]) > max_bias) {
+			snprintf(err, errlen, "%s.bias[%d] = %g: implausible (> %g %s)", where, i,
+			         b[i], max_bias, units[0]);
+			return -1;
+		}
+	}
+	struct adisd_calib_triad nt;
+	triad_nominal(&nt, units_per_lsb);
+	nt.calibrated = true;
+	/* M^-1 of the lower-triangular M by forward substitution. */
+	double m[3][3] = {{1 + s[0], 0, 0}, {-th[0], 1 + s[1], 0}, {th[1], -th[2], 1 + s[2]}};
+	double mi[3][3] = {{0}};
+	mi[0][0] = 1 / m[0][0];
+	mi[1][1] = 1 / m[1][1];
+	mi[2][2] = 1 / m[2][2];
+	mi[1][0] = -m[1][0] * mi[0][0] / m[1][1];
+	mi[2][1] = -m[2][1] * mi[1][1] / m[2][2];
+	mi[2][0] = -(m[2][0] * mi[0][0] + m[2][1] * mi[1][0]) / m[2][2];
+	uint32_t sat = 0;
+	for (int r = 0; r < 3; r++)
+		for (int c = 0; c < 3; c++)
+			nt.minv_q30[r][c] =
+			    mpcal_fx_sat32(mpcal_fx_from_double(mi[r][c], 30, &sat), &sat);
+	for (int i = 0; i < 3; i++) {
+		nt.bias_units[i] = mpcal_fx_from_double(b[i] * 1e6, 0, &sat);
+		nt.bias[i] = b[i];
+		nt.scale[i] = s[i];
+		nt.misalign[i] = th[i];
+	}
+	int32_t temp = adisd_json_get(j, obj, "temperature");
+	if (temp >= 0) {
+		char w3[64];
+		double t0, kb[3], ks[3];
+		snprintf(w3, sizeof(w3), "%s.temperature", where);
+		if (get_num(j, temp, "reference_c", &t0, w3, err, errlen) ||
+		    get_vec(j, temp, "bias_tempco", kb, w3, err, errlen) ||
+		    get_vec(j, temp, "scale_tempco", ks, w3, err, errlen))
+			return -1;
+		nt.temp = true;
+		nt.t0_q4 = mpcal_fx_sat32(
+		    mpcal_fx_from_double((t0 - ADIS_TEMP_C_AT_ZERO) / ADIS_TEMP_C_PER_LSB, 4, &sat),
+		    &sat);
+		for (int i = 0; i < 3; i++) {
+			double kb_units_per_lsb =
+			    kb[i] * unit_scale[ui] * 1e6 * ADIS_TEMP_C_PER_LSB;
+			nt.kb_q12[i] =
+			    mpcal_fx_sat32(mpcal_fx_from_double(kb_units_per_lsb, 12, &sat), &sat);
+			nt.ks_q36[i] =
+			    mpcal_fx_sat32(mpcal_fx_from_double(
+			                       ks[i] / (1 + s[i]) * ADIS_TEMP_C_PER_LSB, 36, &sat),
+			                   &sat);
+		}
+	}
+	if (sat) {
+		snprintf(err, errlen, "%s: a coefficient does not fit its fixed-point format",
+		         where);
+		return -1;
+	}
+	*t = nt;
+	return 0;
+}
+
+int adisd_calib_parse(const char *text, size_t len, const char *name, int32_t gyro_units_per_lsb,
+                      struct adisd_calib *c, char *err, size_t errlen)
+{
+	static struct adisd_json j; /* 40 KiB: not on the stack; start-up/SIGHUP only */
+	char jerr[128];
+	if (adisd_json_parse(&j, text, len, jerr, sizeof(jerr)) < 0) {
+		snprintf(err, errlen, "%s: %s", name, jerr);
+		return -EINVAL;
+	}
+	int32_t root = 0;
+	char msg[200];
+	if (j.nodes[root].type != ADISD_JSON_OBJECT) {
+		snprintf(err, errlen, "%s: the top level must be an object", name);
+		return -EINVAL;
+	}
+	if (!adisd_json_str_eq(&j, adisd_json_get(&j, root, "format"), "mpcal-calibration")) {
+		snprintf(err, errlen, "%s: \"format\" must be \"mpcal-calibration\"", name);
+		return -EINVAL;
+	}
+	int32_t ver = adisd_json_get(&j, root, "version");
+	if (ver < 0 || j.nodes[ver].type != ADISD_JSON_NUMBER || j.nodes[ver].number != 1.0) {
+		snprintf(err, errlen, "%s: \"version\" must be 1 (this adisd reads version 1)",
+		         name);
+		return -EINVAL;
+	}
+	struct adisd_calib nc;
+	adisd_calib_nominal(&nc, gyro_units_per_lsb);
+	int32_t acc = adisd_json_get(&j, root, "accelerometer");
+	int32_t gyr = adisd_json_get(&j, root, "gyroscope");
+	if (acc < 0 && gyr < 0) {
+		snprintf(err, errlen, "%s: neither \"accelerometer\" nor \"gyroscope\" is present",
+		         name);
+		return -EINVAL;
+	}
+	static const char *const acc_units[] = {"g", NULL};
+	static const double acc_scale[] = {1.0};
+	static const char *const gyr_units[] = {"deg/s", "rad/s", NULL};
+	static const double gyr_scale[] = {1.0, 180.0 / MPCAL_PI};
+	if (acc >= 0 && parse_triad(&j, acc, "accelerometer", acc_units, acc_scale, MAX_ABS_BIAS_G,
+	                            MPCAL_ACCEL_UNITS_PER_LSB, &nc.accel, msg, sizeof(msg)) < 0) {
+		snprintf(err, errlen, "%s: %s", name, msg);
+		return -EINVAL;
+	}
+	if (gyr >= 0 && parse_triad(&j, gyr, "gyroscope", gyr_units, gyr_scale, MAX_ABS_BIAS_DPS,
+	                            gyro_units_per_lsb, &nc.gyro, msg, sizeof(msg)) < 0) {
+		snprintf(err, errlen, "%s: %s", name, msg);
+		return -EINVAL;
+	}
+	char created[40];
+	adisd_json_str_copy(&j, adisd_json_get(&j, root, "created"), created, sizeof(created));
+	snprintf(nc.id, sizeof(nc.id), "%s/%08x", created[0] ? created : "undated",
+	         (unsigned)crc32_of(text, len));
+	*c = nc;
+	return 0;
+}
+
+int adisd_calib_load(const char *path, int32_t gyro_units_per_lsb, struct adisd_calib *c, char *err,
+                     size_t errlen)
+{
+	static char buf[CALIB_FILE_MAX];
+	int fd = open(path, O_RDONLY | O_CLOEXEC);
+	if (fd < 0) {
+		int e = errno;
+		snprintf(err, errlen, "cannot open calibration %s: %s", path, strerror(e));
+		return -e;
+	}
+	size_t n = 0;
+	for (;;) {
+		ssize_t r = read(fd, buf + n, sizeof(buf) - n);
+		if (r < 0) {
+			if (errno == EINTR)
+				continue;
+			int e = errno;
+			close(fd);
+			snprintf(err, errlen, "cannot read calibration %s: %s", path, strerror(e));
+			return -e;
+		}
+		if (r == 0)
+			break;
+		n += (size_t)r;
+		if (n == sizeof(buf)) {
+			close(fd);
+			snprintf(err, errlen, "calibration %s is larger than %d bytes", path,
+			         CALIB_FILE_MAX);
+			return -EFBIG;
+		}
+	}
+	close(fd);
+	if (n == 0) {
+		snprintf(err, errlen, "calibration %s is empty", path);
+		return -EINVAL;
+	}
+	return adisd_calib_parse(buf, n, path, gyro_units_per_lsb, c, err, errlen);
+}
+
+static void apply_triad(const struct adisd_calib_triad *t, const uint16_t *raw3,
+                        const uint16_t *temp3, bool temp_ok, int32_t out[3], uint32_t *sat)
+{
+	int64_t d[3];
+	int32_t dt_q4[3] = {0, 0, 0};
+	bool tc = t->temp && temp_ok;
+	for (int j = 0; j < 3; j++) {
+		d[j] = (int64_t)mpcal_raw14(raw3[j]) * t->units_per_lsb - t->bias_units[j];
+		if (tc) {
+			dt_q4[j] = mpcal_raw12s(temp3[j]) * 16 - t->t0_q4;
+			d[j] -= mpcal_fx_rshift_round((int64_t)t->kb_q12[j] * dt_q4[j], 16);
+		}
+	}
+	for (int i = 0; i < 3; i++) {
+		int64_t acc = 0;
+		for (int j = 0; j <= i; j++)
+			acc += (int64_t)t->minv_q30[i][j] * d[j];
+		int64_t f = mpcal_fx_rshift_round(acc, 30);
+		if (tc) {
+			int64_t fk = mpcal_fx_clamp64(f, INT32_MIN, INT32_MAX, sat) * t->ks_q36[i];
+			f -= mpcal_fx_rshift_round(mpcal_fx_rshift_round(fk, 20) * dt_q4[i], 20);
+		}
+		out[i] = mpcal_fx_sat32(f, sat);
+	}
+}
+
+void adisd_calib_apply(const struct adisd_calib *c, struct mpcal_sample *s, uint32_t *sat)
+{
+	uint32_t before = *sat;
+	bool temp_ok =
+	    (s->present & (MPCAL_P_RAW(MPCAL_RAW_TEMP_X) | MPCAL_P_RAW(MPCAL_RAW_TEMP_Y) |
+	                   MPCAL_P_RAW(MPCAL_RAW_TEMP_Z))) ==
+	    (MPCAL_P_RAW(MPCAL_RAW_TEMP_X) | MPCAL_P_RAW(MPCAL_RAW_TEMP_Y) |
+	     MPCAL_P_RAW(MPCAL_RAW_TEMP_Z));
+	apply_triad(&c->accel, &s->raw[MPCAL_RAW_ACCEL_X], &s->raw[MPCAL_RAW_TEMP_X], temp_ok,
+	            s->accel, sat);
+	apply_triad(&c->gyro, &s->raw[MPCAL_RAW_GYRO_X], &s->raw[MPCAL_RAW_TEMP_X], temp_ok,
+	            s->gyro, sat);
+	s->present |= MPCAL_P_ACCEL | MPCAL_P_GYRO;
+	if (c->accel.calibrated)
+		s->flags |= MPCAL_SF_ACCEL_CAL;
+	if (c->gyro.calibrated)
+		s->flags |= MPCAL_SF_GYRO_CAL;
+	if (temp_ok && (c->accel.temp || c->gyro.temp))
+		s->flags |= MPCAL_SF_TEMP_COMP;
+	if (*sat != before)
+		s->flags |= MPCAL_SF_CAL_SAT;
+}

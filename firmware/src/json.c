@@ -1,0 +1,354 @@
+/* Strict JSON reader (see adisd/json.h). */
+#include "adisd/json.h"
+
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+struct parser {
+	struct adisd_json *j;
+	const char *s;
+	size_t n, pos;
+	char *err;
+	size_t errlen;
+	int failed;
+};
+
+static void fail(struct parser *p, const char *why)
+{
+	if (p->failed)
+		return;
+	p->failed = 1;
+	size_t line = 1, col = 1;
+	for (size_t i = 0; i < p->pos && i < p->n; i++) {
+		if (p->s[i] == '\n') {
+			line++;
+			col = 1;
+		} else {
+			col++;
+		}
+	}
+	snprintf(p->err, p->errlen, "line %zu, column %zu: %s", line, col, why);
+}
+
+static void ws(struct parser *p)
+{
+	while (p->pos < p->n) {
+		char c = p->s[p->pos];
+		if (c != ' ' && c != '\t' && c != '\n' && c != '\r')
+			break;
+		p->pos++;
+	}
+}
+
+static int32_t new_node(struct parser *p, enum adisd_json_type t)
+{
+	if (p->j->n_nodes >= ADISD_JSON_MAX_NODES) {
+		fail(p, "too many values (the calibration file is larger than expected)");
+		return -1;
+	}
+	int32_t i = (int32_t)p->j->n_nodes++;
+	struct adisd_json_node *nd = &p->j->nodes[i];
+	memset(nd, 0, sizeof(*nd));
+	nd->type = t;
+	nd->key = -1;
+	nd->first_child = -1;
+	nd->next = -1;
+	nd->start = (uint32_t)p->pos;
+	return i;
+}
+
+static int hexval(char c)
+{
+	if (c >= '0' && c <= '9')
+		return c - '0';
+	if (c >= 'a' && c <= 'f')
+		return c - 'a' + 10;
+	if (c >= 'A' && c <= 'F')
+		return c - 'A' + 10;
+	return -1;
+}
+
+static int32_t parse_string(struct parser *p)
+{
+	p->pos++; /* opening quote */
+	int32_t i = new_node(p, ADISD_JSON_STRING);
+	if (i < 0)
+		return -1;
+	size_t start = p->pos;
+	while (p->pos < p->n) {
+		unsigned char c = (unsigned char)p->s[p->pos];
+		if (c == '"') {
+			p->j->nodes[i].start = (uint32_t)start;
+			p->j->nodes[i].len = (uint32_t)(p->pos - start);
+			p->pos++;
+			return i;
+		}
+		if (c < 0x20) {
+			fail(p, "control character in string");
+			return -1;
+		}
+		if (c == '\\') {
+			p->pos++;
+			if (p->pos >= p->n)
+				break;
+			char e = p->s[p->pos];
+			if (e == 'u') {
+				for (int k = 1; k <= 4; k++)
+					if (p->pos + (size_t)k >= p->n ||
+					    hexval(p->s[p->pos + (size_t)k]) < 0) {
+						fail(p, "bad \\u escape");
+						return -1;
+					}
+				p->pos += 4;
+			} else if (!strchr("\"\\/bfnrt", e)) {
+				fail(p, "bad escape in string");
+				return -1;
+			}
+		}
+		p->pos++;
+	}
+	fail(p, "unterminated string");
+	return -1;
+}
+
+static int32_t parse_number(struct parser *p)
+{
+	size_t st = p->pos;
+	int32_t i = new_node(p, ADISD_JSON_NUMBER);
+	if (i < 0)
+		return -1;
+	if (p->pos < p->n && p->s[p->pos] == '-')
+		p->pos++;
+	if (p->pos >= p->n) {
+		fail(p, "bad number");
+		return -1;
+	}
+	if (p->s[p->pos] == '0') {
+		p->pos++;
+	} else if (p->s[p->pos] >= '1' && p->s[p->pos] <= '9') {
+		while (p->pos < p->n && p->s[p->pos] >= '0' && p->s[p->pos] <= '9')
+			p->pos++;
+	} else {
+		fail(p, "bad number");
+		return -1;
+	}
+	if (p->pos < p->n && p->s[p->pos] == '.') {
+		p->pos++;
+		size_t d = p->pos;
+		while (p->pos < p->n && p->s[p->pos] >= '0' && p->s[p->pos] <= '9')
+			p->pos++;
+		if (p->pos == d) {
+			fail(p, "bad number: digits expected after '.'");
+			return -1;
+		}
+	}
+	if (p->pos < p->n && (p->s[p->pos] == 'e' || p->s[p->pos] == 'E')) {
+		p->pos++;
+		if (p->pos < p->n && (p->s[p->pos] == '+' || p->s[p->pos] == '-'))
+			p->pos++;
+		size_t d = p->pos;
+		while (p->pos < p->n && p->s[p->pos] >= '0' && p->s[p->pos] <= '9')
+			p->pos++;
+		if (p->pos == d) {
+			fail(p, "bad number: exponent digits expected");
+			return -1;
+		}
+	}
+	char buf[64];
+	size_t len = p->pos - st;
+	if (len >= sizeof(buf)) {
+		fail(p, "number too long");
+		return -1;
+	}
+	memcpy(buf, p->s + st, len);
+	buf[len] = '\0';
+	p->j->nodes[i].number = strtod(buf, NULL);
+	p->j->nodes[i].start = (uint32_t)st;
+	p->j->nodes[i].len = (uint32_t)len;
+	return i;
+}
+
+static int32_t parse_value(struct parser *p, int depth);
+
+static int keys_equal(const struct adisd_json *j, int32_t a, int32_t b)
+{
+	const struct adisd_json_node *x = &j->nodes[a], *y = &j->nodes[b];
+	return x->len == y->len && memcmp(j->text + x->start, j->text + y->start, x->len) == 0;
+}
+
+static int32_t parse_container(struct parser *p, int depth, int is_obj)
+{
+	if (depth >= ADISD_JSON_MAX_DEPTH) {
+		fail(p, "nesting too deep");
+		return -1;
+	}
+	int32_t i = new_node(p, is_obj ? ADISD_JSON_OBJECT : ADISD_JSON_ARRAY);
+	if (i < 0)
+		return -1;
+	p->pos++;
+	ws(p);
+	char close = is_obj ? '}' : ']';
+	if (p->pos < p->n && p->s[p->pos] == close) {
+		p->pos++;
+		return i;
+	}
+	int32_t last = -1;
+	for (;;) {
+		int32_t key = -1;
+		ws(p);
+		if (is_obj) {
+			if (p->pos >= p->n || p->s[p->pos] != '"') {
+				fail(p, "object key (a string) expected");
+				return -1;
+			}
+			key = parse_string(p);
+			if (key < 0)
+				return -1;
+			for (int32_t c = p->j->nodes[i].first_child; c >= 0;
+			     c = p->j->nodes[c].next)
+				if (keys_equal(p->j, p->j->nodes[c].key, key)) {
+					fail(p, "duplicate key");
+					return -1;
+				}
+			ws(p);
+			if (p->pos >= p->n || p->s[p->pos] != ':') {
+				fail(p, "':' expected");
+				return -1;
+			}
+			p->pos++;
+		}
+		int32_t v = parse_value(p, depth + 1);
+		if (v < 0)
+			return -1;
+		p->j->nodes[v].key = key;
+		if (last < 0)
+			p->j->nodes[i].first_child = v;
+		else
+			p->j->nodes[last].next = v;
+		last = v;
+		p->j->nodes[i].n_children++;
+		ws(p);
+		if (p->pos < p->n && p->s[p->pos] == ',') {
+			p->pos++;
+			continue;
+		}
+		if (p->pos < p->n && p->s[p->pos] == close) {
+			p->pos++;
+			return i;
+		}
+		fail(p, is_obj ? "',' or '}' expected" : "',' or ']' expected");
+		return -1;
+	}
+}
+
+static int32_t parse_literal(struct parser *p, const char *word, enum adisd_json_type t)
+{
+	size_t l = strlen(word);
+	if (p->pos + l > p->n || memcmp(p->s + p->pos, word, l) != 0) {
+		fail(p, "unexpected character");
+		return -1;
+	}
+	int32_t i = new_node(p, t);
+	p->pos += l;
+	return i;
+}
+
+static int32_t parse_value(struct parser *p, int depth)
+{
+	ws(p);
+	if (p->pos >= p->n) {
+		fail(p, "unexpected end of input");
+		return -1;
+	}
+	char c = p->s[p->pos];
+	switch (c) {
+	case '{':
+		return parse_container(p, depth, 1);
+	case '[':
+		return parse_container(p, depth, 0);
+	case '"':
+		return parse_string(p);
+	case 't':
+		return parse_literal(p, "true", ADISD_JSON_TRUE);
+	case 'f':
+		return parse_literal(p, "false", ADISD_JSON_FALSE);
+	case 'n':
+		return parse_literal(p, "null", ADISD_JSON_NULL);
+	default:
+		if (c == '-' || (c >= '0' && c <= '9'))
+			return parse_number(p);
+		fail(p, "unexpected character");
+		return -1;
+	}
+}
+
+int adisd_json_parse(struct adisd_json *j, const char *text, size_t len, char *err, size_t errlen)
+{
+	struct parser p = {j, text, len, 0, err, errlen, 0};
+	j->text = text;
+	j->text_len = len;
+	j->n_nodes = 0;
+	int32_t root = parse_value(&p, 0);
+	if (root < 0)
+		return -1;
+	ws(&p);
+	if (p.pos != len) {
+		fail(&p, "trailing characters after the JSON value");
+		return -1;
+	}
+	return 0;
+}
+
+int32_t adisd_json_get(const struct adisd_json *j, int32_t obj, const char *key)
+{
+	if (obj < 0 || j->nodes[obj].type != ADISD_JSON_OBJECT)
+		return -1;
+	size_t kl = strlen(key);
+	for (int32_t c = j->nodes[obj].first_child; c >= 0; c = j->nodes[c].next) {
+		const struct adisd_json_node *k = &j->nodes[j->nodes[c].key];
+		if (k->len == kl && memcmp(j->text + k->start, key, kl) == 0)
+			return c;
+	}
+	return -1;
+}
+
+int32_t adisd_json_at(const struct adisd_json *j, int32_t arr, uint32_t i)
+{
+	if (arr < 0 || j->nodes[arr].type != ADISD_JSON_ARRAY)
+		return -1;
+	int32_t c = j->nodes[arr].first_child;
+	for (uint32_t k = 0; c >= 0 && k < i; k++)
+		c = j->nodes[c].next;
+	return c;
+}
+
+bool adisd_json_str_eq(const struct adisd_json *j, int32_t node, const char *s)
+{
+	if (node < 0 || j->nodes[node].type != ADISD_JSON_STRING)
+		return false;
+	size_t l = strlen(s);
+	return j->nodes[node].len == l && memcmp(j->text + j->nodes[node].start, s, l) == 0;
+}
+
+void adisd_json_str_copy(const struct adisd_json *j, int32_t node, char *out, size_t outlen)
+{
+	size_t o = 0;
+	if (outlen == 0)
+		return;
+	if (node >= 0 && j->nodes[node].type == ADISD_JSON_STRING) {
+		const char *s = j->text + j->nodes[node].start;
+		size_t n = j->nodes[node].len;
+		for (size_t i = 0; i < n && o + 1 < outlen; i++) {
+			char c = s[i];
+			if (c == '\\' && i + 1 < n) {
+				char e = s[++i];
+				c = e == 'n' ? '\n' : e == 't' ? '\t' : e == 'u' ? '?' : e;
+				if (e == 'u')
+					i += 4;
+			}
+			out[o++] = c;
+		}
+	}
+	out[o] = '\0';
+}

@@ -1,0 +1,277 @@
+/* 200 Hz resampler (see adisd/resampler.h). */
+#include "adisd/resampler.h"
+
+#include <string.h>
+
+#include "mpcal/adis16350_regs.h"
+
+#define Q8      256
+#define ONE_Q16 65536LL
+#define ONE_Q30 (1LL << 30)
+/* PLL: phase gain 1/32, frequency gain 1/2048 (close to critical damping,
+ * beta = alpha^2/2). After ACQ samples of endpoint regression. */
+#define PLL_ALPHA_SHIFT 5
+#define PLL_BETA_SHIFT  11
+#define ACQ_SAMPLES     64u
+
+static int32_t sat32(int64_t v, bool *sat)
+{
+	if (v > INT32_MAX) {
+		*sat = true;
+		return INT32_MAX;
+	}
+	if (v < INT32_MIN) {
+		*sat = true;
+		return INT32_MIN;
+	}
+	return (int32_t)v;
+}
+
+/* Round-to-nearest arithmetic shift of a Q30 sum (GCC shifts arithmetically). */
+static int64_t rshift30(int64_t v)
+{
+	return (v + (1LL << 29)) >> 30;
+}
+
+void adisd_rs_init(struct adisd_resampler *r, enum adisd_rs_kind kind, int64_t nominal_period_ns)
+{
+	memset(r, 0, sizeof(*r));
+	r->kind = kind;
+	r->nominal_period_ns = nominal_period_ns;
+}
+
+void adisd_rs_restart(struct adisd_resampler *r)
+{
+	r->started = false;
+	r->n_track = 0;
+	for (unsigned i = 0; i < ADISD_RS_HIST; i++)
+		r->hist_valid[i] = false;
+	r->pending_gap = true;
+}
+
+int64_t adisd_rs_period_ns(const struct adisd_resampler *r)
+{
+	if (!r->started || r->period_q8 <= 0)
+		return r->nominal_period_ns;
+	return (r->period_q8 + Q8 / 2) / Q8;
+}
+
+static void track(struct adisd_resampler *r, uint64_t k, int64_t t_ns)
+{
+	if (!r->started) {
+		r->started = true;
+		if (!r->grid_started) {
+			/* The time origin is set once per run so grid times stay exact. */
+			r->t0_ns = t_ns;
+		}
+		r->k0 = k;
+		r->k_last = k;
+		r->phase_q8 = (t_ns - r->t0_ns) * Q8;
+		r->period_q8 = r->nominal_period_ns * Q8;
+		r->n_track = 1;
+		return;
+	}
+	uint64_t steps = k - r->k_last;
+	int64_t meas = (t_ns - r->t0_ns) * Q8;
+	if (r->n_track < ACQ_SAMPLES) {
+		/* Acquisition: the period from the first and the latest edge, the
+		 * phase from the latest edge. */
+		r->period_q8 =
+		    (meas - (r->phase_q8 - (int64_t)(r->k_last - r->k0) * r->period_q8)) /
+		    (int64_t)(k - r->k0);
+		r->phase_q8 = meas;
+	} else {
+		int64_t pred = r->phase_q8 + (int64_t)steps * r->period_q8;
+		int64_t err = meas - pred;
+		/* A stamp far off the prediction (a late interrupt, a timer tick)
+		 * moves the loop by at most an eighth of a period. */
+		int64_t lim = r->period_q8 / 8;
+		if (err > lim || err < -lim) {
+			r->st.phase_clamped++;
+			err = err > lim ? lim : -lim;
+		}
+		r->phase_q8 = pred + err / (1 << PLL_ALPHA_SHIFT);
+		r->period_q8 += err / ((int64_t)(1 << PLL_BETA_SHIFT) * (int64_t)steps);
+		r->st.last_err_q8 = err;
+	}
+	r->k_last = k;
+	r->n_track++;
+}
+
+void adisd_rs_weights(enum adisd_rs_kind kind, int32_t mu_q16, int64_t w[4])
+{
+	int64_t m = mu_q16;
+	if (kind == ADISD_RS_LINEAR) {
+		w[0] = 0;
+		w[2] = m << 14;
+		w[1] = ONE_Q30 - w[2];
+		w[3] = 0;
+		return;
+	}
+	/* Lagrange through x = -1, 0, 1, 2 at x = mu (all Q16; products Q48). */
+	int64_t ap1 = m + ONE_Q16, am1 = m - ONE_Q16, am2 = m - 2 * ONE_Q16;
+	int64_t p01 = (m * am1) >> 2;                       /* Q30 */
+	int64_t wm1 = -((p01 * am2) >> 16) / 6;             /* -mu(mu-1)(mu-2)/6 */
+	int64_t w2 = ((p01 * ap1) >> 16) / 6;               /* (mu+1)mu(mu-1)/6 */
+	int64_t w1 = -((((ap1 * m) >> 2) * am2) >> 16) / 2; /* -(mu+1)mu(mu-2)/2 */
+	w[0] = wm1;
+	w[2] = w1;
+	w[3] = w2;
+	w[1] = ONE_Q30 - wm1 - w1 - w2; /* weights sum to exactly one: DC gain 1 */
+}
+
+static int32_t raw_value(unsigned ch, uint16_t w)
+{
+	if (ch == MPCAL_RAW_SUPPLY || ch == MPCAL_RAW_AUX_ADC)
+		return mpcal_raw12u(w);
+	if (ch >= MPCAL_RAW_TEMP_X && ch <= MPCAL_RAW_TEMP_Z)
+		return mpcal_raw12s(w);
+	return mpcal_raw14(w);
+}
+
+static uint16_t raw_encode(unsigned ch, int64_t v, uint16_t flags, bool *sat)
+{
+	int64_t lo, hi;
+	uint16_t mask;
+	if (ch == MPCAL_RAW_SUPPLY || ch == MPCAL_RAW_AUX_ADC) {
+		lo = 0, hi = 0x0FFF, mask = ADIS_OUT_MASK12;
+	} else if (ch >= MPCAL_RAW_TEMP_X && ch <= MPCAL_RAW_TEMP_Z) {
+		lo = -2048, hi = 2047, mask = ADIS_OUT_MASK12;
+	} else {
+		lo = -8192, hi = 8191, mask = ADIS_OUT_MASK14;
+	}
+	if (v < lo || v > hi) {
+		*sat = true;
+		v = v < lo ? lo : hi;
+	}
+	return (uint16_t)(((uint32_t)(int32_t)v & mask) | (flags & (ADIS_OUT_ND | ADIS_OUT_EA)));
+}
+
+static void combine(const struct mpcal_sample *const y[4], const int64_t w[4], int nearest,
+                    struct mpcal_sample *o)
+{
+	const struct mpcal_sample *n = y[nearest];
+	bool sat = false;
+	*o = *n;
+	for (unsigned ch = 0; ch < MPCAL_RAW_COUNT; ch++) {
+		if (!(n->present & MPCAL_P_RAW(ch)))
+			continue;
+		int64_t acc = 0;
+		for (int i = 0; i < 4; i++)
+			acc += w[i] * raw_value(ch, y[i]->raw[ch]);
+		o->raw[ch] = raw_encode(ch, rshift30(acc), n->raw[ch], &sat);
+	}
+#define INTERP3(field)                                                                             \
+	for (int a = 0; a < 3; a++) {                                                              \
+		int64_t acc = 0;                                                                   \
+		for (int i = 0; i < 4; i++)                                                        \
+			acc += w[i] * y[i]->field[a];                                              \
+		o->field[a] = sat32(rshift30(acc), &sat);                                          \
+	}
+	INTERP3(accel)
+	INTERP3(gyro)
+	if (n->present & MPCAL_P_KF_ALL) {
+		INTERP3(kf_acc)
+		INTERP3(kf_vel)
+		INTERP3(kf_pos)
+	}
+#undef INTERP3
+	/* The two samples that bracket the grid time decide flags and STATUS. */
+	const struct mpcal_sample *a = y[1], *b = y[2];
+	o->flags = (a->flags | b->flags) & MPCAL_SF_FIRMWARE_MASK;
+	o->flags &= ~(uint32_t)MPCAL_SF_GAP;
+	o->flags |= MPCAL_SF_RESAMPLED;
+	if (sat)
+		o->flags |= MPCAL_SF_CAL_SAT;
+	o->status = (uint16_t)(a->status | b->status);
+	o->present = a->present & b->present;
+	if ((a->present | b->present) & MPCAL_P_STATUS)
+		o->present |= MPCAL_P_STATUS;
+	o->kf_sat = (uint16_t)(a->kf_sat | b->kf_sat);
+}
+
+unsigned adisd_rs_push(struct adisd_resampler *r, uint64_t k, const struct mpcal_sample *s,
+                       struct mpcal_sample *out, unsigned max_out)
+{
+	r->st.in++;
+	if (r->started && k <= r->k_last)
+		return 0; /* not newer: nothing to learn */
+	track(r, k, (int64_t)s->t_ns);
+	unsigned slot = (unsigned)(k & (ADISD_RS_HIST - 1u));
+	r->hist[slot] = *s;
+	r->hist_k[slot] = k;
+	r->hist_valid[slot] = true;
+
+	const int lead = r->kind == ADISD_RS_CUBIC ? 2 : 1; /* samples needed after floor(u) */
+	const int lag = r->kind == ADISD_RS_CUBIC ? 1 : 0;  /* and before it */
+	if (!r->grid_started) {
+		/* First grid point: the first multiple of 5 ms that the history
+		 * covers once `lead` more samples arrive. */
+		int64_t t_first = r->t0_ns + (r->phase_q8 + (int64_t)lag * r->period_q8) / Q8;
+		r->g_next_ns = (t_first / ADISD_GRID_NS + 1) * ADISD_GRID_NS;
+		r->grid_started = true;
+	}
+	unsigned n_out = 0;
+	while (n_out < max_out) {
+		/* Fractional index of the grid time relative to k_last, Q16. */
+		int64_t dt_q8 = (r->g_next_ns - r->t0_ns) * Q8 - r->phase_q8;
+		int64_t du_q16 = (dt_q8 * ONE_Q16) / r->period_q8;
+		/* floor division, for negative du too */
+		int64_t fl = du_q16 >= 0 ? du_q16 / ONE_Q16 : -((-du_q16 + ONE_Q16 - 1) / ONE_Q16);
+		if (fl + lead > 0)
+			break; /* the samples after the grid time have not come yet */
+		int32_t mu = (int32_t)(du_q16 - fl * ONE_Q16);
+		int64_t i0 = (int64_t)k + fl;
+		const struct mpcal_sample *y[4];
+		bool ok = true;
+		for (int i = 0; i < 4; i++) {
+			int64_t idx = i0 - 1 + i;
+			if (r->kind == ADISD_RS_LINEAR && (i == 0 || i == 3)) {
+				idx = i0 + (i == 3 ? 1 : 0); /* unused, weight 0 */
+			}
+			unsigned sl = (unsigned)((uint64_t)idx & (ADISD_RS_HIST - 1u));
+			if (idx < 0 || !r->hist_valid[sl] || r->hist_k[sl] != (uint64_t)idx) {
+				ok = false;
+				break;
+			}
+			y[i] = &r->hist[sl];
+		}
+		if (ok) {
+			int64_t w[4];
+			adisd_rs_weights(r->kind, mu, w);
+			combine(y, w, mu < ONE_Q16 / 2 ? 1 : 2, &out[n_out]);
+			out[n_out].t_ns = (uint64_t)r->g_next_ns;
+			out[n_out].seq = r->seq_next;
+			if (r->pending_gap)
+				out[n_out].flags |= MPCAL_SF_GAP;
+			r->pending_gap = false;
+			n_out++;
+			r->st.out++;
+			r->g_next_ns += ADISD_GRID_NS;
+			r->seq_next++;
+			continue;
+		}
+		/* A neighbour is missing. Jump in one step to the first grid point
+		 * the contiguous run of samples ending at k covers, so an outage of
+		 * any length costs constant work; the skipped points keep their
+		 * sequence numbers unused. */
+		uint64_t run = 1;
+		while (run < ADISD_RS_HIST && k >= run) {
+			unsigned sl = (unsigned)((k - run) & (ADISD_RS_HIST - 1u));
+			if (!r->hist_valid[sl] || r->hist_k[sl] != k - run)
+				break;
+			run++;
+		}
+		int64_t back = (int64_t)run - 1 - lag; /* samples from k back to the first usable */
+		int64_t t_ok = r->t0_ns + (r->phase_q8 - back * r->period_q8) / Q8;
+		int64_t g_new = (t_ok / ADISD_GRID_NS + 1) * ADISD_GRID_NS;
+		if (g_new <= r->g_next_ns)
+			g_new = r->g_next_ns + ADISD_GRID_NS;
+		int64_t n_skip = (g_new - r->g_next_ns) / ADISD_GRID_NS;
+		r->st.skipped += (uint64_t)n_skip;
+		r->seq_next += (uint32_t)n_skip;
+		r->g_next_ns = g_new;
+		r->pending_gap = true;
+	}
+	return n_out;
+}
