@@ -1,6 +1,6 @@
 # The harness itself: the kernel interfaces adisd needs exist and work with
-# real clients (can-utils, libgpiod's tools), and the CUSE spidev server
-# answers spidev ioctls. Runs without adisd.
+# real clients: vcan with can-utils, gpio-sim edges with libgpiod's gpiomon,
+# and the cuse module for the spidev server. Runs without any project program.
 . /test/lib.sh
 
 can_roundtrip() {

@@ -1,0 +1,94 @@
+# Kernel-VM integration tests (issue 7): adisd against real SocketCAN (vcan),
+# real GPIO edge events (gpio-sim) and spidev ioctls (a CUSE /dev/spidev0.0
+# backed by the emulator), in a stock Debian kernel under qemu TCG. See
+# README.md here. Every test skips (77) with its reason when it cannot run;
+# none passes without having run.
+if(NOT MPCAL_VM_TESTS OR CMAKE_CROSSCOMPILING)
+  return()
+endif()
+if(MPCAL_SANITIZE)
+  # The in-VM programs are linked statically, which the sanitizers do not support.
+  message(STATUS "VM tests: off under MPCAL_SANITIZE")
+  return()
+endif()
+if(NOT CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64)$")
+  message(STATUS "VM tests: need an x86_64 build (the guest is x86_64), skipped")
+  return()
+endif()
+
+set(MPCAL_VM_CACHE ${CMAKE_BINARY_DIR}/vm-cache CACHE PATH
+    "Where the VM tests keep the Debian kernel, gpio-sim and the base initramfs")
+set(MPCAL_VM_OUT ${CMAKE_CURRENT_BINARY_DIR}/runs)
+set(VM_DIR ${CMAKE_CURRENT_SOURCE_DIR})
+
+# Every VM test takes one of the two cores for its whole run: one at a time.
+function(vm_test name)
+  cmake_parse_arguments(T "" "TIMEOUT" "COMMAND" ${ARGN})
+  add_test(NAME ${name} COMMAND ${T_COMMAND})
+  set_tests_properties(${name} PROPERTIES
+    SKIP_RETURN_CODE 77 TIMEOUT ${T_TIMEOUT} LABELS "vm"
+    FIXTURES_REQUIRED mpcal_vm RESOURCE_LOCK mpcal_vm)
+endfunction()
+# A test that cannot be built here: registered anyway, so it shows as skipped
+# with the reason instead of silently missing.
+function(vm_unavailable name reason)
+  add_test(NAME ${name} COMMAND sh -c "echo \"SKIPPED: $1\"; exit 77" sh "${reason}")
+  set_tests_properties(${name} PROPERTIES SKIP_RETURN_CODE 77 LABELS "vm")
+endfunction()
+
+add_test(NAME vm_prepare COMMAND ${VM_DIR}/prepare.sh ${MPCAL_VM_CACHE})
+set_tests_properties(vm_prepare PROPERTIES
+  SKIP_RETURN_CODE 77 TIMEOUT 900 LABELS "vm"
+  FIXTURES_SETUP mpcal_vm RESOURCE_LOCK mpcal_vm)
+
+# Debian's own clients, copied into the VM with their shared libraries.
+find_program(VM_CANDUMP candump)
+find_program(VM_CANSEND cansend)
+find_program(VM_GPIOMON gpiomon)
+
+set(_run ${VM_DIR}/run-vm.sh --cache ${MPCAL_VM_CACHE} --file ${VM_DIR}/cases/lib.sh=lib.sh)
+
+if(VM_CANDUMP AND VM_CANSEND AND VM_GPIOMON)
+  vm_test(vm_kernel_interfaces TIMEOUT 120 COMMAND ${_run}
+    --out ${MPCAL_VM_OUT}/kernel_interfaces --script ${VM_DIR}/cases/kernel_interfaces.sh
+    --bin ${VM_CANDUMP} --bin ${VM_CANSEND} --bin ${VM_GPIOMON})
+else()
+  vm_unavailable(vm_kernel_interfaces "can-utils (candump, cansend) or gpiod (gpiomon) not installed")
+endif()
+
+# The in-VM programs are static so the initramfs needs no libraries.
+find_path(VM_FUSE3_INCLUDE cuse_lowlevel.h PATH_SUFFIXES fuse3)
+find_library(VM_FUSE3_STATIC libfuse3.a)
+find_library(VM_GPIOD_STATIC libgpiod.a)
+set(_vm_missing "")
+if(NOT VM_FUSE3_INCLUDE OR NOT VM_FUSE3_STATIC)
+  string(APPEND _vm_missing " libfuse3-dev (cuse_lowlevel.h, libfuse3.a)")
+endif()
+if(NOT VM_GPIOD_STATIC)
+  string(APPEND _vm_missing " libgpiod-dev (libgpiod.a)")
+endif()
+if(NOT TARGET mpcal_emu)
+  string(APPEND _vm_missing " the emulator library mpcal_emu")
+endif()
+
+if(_vm_missing STREQUAL "")
+  add_executable(vm_spidev_cuse spidev_cuse.c)
+  target_include_directories(vm_spidev_cuse PRIVATE ${VM_FUSE3_INCLUDE})
+  target_link_libraries(vm_spidev_cuse PRIVATE mpcal_emu mpcal_common_headers ${VM_FUSE3_STATIC}
+                        Threads::Threads ${CMAKE_DL_LIBS})
+  # libfuse3.a warns that dlopen in a static binary needs the build's libc; it
+  # only dlopens fuse modules, which CUSE never loads.
+  target_link_options(vm_spidev_cuse PRIVATE -static -Wl,--no-warn-search-mismatch)
+
+  add_executable(vm_spicheck spicheck.c)
+  target_link_libraries(vm_spicheck PRIVATE mpcal_common_headers ${VM_GPIOD_STATIC})
+  target_link_options(vm_spicheck PRIVATE -static)
+
+  set(MPCAL_VM_SCENARIO_DIR ${PROJECT_SOURCE_DIR}/common/scenarios)
+  vm_test(vm_spidev_emulator TIMEOUT 120 COMMAND ${_run}
+    --out ${MPCAL_VM_OUT}/spidev_emulator --script ${VM_DIR}/cases/spidev_emulator.sh
+    --file ${VM_DIR}/scenarios/static-short.scn=static-short.scn
+    --bin $<TARGET_FILE:vm_spidev_cuse> --bin $<TARGET_FILE:vm_spicheck>)
+else()
+  vm_unavailable(vm_spidev_emulator "cannot build the CUSE spidev server: missing${_vm_missing}")
+endif()
