@@ -16,6 +16,10 @@ set(ADISD_CORE_SOURCES
   src/resampler.c
   src/json.c
   src/calib.c
+  src/log.c
+  src/config.c
+  src/socketcan.c
+  src/candump_file.c
 )
 if(MPCAL_GPIOD_API EQUAL 2)
   list(APPEND ADISD_CORE_SOURCES src/gpiod_v2.c)
@@ -27,7 +31,13 @@ endif()
 
 add_library(adisd_core STATIC ${ADISD_CORE_SOURCES})
 target_include_directories(adisd_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(adisd_core PUBLIC mpcal_common_headers)
+target_link_libraries(adisd_core PUBLIC mpcal_common_headers PkgConfig::INIH)
+# The shared libraries of the other issues, as they land.
+foreach(dep mpcal_formats mpcal_emu mpcal_spitrace mpcal_kf_fixed)
+  if(TARGET ${dep})
+    target_link_libraries(adisd_core PUBLIC ${dep})
+  endif()
+endforeach()
 if(MPCAL_GPIOD_API GREATER 0)
   target_link_libraries(adisd_core PUBLIC PkgConfig::GPIOD)
 endif()

@@ -1,0 +1,138 @@
+/* The static-case Kalman filter of Artese & Trecroci (eq. 13-15) in integer
+ * fixed point, for the adisd sample loop.
+ *
+ * Model (per axis, the three axes are identical and independent):
+ *   x = [p, v, a],  x_{t+1} = Phi x_t + e_t,  z_t = a_t + n_t
+ *   Phi = [[1, dt, 0], [0, 1, dt], [0, 0, 1]]  exactly as eq. 13 writes it: the
+ *   position step has no dt^2/2 term, p_{t+1} = p_t + v_t dt.
+ *   Q = diag(0, 0, q): random walk of the acceleration only (eq. 13's e).
+ *   R = r: the sensor's white noise, per sample.
+ * See firmware/kalman/README.md for the choice of q and r and the proofs of the
+ * ranges below.
+ *
+ * Units inside the filter are normalised by the sample interval, so the
+ * prediction has no multiplication at all:
+ *   acceleration   micro-g                      (1 ug = 9.80665e-6 m/s^2)
+ *   velocity       micro-g * dt                 (x dt * 9.80665e-6 -> m/s)
+ *   position       micro-g * dt^2               (x dt^2 * 9.80665e-6 -> m)
+ * Q formats (fractional bits; "Q-8" = units of 2^8):
+ *   a      int32  Q4   ug              range +-134 g, step 1/16 ug
+ *   v      int64  Q4   ug*dt           range +-5.8e17 ug*dt (5 years at 20 g, 200 Hz)
+ *   p      int64  Q-8  ug*dt^2         range +-2.4e21 ug*dt^2 (see KF_POS_UNIT_SHIFT)
+ *   gains  int64  Q32  K_a (<1), K_v (~1, dt), K_p (~1/k_a, dt^2)
+ *   P      Q12 in (ug, ug*dt, ug*dt^2) units; the acceleration column
+ *          (P_aa, P_va, P_pa) as int64, the growing velocity/position block
+ *          (P_vv, P_pv, P_pp) as 128-bit integers (struct mpcal_i128).
+ *
+ * Range limits: v and p saturate at vel_limit / pos_limit of struct kf_params
+ * (defaults: the container limits), the state stays clamped there and the
+ * per-axis flag KF_FLAG_VEL(axis) / KF_FLAG_POS(axis) is set and stays set
+ * (sticky) until kf_fixed_init() or kf_fixed_clear_flags(). Any saturation
+ * inside the arithmetic sets KF_FLAG_ARITH and is counted in kf->sat_count;
+ * nothing ever wraps around.
+ */
+#ifndef MPCAL_KF_FIXED_H
+#define MPCAL_KF_FIXED_H
+
+#include <stdint.h>
+
+#include "mpcal/fixed_point.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#define KF_ACC_FRAC 4        /* a, v: fractional bits */
+#define KF_POS_UNIT_SHIFT 8  /* p is stored in units of 2^8 ug*dt^2 */
+#define KF_GAIN_FRAC 32      /* gains */
+#define KF_COV_FRAC 12       /* every covariance entry */
+
+/* Flags of struct kf_fixed_out and kf->flags. Bits 0..8 have the layout of
+ * MPCAL_KF_SAT_* in mpcal/sample.h (acc, vel, pos per axis). */
+#define KF_FLAG_ACC(axis) (1u << (0u + (unsigned)(axis))) /* input/estimate clamped */
+#define KF_FLAG_VEL(axis) (1u << (3u + (unsigned)(axis))) /* velocity at its limit */
+#define KF_FLAG_POS(axis) (1u << (6u + (unsigned)(axis))) /* position at its limit */
+#define KF_FLAG_COV (1u << 9)    /* a covariance entry hit its container limit */
+#define KF_FLAG_ARITH (1u << 10) /* some other intermediate saturated */
+
+/* Design values in physical units, converted once at start-up. */
+struct kf_design {
+	double dt_s;                 /* true sample interval (1/200, 1/204.8 s) */
+	double noise_density_g_rthz; /* accelerometer white noise, g/sqrt(Hz) */
+	double noise_bandwidth_hz;   /* noise-equivalent bandwidth of the samples */
+	double accel_rw_g2_per_s;    /* acceleration random walk: q = this * dt (g^2) */
+	double sigma0_pos_m;         /* initial standard deviations; the state starts at 0 */
+	double sigma0_vel_mps;
+	double sigma0_acc_g;
+};
+
+/* Defaults from the data sheet (adis16350_regs.h):
+ *   r = (1.85 mg/sqrt(Hz))^2 * 350 Hz   (34.6 mg rms, the data sheet's 35 mg
+ *                                         "output noise, no filter")
+ *   q = (0.7 mg)^2 / 100 s * dt         (bias instability reached as a random
+ *                                         walk over a 100 s correlation time)
+ *   sigma0 = 1 mm, 1 mm/s, 1 g. */
+void kf_design_default(struct kf_design *d, double dt_s);
+
+/* Fixed-form parameters, shared by the three axes. */
+struct kf_params {
+	int64_t r;        /* Q12 ug^2 */
+	int64_t q;        /* Q12 ug^2 per step */
+	int64_t p0_aa;    /* Q12 ug^2 */
+	int64_t p0_vv;    /* Q12 (ug*dt)^2 */
+	int64_t p0_pp;    /* Q12 (ug*dt^2)^2 */
+	int64_t vel_limit; /* |v| limit, Q4 ug*dt, > 0 */
+	int64_t pos_limit; /* |p| limit, units of 2^8 ug*dt^2, > 0 */
+	/* kf_fixed_to_micro_si(): output = round(state * si_mul / 2^si_shift) */
+	int32_t si_mul[3]; /* acc, vel, pos */
+	uint8_t si_shift[3];
+};
+
+/* Convert a design to parameters. Returns 0, or -1 if a value is not finite,
+ * not positive where it must be, or does not fit its Q format. Uses libm:
+ * start-up only. */
+int kf_params_from_design(struct kf_params *p, const struct kf_design *d);
+
+struct kf_fixed {
+	struct kf_params par;
+	int32_t a[3]; /* Q4 ug */
+	int64_t v[3]; /* Q4 ug*dt */
+	int64_t p[3]; /* 2^8 ug*dt^2 */
+	/* shared covariance, all Q12 */
+	int64_t paa, pva, ppa;
+	struct mpcal_i128 pvv, ppv, ppp;
+	int64_t k[3];       /* last gains K_p, K_v, K_a (Q32) */
+	uint32_t flags;     /* sticky KF_FLAG_* */
+	uint32_t sat_count; /* sticky count of saturations (mpcal_fx_* convention) */
+	uint64_t n;         /* updates done */
+};
+
+struct kf_fixed_out {
+	int32_t acc[3]; /* Q4 ug: filtered acceleration */
+	int64_t vel[3]; /* Q4 ug*dt */
+	int64_t pos[3]; /* units of 2^8 ug*dt^2 */
+	uint32_t flags; /* sticky KF_FLAG_* */
+};
+
+/* Start from x = 0, P = diag(p0_pp, p0_vv, p0_aa). Returns 0, or -1 for
+ * invalid parameters (r <= 0, q < 0, p0 < 0, limits <= 0). */
+int kf_fixed_init(struct kf_fixed *kf, const struct kf_params *p);
+
+/* One sample: accel_in[i] is the acceleration of axis i in micro-g (the unit of
+ * mpcal_sample.accel). Prediction, then the measurement update. Bounded work,
+ * no allocation, no floating point. `out` may be NULL. */
+void kf_fixed_update(struct kf_fixed *kf, const int32_t accel_in[3], struct kf_fixed_out *out);
+
+void kf_fixed_clear_flags(struct kf_fixed *kf);
+
+/* The outputs in the units of mpcal_sample (1e-6 m/s^2, 1e-6 m/s, 1e-6 m),
+ * saturated to int32 with the KF_FLAG_ACC/VEL/POS bits of what did not fit
+ * returned (0 if all fit). Integer only; cost about 9 multiplications. */
+uint32_t kf_fixed_to_micro_si(const struct kf_fixed *kf, const struct kf_fixed_out *o,
+                              int32_t acc[3], int32_t vel[3], int32_t pos[3]);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif
