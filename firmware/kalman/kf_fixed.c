@@ -20,7 +20,7 @@
 #include "mpcal/adis16350_regs.h"
 #include "mpcal/physics.h"
 
-#define UG_PER_G 1e6
+#define UG_PER_G    1e6
 #define MPS2_PER_UG (MPCAL_STANDARD_GRAVITY_MPS2 * 1e-6)
 
 void kf_design_default(struct kf_design *d, double dt_s)
@@ -50,7 +50,7 @@ static int to_mul_shift(double f, int32_t *mul, uint8_t *shift)
 	if (!isfinite(f) || f <= 0.0)
 		return -1;
 	(void)frexp(f, &e); /* f = m * 2^e, 0.5 <= m < 1 */
-	int sh = 31 - e - 1;
+	int sh = 31 - e;
 	if (sh < 0 || sh > 62)
 		return -1;
 	double m = nearbyint(ldexp(f, sh));
@@ -71,8 +71,8 @@ int kf_params_from_design(struct kf_params *p, const struct kf_design *d)
 	const double sigma_r_ug = d->noise_density_g_rthz * UG_PER_G * sqrt(d->noise_bandwidth_hz);
 	const double r = sigma_r_ug * sigma_r_ug;
 	const double q = d->accel_rw_g2_per_s * UG_PER_G * UG_PER_G * d->dt_s;
-	const double vel_unit = MPS2_PER_UG * d->dt_s;                 /* m/s per ug*dt */
-	const double pos_unit = MPS2_PER_UG * d->dt_s * d->dt_s;       /* m per ug*dt^2 */
+	const double vel_unit = MPS2_PER_UG * d->dt_s;           /* m/s per ug*dt */
+	const double pos_unit = MPS2_PER_UG * d->dt_s * d->dt_s; /* m per ug*dt^2 */
 	const double s_a = d->sigma0_acc_g * UG_PER_G;
 	const double s_v = d->sigma0_vel_mps / vel_unit;
 	const double s_p = d->sigma0_pos_m / pos_unit;
@@ -89,8 +89,8 @@ int kf_params_from_design(struct kf_params *p, const struct kf_design *d)
 	/* micro-SI per state unit */
 	const double f_acc = MPCAL_STANDARD_GRAVITY_MPS2 / (double)(1 << KF_ACC_FRAC);
 	const double f_vel = MPCAL_STANDARD_GRAVITY_MPS2 * d->dt_s / (double)(1 << KF_ACC_FRAC);
-	const double f_pos = MPCAL_STANDARD_GRAVITY_MPS2 * d->dt_s * d->dt_s *
-	                     (double)(1 << KF_POS_UNIT_SHIFT);
+	const double f_pos =
+	    MPCAL_STANDARD_GRAVITY_MPS2 * d->dt_s * d->dt_s * (double)(1 << KF_POS_UNIT_SHIFT);
 	if (to_mul_shift(f_acc, &p->si_mul[0], &p->si_shift[0]) ||
 	    to_mul_shift(f_vel, &p->si_mul[1], &p->si_shift[1]) ||
 	    to_mul_shift(f_pos, &p->si_mul[2], &p->si_shift[2]))
@@ -146,9 +146,9 @@ void kf_fixed_update(struct kf_fixed *kf, const int32_t accel_in[3], struct kf_f
 	ppv = mpcal_i128_add64(ppv, pva, &csat); /* P_pv + P_vv + P_pa + P_va */
 	pvv = mpcal_i128_add64(pvv, pva, &csat);
 	pvv = mpcal_i128_add64(pvv, pva, &csat);
-	pvv = mpcal_i128_add64(pvv, paa, &csat); /* P_vv + 2 P_va + P_aa */
-	const int64_t wp = mpcal_fx_add64(ppa, pva, &csat); /* P-_pa */
-	const int64_t wv = mpcal_fx_add64(pva, paa, &csat); /* P-_va */
+	pvv = mpcal_i128_add64(pvv, paa, &csat);                  /* P_vv + 2 P_va + P_aa */
+	const int64_t wp = mpcal_fx_add64(ppa, pva, &csat);       /* P-_pa */
+	const int64_t wv = mpcal_fx_add64(pva, paa, &csat);       /* P-_va */
 	const int64_t wa = mpcal_fx_add64(paa, kf->par.q, &csat); /* P-_aa */
 	const int64_t s = mpcal_fx_add64(wa, r, &csat); /* innovation variance, >= r >= 2 */
 
@@ -158,7 +158,7 @@ void kf_fixed_update(struct kf_fixed *kf, const int32_t accel_in[3], struct kf_f
 	int64_t inv64 = (INT64_C(1) << 62) / sn; /* in [2^30, 2^31] */
 	if (((INT64_C(1) << 62) % sn) * 2 >= sn)
 		inv64++;
-	const int32_t inv = mpcal_fx_sat32(inv64, &asat >= &asat ? &csat : &csat);
+	const int32_t inv = mpcal_fx_sat32(inv64, &csat);
 	const unsigned ksh = (unsigned)(30 + sh); /* K (Q32) = w * inv / 2^(30 + sh) */
 	const int64_t ka = mpcal_fx_mul64x32(wa, inv, ksh, &csat);
 	const int64_t kv = mpcal_fx_mul64x32(wv, inv, ksh, &csat);
@@ -187,19 +187,18 @@ void kf_fixed_update(struct kf_fixed *kf, const int32_t accel_in[3], struct kf_f
 		const int32_t z = mpcal_fx_sat32((int64_t)accel_in[i] * (1 << KF_ACC_FRAC), &zsat);
 		const int32_t a = kf->a[i];
 		/* prediction: p += v, v += a (dt-normalised), a unchanged */
-		int64_t p = mpcal_fx_add64(kf->p[i],
-		                           mpcal_fx_rshift_round(kf->v[i], KF_ACC_FRAC + KF_POS_UNIT_SHIFT),
-		                           &psat);
+		int64_t p = mpcal_fx_add64(
+		    kf->p[i], mpcal_fx_rshift_round(kf->v[i], KF_ACC_FRAC + KF_POS_UNIT_SHIFT),
+		    &psat);
 		int64_t v = mpcal_fx_add64(kf->v[i], a, &vsat);
 		const int32_t y = mpcal_fx_sat32((int64_t)z - a, &zsat);
-		kf->a[i] = mpcal_fx_sat32((int64_t)a + mpcal_fx_mul64x32(ka, y, KF_GAIN_FRAC, &asat),
-		                          &zsat);
+		kf->a[i] = mpcal_fx_sat32(
+		    (int64_t)a + mpcal_fx_mul64x32(ka, y, KF_GAIN_FRAC, &asat), &zsat);
 		v = mpcal_fx_add64(v, mpcal_fx_mul64x32(kv, y, KF_GAIN_FRAC, &asat), &vsat);
-		p = mpcal_fx_add64(p,
-		                   mpcal_fx_mul64x32(kp, y,
-		                                     KF_GAIN_FRAC + KF_ACC_FRAC + KF_POS_UNIT_SHIFT,
-		                                     &asat),
-		                   &psat);
+		p = mpcal_fx_add64(
+		    p,
+		    mpcal_fx_mul64x32(kp, y, KF_GAIN_FRAC + KF_ACC_FRAC + KF_POS_UNIT_SHIFT, &asat),
+		    &psat);
 		kf->v[i] = mpcal_fx_clamp64(v, -vlim, vlim, &vsat);
 		kf->p[i] = mpcal_fx_clamp64(p, -plim, plim, &psat);
 		count(kf, zsat, KF_FLAG_ACC(i));
@@ -225,12 +224,12 @@ uint32_t kf_fixed_to_micro_si(const struct kf_fixed *kf, const struct kf_fixed_o
 	const struct kf_params *p = &kf->par;
 	for (int i = 0; i < 3; i++) {
 		uint32_t s0 = 0, s1 = 0, s2 = 0;
-		acc[i] = mpcal_fx_sat32(mpcal_fx_mul64x32(o->acc[i], p->si_mul[0], p->si_shift[0], &s0),
-		                        &s0);
-		vel[i] = mpcal_fx_sat32(mpcal_fx_mul64x32(o->vel[i], p->si_mul[1], p->si_shift[1], &s1),
-		                        &s1);
-		pos[i] = mpcal_fx_sat32(mpcal_fx_mul64x32(o->pos[i], p->si_mul[2], p->si_shift[2], &s2),
-		                        &s2);
+		acc[i] = mpcal_fx_sat32(
+		    mpcal_fx_mul64x32(o->acc[i], p->si_mul[0], p->si_shift[0], &s0), &s0);
+		vel[i] = mpcal_fx_sat32(
+		    mpcal_fx_mul64x32(o->vel[i], p->si_mul[1], p->si_shift[1], &s1), &s1);
+		pos[i] = mpcal_fx_sat32(
+		    mpcal_fx_mul64x32(o->pos[i], p->si_mul[2], p->si_shift[2], &s2), &s2);
 		if (s0)
 			flags |= KF_FLAG_ACC(i);
 		if (s1)

@@ -254,15 +254,138 @@ static inline int64_t mpcal_fx_div_round(int64_t num, int64_t den, uint32_t *sat
 	return q > (uint64_t)INT64_MAX ? INT64_MAX : (int64_t)q;
 }
 
-/* Number of significant bits of a non-negative value (0 for 0). */
+/* Number of significant bits of a value (0 for 0). */
 static inline unsigned mpcal_fx_bitlen(uint64_t v)
 {
+#if defined(__GNUC__) || defined(__clang__)
+	return v ? 64u - (unsigned)__builtin_clzll(v) : 0u;
+#else
 	unsigned n = 0;
 	while (v) {
 		v >>= 1;
 		n++;
 	}
 	return n;
+#endif
+}
+
+/* --- 128-bit integers (for accumulators that outgrow int64) ------------- */
+
+/* hi * 2^64 + lo, two's complement. */
+struct mpcal_i128 {
+	uint64_t lo;
+	int64_t hi;
+};
+
+static inline struct mpcal_i128 mpcal_i128_from64(int64_t v)
+{
+	struct mpcal_i128 r;
+	r.lo = (uint64_t)v;
+	r.hi = v < 0 ? -1 : 0;
+	return r;
+}
+
+/* Saturating to +-(2^127 - 1) (the negative limit is -2^127 + 1 so that
+ * negation is always defined). */
+static inline struct mpcal_i128 mpcal_i128_max(int neg)
+{
+	struct mpcal_i128 r;
+	r.hi = neg ? INT64_MIN : INT64_MAX;
+	r.lo = neg ? 1u : ~UINT64_C(0);
+	return r;
+}
+
+static inline struct mpcal_i128 mpcal_i128_add(struct mpcal_i128 a, struct mpcal_i128 b,
+                                               uint32_t *sat)
+{
+	struct mpcal_i128 r;
+	r.lo = a.lo + b.lo;
+	const uint64_t carry = r.lo < a.lo;
+	const uint64_t uh = (uint64_t)a.hi + (uint64_t)b.hi + carry;
+	const int sa = a.hi < 0, sb = b.hi < 0, sr = (uh >> 63) != 0;
+	if (sa == sb && sr != sa) {
+		mpcal_fx_note_sat(sat);
+		return mpcal_i128_max(sa);
+	}
+	r.hi = (int64_t)uh; /* two's complement conversion (GCC, Clang: modulo) */
+	if (r.hi == INT64_MIN && r.lo == 0) {
+		mpcal_fx_note_sat(sat);
+		return mpcal_i128_max(1);
+	}
+	return r;
+}
+
+static inline struct mpcal_i128 mpcal_i128_neg(struct mpcal_i128 a)
+{
+	struct mpcal_i128 r;
+	r.lo = ~a.lo + 1u;
+	r.hi = (int64_t)(~(uint64_t)a.hi + (r.lo == 0 ? 1u : 0u));
+	return r;
+}
+
+static inline struct mpcal_i128 mpcal_i128_add64(struct mpcal_i128 a, int64_t b, uint32_t *sat)
+{
+	return mpcal_i128_add(a, mpcal_i128_from64(b), sat);
+}
+
+static inline struct mpcal_i128 mpcal_i128_sub(struct mpcal_i128 a, struct mpcal_i128 b,
+                                               uint32_t *sat)
+{
+	return mpcal_i128_add(a, mpcal_i128_neg(b), sat);
+}
+
+static inline int mpcal_i128_is_neg(struct mpcal_i128 a)
+{
+	return a.hi < 0;
+}
+
+/* Exact a * b (|product| < 2^126). */
+static inline struct mpcal_i128 mpcal_i128_mul64(int64_t a, int64_t b)
+{
+	const int neg = (a < 0) != (b < 0);
+	const uint64_t ma = a < 0 ? (uint64_t)0 - (uint64_t)a : (uint64_t)a;
+	const uint64_t mb = b < 0 ? (uint64_t)0 - (uint64_t)b : (uint64_t)b;
+	const uint64_t a0 = ma & 0xffffffffu, a1 = ma >> 32;
+	const uint64_t b0 = mb & 0xffffffffu, b1 = mb >> 32;
+	const uint64_t p00 = a0 * b0, p01 = a0 * b1, p10 = a1 * b0, p11 = a1 * b1;
+	/* middle column: at most 3 * (2^32 - 1) fits easily in 64 bits */
+	const uint64_t mid = (p00 >> 32) + (p01 & 0xffffffffu) + (p10 & 0xffffffffu);
+	struct mpcal_i128 r;
+	r.lo = (mid << 32) | (p00 & 0xffffffffu);
+	r.hi = (int64_t)(p11 + (p01 >> 32) + (p10 >> 32) + (mid >> 32));
+	return neg ? mpcal_i128_neg(r) : r;
+}
+
+/* round(a / 2^s), ties to even, 1 <= s <= 63. */
+static inline struct mpcal_i128 mpcal_i128_rshift_round(struct mpcal_i128 a, unsigned s)
+{
+	const uint64_t rem = a.lo & ((UINT64_C(1) << s) - 1u);
+	const uint64_t half = UINT64_C(1) << (s - 1u);
+	struct mpcal_i128 q;
+	q.lo = (a.lo >> s) | ((uint64_t)a.hi << (64u - s));
+	q.hi = a.hi >> s;
+	if (rem > half || (rem == half && (q.lo & 1u))) {
+		q.lo++;
+		if (q.lo == 0)
+			q.hi++; /* cannot overflow: |q| <= 2^127 / 2 */
+	}
+	return q;
+}
+
+/* Saturating conversion to int64. */
+static inline int64_t mpcal_i128_to64(struct mpcal_i128 a, uint32_t *sat)
+{
+	const int64_t lo_signed = (int64_t)a.lo;
+	if ((a.hi == 0 && lo_signed >= 0) || (a.hi == -1 && lo_signed < 0))
+		return lo_signed;
+	mpcal_fx_note_sat(sat);
+	return a.hi < 0 ? INT64_MIN : INT64_MAX;
+}
+
+static inline double mpcal_i128_to_double(struct mpcal_i128 a)
+{
+	/* hi * 2^64 + lo; both parts convert exactly enough (53-bit result) */
+	return ldexp((double)a.hi, 64) + (double)a.lo;
 }
 
 /* --- Conversion at start-up (not for the sample loop: uses libm) --------- */

@@ -42,18 +42,18 @@
 extern "C" {
 #endif
 
-#define KF_ACC_FRAC 4        /* a, v: fractional bits */
+#define KF_ACC_FRAC       4  /* a, v: fractional bits */
 #define KF_POS_UNIT_SHIFT 8  /* p is stored in units of 2^8 ug*dt^2 */
-#define KF_GAIN_FRAC 32      /* gains */
-#define KF_COV_FRAC 12       /* every covariance entry */
+#define KF_GAIN_FRAC      32 /* gains */
+#define KF_COV_FRAC       12 /* every covariance entry */
 
 /* Flags of struct kf_fixed_out and kf->flags. Bits 0..8 have the layout of
  * MPCAL_KF_SAT_* in mpcal/sample.h (acc, vel, pos per axis). */
 #define KF_FLAG_ACC(axis) (1u << (0u + (unsigned)(axis))) /* input/estimate clamped */
 #define KF_FLAG_VEL(axis) (1u << (3u + (unsigned)(axis))) /* velocity at its limit */
 #define KF_FLAG_POS(axis) (1u << (6u + (unsigned)(axis))) /* position at its limit */
-#define KF_FLAG_COV (1u << 9)    /* a covariance entry hit its container limit */
-#define KF_FLAG_ARITH (1u << 10) /* some other intermediate saturated */
+#define KF_FLAG_COV       (1u << 9)  /* a covariance entry hit its container limit */
+#define KF_FLAG_ARITH     (1u << 10) /* some other intermediate saturated */
 
 /* Design values in physical units, converted once at start-up. */
 struct kf_design {
@@ -76,11 +76,11 @@ void kf_design_default(struct kf_design *d, double dt_s);
 
 /* Fixed-form parameters, shared by the three axes. */
 struct kf_params {
-	int64_t r;        /* Q12 ug^2 */
-	int64_t q;        /* Q12 ug^2 per step */
-	int64_t p0_aa;    /* Q12 ug^2 */
-	int64_t p0_vv;    /* Q12 (ug*dt)^2 */
-	int64_t p0_pp;    /* Q12 (ug*dt^2)^2 */
+	int64_t r;         /* Q12 ug^2 */
+	int64_t q;         /* Q12 ug^2 per step */
+	int64_t p0_aa;     /* Q12 ug^2 */
+	int64_t p0_vv;     /* Q12 (ug*dt)^2 */
+	int64_t p0_pp;     /* Q12 (ug*dt^2)^2 */
 	int64_t vel_limit; /* |v| limit, Q4 ug*dt, > 0 */
 	int64_t pos_limit; /* |p| limit, units of 2^8 ug*dt^2, > 0 */
 	/* kf_fixed_to_micro_si(): output = round(state * si_mul / 2^si_shift) */
