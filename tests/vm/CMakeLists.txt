@@ -78,11 +78,13 @@ if(_vm_missing STREQUAL "")
                         Threads::Threads ${CMAKE_DL_LIBS})
   # libfuse3.a warns that dlopen in a static binary needs the build's libc; it
   # only dlopens fuse modules, which CUSE never loads.
-  target_link_options(vm_spidev_cuse PRIVATE -static -Wl,--no-warn-search-mismatch)
+  target_link_options(vm_spidev_cuse PRIVATE -static)
+  set_target_properties(vm_spidev_cuse PROPERTIES OUTPUT_NAME spidev_cuse)
 
   add_executable(vm_spicheck spicheck.c)
   target_link_libraries(vm_spicheck PRIVATE mpcal_common_headers ${VM_GPIOD_STATIC})
   target_link_options(vm_spicheck PRIVATE -static)
+  set_target_properties(vm_spicheck PROPERTIES OUTPUT_NAME spicheck)
 
   set(MPCAL_VM_SCENARIO_DIR ${PROJECT_SOURCE_DIR}/common/scenarios)
   vm_test(vm_spidev_emulator TIMEOUT 120 COMMAND ${_run}

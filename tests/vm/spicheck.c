@@ -91,8 +91,8 @@ int main(int argc, char **argv)
 
 	uint8_t mode = SPI_MODE_3, bits = 8, rmode = 0, rbits = 0;
 	uint32_t speed = SCLK_HZ, rspeed = 0;
-	int ok = ioctl(fd, SPI_IOC_WR_MODE, &mode) == 0 && ioctl(fd, SPI_IOC_RD_MODE, &rmode) == 0 &&
-	         rmode == SPI_MODE_3;
+	int ok = ioctl(fd, SPI_IOC_WR_MODE, &mode) == 0 &&
+	         ioctl(fd, SPI_IOC_RD_MODE, &rmode) == 0 && rmode == SPI_MODE_3;
 	result("SPI_IOC_WR/RD_MODE 3", ok, NULL);
 	ok = ioctl(fd, SPI_IOC_WR_BITS_PER_WORD, &bits) == 0 &&
 	     ioctl(fd, SPI_IOC_RD_BITS_PER_WORD, &rbits) == 0 && rbits == 8;
@@ -101,8 +101,8 @@ int main(int argc, char **argv)
 	     ioctl(fd, SPI_IOC_RD_MAX_SPEED_HZ, &rspeed) == 0 && rspeed == SCLK_HZ;
 	result("SPI_IOC_WR/RD_MAX_SPEED_HZ", ok, NULL);
 	uint8_t bad = 7;
-	result("bits per word 7 refused", ioctl(fd, SPI_IOC_WR_BITS_PER_WORD, &bad) < 0 && errno == EINVAL,
-	       NULL);
+	result("bits per word 7 refused",
+	       ioctl(fd, SPI_IOC_WR_BITS_PER_WORD, &bad) < 0 && errno == EINVAL, NULL);
 	result("unknown ioctl refused", ioctl(fd, _IO('k', 99)) < 0 && errno == ENOTTY, NULL);
 
 	/* The part ignores SPI until its power-on time has passed. */
@@ -110,7 +110,8 @@ int main(int argc, char **argv)
 	nanosleep(&pw, NULL);
 
 	/* A write then read-back of an offset register (byte writes, pipelined read). */
-	uint16_t tx[3] = {adis_write_cmd(ADIS_REG_XACCL_OFF, 0x5A), adis_read_cmd(ADIS_REG_XACCL_OFF), 0};
+	uint16_t tx[3] = {adis_write_cmd(ADIS_REG_XACCL_OFF, 0x5A),
+	                  adis_read_cmd(ADIS_REG_XACCL_OFF), 0};
 	uint16_t rx[3] = {0, 0, 0};
 	ok = xfer(fd, tx, rx, 3, 0) == 0;
 	snprintf(buf, sizeof buf, "wrote 0x5A, read 0x%04x", rx[2]);
@@ -130,7 +131,8 @@ int main(int argc, char **argv)
 	xfer(fd, tx, rx, 2, 1);
 	ok = read_reg(fd, ADIS_REG_STATUS, &status) == 0;
 	snprintf(buf, sizeof buf, "STATUS 0x%04x", status);
-	result("CS held low across words flags SPI_FAIL", ok && (status & ADIS_STATUS_SPI_FAIL), buf);
+	result("CS held low across words flags SPI_FAIL", ok && (status & ADIS_STATUS_SPI_FAIL),
+	       buf);
 
 	uint16_t smpl = 0;
 	read_reg(fd, ADIS_REG_SMPL_PRD, &smpl);
@@ -155,7 +157,8 @@ int main(int argc, char **argv)
 		if (gpiod_line_event_wait(line, &to) != 1)
 			break;
 		struct gpiod_line_event ev;
-		if (gpiod_line_event_read(line, &ev) == 0 && ev.event_type == GPIOD_LINE_EVENT_RISING_EDGE)
+		if (gpiod_line_event_read(line, &ev) == 0 &&
+		    ev.event_type == GPIOD_LINE_EVENT_RISING_EDGE)
 			t[got++] = ev.ts;
 		/* Read the outputs, as a driver would, so every sample is consumed. */
 		uint16_t o;
@@ -167,10 +170,11 @@ int main(int argc, char **argv)
 		double b = (double)t[N - 1].tv_sec + (double)t[N - 1].tv_nsec / 1e9;
 		mean = (b - a) / (N - 1);
 	}
-	snprintf(buf, sizeof buf, "%d edges, mean interval %.4f ms, expected %.4f ms (SMPL_PRD 0x%04x)",
-	         got, mean * 1e3, period * 1e3, smpl);
-	result("data-ready edges at the sample rate", got == N && mean > period * 0.98 && mean < period * 1.02,
-	       buf);
+	snprintf(buf, sizeof buf,
+	         "%d edges, mean interval %.4f ms, expected %.4f ms (SMPL_PRD 0x%04x)", got,
+	         mean * 1e3, period * 1e3, smpl);
+	result("data-ready edges at the sample rate",
+	       got == N && mean > period * 0.98 && mean < period * 1.02, buf);
 
 	/* Data-ready off again: no more edges. */
 	tx[0] = adis_write_cmd(ADIS_REG_MSC_CTRL, 0);

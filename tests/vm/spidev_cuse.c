@@ -46,21 +46,22 @@
 #define KERNEL_CS_CHANGE_DELAY_NS 10000u
 /* spidev's default bufsiz module parameter: a message moves at most this. */
 #define SPIDEV_BUFSIZ 4096u
-#define MAX_XFERS 256u
+#define MAX_XFERS     256u
 /* While a data-ready pulse is active, how often to look for its end. The data
  * sheet gives no pulse width; the emulator decides it. */
-#define PULSE_POLL_NS 100000u
+#define PULSE_POLL_NS 500000u
 
 struct line {
-	int fd;     /* gpio-sim sim_gpioL/pull, or -1 when that DIO is not wired */
-	int level;  /* what we last wrote */
-	int dio;    /* 1 or 2 */
+	int fd;      /* gpio-sim sim_gpioL/pull, or -1 when that DIO is not wired */
+	int level;   /* what we last wrote */
+	int dio;     /* 1 or 2 */
+	bool forced; /* a late edge was delivered; released when the pulse ends */
 };
 
 struct server {
 	struct adis_emu *emu;
-	uint64_t t0_ns;        /* CLOCK_MONOTONIC at power-on */
-	uint64_t last_emu_ns;  /* every emulator call uses a time >= this */
+	uint64_t t0_ns;       /* CLOCK_MONOTONIC at power-on */
+	uint64_t last_emu_ns; /* every emulator call uses a time >= this */
 	struct line lines[2];
 	bool wire_cut;
 	int timer_fd;
@@ -72,7 +73,7 @@ struct server {
 	/* counters */
 	uint64_t messages, frames, bytes, mode_errors, bad_requests;
 	uint64_t edges, wakeups;
-	uint64_t edge_late_max_ns, edge_late_sum_ns, edges_late_1ms;
+	uint64_t edge_late_max_ns, edge_late_sum_ns, edges_late_1ms, edges_lost;
 	uint64_t pending_edge_ns; /* the active edge the timer is armed for, 0 = none */
 	bool verbose;
 };
@@ -118,12 +119,34 @@ static void line_write(struct line *l, int level)
 }
 
 /* Bring the wired lines to the levels the sensor drives at board time t and
- * arm the timer for the next change. */
+ * arm the timer for the next change.
+ *
+ * The VM can wake us late (TCG: typically 0.2-1 ms, at worst several ms),
+ * possibly after a short pulse has already ended. A due active edge is
+ * therefore always delivered as an edge on the line, late but not lost; only
+ * edges overtaken by the next one are lost, and those are counted
+ * (edges_lost) because they are the harness's fault, not the sensor's. */
 static void drdy_update(void)
 {
 	uint64_t t = emu_now();
 	uint64_t wake = UINT64_MAX;
 	srv.wakeups++;
+	uint16_t msc = adis_emu_peek_reg(srv.emu, ADIS_REG_MSC_CTRL);
+	int drdy_dio = (msc & ADIS_MSC_DRDY_ENABLE) ? ((msc & ADIS_MSC_DRDY_DIO2) ? 2 : 1) : 0;
+	int active = (msc & ADIS_MSC_DRDY_ACTIVE_HIGH) ? 1 : 0;
+	bool edge_due = !srv.wire_cut && srv.pending_edge_ns && t >= srv.pending_edge_ns;
+	if (edge_due) {
+		uint64_t late = t - srv.pending_edge_ns, e2 = srv.pending_edge_ns, nx;
+		srv.edge_late_sum_ns += late;
+		if (late > srv.edge_late_max_ns)
+			srv.edge_late_max_ns = late;
+		if (late > 1000000u)
+			srv.edges_late_1ms++;
+		while (adis_emu_drdy_next_edge(srv.emu, e2, &nx) == 0 && nx <= t) {
+			srv.edges_lost++;
+			e2 = nx;
+		}
+	}
 	for (int i = 0; i < 2; i++) {
 		struct line *l = &srv.lines[i];
 		if (l->fd < 0)
@@ -131,19 +154,20 @@ static void drdy_update(void)
 		int lv = srv.wire_cut ? 0 : adis_emu_dio_level(srv.emu, l->dio, t);
 		if (lv < 0)
 			lv = 0;
-		if (lv != l->level && lv) {
+		if (edge_due && l->dio == drdy_dio) {
+			if (l->level == active)
+				line_write(l, !active); /* the previous pulse's end, missed */
+			line_write(l, active);
 			srv.edges++;
-			if (srv.pending_edge_ns && t >= srv.pending_edge_ns) {
-				uint64_t late = t - srv.pending_edge_ns;
-				srv.edge_late_sum_ns += late;
-				if (late > srv.edge_late_max_ns)
-					srv.edge_late_max_ns = late;
-				if (late > 1000000u)
-					srv.edges_late_1ms++;
-			}
+			l->forced = true;
+		} else if (l->forced && lv == active) {
+			/* hold the delivered pulse until the sensor's own pulse ends */
+		} else {
+			l->forced = false;
+			line_write(l, lv);
 		}
-		line_write(l, lv);
-		if (lv && !srv.wire_cut && t + PULSE_POLL_NS < wake)
+		if (!srv.wire_cut && l->level == active && l->dio == drdy_dio &&
+		    t + PULSE_POLL_NS < wake)
 			wake = t + PULSE_POLL_NS;
 	}
 	uint64_t edge;
@@ -186,7 +210,8 @@ static int run_message(const struct spi_ioc_transfer *x, unsigned n, const uint8
 	uint64_t t = emu_now();
 	uint32_t total = 0;
 	srv.messages++;
-	bool mode_ok = (srv.mode & (SPI_CPOL | SPI_CPHA)) == SPI_MODE_3 && !(srv.mode & SPI_LSB_FIRST);
+	bool mode_ok =
+	    (srv.mode & (SPI_CPOL | SPI_CPHA)) == SPI_MODE_3 && !(srv.mode & SPI_LSB_FIRST);
 	if (!mode_ok && srv.mode_errors++ == 0)
 		logmsg("SPI mode 0x%x is not mode 3 MSB first: the ADIS16350 reads garbage "
 		       "(answered with all ones)",
@@ -360,8 +385,8 @@ static int set_speed(const void *p)
 	return 0;
 }
 
-static void sd_ioctl(fuse_req_t req, int cmd, void *arg, struct fuse_file_info *fi,
-                     unsigned flags, const void *in_buf, size_t in_sz, size_t out_sz)
+static void sd_ioctl(fuse_req_t req, int cmd, void *arg, struct fuse_file_info *fi, unsigned flags,
+                     const void *in_buf, size_t in_sz, size_t out_sz)
 {
 	(void)fi;
 	(void)flags;
@@ -374,8 +399,8 @@ static void sd_ioctl(fuse_req_t req, int cmd, void *arg, struct fuse_file_info *
 			fuse_reply_err(req, EINVAL);
 			return;
 		}
-		spi_message(req, arg, size / (unsigned)sizeof(struct spi_ioc_transfer), in_buf, in_sz,
-		            out_sz);
+		spi_message(req, arg, size / (unsigned)sizeof(struct spi_ioc_transfer), in_buf,
+		            in_sz, out_sz);
 		return;
 	}
 	switch (c) {
@@ -441,11 +466,11 @@ static void sd_write(fuse_req_t req, const char *buf, size_t size, off_t off,
 }
 
 static const struct cuse_lowlevel_ops ops = {
-	.open = sd_open,
-	.release = sd_release,
-	.read = sd_read,
-	.write = sd_write,
-	.ioctl = sd_ioctl,
+    .open = sd_open,
+    .release = sd_release,
+    .read = sd_read,
+    .write = sd_write,
+    .ioctl = sd_ioctl,
 };
 
 static void print_stats(FILE *f)
@@ -457,7 +482,7 @@ static void print_stats(FILE *f)
 	        "uptime_s=%.3f messages=%" PRIu64 " frames=%" PRIu64 " bytes=%" PRIu64
 	        " mode_errors=%" PRIu64 " bad_requests=%" PRIu64 "\n"
 	        "drdy_edges=%" PRIu64 " wakeups=%" PRIu64 " edge_late_mean_us=%.1f"
-	        " edge_late_max_us=%.1f edges_late_over_1ms=%" PRIu64 "\n"
+	        " edge_late_max_us=%.1f edges_late_over_1ms=%" PRIu64 " edges_lost=%" PRIu64 "\n"
 	        "emu_frames=%" PRIu64 " emu_reads=%" PRIu64 " emu_writes=%" PRIu64
 	        " emu_ignored=%" PRIu64 " emu_timing_violations=%" PRIu64 " (stall=%" PRIu64
 	        " period=%" PRIu64 " sclk=%" PRIu64 ") emu_samples=%" PRIu64
@@ -465,9 +490,10 @@ static void print_stats(FILE *f)
 	        "\n",
 	        (double)(mono_ns() - srv.t0_ns) / 1e9, srv.messages, srv.frames, srv.bytes,
 	        srv.mode_errors, srv.bad_requests, srv.edges, srv.wakeups, mean_late,
-	        (double)srv.edge_late_max_ns / 1e3, srv.edges_late_1ms, s.frames, s.reads, s.writes,
-	        s.frames_ignored, s.timing_violations, s.stall_violations, s.period_violations,
-	        s.sclk_violations, s.samples, s.samples_unread, s.drdy_pulses, s.commands);
+	        (double)srv.edge_late_max_ns / 1e3, srv.edges_late_1ms, srv.edges_lost, s.frames,
+	        s.reads, s.writes, s.frames_ignored, s.timing_violations, s.stall_violations,
+	        s.period_violations, s.sclk_violations, s.samples, s.samples_unread, s.drdy_pulses,
+	        s.commands);
 }
 
 static void usage(FILE *f)
@@ -553,7 +579,8 @@ int main(int argc, char **argv)
 		logmsg("%s", err);
 		return 1;
 	}
-	if (open_line(&srv.lines[0], 1, dio_path[0]) < 0 || open_line(&srv.lines[1], 2, dio_path[1]) < 0)
+	if (open_line(&srv.lines[0], 1, dio_path[0]) < 0 ||
+	    open_line(&srv.lines[1], 2, dio_path[1]) < 0)
 		return 1;
 	srv.mode = SPI_MODE_0; /* spidev's power-on defaults */
 	srv.bits = 8;
@@ -594,9 +621,8 @@ int main(int argc, char **argv)
 	logmsg("/dev/%s up, scenario %s, seed %" PRIu64, devname, scenario, seed);
 
 	struct fuse_buf fbuf = {0};
-	struct pollfd pfd[3] = {{fuse_session_fd(se), POLLIN, 0},
-	                        {srv.timer_fd, POLLIN, 0},
-	                        {sig_fd, POLLIN, 0}};
+	struct pollfd pfd[3] = {
+	    {fuse_session_fd(se), POLLIN, 0}, {srv.timer_fd, POLLIN, 0}, {sig_fd, POLLIN, 0}};
 	int status = 0;
 	bool run = true;
 	while (run && !fuse_session_exited(se)) {
@@ -612,7 +638,8 @@ int main(int argc, char **argv)
 			if (read(sig_fd, &si, sizeof si) == (ssize_t)sizeof si) {
 				if (si.ssi_signo == SIGUSR1 || si.ssi_signo == SIGUSR2) {
 					srv.wire_cut = si.ssi_signo == SIGUSR1;
-					logmsg("data-ready wire %s", srv.wire_cut ? "cut" : "reconnected");
+					logmsg("data-ready wire %s",
+					       srv.wire_cut ? "cut" : "reconnected");
 					drdy_update();
 				} else {
 					run = false;
