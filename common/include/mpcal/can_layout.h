@@ -151,9 +151,10 @@ uint8_t mpcal_can_status(const struct mpcal_sample *s);
 
 /* Packs one sample in transmit order: TIMEREF and EPOCH first when
  * seq % timeref_every == 0 (classic mode; FD frames carry the time themselves),
- * then ACCEL, GYRO, TEMP (when due), the KF frames (when send_kf and present),
- * or the single FD frame. Returns the number of frames written; 0 if max is
- * too small or the configuration is invalid (nothing written then). */
+ * then the optional frames (TEMP when due and present, KF_ACC/VEL/POS when
+ * send_kf and present), then ACCEL and GYRO, which end the sample for the
+ * decoder. FD mode: the single FD frame. Returns the number of frames written;
+ * 0 if max is too small or the configuration is invalid (nothing written). */
 size_t mpcal_can_pack_sample(const struct mpcal_sample *s, const struct mpcal_can_config *cfg,
                              struct mpcal_can_frame *out, size_t max);
 
@@ -215,25 +216,27 @@ struct mpcal_can_frame_bits mpcal_can_frame_bits(const struct mpcal_can_frame *f
 
 struct mpcal_can_decoder_stats {
 	uint64_t frames;     /* frames pushed */
-	uint64_t foreign;    /* other ids or other nodes: ignored */
-	uint64_t malformed;  /* our id but wrong length / flags / page */
+	uint64_t foreign;    /* other ids, other nodes, RTR/error frames: ignored */
+	uint64_t malformed;  /* our id but wrong length / frame type / page */
 	uint64_t duplicates; /* a frame already received for that sample */
 	uint64_t late;       /* a frame for a sample already emitted */
 	uint64_t samples;    /* samples emitted */
 	uint64_t incomplete; /* samples emitted with frames missing */
 	uint64_t gaps;       /* discontinuities in the sequence */
 	uint64_t missing;    /* samples never seen, summed over the gaps */
-	uint64_t timerefs;   /* TIMEREF frames used */
-	uint64_t resyncs;    /* TIMEREF disagreed with the counter-derived sequence */
-	uint64_t no_time;    /* samples emitted without a time reference */
+	uint64_t timerefs;   /* time references used (TIMEREF + EPOCH) */
+	uint64_t resyncs;    /* a time reference disagreed with the counter-derived sequence */
+	uint64_t no_time;    /* samples emitted without a time reference (MPCAL_SF_NO_TIME) */
+	uint64_t overflow;   /* ready samples dropped because the caller did not pop */
 };
 
 struct mpcal_can_decoder_slot {
 	struct mpcal_sample s;
 	uint8_t have;   /* MPCAL_CAN_DEC_HAVE_* */
 	uint8_t status; /* OR of the status bytes received */
-	uint8_t used;
-	uint8_t reserved;
+	uint8_t sat;    /* MPCAL_CAN_DEC_HAVE_* of frames with the SAT bit */
+	uint8_t cal;    /* MPCAL_CAN_DEC_HAVE_* of frames with the CAL bit */
+	bool used;
 };
 #define MPCAL_CAN_DEC_HAVE_ACCEL  0x01u
 #define MPCAL_CAN_DEC_HAVE_GYRO   0x02u
@@ -242,38 +245,39 @@ struct mpcal_can_decoder_slot {
 #define MPCAL_CAN_DEC_HAVE_KF_VEL 0x10u
 #define MPCAL_CAN_DEC_HAVE_KF_POS 0x20u
 #define MPCAL_CAN_DEC_HAVE_FD     0x40u
+#define MPCAL_CAN_DEC_READY_MAX   (MPCAL_CAN_DEC_WINDOW + MPCAL_CAN_DEC_HOLD)
 
-/* The whole state; treat as opaque. */
+/* The whole state (about 60 KiB); treat as opaque. */
 struct mpcal_can_decoder {
 	struct mpcal_can_config cfg;
 	struct mpcal_can_decoder_stats stats;
 	struct mpcal_can_health health; /* latest HEALTH pages */
 	uint32_t health_seen;           /* bit per page received */
-	/* sequence and time anchoring */
-	bool anchored;    /* seq high bits known */
-	bool have_time;   /* a TIMEREF + EPOCH pair has been decoded */
-	bool have_period; /* two time references seen */
-	bool have_emitted;
-	uint32_t next_seq;   /* sequence the next emitted sample should have */
-	uint32_t newest_seq; /* highest sequence among open slots */
-	bool any_open;
-	uint32_t ref_seq; /* latest time reference */
+	uint64_t nominal_period_ns;
+	uint16_t sens_avg; /* gyro range for rebuilding raw gyro words */
+	bool sens_avg_known;
+	bool have_ref;     /* newest is meaningful */
+	bool anchored;     /* sequence numbers are absolute (else relative) */
+	bool have_time;    /* ref_seq/ref_t_ns valid */
+	bool have_period;  /* period measured from two references */
+	bool have_emitted; /* next_seq valid */
+	uint32_t newest;   /* highest sequence seen in a data frame */
+	uint32_t next_seq; /* sequence the next emitted sample should have */
+	uint32_t ref_seq;
 	uint64_t ref_t_ns;
-	uint64_t period_ns_q16; /* sample period estimate, ns * 2^16 */
-	uint32_t pend_tr_seq24; /* TIMEREF waiting for its EPOCH page */
-	uint32_t pend_tr_t_lo;
-	uint8_t pend_tr_valid;
-	uint8_t expect; /* frame kinds seen so far (MPCAL_CAN_DEC_HAVE_*) */
-	uint16_t reserved;
-	/* samples waiting for the first anchor (relative seq until then) */
-	uint32_t hold_count;
-	uint32_t hold_base; /* relative seq of hold[0] */
+	uint64_t period_ns_q16; /* sample period, ns * 2^16 */
+	bool pend_valid;        /* TIMEREF waiting for its EPOCH page */
+	uint8_t pend_counter;
+	uint32_t pend_seq_lo24;
+	uint32_t pend_t_lo;
+	uint32_t pend_rel; /* its counter-derived sequence */
 	struct mpcal_can_decoder_slot open[MPCAL_CAN_DEC_WINDOW];
+	uint32_t hold_head, hold_count; /* complete samples waiting for the first anchor */
 	struct mpcal_sample hold[MPCAL_CAN_DEC_HOLD];
-	/* samples ready to pop */
-	struct mpcal_sample ready[MPCAL_CAN_DEC_WINDOW + MPCAL_CAN_DEC_HOLD];
+	uint32_t hold_gap[MPCAL_CAN_DEC_HOLD];
 	uint32_t ready_head, ready_count;
-	uint32_t ready_gap[MPCAL_CAN_DEC_WINDOW + MPCAL_CAN_DEC_HOLD];
+	struct mpcal_sample ready[MPCAL_CAN_DEC_READY_MAX];
+	uint32_t ready_gap[MPCAL_CAN_DEC_READY_MAX];
 };
 
 /* cfg gives the node id and which frames to expect (NULL: defaults). The
@@ -291,6 +295,9 @@ void mpcal_can_decoder_flush(struct mpcal_can_decoder *d);
  * the number of samples lost just before it, may be NULL), or 0 if none. */
 int mpcal_can_decoder_pop(struct mpcal_can_decoder *d, struct mpcal_sample *out,
                           uint32_t *missing_before);
+/* Gyro range (SENS_AVG register value) for rebuilding raw gyro words from
+ * nominal-scale values; also learnt from the HEALTH CONFIG page. */
+void mpcal_can_decoder_set_sens_avg(struct mpcal_can_decoder *d, uint16_t sens_avg);
 
 /* Errors */
 #define MPCAL_CAN_E_CONFIG (-1)

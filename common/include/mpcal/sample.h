@@ -15,6 +15,9 @@
  *                                 bias, so it saturates and says so in kf_sat)
  * With the datasheet scales these are exact integers: a raw accel count is
  * 2522 units, a raw gyro count 73260 / 36630 / 18315 units at +-300/150/75 deg/s.
+ * "Datasheet-nominal" (MPCAL_SF_ACCEL_CAL / _GYRO_CAL clear) means exactly
+ * accel[i] = mpcal_raw14(raw word) * MPCAL_ACCEL_UNITS_PER_LSB on a native
+ * sample, so decoders can rebuild the raw count from a scaled wire value.
  */
 #ifndef MPCAL_SAMPLE_H
 #define MPCAL_SAMPLE_H
