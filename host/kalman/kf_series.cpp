@@ -1,0 +1,58 @@
+// Figure 1-5 series of the paper; see kf_series.hpp.
+#include "kf_series.hpp"
+
+#include <cstdio>
+
+namespace mpcal::kf
+{
+
+KfSeries run_kf_series(const std::vector<Eigen::Vector3d> &accel, double dt, const KfConfig &cfg)
+{
+	KfReference kf(cfg, dt); // validates
+	KfSeries s;
+	s.dt = dt;
+	const size_t n = accel.size();
+	s.raw_acc = accel;
+	s.kf_acc.reserve(n);
+	s.kf_vel.reserve(n);
+	s.kf_pos.reserve(n);
+	s.raw_vel.reserve(n);
+	s.raw_pos.reserve(n);
+	Eigen::Vector3d v = Eigen::Vector3d::Zero(), p = Eigen::Vector3d::Zero(),
+	                a_prev = Eigen::Vector3d::Zero();
+	for (size_t i = 0; i < n; i++) {
+		kf.step(accel[i]);
+		s.kf_acc.push_back(kf.acc());
+		s.kf_vel.push_back(kf.vel());
+		s.kf_pos.push_back(kf.pos());
+		// eq. 13 applied to the raw data, same time convention as the filter
+		p += v * dt;
+		v += a_prev * dt;
+		a_prev = accel[i];
+		s.raw_vel.push_back(v);
+		s.raw_pos.push_back(p);
+	}
+	return s;
+}
+
+void write_kf_series_csv(std::ostream &os, const KfSeries &s)
+{
+	os << "sample,t_s,raw_ax,raw_ay,raw_az,kf_ax,kf_ay,kf_az,kf_vx,kf_vy,kf_vz,"
+	      "kf_px,kf_py,kf_pz,raw_vx,raw_vy,raw_vz,raw_px,raw_py,raw_pz\n";
+	char buf[64];
+	auto put = [&](double v) {
+		std::snprintf(buf, sizeof buf, ",%.12g", v);
+		os << buf;
+	};
+	for (size_t i = 0; i < s.raw_acc.size(); i++) {
+		os << i;
+		put(static_cast<double>(i) * s.dt);
+		for (const auto *col :
+		     {&s.raw_acc, &s.kf_acc, &s.kf_vel, &s.kf_pos, &s.raw_vel, &s.raw_pos})
+			for (int k = 0; k < 3; k++)
+				put((*col)[i](k));
+		os << '\n';
+	}
+}
+
+} // namespace mpcal::kf
