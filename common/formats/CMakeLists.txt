@@ -4,7 +4,9 @@
 add_library(mpcal_formats STATIC
   can_layout.c
   can_decoder.c
-  candump.c)
+  candump.c
+  crc32.c
+  recording.c)
 target_link_libraries(mpcal_formats PUBLIC mpcal_common_headers)
 target_include_directories(mpcal_formats PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 set_target_properties(mpcal_formats PROPERTIES C_STANDARD 11 C_STANDARD_REQUIRED ON
