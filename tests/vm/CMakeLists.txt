@@ -94,3 +94,64 @@ if(_vm_missing STREQUAL "")
 else()
   vm_unavailable(vm_spidev_emulator "cannot build the CUSE spidev server: missing${_vm_missing}")
 endif()
+
+# Host-side checker of the candump logs the VM brings back (the project's
+# decoder). Needs the candump parser of the formats library.
+set(_vm_adisd_missing "${_vm_missing}")
+if(TARGET mpcal_formats AND EXISTS ${PROJECT_SOURCE_DIR}/common/formats/candump.c)
+  add_executable(vm_candump_check candump_check.c)
+  target_link_libraries(vm_candump_check PRIVATE mpcal_formats)
+  set_target_properties(vm_candump_check PROPERTIES OUTPUT_NAME candump_check)
+else()
+  string(APPEND _vm_adisd_missing " the candump parser of mpcal_formats")
+endif()
+if(NOT TARGET adisd)
+  string(APPEND _vm_adisd_missing " the adisd target")
+endif()
+if(NOT VM_CANDUMP OR NOT VM_CANSEND)
+  string(APPEND _vm_adisd_missing " can-utils")
+endif()
+
+# The paper's 39-position session, shortened for the VM (see README.md).
+set(VM_SESSION_SCENARIO ${VM_DIR}/scenarios/vm39.scn)
+# adisd starts about 1 s into the 90.75 s scenario (power-on, reset); it
+# streams 88 s of it.
+set(VM_SESSION_SECONDS 88)
+math(EXPR VM_SESSION_SAMPLES "${VM_SESSION_SECONDS} * 200")
+set(VM_FAULT_SECONDS 12)
+set(VM_FAULT_SCENARIO ${VM_DIR}/scenarios/static-short.scn)
+# Samples a fault test wants before and after the fault: 2 s worth at 200 Hz.
+set(VM_MIN_SEG 400)
+
+set(_vm_sessions adisd_stream adisd_fault_drdy adisd_fault_can adisd_fault_spidev)
+if(_vm_adisd_missing STREQUAL "")
+  find_program(VM_MPCAL_FOUND NAMES mpcal)
+  set(_sess ${VM_DIR}/session.sh --cache ${MPCAL_VM_CACHE}
+      --adisd $<TARGET_FILE:adisd> --cuse $<TARGET_FILE:vm_spidev_cuse>
+      --check $<TARGET_FILE:vm_candump_check>)
+  set(_fit "")
+  if(TARGET mpcal)
+    set(_fit --mpcal $<TARGET_FILE:mpcal>)
+  endif()
+  vm_test(vm_adisd_stream TIMEOUT 400 COMMAND ${_sess} --name stream
+    --out ${MPCAL_VM_OUT}/adisd_stream --timeout 360
+    --scenario ${VM_SESSION_SCENARIO} --duration ${VM_SESSION_SECONDS} ${_fit}
+    -- --max-gaps 0 --max-missing 0 --min-samples ${VM_SESSION_SAMPLES})
+  foreach(f drdy can spidev)
+    if(f STREQUAL "drdy")
+      set(_h drdy_timeouts:1)
+    elseif(f STREQUAL "can")
+      set(_h can_drops:1)
+    else()
+      set(_h recoveries:1)
+    endif()
+    vm_test(vm_adisd_fault_${f} TIMEOUT 200 COMMAND ${_sess} --name fault_${f}
+      --out ${MPCAL_VM_OUT}/adisd_fault_${f} --timeout 160
+      --scenario ${VM_FAULT_SCENARIO} --duration ${VM_FAULT_SECONDS} --fault ${f}
+      -- --min-segment 0:${VM_MIN_SEG} --min-segment 2:${VM_MIN_SEG} --min-health ${_h})
+  endforeach()
+else()
+  foreach(t ${_vm_sessions})
+    vm_unavailable(vm_${t} "adisd VM session not buildable: missing${_vm_adisd_missing}")
+  endforeach()
+endif()

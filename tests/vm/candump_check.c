@@ -8,7 +8,10 @@
  *
  * usage: candump_check LOG [--node N] [--marker ID] [--max-gaps N]
  *                          [--min-samples N] [--min-segment K:N] [--max-missing N]
- * Prints key=value lines; exit 0 when every given bound holds, 1 otherwise,
+ *                          [--min-health COUNTER:N]
+ * COUNTER is one of the HEALTH frame's counters as last logged (missed,
+ * spi_errors, can_drops, recoveries, drdy_timeouts), so a fault test can
+ * check that adisd counted the fault and told the bus. Prints key=value lines; exit 0 when every given bound holds, 1 otherwise,
  * 2 on a bad log or usage.
  */
 #include <errno.h>
@@ -57,6 +60,9 @@ int main(int argc, char **argv)
 	int min_seg_k[MAX_SEGMENTS];
 	long long min_seg_n[MAX_SEGMENTS];
 	int n_min_seg = 0;
+	const char *min_h_name[MAX_SEGMENTS];
+	long long min_h_n[MAX_SEGMENTS];
+	int n_min_h = 0;
 	for (int i = 2; i < argc; i++) {
 		if (i + 1 >= argc) {
 			fprintf(stderr, "candump_check: %s needs a value\n", argv[i]);
@@ -81,6 +87,15 @@ int main(int argc, char **argv)
 			}
 			min_seg_k[n_min_seg] = atoi(v);
 			min_seg_n[n_min_seg++] = strtoll(colon + 1, NULL, 0);
+		} else if (!strcmp(a, "--min-health") && n_min_h < MAX_SEGMENTS) {
+			char *colon = strchr(v, ':');
+			if (!colon) {
+				fprintf(stderr, "candump_check: --min-health takes COUNTER:N\n");
+				return 2;
+			}
+			*colon = '\0';
+			min_h_name[n_min_h] = v;
+			min_h_n[n_min_h++] = strtoll(colon + 1, NULL, 0);
 		} else {
 			fprintf(stderr, "candump_check: unknown option %s\n", a);
 			return 2;
@@ -167,6 +182,29 @@ int main(int argc, char **argv)
 		if (have < (uint64_t)min_seg_n[i]) {
 			printf("FAIL segment %d has %" PRIu64 " samples < %lld\n", k, have,
 			       min_seg_n[i]);
+			bad = 1;
+		}
+	}
+	for (int i = 0; i < n_min_h; i++) {
+		const struct mpcal_can_health *h = &dec.health;
+		const char *n = min_h_name[i];
+		long long have;
+		if (!strcmp(n, "missed"))
+			have = h->missed_samples;
+		else if (!strcmp(n, "spi_errors"))
+			have = h->spi_errors;
+		else if (!strcmp(n, "can_drops"))
+			have = h->can_drops;
+		else if (!strcmp(n, "recoveries"))
+			have = h->recoveries;
+		else if (!strcmp(n, "drdy_timeouts"))
+			have = h->drdy_timeouts;
+		else {
+			fprintf(stderr, "candump_check: unknown health counter %s\n", n);
+			return 2;
+		}
+		if (have < min_h_n[i]) {
+			printf("FAIL health %s %lld < %lld\n", n, have, min_h_n[i]);
 			bad = 1;
 		}
 	}

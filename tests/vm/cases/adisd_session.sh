@@ -1,0 +1,97 @@
+# adisd, unmodified, against the emulated sensor behind real kernel
+# interfaces: spidev ioctls on the CUSE /dev/spidev0.0, data-ready as gpio-sim
+# edge events, the stream on vcan0, recorded by can-utils' candump -l.
+#
+# Environment (from run-vm.sh --env): SCENARIO (file under /test), SEED,
+# DURATION (adisd --duration, seconds of samples), FAULT (none, drdy, can,
+# spidev), FAULT_AT and FAULT_LEN (seconds after adisd starts), LIMIT (a
+# wall-clock bound for adisd, seconds).
+# A fault is bracketed by marker frames 7FF#01 (start) and 7FF#02 (end) sent
+# with cansend, so the host-side check can count samples before, during and
+# after it in the candump log.
+. /test/lib.sh
+: "${SEED:=1}" "${FAULT:=none}" "${FAULT_AT:=4}" "${FAULT_LEN:=2}" "${LIMIT:=120}"
+
+check "vcan0 up" setup_vcan
+check "gpio-sim chip live" setup_gpio_sim
+check "cuse loaded" modprobe cuse
+
+server=0
+start_server() {
+	spidev_cuse --scenario "/test/$SCENARIO" --seed "$SEED" \
+		--dio1 "$GPIO_SIM_DIR/sim_gpio0/pull" --dio2 "$GPIO_SIM_DIR/sim_gpio1/pull" \
+		--stats "/out/spidev_cuse.$server.stats" 2>>/out/spidev_cuse.log &
+	cuse_pid=$!
+	server=$((server + 1))
+	wait_for /dev/spidev0.0 50
+}
+check "/dev/spidev0.0 up" start_server
+
+mkdir -p /tmp/candump
+(cd /tmp/candump && exec candump -l -D vcan0) &
+candump_pid=$!
+sleep 0.3
+
+t_start=$(cut -d' ' -f1 /proc/uptime)
+timeout "$LIMIT" adisd --config /test/adisd-vm.conf --sensor spidev:/dev/spidev0.0 \
+	--drdy "$GPIO_CHIP:0" --can vcan0 --duration "$DURATION" --log /out/adisd.rec \
+	>/out/adisd.stdout 2>/out/adisd.stderr &
+adisd_pid=$!
+
+marker() { cansend vcan0 "7FF#0$1" || echo "marker $1 not sent"; }
+case $FAULT in
+none) ;;
+drdy)
+	sleep "$FAULT_AT"
+	marker 1
+	echo "fault: data-ready wire cut at $(cut -d' ' -f1 /proc/uptime) s"
+	kill -USR1 "$cuse_pid"
+	sleep "$FAULT_LEN"
+	kill -USR2 "$cuse_pid"
+	echo "fault: data-ready wire back at $(cut -d' ' -f1 /proc/uptime) s"
+	marker 2
+	;;
+can)
+	sleep "$FAULT_AT"
+	marker 1
+	echo "fault: vcan0 down at $(cut -d' ' -f1 /proc/uptime) s"
+	ip link set vcan0 down
+	sleep "$FAULT_LEN"
+	ip link set vcan0 up
+	echo "fault: vcan0 up at $(cut -d' ' -f1 /proc/uptime) s"
+	marker 2
+	;;
+spidev)
+	sleep "$FAULT_AT"
+	marker 1
+	echo "fault: spidev server stopped at $(cut -d' ' -f1 /proc/uptime) s"
+	kill -TERM "$cuse_pid"
+	wait "$cuse_pid"
+	check "/dev/spidev0.0 gone" sh -c '! [ -e /dev/spidev0.0 ]'
+	sleep "$FAULT_LEN"
+	check "/dev/spidev0.0 back" start_server
+	echo "fault: spidev server back at $(cut -d' ' -f1 /proc/uptime) s"
+	marker 2
+	;;
+*) echo "unknown FAULT $FAULT" ;;
+esac
+
+wait "$adisd_pid"
+rc=$?
+t_end=$(cut -d' ' -f1 /proc/uptime)
+echo "adisd ran from $t_start s to $t_end s of uptime, exit status $rc"
+check "adisd exits 0 after --duration $DURATION" [ "$rc" -eq 0 ]
+check "adisd neither hung nor crashed" sh -c "[ $rc -ne 124 ] && [ $rc -lt 128 ]"
+sleep 0.2
+kill -INT "$candump_pid"
+wait "$candump_pid"
+kill -TERM "$cuse_pid"
+wait "$cuse_pid"
+check "spidev server exits cleanly" [ $? -eq 0 ]
+mv /tmp/candump/candump-*.log /out/candump.log
+check "candump log written" [ -s /out/candump.log ]
+echo "candump log: $(wc -l </out/candump.log) lines"
+cat /out/spidev_cuse.*.stats
+echo "--- adisd stderr (last 40 lines)"
+tail -n 40 /out/adisd.stderr
+summary
