@@ -557,11 +557,11 @@ static void produce_sample(struct adis_emu *e, uint64_t t)
 	e->sample_count++;
 	e->st.samples++;
 
-	if (e->busy == B_PAN)
-		for (int k = 0; k < 3; k++) {
+	if (e->busy == B_PAN) {
+		for (int k = 0; k < 3; k++)
 			e->pan_sum[k] += lw[k];
-			e->pan_n++;
-		}
+		e->pan_n++;
+	}
 
 	/* self-clearing STATUS conditions [DS p.20] */
 	e->status &= (uint16_t)~(ADIS_STATUS_OVERRANGE | ADIS_STATUS_VCC_HIGH | ADIS_STATUS_VCC_LOW);
