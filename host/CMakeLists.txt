@@ -4,3 +4,24 @@ foreach(part kalman)
     add_subdirectory(${part})
   endif()
 endforeach()
+
+# All logic lives in mpcal_core so the tests exercise exactly what the tool runs.
+add_library(mpcal_core STATIC
+  core/units.cpp
+  core/text_input.cpp
+  core/detect.cpp
+  core/model.cpp
+  core/fit.cpp
+  core/calibrate.cpp
+  core/calib_file.cpp
+  core/input.cpp
+  core/report.cpp
+  core/apply.cpp
+  core/input_noformats.cpp
+)
+target_include_directories(mpcal_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(mpcal_core PUBLIC mpcal_common_headers Eigen3::Eigen nlohmann_json::nlohmann_json)
+
+add_executable(mpcal app/main.cpp app/commands.cpp app/optional_stubs.cpp)
+target_link_libraries(mpcal PRIVATE mpcal_core CLI11::CLI11)
+install(TARGETS mpcal RUNTIME DESTINATION bin COMPONENT host)

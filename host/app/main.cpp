@@ -1,0 +1,39 @@
+// mpcal: the host calibrator's command line. All logic lives in mpcal_core; this
+// file maps options to it and errors to exit codes.
+#include "app/commands.hpp"
+
+#include "core/errors.hpp"
+
+#include <CLI/CLI.hpp>
+#include <iostream>
+
+int main(int argc, char **argv)
+{
+	CLI::App app{mpcal::app_description(), "mpcal"};
+	mpcal::CommandSet cmds;
+	mpcal::register_commands(app, cmds);
+	try {
+		app.parse(argc, argv);
+	} catch (const CLI::CallForHelp &e) {
+		return app.exit(e);
+	} catch (const CLI::CallForAllHelp &e) {
+		return app.exit(e);
+	} catch (const CLI::CallForVersion &e) {
+		return app.exit(e);
+	} catch (const CLI::ParseError &e) {
+		app.exit(e);
+		return mpcal::kExitUsage;
+	}
+	try {
+		return cmds.run();
+	} catch (const mpcal::Error &e) {
+		std::cerr << "mpcal: " << e.what() << "\n";
+		return e.code();
+	} catch (const std::bad_alloc &) {
+		std::cerr << "mpcal: out of memory\n";
+		return mpcal::kExitSoftware;
+	} catch (const std::exception &e) {
+		std::cerr << "mpcal: internal error: " << e.what() << "\n";
+		return mpcal::kExitSoftware;
+	}
+}

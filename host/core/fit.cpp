@@ -1,0 +1,477 @@
+#include "core/fit.hpp"
+
+#include "core/errors.hpp"
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+#include <sstream>
+
+namespace mpcal
+{
+
+namespace
+{
+
+struct Problem {
+	const std::vector<Observation> &obs;
+	const FitOptions &opt;
+	std::vector<int> freeIdx;
+	std::vector<double> sigma; // residual standard deviation per observation
+	std::vector<double> omega; // IRLS weights
+
+	Problem(const std::vector<Observation> &o, const FitOptions &op) : obs(o), opt(op)
+	{
+		for (int j = 0; j < 9; ++j)
+			if (!opt.fixed[j])
+				freeIdx.push_back(j);
+		sigma.assign(obs.size(), 1.0);
+		omega.assign(obs.size(), 1.0);
+	}
+	int nf() const
+	{
+		return static_cast<int>(freeIdx.size());
+	}
+	int rows() const
+	{
+		return static_cast<int>(obs.size() + static_cast<size_t>(opt.prior_rows.rows()));
+	}
+
+	void update_sigma(const Vec9 &p)
+	{
+		for (size_t i = 0; i < obs.size(); ++i) {
+			const Eigen::Vector3d w = residual_sensitivity(p, obs[i].mean);
+			const double v = w.dot(obs[i].cov * w);
+			sigma[i] = v > 0 ? std::sqrt(v) : 1e-300;
+		}
+	}
+
+	// Weighted residuals and Jacobian (free columns only).
+	double eval(const Vec9 &p, Eigen::VectorXd &r, Eigen::MatrixXd *J) const
+	{
+		const int n = static_cast<int>(obs.size());
+		r.resize(rows());
+		if (J)
+			J->resize(rows(), nf());
+		Row9 g;
+		for (int i = 0; i < n; ++i) {
+			const double s = std::sqrt(omega[static_cast<size_t>(i)]) /
+			                 sigma[static_cast<size_t>(i)];
+			const double ri =
+			    norm_residual(p, obs[static_cast<size_t>(i)].mean,
+			                  obs[static_cast<size_t>(i)].target, J ? &g : nullptr);
+			r[i] = s * ri;
+			if (J)
+				for (int k = 0; k < nf(); ++k)
+					(*J)(i, k) = s * g[freeIdx[static_cast<size_t>(k)]];
+		}
+		if (opt.has_prior()) {
+			const Eigen::Index m = opt.prior_rows.rows();
+			r.tail(m) = opt.prior_rows * p - opt.prior_rhs;
+			if (J)
+				for (int k = 0; k < nf(); ++k)
+					J->block(n, k, m, 1) =
+					    opt.prior_rows.col(freeIdx[static_cast<size_t>(k)]);
+		}
+		return 0.5 * r.squaredNorm();
+	}
+
+	double robust_weight(double z) const
+	{
+		const double az = std::fabs(z);
+		switch (opt.loss) {
+		case Loss::L2:
+			return 1.0;
+		case Loss::Huber: {
+			const double k = opt.loss_scale > 0 ? opt.loss_scale : 1.345;
+			return az <= k ? 1.0 : k / az;
+		}
+		case Loss::Cauchy: {
+			const double k = opt.loss_scale > 0 ? opt.loss_scale : 2.385;
+			return 1.0 / (1.0 + (z / k) * (z / k));
+		}
+		}
+		return 1.0;
+	}
+};
+
+Eigen::MatrixXd inverse_or_nan(const Eigen::MatrixXd &A)
+{
+	Eigen::FullPivLU<Eigen::MatrixXd> lu(A);
+	if (!lu.isInvertible())
+		return Eigen::MatrixXd::Constant(A.rows(), A.cols(), NAN);
+	return lu.inverse();
+}
+
+Vec9 g_equiv_units(const FitOptions &opt)
+{
+	Vec9 u = Vec9::Ones();
+	u.head<3>().setConstant(opt.g_scale);
+	return u;
+}
+
+} // namespace
+
+Mat9 information_matrix(const std::vector<Observation> &obs, const FitOptions &opt, const Vec9 &p)
+{
+	Mat9 F = Mat9::Zero();
+	if (opt.has_prior())
+		F += opt.prior_rows.transpose() * opt.prior_rows;
+	Row9 g;
+	for (const auto &o : obs) {
+		norm_residual(p, o.mean, o.target, &g);
+		const Eigen::Vector3d w = residual_sensitivity(p, o.mean);
+		const double v = w.dot(o.cov * w);
+		if (v > 0)
+			F += g.transpose() * g / v;
+	}
+	return F;
+}
+
+Observability analyse_observability(const Mat9 &info, const FitOptions &opt)
+{
+	Observability O;
+	std::vector<int> fr;
+	for (int j = 0; j < 9; ++j)
+		if (!opt.fixed[j])
+			fr.push_back(j);
+	const int nf = static_cast<int>(fr.size());
+	O.free = nf;
+	const Vec9 u = g_equiv_units(opt);
+	Eigen::MatrixXd Fq(nf, nf);
+	for (int a = 0; a < nf; ++a)
+		for (int b = 0; b < nf; ++b)
+			Fq(a, b) = info(fr[static_cast<size_t>(a)], fr[static_cast<size_t>(b)]) *
+			           u[fr[static_cast<size_t>(a)]] * u[fr[static_cast<size_t>(b)]];
+	Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(Fq);
+	const Eigen::VectorXd lam = es.eigenvalues();
+	const double lmax = std::max(lam.maxCoeff(), 1e-300);
+	const double lmin = lam.minCoeff();
+	O.condition = lmin > 0 ? lmax / lmin : INFINITY;
+	const double need = 1.0 / (opt.max_sigma * opt.max_sigma);
+	Eigen::VectorXd weight = Eigen::VectorXd::Zero(nf);
+	O.rank = 0;
+	for (int k = 0; k < nf; ++k) {
+		if (lam[k] >= need && lam[k] > 1e-13 * lmax)
+			++O.rank;
+		else
+			weight += es.eigenvectors().col(k).cwiseAbs2();
+	}
+	O.sigma_equiv.setConstant(0.0);
+	for (int a = 0; a < nf; ++a) {
+		double v = 0;
+		for (int k = 0; k < nf; ++k)
+			v += es.eigenvectors()(a, k) * es.eigenvectors()(a, k) /
+			     std::max(lam[k], 1e-300);
+		O.sigma_equiv[fr[static_cast<size_t>(a)]] = std::sqrt(v);
+	}
+	for (int a = 0; a < nf; ++a)
+		if (weight[a] > 0.2)
+			O.undetermined.push_back(fr[static_cast<size_t>(a)]);
+	O.ok = O.rank == nf && O.condition <= opt.max_condition;
+	return O;
+}
+
+size_t distinct_orientations(const std::vector<Observation> &obs, double tol_deg)
+{
+	const double c = std::cos(tol_deg * M_PI / 180.0);
+	std::vector<Eigen::Vector3d> reps;
+	for (const auto &o : obs) {
+		const double n = o.mean.norm();
+		if (!(n > 0))
+			continue;
+		const Eigen::Vector3d d = o.mean / n;
+		bool found = false;
+		for (const auto &r : reps)
+			if (r.dot(d) > c) {
+				found = true;
+				break;
+			}
+		if (!found)
+			reps.push_back(d);
+	}
+	return reps.size();
+}
+
+NextPose suggest_next_pose(const std::vector<Observation> &obs, const FitOptions &opt,
+                           const Vec9 &p)
+{
+	std::vector<int> fr;
+	for (int j = 0; j < 9; ++j)
+		if (!opt.fixed[j])
+			fr.push_back(j);
+	const int nf = static_cast<int>(fr.size());
+	const Vec9 u = g_equiv_units(opt);
+	const Mat9 F = information_matrix(obs, opt, p);
+	// A weak prior (sigma 1 in g-equivalent units, i.e. 100 %) keeps P finite when
+	// the poses leave some direction undetermined, so the search still ranks.
+	Eigen::MatrixXd Fq(nf, nf);
+	for (int a = 0; a < nf; ++a)
+		for (int b = 0; b < nf; ++b)
+			Fq(a, b) = F(fr[static_cast<size_t>(a)], fr[static_cast<size_t>(b)]) *
+			           u[fr[static_cast<size_t>(a)]] * u[fr[static_cast<size_t>(b)]];
+	Fq += Eigen::MatrixXd::Identity(nf, nf);
+	const Eigen::MatrixXd P = Fq.ldlt().solve(Eigen::MatrixXd::Identity(nf, nf));
+	int worst = 0;
+	for (int a = 1; a < nf; ++a)
+		if (P(a, a) > P(worst, worst))
+			worst = a;
+	std::vector<double> s;
+	double target = 0;
+	for (const auto &o : obs) {
+		const Eigen::Vector3d w = residual_sensitivity(p, o.mean);
+		s.push_back(std::sqrt(std::max(w.dot(o.cov * w), 1e-300)));
+		target += o.target;
+	}
+	target = obs.empty() ? 1.0 : target / static_cast<double>(obs.size());
+	double sig = 1e-3 * target;
+	if (!s.empty()) {
+		std::nth_element(s.begin(), s.begin() + static_cast<std::ptrdiff_t>(s.size() / 2),
+		                 s.end());
+		sig = s[s.size() / 2];
+	}
+	// Fibonacci lattice: near-uniform directions on the sphere.
+	const int N = 2000;
+	const double ga = M_PI * (3.0 - std::sqrt(5.0));
+	double best_gain = -1;
+	Eigen::Vector3d best_dir(0, 0, 1);
+	Row9 g;
+	Eigen::VectorXd jq(nf);
+	for (int i = 0; i < N; ++i) {
+		const double z = 1.0 - (2.0 * i + 1.0) / N;
+		const double r = std::sqrt(1.0 - z * z);
+		const Eigen::Vector3d c(r * std::cos(ga * i), r * std::sin(ga * i), z);
+		const Eigen::Vector3d l = forward(p, target * c);
+		norm_residual(p, l, target, &g);
+		for (int a = 0; a < nf; ++a)
+			jq[a] = g[fr[static_cast<size_t>(a)]] * u[fr[static_cast<size_t>(a)]];
+		const Eigen::VectorXd Pj = P * jq;
+		const double gain = Pj[worst] * Pj[worst] / (sig * sig + jq.dot(Pj));
+		if (gain > best_gain) {
+			best_gain = gain;
+			best_dir = c;
+		}
+	}
+	NextPose np;
+	np.gravity_dir = best_dir;
+	np.parameter = fr[static_cast<size_t>(worst)];
+	const double uu = u[np.parameter];
+	np.sigma_before = std::sqrt(P(worst, worst)) * uu;
+	np.sigma_after = std::sqrt(std::max(P(worst, worst) - best_gain, 0.0)) * uu;
+	return np;
+}
+
+FitResult solve_norm_model(const std::vector<Observation> &obs, const FitOptions &opt,
+                           const Vec9 &start, bool keep_history)
+{
+	Problem pb(obs, opt);
+	FitResult R;
+	const int nf = pb.nf();
+	Vec9 p = start;
+	pb.update_sigma(p);
+	Eigen::VectorXd r, rn;
+	Eigen::MatrixXd J, Jn;
+	if (keep_history)
+		R.history.push_back({0, p, pb.eval(p, r, nullptr), 0.0});
+	bool converged = false;
+	const int max_rounds = opt.loss == Loss::L2 ? 4 : 60;
+	int total_it = 0;
+	for (int round = 0; round < max_rounds; ++round) {
+		double cost = pb.eval(p, r, &J);
+		double lambda = opt.levenberg ? 1e-4 : 0.0;
+		bool inner_conv = false;
+		for (int it = 0; it < opt.max_iterations; ++it) {
+			const Eigen::MatrixXd A = J.transpose() * J;
+			const Eigen::VectorXd grad = J.transpose() * r;
+			const Eigen::VectorXd dA = A.diagonal();
+			Eigen::VectorXd delta;
+			Vec9 pn;
+			double cn = 0;
+			bool accepted = false;
+			for (int tries = 0; tries < 40; ++tries) {
+				Eigen::MatrixXd Al = A;
+				Al.diagonal() += lambda * dA;
+				delta = Al.ldlt().solve(-grad);
+				pn = p;
+				for (int k = 0; k < nf; ++k)
+					pn[pb.freeIdx[static_cast<size_t>(k)]] += delta[k];
+				cn = pb.eval(pn, rn, &Jn);
+				if (!opt.levenberg || cn <= cost) {
+					accepted = true;
+					break;
+				}
+				lambda = std::max(lambda * 10.0, 1e-9);
+			}
+			// Step size relative to each parameter's formal sigma: meaningful in
+			// every unit, and 1e-12 of a sigma is at the floating-point floor.
+			double rel = 0;
+			const Eigen::VectorXd Adiag_inv =
+			    A.ldlt().solve(Eigen::MatrixXd::Identity(nf, nf)).diagonal();
+			for (int k = 0; k < nf; ++k)
+				rel = std::max(rel, std::fabs(delta[k]) /
+				                        std::sqrt(std::max(Adiag_inv[k], 1e-300)));
+			if (!accepted) {
+				inner_conv =
+				    rel < 1e-6; // cannot decrease further: at the rounding floor
+				break;
+			}
+			const double drop = cost - cn;
+			p = pn;
+			cost = cn;
+			r.swap(rn);
+			J.swap(Jn);
+			++total_it;
+			if (rel > 1e-3) {
+				// Large steps move the residuals' sensitivities (the 1 + s of M):
+				// re-derive the pose weights while far from the solution, so the
+				// final round needs no second solve.
+				pb.update_sigma(p);
+				cost = pb.eval(p, r, &J);
+			}
+			if (keep_history)
+				R.history.push_back({total_it, p, cost, lambda});
+			lambda = opt.levenberg ? lambda * 0.1 : 0.0;
+			if (!std::isfinite(cost))
+				break;
+			// Converged when the step is 1e-9 of a sigma (far below any statistical
+			// meaning, close to the rounding of the parameters), or when the cost
+			// no longer changes in its leading 15 digits.
+			if (rel < 1e-9 || (rel < 1e-6 && drop <= 1e-15 * cost)) {
+				inner_conv = true;
+				break;
+			}
+		}
+		// Re-derive the weights at the new estimate; stop when they no longer move.
+		std::vector<double> old_s = pb.sigma, old_w = pb.omega;
+		pb.update_sigma(p);
+		for (size_t i = 0; i < obs.size(); ++i)
+			pb.omega[i] = pb.robust_weight(
+			    norm_residual(p, obs[i].mean, obs[i].target, nullptr) / pb.sigma[i]);
+		double change = 0;
+		for (size_t i = 0; i < obs.size(); ++i) {
+			const double a = old_w[i] / (old_s[i] * old_s[i]),
+			             b = pb.omega[i] / (pb.sigma[i] * pb.sigma[i]);
+			change = std::max(change, std::fabs(a - b) / std::max(a, b));
+		}
+		converged = inner_conv;
+		if (change < 1e-6)
+			break;
+		if (round + 1 == max_rounds && change > 1e-6)
+			converged = false;
+	}
+	R.p = p;
+	R.iterations = total_it;
+	R.converged = converged;
+	pb.eval(p, r, &J);
+	const Eigen::MatrixXd A = J.transpose() * J;
+	const Eigen::MatrixXd Ainv = inverse_or_nan(A);
+	R.cov.setZero();
+	for (int a = 0; a < nf; ++a)
+		for (int b = 0; b < nf; ++b)
+			R.cov(pb.freeIdx[static_cast<size_t>(a)],
+			      pb.freeIdx[static_cast<size_t>(b)]) = Ainv(a, b);
+	R.sigma = R.cov.diagonal().cwiseMax(0.0).cwiseSqrt();
+	for (int j = 0; j < 9; ++j)
+		if (std::isnan(R.cov(j, j)))
+			R.sigma[j] = NAN;
+	const size_t n = obs.size();
+	R.residual.resize(n);
+	R.residual_sigma = pb.sigma;
+	R.robust_weight = pb.omega;
+	R.studentized.resize(n);
+	double ss = 0;
+	R.chi2 = 0;
+	for (size_t i = 0; i < n; ++i) {
+		R.residual[i] = norm_residual(p, obs[i].mean, obs[i].target, nullptr);
+		ss += R.residual[i] * R.residual[i];
+		const double z = R.residual[i] / pb.sigma[i];
+		R.chi2 += z * z;
+		const Eigen::VectorXd Ji = J.row(static_cast<Eigen::Index>(i)).transpose();
+		const double h = Ji.dot(Ainv * Ji);
+		R.studentized[i] = (h < 1.0 && std::isfinite(h)) ? z / std::sqrt(1.0 - h) : z;
+	}
+	R.rms_residual = n ? std::sqrt(ss / static_cast<double>(n)) : 0.0;
+	R.dof = static_cast<int>(n) + static_cast<int>(opt.prior_rows.rows()) - nf;
+	return R;
+}
+
+namespace
+{
+
+std::string join_names(const std::vector<int> &ix)
+{
+	std::string s;
+	for (size_t i = 0; i < ix.size(); ++i) {
+		if (i)
+			s += i + 1 == ix.size() ? " and " : ", ";
+		s += kParamNames[static_cast<size_t>(ix[i])];
+	}
+	return s;
+}
+
+} // namespace
+
+FitResult fit_norm_model(const std::vector<Observation> &obs, const FitOptions &opt,
+                         const Vec9 &start)
+{
+	int nf = 0;
+	for (bool f : opt.fixed)
+		nf += !f;
+	const int eff = static_cast<int>(obs.size()) + static_cast<int>(opt.prior_rows.rows());
+	if (eff < nf)
+		throw FitError("too few observations: " + std::to_string(obs.size()) + " for " +
+		               std::to_string(nf) + " parameters");
+	const Mat9 F0 = information_matrix(obs, opt, start);
+	const Observability O0 = analyse_observability(F0, opt);
+	if (!O0.ok) {
+		const NextPose np = suggest_next_pose(obs, opt, start);
+		std::ostringstream m;
+		m.precision(3);
+		m << "the observations do not determine " << join_names(O0.undetermined)
+		  << " (information matrix rank " << O0.rank << " of " << O0.free
+		  << " at the required sigma " << opt.max_sigma
+		  << " g-equivalent; condition number " << O0.condition << ")";
+		m << "; the orientation that would most reduce the worst uncertainty ("
+		  << kParamNames[static_cast<size_t>(np.parameter)] << ") has the up direction ("
+		  << std::showpos << std::fixed << np.gravity_dir[0] << ", " << np.gravity_dir[1]
+		  << ", " << np.gravity_dir[2] << std::noshowpos << ") in sensor axes";
+		throw FitError(m.str());
+	}
+	FitResult R = solve_norm_model(obs, opt, start, true);
+	R.obs = analyse_observability(information_matrix(obs, opt, R.p), opt);
+	R.next = suggest_next_pose(obs, opt, R.p);
+	for (size_t i = 0; i < obs.size(); ++i)
+		if (std::fabs(R.studentized[i]) > opt.outlier_sigma)
+			R.outliers.push_back(i);
+	if (opt.jackknife && eff - 1 >= nf && obs.size() >= 3) {
+		const size_t n = obs.size();
+		std::vector<Vec9> ps;
+		ps.reserve(n);
+		std::vector<Observation> sub;
+		sub.reserve(n - 1);
+		FitOptions jo = opt;
+		for (size_t i = 0; i < n; ++i) {
+			sub.clear();
+			for (size_t k = 0; k < n; ++k)
+				if (k != i)
+					sub.push_back(obs[k]);
+			ps.push_back(solve_norm_model(sub, jo, R.p, false).p);
+		}
+		Vec9 mean = Vec9::Zero();
+		for (const auto &q : ps)
+			mean += q;
+		mean /= static_cast<double>(n);
+		Vec9 v = Vec9::Zero();
+		for (const auto &q : ps)
+			v += (q - mean).cwiseAbs2();
+		R.sigma_jackknife =
+		    (v * (static_cast<double>(n - 1) / static_cast<double>(n))).cwiseSqrt();
+		for (int j = 0; j < 9; ++j)
+			if (opt.fixed[j])
+				R.sigma_jackknife[j] = 0.0;
+	}
+	return R;
+}
+
+} // namespace mpcal

@@ -1,0 +1,69 @@
+#include "core/input.hpp"
+
+#include "core/errors.hpp"
+
+#include <cerrno>
+#include <cstring>
+#include <fstream>
+
+namespace mpcal
+{
+
+InputFormat parse_format(const std::string &s)
+{
+	if (s == "auto")
+		return InputFormat::Auto;
+	if (s == "text" || s == "csv")
+		return InputFormat::Text;
+	if (s == "candump")
+		return InputFormat::Candump;
+	if (s == "recording" || s == "adisrec")
+		return InputFormat::Recording;
+	throw UsageError("unknown --format '" + s + "' (auto, text, candump, recording)");
+}
+
+InputFormat sniff_format(const std::string &path)
+{
+	std::ifstream in(path, std::ios::binary);
+	if (!in)
+		throw Error(kExitNoInput, path + ": " + std::strerror(errno));
+	char b[256] = {0};
+	in.read(b, sizeof b);
+	const size_t n = static_cast<size_t>(in.gcount());
+	if (n >= 8 && std::memcmp(b, "MPCALREC", 8) == 0)
+		return InputFormat::Recording;
+	// candump -l: "(0000000000.000000) can0 123#..."; skip leading blank lines.
+	size_t i = 0;
+	while (i < n && (b[i] == '\n' || b[i] == '\r' || b[i] == ' '))
+		++i;
+	if (i < n && b[i] == '(') {
+		size_t j = i + 1;
+		while (j < n && ((b[j] >= '0' && b[j] <= '9') || b[j] == '.'))
+			++j;
+		if (j < n && b[j] == ')')
+			return InputFormat::Candump;
+	}
+	return InputFormat::Text;
+}
+
+Series read_input(const std::string &path, const InputOptions &o)
+{
+	InputFormat f = o.format == InputFormat::Auto ? sniff_format(path) : o.format;
+	switch (f) {
+	case InputFormat::Recording:
+	case InputFormat::Candump:
+		if (!have_binary_formats())
+			throw Error(kExitUnavailable,
+			            path +
+			                ": this mpcal was built without the formats library, so it "
+			                "reads only text sessions");
+		return f == InputFormat::Recording ? read_recording(path, o)
+		                                   : read_candump(path, o);
+	case InputFormat::Text:
+	case InputFormat::Auto:
+		break;
+	}
+	return read_text(path, o.text, resolve_units(o.units));
+}
+
+} // namespace mpcal

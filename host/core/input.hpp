@@ -1,0 +1,38 @@
+// One entry point for every session format: text/CSV, adisd native recordings and
+// candump logs of adisd's CAN stream (classic and FD).
+#pragma once
+
+#include "core/series.hpp"
+#include "core/text_input.hpp"
+#include "core/units.hpp"
+
+#include <string>
+
+namespace mpcal
+{
+
+enum class InputFormat { Auto, Text, Candump, Recording };
+
+struct InputOptions {
+	InputFormat format = InputFormat::Auto;
+	TextInputOptions text;
+	UnitOptions units;
+	unsigned can_node = 1; // adisd node id in a CAN log
+};
+
+InputFormat parse_format(const std::string &s); // auto|text|candump|recording; UsageError
+
+// Sniffs the first bytes: "MPCALREC" magic, a candump line "(sec.usec) iface id#...",
+// otherwise text.
+InputFormat sniff_format(const std::string &path);
+
+Series read_input(const std::string &path, const InputOptions &o);
+
+// Whether this build reads recordings and candump logs (the formats library).
+bool have_binary_formats();
+
+// Provided by input_formats.cpp when the formats library is built.
+Series read_recording(const std::string &path, const InputOptions &o);
+Series read_candump(const std::string &path, const InputOptions &o);
+
+} // namespace mpcal

@@ -1,0 +1,194 @@
+#include "core/report.hpp"
+
+#include "core/errors.hpp"
+
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <fstream>
+#include <iomanip>
+#include <sstream>
+
+namespace mpcal
+{
+
+namespace
+{
+
+std::string sci(double v, int prec = 4)
+{
+	if (!std::isfinite(v))
+		return "-";
+	char b[48];
+	std::snprintf(b, sizeof b, "%.*e", prec - 1, v);
+	return b;
+}
+
+std::string fix(double v, int prec)
+{
+	if (!std::isfinite(v))
+		return "-";
+	char b[48];
+	std::snprintf(b, sizeof b, "%.*f", prec, v);
+	return b;
+}
+
+} // namespace
+
+std::string describe_direction(const Eigen::Vector3d &up)
+{
+	const Eigen::Vector3d u = up.normalized();
+	std::ostringstream o;
+	char b[160];
+	std::snprintf(b, sizeof b,
+	              "up along (%+.3f, %+.3f, %+.3f) in sensor axes: x %.0f deg, y %.0f deg, z "
+	              "%.0f deg from vertical-up",
+	              u[0], u[1], u[2], std::acos(std::clamp(u[0], -1.0, 1.0)) * 180 / M_PI,
+	              std::acos(std::clamp(u[1], -1.0, 1.0)) * 180 / M_PI,
+	              std::acos(std::clamp(u[2], -1.0, 1.0)) * 180 / M_PI);
+	o << b;
+	return o.str();
+}
+
+void print_detection(std::ostream &o, const Series &s, const Detection &d, double target)
+{
+	o << s.source << ": " << s.size() << " samples, " << fix(s.rate_hz, 3) << " Hz, "
+	  << fix(static_cast<double>(s.size()) / s.rate_hz, 1) << " s, accel in "
+	  << unit_name(s.accel_unit)
+	  << (s.has_gyro() ? std::string(", gyro in ") + unit_name(s.gyro_unit) : ", no gyro")
+	  << (s.gaps ? ", " + std::to_string(s.gaps) + " time gaps" : "")
+	  << (s.skipped_lines ? ", " + std::to_string(s.skipped_lines) + " bad lines skipped" : "")
+	  << "\n";
+	o << "noise reference: " << d.reference << "; window " << d.window << " samples ("
+	  << fix(static_cast<double>(d.window) / s.rate_hz, 2) << " s); correlation time "
+	  << fix(d.accel_tau, 2) << " samples\n";
+	o << "  #  kind      t0 [s]    t1 [s]   dur [s]   samples  |a| [" << unit_name(s.accel_unit)
+	  << "]   |a|-g      verdict\n";
+	size_t pose = 0, seg = 0;
+	for (size_t i = 0; i < d.intervals.size(); ++i) {
+		const Interval &iv = d.intervals[i];
+		char b[256];
+		const bool rot = iv.kind == IntervalKind::Rotation;
+		std::string num = "-";
+		if (iv.kept)
+			num = rot ? "R" + std::to_string(++seg) : std::to_string(++pose);
+		const double nrm = iv.kept ? iv.acc_mean.norm() : NAN;
+		std::snprintf(b, sizeof b, "%4s %-8s %9.2f %9.2f %8.2f %9zu  %10s %10s   ",
+		              num.c_str(), rot ? "rotation" : "static", iv.t0, iv.t1, iv.t1 - iv.t0,
+		              iv.n, fix(nrm, 5).c_str(),
+		              iv.kept && !rot ? sci(nrm - target, 2).c_str() : "");
+		o << b << (iv.kept ? "kept" : "rejected: " + iv.reason);
+		if (iv.kept && rot)
+			o << " (|w| " << fix(iv.gyr_mean.norm(), 3) << " " << unit_name(s.gyro_unit)
+			  << ")";
+		o << "\n";
+	}
+	o << d.kept_static() << " static poses";
+	if (s.has_gyro())
+		o << ", " << d.kept_rotation() << " rotation segments";
+	size_t rej = 0;
+	for (const auto &iv : d.intervals)
+		rej += !iv.kept;
+	o << " kept; " << rej << " intervals rejected\n";
+}
+
+void print_fit(std::ostream &o, const std::string &title, const FitResult &r,
+               const std::vector<Observation> &obs, const std::string &unit, double target_display,
+               const std::string &target_what)
+{
+	o << "\n" << title << "\n";
+	o << "  parameter              value      variance         sigma   sigma (jackknife)\n";
+	for (int k = 0; k < 9; ++k) {
+		std::string name = kParamNames[static_cast<size_t>(k)];
+		if (k < 3)
+			name += " (" + unit + ")";
+		else if (k >= 6)
+			name += " (rad)";
+		char b[200];
+		std::snprintf(b, sizeof b, "  %-16s %12s %13s %13s %13s\n", name.c_str(),
+		              sci(r.p[k], 6).c_str(), sci(r.cov(k, k)).c_str(),
+		              sci(r.sigma[k]).c_str(), sci(r.sigma_jackknife[k]).c_str());
+		o << b;
+	}
+	o << "  fit: " << obs.size() << " observations, " << r.iterations << " iterations, "
+	  << (r.converged ? "converged" : "NOT CONVERGED") << "; residual RMS "
+	  << sci(r.rms_residual, 3) << " " << unit << "; chi2/dof "
+	  << fix(r.dof > 0 ? r.chi2 / r.dof : NAN, 3) << " (dof " << r.dof << "); condition number "
+	  << sci(r.obs.condition, 3) << "\n";
+	o << "  target norm " << fix(target_display, 6) << " " << unit << " (" << target_what
+	  << ")\n";
+	if (r.dof > 0) {
+		// chi2 with dof degrees of freedom: mean dof, sd sqrt(2 dof).
+		const double z = (r.chi2 - r.dof) / std::sqrt(2.0 * r.dof);
+		if (z > 4.0)
+			o << "  warning: chi2/dof " << fix(r.chi2 / r.dof, 2)
+			  << " is far above 1: the residuals exceed the pose noise (model error, "
+			     "temperature "
+			     "drift or motion); trust sigma (jackknife) rather than sigma\n";
+	}
+	for (size_t i : r.outliers) {
+		o << "  outlier: " << obs[i].label << " residual " << sci(r.residual[i], 3) << " "
+		  << unit << " = " << fix(r.studentized[i], 1)
+		  << " sigma (studentised); exclude it with "
+		  << "--exclude-pose or use --loss huber\n";
+	}
+	if (r.next) {
+		o << "  next orientation to add: " << describe_direction(r.next->gravity_dir)
+		  << "; reduces sigma(" << kParamNames[static_cast<size_t>(r.next->parameter)]
+		  << ") from " << sci(r.next->sigma_before, 3) << " to "
+		  << sci(r.next->sigma_after, 3) << "\n";
+	}
+}
+
+void print_six_position(std::ostream &o, const SixPositionResult &r, const std::string &unit)
+{
+	o << "\nSix-position method (eq. 4-5), faces: poses";
+	for (size_t k = 0; k < 6; ++k)
+		o << " " << r.pose[k] + 1;
+	o << "\n";
+	const char *ax = "xyz";
+	for (int k = 0; k < 3; ++k)
+		o << "  b" << ax[k] << " = " << sci(r.bias[k], 6) << " " << unit << "   s" << ax[k]
+		  << " = " << sci(r.scale[k], 6) << "\n";
+	o << "Linear 12-parameter fit (eq. 6), l = M a + b, residual RMS " << sci(r.rms_linear, 3)
+	  << " " << unit << "\n";
+	for (int i = 0; i < 3; ++i) {
+		o << "  M[" << i << "] =";
+		for (int j = 0; j < 3; ++j)
+			o << " " << fix(r.M_linear(i, j), 7);
+		o << "   b" << ax[i] << " = " << sci(r.b_linear[i], 6) << "\n";
+	}
+	o << "  as eq. 10: s = diag(M) - 1 = (" << sci(r.M_linear(0, 0) - 1, 4) << ", "
+	  << sci(r.M_linear(1, 1) - 1, 4) << ", " << sci(r.M_linear(2, 2) - 1, 4)
+	  << "); theta_yz = -M10 = " << sci(-r.M_linear(1, 0), 4)
+	  << ", theta_zx = M20 = " << sci(r.M_linear(2, 0), 4)
+	  << ", theta_zy = -M21 = " << sci(-r.M_linear(2, 1), 4)
+	  << " (the upper triangle holds the mounting rotation)\n";
+}
+
+void write_history_csv(const std::string &path, const FitResult &r)
+{
+	std::ofstream f(path);
+	if (!f)
+		throw Error(kExitCantCreate, path + ": " + std::strerror(errno));
+	f << "iteration,cost,lambda";
+	for (const char *n : kParamNames)
+		f << "," << n;
+	f << "\n";
+	char b[40];
+	for (const auto &h : r.history) {
+		f << h.iteration;
+		std::snprintf(b, sizeof b, ",%.17g,%.3g", h.cost, h.lambda);
+		f << b;
+		for (int k = 0; k < 9; ++k) {
+			std::snprintf(b, sizeof b, ",%.17g", h.p[k]);
+			f << b;
+		}
+		f << "\n";
+	}
+	if (!f)
+		throw Error(kExitIoErr, path + ": write failed");
+}
+
+} // namespace mpcal

@@ -1,0 +1,58 @@
+// A session of IMU samples in physical input units, whatever file it came from.
+#pragma once
+
+#include <Eigen/Core>
+#include <string>
+#include <vector>
+
+namespace mpcal
+{
+
+// Units in which a triad's numbers are expressed once the nominal count conversion
+// (if any) has been done. The calibration is fitted and stored in these units.
+enum class AccelUnit { G, MPS2 };
+enum class GyroUnit { DPS, RADPS };
+
+const char *unit_name(AccelUnit u);
+const char *unit_name(GyroUnit u);
+
+// Nominal conversion of raw counts: physical = (counts - offset) * lsb.
+struct CountConversion {
+	bool active = false;
+	double lsb = 0.0;
+	double offset = 0.0;
+};
+
+struct Series {
+	std::vector<double> t;            // seconds, monotonic
+	std::vector<Eigen::Vector3d> acc; // in accel_unit
+	std::vector<Eigen::Vector3d> gyr; // in gyro_unit, empty if absent
+	std::vector<double> temp;         // deg C, empty if absent
+	AccelUnit accel_unit = AccelUnit::G;
+	GyroUnit gyro_unit = GyroUnit::DPS;
+	CountConversion accel_counts, gyro_counts;
+	double rate_hz = 0.0; // nominal sample rate
+	std::string source;   // file name, for messages
+	std::string format;   // "text", "candump", "recording"
+	size_t gaps = 0;      // time steps longer than 1.5 nominal periods
+	size_t skipped_lines = 0;
+
+	size_t size() const
+	{
+		return acc.size();
+	}
+	bool has_gyro() const
+	{
+		return !gyr.empty();
+	}
+	bool has_temp() const
+	{
+		return !temp.empty();
+	}
+};
+
+// Multiplier from 1 unit to SI (g -> m/s2, deg/s -> rad/s).
+double to_si(AccelUnit u);
+double to_si(GyroUnit u);
+
+} // namespace mpcal
