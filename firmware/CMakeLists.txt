@@ -18,6 +18,8 @@ set(ADISD_CORE_SOURCES
   src/calib.c
   src/log.c
   src/config.c
+  src/stats.c
+  src/daemon.c
   src/socketcan.c
   src/candump_file.c
 )
@@ -43,3 +45,13 @@ if(MPCAL_GPIOD_API GREATER 0)
 endif()
 target_compile_definitions(adisd_core PUBLIC ADISD_VERSION="${PROJECT_VERSION}"
                                              MPCAL_GPIOD_API=${MPCAL_GPIOD_API})
+target_compile_definitions(adisd_core PRIVATE
+  ADISD_SCENARIO_DIR_SRC="${PROJECT_SOURCE_DIR}/common/scenarios"
+  ADISD_SCENARIO_DIR_INSTALL="${CMAKE_INSTALL_FULL_DATADIR}/mpcal/scenarios")
+
+add_executable(adisd src/main.c)
+target_link_libraries(adisd PRIVATE adisd_core)
+
+install(TARGETS adisd RUNTIME DESTINATION ${CMAKE_INSTALL_SBINDIR} COMPONENT firmware)
+install(FILES packaging/adisd.service DESTINATION lib/systemd/system COMPONENT firmware)
+install(FILES packaging/adisd.conf DESTINATION /etc/adisd COMPONENT firmware)

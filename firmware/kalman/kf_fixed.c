@@ -184,20 +184,31 @@ void kf_fixed_update(struct kf_fixed *kf, const int32_t accel_in[3], struct kf_f
 	const int64_t vlim = kf->par.vel_limit, plim = kf->par.pos_limit;
 	for (int i = 0; i < 3; i++) {
 		uint32_t zsat = 0, vsat = 0, psat = 0;
-		const int32_t z = mpcal_fx_sat32((int64_t)accel_in[i] * (1 << KF_ACC_FRAC), &zsat);
-		const int32_t a = kf->a[i];
+		const int64_t a = kf->a[i]; /* Q24 */
 		/* prediction: p += v, v += a (dt-normalised), a unchanged */
 		int64_t p = mpcal_fx_add64(
 		    kf->p[i], mpcal_fx_rshift_round(kf->v[i], KF_ACC_FRAC + KF_POS_UNIT_SHIFT),
 		    &psat);
-		int64_t v = mpcal_fx_add64(kf->v[i], a, &vsat);
-		const int32_t y = mpcal_fx_sat32((int64_t)z - a, &zsat);
-		kf->a[i] = mpcal_fx_sat32(
-		    (int64_t)a + mpcal_fx_mul64x32(ka, y, KF_GAIN_FRAC, &asat), &zsat);
-		v = mpcal_fx_add64(v, mpcal_fx_mul64x32(kv, y, KF_GAIN_FRAC, &asat), &vsat);
+		int64_t v = mpcal_fx_add64(
+		    kf->v[i], mpcal_fx_rshift_round(a, KF_STATE_A_FRAC - KF_ACC_FRAC), &vsat);
+		/* innovation in Q5: z (ug, int32) * 32 - a rounded to Q5, always fits int64 */
+		const int64_t y64 = (int64_t)accel_in[i] * (1 << KF_INNOV_FRAC) -
+		                    mpcal_fx_rshift_round(a, KF_STATE_A_FRAC - KF_INNOV_FRAC);
+		const int32_t y = mpcal_fx_sat32(y64, &zsat);
+		kf->a[i] = mpcal_fx_clamp64(
+		    mpcal_fx_add64(a,
+		                   mpcal_fx_mul64x32(ka, y,
+		                                     KF_GAIN_FRAC + KF_INNOV_FRAC - KF_STATE_A_FRAC,
+		                                     &asat),
+		                   &asat),
+		    -KF_STATE_A_LIMIT, KF_STATE_A_LIMIT, &zsat);
+		v = mpcal_fx_add64(
+		    v, mpcal_fx_mul64x32(kv, y, KF_GAIN_FRAC + KF_INNOV_FRAC - KF_ACC_FRAC, &asat),
+		    &vsat);
 		p = mpcal_fx_add64(
 		    p,
-		    mpcal_fx_mul64x32(kp, y, KF_GAIN_FRAC + KF_ACC_FRAC + KF_POS_UNIT_SHIFT, &asat),
+		    mpcal_fx_mul64x32(kp, y, KF_GAIN_FRAC + KF_INNOV_FRAC + KF_POS_UNIT_SHIFT,
+		                      &asat),
 		    &psat);
 		kf->v[i] = mpcal_fx_clamp64(v, -vlim, vlim, &vsat);
 		kf->p[i] = mpcal_fx_clamp64(p, -plim, plim, &psat);
@@ -209,7 +220,8 @@ void kf_fixed_update(struct kf_fixed *kf, const int32_t accel_in[3], struct kf_f
 	kf->n++;
 	if (out) {
 		for (int i = 0; i < 3; i++) {
-			out->acc[i] = kf->a[i];
+			out->acc[i] =
+			    (int32_t)mpcal_fx_rshift_round(kf->a[i], KF_STATE_A_FRAC - KF_ACC_FRAC);
 			out->vel[i] = kf->v[i];
 			out->pos[i] = kf->p[i];
 		}

@@ -237,17 +237,6 @@ enum adis_start_result adis_start(struct adis_dev *d, struct adis_startup_info *
 	}
 	TRY(adis_write_reg(d, dac, 0, false));
 
-	uint8_t idregs[2] = {ADIS_REG_SUPPLY_OUT, ADIS_REG_ENDURANCE};
-	uint16_t idv[2];
-	TRY(adis_read_regs(d, idregs, 2, idv));
-	info->supply_raw = (uint16_t)(idv[0] & ADIS_OUT_MASK12);
-	info->flash_count = idv[1];
-	/* A plausible reading is within the datasheet supply range with a
-	 * generous margin; outside the strict range only the STATUS flags count. */
-	if (info->supply_raw < d->supply_min_lsb / 2u ||
-	    info->supply_raw > d->supply_max_lsb + d->supply_max_lsb / 4u)
-		return ADIS_START_SUPPLY;
-
 	/* Configuration. SMPL_PRD first, so the rest of start-up could run at the
 	 * fast clock; it does not, to keep start-up timing independent of it. */
 	uint16_t msc = ADIS_MSC_DRDY_ENABLE | ADIS_MSC_DRDY_ACTIVE_HIGH |
@@ -257,6 +246,25 @@ enum adis_start_result adis_start(struct adis_dev *d, struct adis_startup_info *
 	TRY(adis_write_reg(d, ADIS_REG_SMPL_PRD, d->cfg.smpl_prd, false));
 	TRY(adis_write_reg(d, ADIS_REG_SENS_AVG, sens, true)); /* upper byte first [DS Table 21] */
 	TRY(adis_write_reg(d, ADIS_REG_MSC_CTRL, msc, false));
+
+	/* Supply: the outputs are valid once the first sample after the reset
+	 * completes (ND set); wait up to 20 sample periods for it. */
+	uint8_t idregs[2] = {ADIS_REG_SUPPLY_OUT, ADIS_REG_ENDURANCE};
+	uint16_t idv[2] = {0, 0};
+	int64_t per = adis_sample_period_ns(d->cfg.smpl_prd);
+	for (int tries = 0; tries < 20; tries++) {
+		adisd_sleep_for(d->clk, per);
+		TRY(adis_read_regs(d, idregs, 2, idv));
+		if (idv[0] & ADIS_OUT_ND)
+			break;
+	}
+	info->supply_raw = (uint16_t)(idv[0] & ADIS_OUT_MASK12);
+	info->flash_count = idv[1];
+	/* A plausible reading is within the datasheet supply range with a
+	 * generous margin; outside the strict range only the STATUS flags count. */
+	if (info->supply_raw < d->supply_min_lsb / 2u ||
+	    info->supply_raw > d->supply_max_lsb + d->supply_max_lsb / 4u)
+		return ADIS_START_SUPPLY;
 
 	if (d->cfg.selftest) {
 		/* Internal self-test: MSC_CTRL bit 10 (upper byte bit 2). */
@@ -319,12 +327,18 @@ enum adis_read_result adis_read_sample(struct adis_dev *d, struct adis_raw *out,
 		out->word[i] = d->rx[i + 1];
 		ea = ea || (out->word[i] & ADIS_OUT_EA);
 	}
-	/* ND: the first output word of the sequence carries the sensor's "new
-	 * sample" flag; the sensor clears it during the read sequence, so a later
-	 * word with ND set means an update landed in the middle of the read and
-	 * the words mix two samples. */
-	if (!(out->word[0] & ADIS_OUT_ND))
+	/* ND: the sensor sets it in every output register when a sample
+	 * completes and a read clears it per register, so a fresh sample has ND
+	 * on every word and a repeated read has it on none. A mixture means the
+	 * sample changed in the middle of the read sequence: the words belong to
+	 * two samples. */
+	unsigned nd = 0;
+	for (size_t i = 0; i < ADIS_NCH; i++)
+		nd += (out->word[i] & ADIS_OUT_ND) ? 1u : 0u;
+	if (nd == 0)
 		return ADIS_READ_STALE;
+	if (nd != ADIS_NCH)
+		return ADIS_READ_TORN;
 	out->ea = ea;
 	out->status = 0;
 	if (ea) {

@@ -356,7 +356,8 @@ static int on_ini_key(void *user, const char *section, const char *name, const c
 	const char *why = "";
 	int rc = set_key(c->o, section, name, value, &why);
 	if (rc == -2) {
-		snprintf(c->msg, sizeof(c->msg), "unknown key \"%s\" in section [%s]", name, section);
+		snprintf(c->msg, sizeof(c->msg), "unknown key \"%s\" in section [%s]", name,
+		         section);
 		return 0;
 	}
 	if (rc < 0) {
@@ -388,12 +389,14 @@ int adisd_options_load_ini(struct adisd_options *o, const char *path, char *err,
 int adisd_options_validate(const struct adisd_options *o, char *err, size_t errlen)
 {
 	if (!o->sensor[0] && !o->replay_spi[0]) {
-		snprintf(err, errlen, "no sensor: give --sensor spidev:/dev/spidevB.C or "
-		                      "--sensor emu:SCENARIO (or [sensor] source)");
+		snprintf(err, errlen,
+		         "no sensor: give --sensor spidev:/dev/spidevB.C or "
+		         "--sensor emu:SCENARIO (or [sensor] source)");
 		return ADISD_EXIT_USAGE;
 	}
 	if (o->sensor[0] && strncmp(o->sensor, "spidev:", 7) && strncmp(o->sensor, "emu:", 4)) {
-		snprintf(err, errlen, "sensor \"%s\": spidev:/dev/spidevB.C or emu:SCENARIO expected",
+		snprintf(err, errlen,
+		         "sensor \"%s\": spidev:/dev/spidevB.C or emu:SCENARIO expected",
 		         o->sensor);
 		return ADISD_EXIT_USAGE;
 	}
@@ -405,8 +408,8 @@ int adisd_options_validate(const struct adisd_options *o, char *err, size_t errl
 		const char *colon = strrchr(o->drdy, ':');
 		uint32_t line;
 		if (!colon || colon == o->drdy || parse_u32(colon + 1, 0, 65535, &line)) {
-			snprintf(err, errlen, "data-ready \"%s\": CHIP:LINE expected (gpiochip0:17)",
-			         o->drdy);
+			snprintf(err, errlen,
+			         "data-ready \"%s\": CHIP:LINE expected (gpiochip0:17)", o->drdy);
 			return ADISD_EXIT_USAGE;
 		}
 	}
@@ -419,8 +422,9 @@ int adisd_options_validate(const struct adisd_options *o, char *err, size_t errl
 		 * interpolation would invent samples. */
 		int64_t p = adis_sample_period_ns(o->adis.smpl_prd);
 		if (p > ADISD_GRID_NS) {
-			snprintf(err, errlen, "rate 200 needs a sensor rate above 200 Hz; SMPL_PRD 0x%02x "
-			                      "gives %.1f Hz (use --rate native)",
+			snprintf(err, errlen,
+			         "rate 200 needs a sensor rate above 200 Hz; SMPL_PRD 0x%02x "
+			         "gives %.1f Hz (use --rate native)",
 			         o->adis.smpl_prd, 1e9 / (double)p);
 			return ADISD_EXIT_CONFIG;
 		}
@@ -436,34 +440,35 @@ int adisd_options_validate(const struct adisd_options *o, char *err, size_t errl
 void adisd_usage(void *fpv)
 {
 	FILE *fp = fpv;
-	fprintf(fp,
-	        "Usage: adisd [OPTION]...\n"
-	        "Drive an ADIS16350 IMU over spidev, paced by data-ready, calibrate and filter the\n"
-	        "samples in fixed point, stream them over SocketCAN and record them.\n"
-	        "\n"
-	        "  -c, --config FILE       read settings from an INI file (see adisd(8) / README)\n"
-	        "      --check-config      parse the settings, print them and exit\n"
-	        "      --sensor SRC        spidev:/dev/spidevB.C, or emu:SCENARIO to run on the\n"
-	        "                          ADIS16350 emulator in virtual time (faster than real time)\n"
-	        "      --seed N            emulator noise seed (default 1)\n"
-	        "      --drdy CHIP:LINE    data-ready GPIO line (e.g. gpiochip0:17); without it a\n"
-	        "                          timer paces the reads and the ND bit qualifies them\n"
-	        "      --can IFACE         stream on this SocketCAN interface (e.g. can0)\n"
-	        "      --can-log FILE      write the CAN stream as a candump -l log\n"
-	        "      --log FILE          write a native recording (MPCALREC)\n"
-	        "      --calib FILE        apply this mpcal calibration (JSON); SIGHUP reloads it\n"
-	        "      --duration S        stop after S seconds of samples (duration x rate samples)\n"
-	        "      --rate 200|native   200.000 Hz grid (default) or the sensor's own 204.8 Hz\n"
-	        "      --record-spi FILE   record every SPI transfer to a trace\n"
-	        "      --replay-spi FILE   run against a recorded trace instead of a sensor\n"
-	        "  -v, --verbose           log debug messages\n"
-	        "  -h, --help              show this help and exit\n"
-	        "  -V, --version           show the version and exit\n"
-	        "\n"
-	        "Signals: SIGTERM/SIGINT stop and flush; SIGHUP reloads the calibration;\n"
-	        "SIGUSR1 prints counters and timing statistics.\n"
-	        "Exit status: 0 ok, 64 usage, 65 bad calibration, 66 missing input, 69 sensor\n"
-	        "unavailable, 74 I/O error, 78 configuration error.\n");
+	fprintf(
+	    fp,
+	    "Usage: adisd [OPTION]...\n"
+	    "Drive an ADIS16350 IMU over spidev, paced by data-ready, calibrate and filter the\n"
+	    "samples in fixed point, stream them over SocketCAN and record them.\n"
+	    "\n"
+	    "  -c, --config FILE       read settings from an INI file (see adisd(8) / README)\n"
+	    "      --check-config      parse the settings, print them and exit\n"
+	    "      --sensor SRC        spidev:/dev/spidevB.C, or emu:SCENARIO to run on the\n"
+	    "                          ADIS16350 emulator in virtual time (faster than real time)\n"
+	    "      --seed N            emulator noise seed (default 1)\n"
+	    "      --drdy CHIP:LINE    data-ready GPIO line (e.g. gpiochip0:17); without it a\n"
+	    "                          timer paces the reads and the ND bit qualifies them\n"
+	    "      --can IFACE         stream on this SocketCAN interface (e.g. can0)\n"
+	    "      --can-log FILE      write the CAN stream as a candump -l log\n"
+	    "      --log FILE          write a native recording (MPCALREC)\n"
+	    "      --calib FILE        apply this mpcal calibration (JSON); SIGHUP reloads it\n"
+	    "      --duration S        stop after S seconds of samples (duration x rate samples)\n"
+	    "      --rate 200|native   200.000 Hz grid (default) or the sensor's own 204.8 Hz\n"
+	    "      --record-spi FILE   record every SPI transfer to a trace\n"
+	    "      --replay-spi FILE   run against a recorded trace instead of a sensor\n"
+	    "  -v, --verbose           log debug messages\n"
+	    "  -h, --help              show this help and exit\n"
+	    "  -V, --version           show the version and exit\n"
+	    "\n"
+	    "Signals: SIGTERM/SIGINT stop and flush; SIGHUP reloads the calibration;\n"
+	    "SIGUSR1 prints counters and timing statistics.\n"
+	    "Exit status: 0 ok, 64 usage, 65 bad calibration, 66 missing input, 69 sensor\n"
+	    "unavailable, 74 I/O error, 78 configuration error.\n");
 }
 
 enum {
@@ -629,8 +634,8 @@ void adisd_options_print(const struct adisd_options *o, void *fpv)
 	fprintf(fp, "drdy_timeout_periods = %u\nbackoff_min_ms = %lld\nbackoff_max_ms = %lld\n",
 	        (unsigned)o->drdy_timeout_periods, (long long)(o->backoff_min_ns / 1000000),
 	        (long long)(o->backoff_max_ns / 1000000));
-	fprintf(fp, "max_start_attempts = %u\nseed = %" PRIu64 "\n", (unsigned)o->max_start_attempts,
-	        o->emu_seed);
+	fprintf(fp, "max_start_attempts = %u\nseed = %" PRIu64 "\n",
+	        (unsigned)o->max_start_attempts, o->emu_seed);
 	fprintf(fp, "\n[output]\nrate = %s\nresampler = %s\ncan = %s\ncan_fd = %s\n",
 	        o->rate_native ? "native" : "200",
 	        o->resampler == ADISD_RS_LINEAR ? "linear" : "cubic",

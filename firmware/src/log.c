@@ -64,8 +64,7 @@ static const struct {
     [ADISD_EV_LOG_ERROR] = {"file_errors", ADISD_LOG_ERR, "writing an output file failed"},
     [ADISD_EV_REC_DROP] = {"record_dropped", ADISD_LOG_WARNING,
                            "recording buffer full: records dropped"},
-    [ADISD_EV_CAL_SAT] = {"cal_saturations", ADISD_LOG_WARNING,
-                          "calibrated value saturated"},
+    [ADISD_EV_CAL_SAT] = {"cal_saturations", ADISD_LOG_WARNING, "calibrated value saturated"},
     [ADISD_EV_KF_SAT] = {"kf_saturations", ADISD_LOG_WARNING, "Kalman state saturated"},
     [ADISD_EV_RS_SKIP] = {"grid_skipped", ADISD_LOG_WARNING,
                           "200 Hz grid points skipped (missing sensor samples)"},
@@ -95,8 +94,7 @@ static void queue(struct adisd_events *e, enum adisd_event ev, uint8_t kind, uin
 	e->head++;
 }
 
-void adisd_ev(struct adisd_events *e, enum adisd_event ev, uint64_t n, int64_t value,
-              int64_t t_ns)
+void adisd_ev(struct adisd_events *e, enum adisd_event ev, uint64_t n, int64_t value, int64_t t_ns)
 {
 	e->total[ev] += n;
 	if (e->episode[ev] == 0)
@@ -118,11 +116,12 @@ void adisd_ev_drain(struct adisd_events *e)
 		const struct adisd_evlog_entry *x = &e->ring[e->tail % ADISD_EVLOG_RING];
 		double t = (double)x->t_ns * 1e-9;
 		if (x->kind == 0)
-			adisd_log(ev_info[x->ev].prio, "t=%.6f s: %s (value %lld); further ones counted",
-			          t, ev_info[x->ev].what, (long long)x->value);
+			adisd_log(ev_info[x->ev].prio,
+			          "t=%.6f s: %s (value %lld); further ones counted", t,
+			          ev_info[x->ev].what, (long long)x->value);
 		else
-			adisd_log(ADISD_LOG_NOTICE, "t=%.6f s: cleared: %s, %llu in this episode", t,
-			          ev_info[x->ev].what, (unsigned long long)x->count);
+			adisd_log(ADISD_LOG_NOTICE, "t=%.6f s: cleared: %s, %llu in this episode",
+			          t, ev_info[x->ev].what, (unsigned long long)x->count);
 		e->tail++;
 	}
 	if (e->ring_overflow) {

@@ -133,8 +133,9 @@ int adisd_socketcan_open(struct adisd_socketcan *s, const char *iface, bool want
 				s->fd_frames = true;
 		}
 		if (!s->fd_frames) {
-			snprintf(err, errlen, "%s does not do CAN FD (MTU is not %d): set can_fd = no "
-			                      "or configure the link with 'fd on'",
+			snprintf(err, errlen,
+			         "%s does not do CAN FD (MTU is not %d): set can_fd = no "
+			         "or configure the link with 'fd on'",
 			         iface, (int)CANFD_MTU);
 			close(fd);
 			return -EOPNOTSUPP;

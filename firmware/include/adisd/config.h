@@ -15,14 +15,14 @@ extern "C" {
 #endif
 
 /* sysexits.h-style exit codes */
-#define ADISD_EXIT_OK 0
-#define ADISD_EXIT_USAGE 64
-#define ADISD_EXIT_DATAERR 65   /* a bad calibration file */
-#define ADISD_EXIT_NOINPUT 66   /* an input file cannot be opened */
+#define ADISD_EXIT_OK          0
+#define ADISD_EXIT_USAGE       64
+#define ADISD_EXIT_DATAERR     65 /* a bad calibration file */
+#define ADISD_EXIT_NOINPUT     66 /* an input file cannot be opened */
 #define ADISD_EXIT_UNAVAILABLE 69 /* the sensor never came up */
-#define ADISD_EXIT_SOFTWARE 70
-#define ADISD_EXIT_IOERR 74
-#define ADISD_EXIT_CONFIG 78
+#define ADISD_EXIT_SOFTWARE    70
+#define ADISD_EXIT_IOERR       74
+#define ADISD_EXIT_CONFIG      78
 
 #define ADISD_PATH_MAX 256
 
@@ -32,10 +32,10 @@ struct adisd_options {
 	/* sensor */
 	char sensor[ADISD_PATH_MAX]; /* spidev:/dev/spidevB.C or emu:SCENARIO */
 	uint64_t emu_seed;
-	char drdy[64];               /* CHIP:LINE, or "" for the timer fallback */
-	char reset_gpio[64];         /* CHIP:LINE of the RST pin, or "" */
+	char drdy[64];       /* CHIP:LINE, or "" for the timer fallback */
+	char reset_gpio[64]; /* CHIP:LINE of the RST pin, or "" */
 	struct adis_config adis;
-	uint32_t fault_threshold;    /* consecutive bad reads before a re-init */
+	uint32_t fault_threshold; /* consecutive bad reads before a re-init */
 	uint32_t drdy_timeout_periods;
 	int64_t backoff_min_ns, backoff_max_ns;
 	uint32_t max_start_attempts; /* 0 = retry forever */
@@ -47,15 +47,15 @@ struct adisd_options {
 	uint32_t can_node, can_temp_every, can_timeref_every, can_health_every;
 	char can_log[ADISD_PATH_MAX];
 	char can_log_iface[16];
-	char log_path[ADISD_PATH_MAX];     /* native recording */
+	char log_path[ADISD_PATH_MAX]; /* native recording */
 	char record_spi[ADISD_PATH_MAX];
 	char replay_spi[ADISD_PATH_MAX];
-	int64_t duration_ns;               /* 0 = until stopped */
+	int64_t duration_ns; /* 0 = until stopped */
 	/* processing */
 	char calib_path[ADISD_PATH_MAX];
 	bool kf_enabled;
-	double kf_accel_noise_g_rthz;  /* 0 = the filter's default */
-	double kf_model_noise;         /* 0 = the filter's default */
+	double kf_accel_noise_g_rthz; /* 0 = the filter's default */
+	double kf_model_noise;        /* 0 = the filter's default */
 	/* real time */
 	bool mlockall;
 	int sched_fifo_priority; /* 0 = keep the default scheduler */

@@ -15,11 +15,11 @@
 extern "C" {
 #endif
 
-#define ADISD_LOG_ERR 3
+#define ADISD_LOG_ERR     3
 #define ADISD_LOG_WARNING 4
-#define ADISD_LOG_NOTICE 5
-#define ADISD_LOG_INFO 6
-#define ADISD_LOG_DEBUG 7
+#define ADISD_LOG_NOTICE  5
+#define ADISD_LOG_INFO    6
+#define ADISD_LOG_DEBUG   7
 
 void adisd_log_set_stream(FILE *fp); /* stderr by default; tests capture it */
 void adisd_log_set_level(int max_prio);
@@ -30,26 +30,26 @@ enum adisd_event {
 	ADISD_EV_SPI_ERROR,
 	ADISD_EV_ALL_ONES,
 	ADISD_EV_ALL_ZEROS,
-	ADISD_EV_STALE,        /* ND clear after an edge (or on a timer tick) */
+	ADISD_EV_STALE, /* ND clear after an edge (or on a timer tick) */
 	ADISD_EV_DRDY_TIMEOUT,
-	ADISD_EV_MISSED,       /* sensor samples made but not read (edge/seqno gaps) */
-	ADISD_EV_LATE_READ,    /* the read ended after the next edge: words may mix samples */
-	ADISD_EV_EA,           /* samples with EA set */
-	ADISD_EV_ALARM,        /* STATUS alarm 1/2 */
+	ADISD_EV_MISSED,    /* sensor samples made but not read (edge/seqno gaps) */
+	ADISD_EV_LATE_READ, /* the read ended after the next edge: words may mix samples */
+	ADISD_EV_EA,        /* samples with EA set */
+	ADISD_EV_ALARM,     /* STATUS alarm 1/2 */
 	ADISD_EV_OVERRANGE,
-	ADISD_EV_SUPPLY,       /* STATUS supply out of range */
-	ADISD_EV_SPI_COMM,     /* STATUS SPI communication failure (a timing violation) */
-	ADISD_EV_FLASH,        /* STATUS flash update failure */
-	ADISD_EV_SELFTEST,     /* STATUS self-test bits, or a failed start-up self-test */
-	ADISD_EV_REINIT,       /* sensor re-initialisations */
-	ADISD_EV_START_FAIL,   /* failed start-up attempts */
-	ADISD_EV_CAN_DROP,     /* frames dropped on a full queue */
+	ADISD_EV_SUPPLY,     /* STATUS supply out of range */
+	ADISD_EV_SPI_COMM,   /* STATUS SPI communication failure (a timing violation) */
+	ADISD_EV_FLASH,      /* STATUS flash update failure */
+	ADISD_EV_SELFTEST,   /* STATUS self-test bits, or a failed start-up self-test */
+	ADISD_EV_REINIT,     /* sensor re-initialisations */
+	ADISD_EV_START_FAIL, /* failed start-up attempts */
+	ADISD_EV_CAN_DROP,   /* frames dropped on a full queue */
 	ADISD_EV_CAN_ERROR,
-	ADISD_EV_LOG_ERROR,    /* candump file / recording write errors */
-	ADISD_EV_REC_DROP,     /* recording records dropped (writer buffer full) */
+	ADISD_EV_LOG_ERROR, /* candump file / recording write errors */
+	ADISD_EV_REC_DROP,  /* recording records dropped (writer buffer full) */
 	ADISD_EV_CAL_SAT,
 	ADISD_EV_KF_SAT,
-	ADISD_EV_RS_SKIP,      /* grid points not produced */
+	ADISD_EV_RS_SKIP, /* grid points not produced */
 	ADISD_EV_CALIB_RELOAD,
 	ADISD_EV_CALIB_REJECT,
 	ADISD_EV_COUNT
@@ -75,8 +75,7 @@ struct adisd_events {
 };
 
 /* O(1), no I/O: count n events; the first of an episode queues a log line. */
-void adisd_ev(struct adisd_events *e, enum adisd_event ev, uint64_t n, int64_t value,
-              int64_t t_ns);
+void adisd_ev(struct adisd_events *e, enum adisd_event ev, uint64_t n, int64_t value, int64_t t_ns);
 /* The condition is gone: queue the episode summary if there was one. */
 void adisd_ev_clear(struct adisd_events *e, enum adisd_event ev, int64_t t_ns);
 /* Writes the queued lines (outside the time-critical part). */

@@ -16,7 +16,9 @@
  *   velocity       micro-g * dt                 (x dt * 9.80665e-6 -> m/s)
  *   position       micro-g * dt^2               (x dt^2 * 9.80665e-6 -> m)
  * Q formats (fractional bits; "Q-8" = units of 2^8):
- *   a      int32  Q4   ug              range +-134 g, step 1/16 ug
+ *   a      int64  Q24  ug              state; clamped to +-134 g (KF_STATE_A_LIMIT)
+ *          int32  Q4   ug              output (struct kf_fixed_out), step 1/16 ug
+ *   y      int32  Q5   ug              innovation z - a, range +-67 g
  *   v      int64  Q4   ug*dt           range +-5.8e17 ug*dt (5 years at 20 g, 200 Hz)
  *   p      int64  Q-8  ug*dt^2         range +-2.4e21 ug*dt^2 (see KF_POS_UNIT_SHIFT)
  *   gains  int64  Q32  K_a (<1), K_v (~1, dt), K_p (~1/k_a, dt^2)
@@ -42,7 +44,11 @@
 extern "C" {
 #endif
 
-#define KF_ACC_FRAC       4  /* a, v: fractional bits */
+#define KF_ACC_FRAC     4  /* output acceleration and v: fractional bits */
+#define KF_STATE_A_FRAC 24 /* the acceleration state */
+#define KF_INNOV_FRAC   5  /* the innovation */
+/* |a| limit: 134 g, so that the int32 Q4 output always holds it */
+#define KF_STATE_A_LIMIT  ((int64_t)INT32_MAX * (INT64_C(1) << (KF_STATE_A_FRAC - KF_ACC_FRAC)))
 #define KF_POS_UNIT_SHIFT 8  /* p is stored in units of 2^8 ug*dt^2 */
 #define KF_GAIN_FRAC      32 /* gains */
 #define KF_COV_FRAC       12 /* every covariance entry */
@@ -95,7 +101,7 @@ int kf_params_from_design(struct kf_params *p, const struct kf_design *d);
 
 struct kf_fixed {
 	struct kf_params par;
-	int32_t a[3]; /* Q4 ug */
+	int64_t a[3]; /* Q24 ug */
 	int64_t v[3]; /* Q4 ug*dt */
 	int64_t p[3]; /* 2^8 ug*dt^2 */
 	/* shared covariance, all Q12 */
