@@ -82,7 +82,7 @@ int kf_params_from_design(struct kf_params *p, const struct kf_design *d)
 	    to_q(s_a * s_a, KF_COV_FRAC, &p->p0_aa) || to_q(s_v * s_v, KF_COV_FRAC, &p->p0_vv) ||
 	    to_q(s_p * s_p, KF_COV_FRAC, &p->p0_pp))
 		return -1;
-	if (p->r < 2)
+	if (p->r < KF_R_MIN)
 		return -1;
 	p->vel_limit = INT64_MAX;
 	p->pos_limit = INT64_MAX;
@@ -101,7 +101,7 @@ int kf_params_from_design(struct kf_params *p, const struct kf_design *d)
 int kf_fixed_init(struct kf_fixed *kf, const struct kf_params *p)
 {
 	memset(kf, 0, sizeof(*kf));
-	if (p->r < 2 || p->q < 0 || p->p0_aa < 0 || p->p0_vv < 0 || p->p0_pp < 0 ||
+	if (p->r < KF_R_MIN || p->q < 0 || p->p0_aa < 0 || p->p0_vv < 0 || p->p0_pp < 0 ||
 	    p->vel_limit <= 0 || p->pos_limit <= 0)
 		return -1;
 	for (int i = 0; i < 3; i++)
@@ -150,28 +150,35 @@ void kf_fixed_update(struct kf_fixed *kf, const int32_t accel_in[3], struct kf_f
 	const int64_t wp = mpcal_fx_add64(ppa, pva, &csat);       /* P-_pa */
 	const int64_t wv = mpcal_fx_add64(pva, paa, &csat);       /* P-_va */
 	const int64_t wa = mpcal_fx_add64(paa, kf->par.q, &csat); /* P-_aa */
-	const int64_t s = mpcal_fx_add64(wa, r, &csat); /* innovation variance, >= r >= 2 */
+	const int64_t s = mpcal_fx_add64(wa, r, &csat); /* innovation variance, >= r >= 2^32 */
 
-	/* The one division: 1/S from S normalised to [2^31, 2^32]. */
-	const int sh = (int)mpcal_fx_bitlen((uint64_t)s) - 32;
-	const int64_t sn = sh >= 0 ? mpcal_fx_rshift_round(s, (unsigned)sh) : s << (unsigned)(-sh);
+	/* The one division: 1/S from S normalised to [2^31, 2^32]; sh >= 1 since
+	 * S >= r >= KF_R_MIN = 2^32. */
+	const unsigned sh = mpcal_fx_bitlen((uint64_t)s) - 32u;
+	const int64_t sn = mpcal_fx_rshift_round(s, sh);
 	int64_t inv64 = (INT64_C(1) << 62) / sn; /* in [2^30, 2^31] */
 	if (((INT64_C(1) << 62) % sn) * 2 >= sn)
 		inv64++;
 	const int32_t inv = mpcal_fx_sat32(inv64, &csat);
-	const unsigned ksh = (unsigned)(30 + sh); /* K (Q32) = w * inv / 2^(30 + sh) */
-	const int64_t ka = mpcal_fx_mul64x32(wa, inv, ksh, &csat);
+	/* K = w / S = w * inv / 2^(62 + sh): K_v, K_p in Q32, K_a (< 1) in Q48 */
+	const unsigned ksh = 30u + sh;
+	const int64_t ka = mpcal_fx_mul64x32(wa, inv, ksh - (KF_GAIN_A_FRAC - KF_GAIN_FRAC), &csat);
 	const int64_t kv = mpcal_fx_mul64x32(wv, inv, ksh, &csat);
 	const int64_t kp = mpcal_fx_mul64x32(wp, inv, ksh, &csat);
-	const int32_t alpha = mpcal_fx_sat32(mpcal_fx_mul64x32(r, inv, ksh + 1u, &csat), &csat);
+	/* alpha = r / S in (0, 1], as a 31-bit mantissa am * 2^-(62 - e): it is tiny
+	 * while P_aa >> r, and a fixed Q31 would lose its precision there */
+	const int64_t a62 = mpcal_fx_mul64x32(r, inv, sh, &csat); /* Q62 */
+	const unsigned nb = mpcal_fx_bitlen((uint64_t)a62);
+	const unsigned e = nb > 31u ? nb - 31u : 0u;
+	const int32_t am = mpcal_fx_sat32(mpcal_fx_rshift_round(a62, e), &csat);
 
 	/* Measurement update of the acceleration column: P+ = P- * r / S. */
-	int64_t naa = mpcal_fx_mul64x32(wa, alpha, 31, &csat);
+	int64_t naa = mpcal_fx_mul64x32(wa, am, 62u - e, &csat);
 	if (naa < 1)
 		naa = 1; /* never reached for r, S > 0; keeps P_aa > 0 by construction */
 	kf->paa = naa;
-	kf->pva = mpcal_fx_mul64x32(wv, alpha, 31, &csat);
-	kf->ppa = mpcal_fx_mul64x32(wp, alpha, 31, &csat);
+	kf->pva = mpcal_fx_mul64x32(wv, am, 62u - e, &csat);
+	kf->ppa = mpcal_fx_mul64x32(wp, am, 62u - e, &csat);
 	/* ... and of the growing block: B+ = B- - w w^T / S, one product per entry. */
 	kf->pvv = mpcal_i128_sub(pvv, mpcal_i128_rshift_round(mpcal_i128_mul64(kv, wv), 32), &csat);
 	kf->ppv = mpcal_i128_sub(ppv, mpcal_i128_rshift_round(mpcal_i128_mul64(kp, wv), 32), &csat);
@@ -196,11 +203,11 @@ void kf_fixed_update(struct kf_fixed *kf, const int32_t accel_in[3], struct kf_f
 		                    mpcal_fx_rshift_round(a, KF_STATE_A_FRAC - KF_INNOV_FRAC);
 		const int32_t y = mpcal_fx_sat32(y64, &zsat);
 		kf->a[i] = mpcal_fx_clamp64(
-		    mpcal_fx_add64(a,
-		                   mpcal_fx_mul64x32(ka, y,
-		                                     KF_GAIN_FRAC + KF_INNOV_FRAC - KF_STATE_A_FRAC,
-		                                     &asat),
-		                   &asat),
+		    mpcal_fx_add64(
+		        a,
+		        mpcal_fx_mul64x32(ka, y, KF_GAIN_A_FRAC + KF_INNOV_FRAC - KF_STATE_A_FRAC,
+		                          &asat),
+		        &asat),
 		    -KF_STATE_A_LIMIT, KF_STATE_A_LIMIT, &zsat);
 		v = mpcal_fx_add64(
 		    v, mpcal_fx_mul64x32(kv, y, KF_GAIN_FRAC + KF_INNOV_FRAC - KF_ACC_FRAC, &asat),

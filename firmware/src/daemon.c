@@ -463,7 +463,9 @@ int adisd_setup(struct adisd *d, const struct adisd_options *o)
 static void drain_drdy(struct adisd *d)
 {
 	struct adisd_drdy_event ev;
-	if (d->drdy.is_timer)
+	/* Only a kernel event FIFO holds edges from before the configuration;
+	 * the emulator and a replay report edges from now on. */
+	if (d->drdy.is_timer || d->virtual_time)
 		return;
 	for (int i = 0; i < 64; i++)
 		if (adisd_drdy_wait(&d->drdy, 0, &ev) != 1)

@@ -21,7 +21,7 @@
  *   y      int32  Q5   ug              innovation z - a, range +-67 g
  *   v      int64  Q4   ug*dt           range +-5.8e17 ug*dt (5 years at 20 g, 200 Hz)
  *   p      int64  Q-8  ug*dt^2         range +-2.4e21 ug*dt^2 (see KF_POS_UNIT_SHIFT)
- *   gains  int64  Q32  K_a (<1), K_v (~1, dt), K_p (~1/k_a, dt^2)
+ *   gains  int64  Q48  K_a (< 1); Q32 K_v (~1, in dt), K_p (~1/K_a, in dt^2)
  *   P      Q12 in (ug, ug*dt, ug*dt^2) units; the acceleration column
  *          (P_aa, P_va, P_pa) as int64, the growing velocity/position block
  *          (P_vv, P_pv, P_pp) as 128-bit integers (struct mpcal_i128).
@@ -50,8 +50,11 @@ extern "C" {
 /* |a| limit: 134 g, so that the int32 Q4 output always holds it */
 #define KF_STATE_A_LIMIT  ((int64_t)INT32_MAX * (INT64_C(1) << (KF_STATE_A_FRAC - KF_ACC_FRAC)))
 #define KF_POS_UNIT_SHIFT 8  /* p is stored in units of 2^8 ug*dt^2 */
-#define KF_GAIN_FRAC      32 /* gains */
-#define KF_COV_FRAC       12 /* every covariance entry */
+#define KF_GAIN_FRAC      32 /* gains K_p, K_v */
+#define KF_GAIN_A_FRAC    48 /* gain K_a (< 1) */
+/* r >= 2^32 in Q12 (2^20 ug^2, 1.02 mg rms): keeps 1/S in range */
+#define KF_R_MIN    (INT64_C(1) << 32)
+#define KF_COV_FRAC 12 /* every covariance entry */
 
 /* Flags of struct kf_fixed_out and kf->flags. Bits 0..8 have the layout of
  * MPCAL_KF_SAT_* in mpcal/sample.h (acc, vel, pos per axis). */
@@ -107,7 +110,7 @@ struct kf_fixed {
 	/* shared covariance, all Q12 */
 	int64_t paa, pva, ppa;
 	struct mpcal_i128 pvv, ppv, ppp;
-	int64_t k[3];       /* last gains K_p, K_v, K_a (Q32) */
+	int64_t k[3];       /* last gains K_p, K_v (Q32), K_a (Q48) */
 	uint32_t flags;     /* sticky KF_FLAG_* */
 	uint32_t sat_count; /* sticky count of saturations (mpcal_fx_* convention) */
 	uint64_t n;         /* updates done */
@@ -121,7 +124,7 @@ struct kf_fixed_out {
 };
 
 /* Start from x = 0, P = diag(p0_pp, p0_vv, p0_aa). Returns 0, or -1 for
- * invalid parameters (r <= 0, q < 0, p0 < 0, limits <= 0). */
+ * invalid parameters (r < KF_R_MIN, q < 0, p0 < 0, limits <= 0). */
 int kf_fixed_init(struct kf_fixed *kf, const struct kf_params *p);
 
 /* One sample: accel_in[i] is the acceleration of axis i in micro-g (the unit of
