@@ -521,9 +521,9 @@ const struct mpcal_can_message *mpcal_can_layout(size_t *count)
 }
 
 /* ---- Bits on the wire. */
-struct mpcal_can_frame_bits mpcal_can_frame_bits(const struct mpcal_can_frame *f, bool worst)
+struct mpcal_can_bits mpcal_can_frame_bits(const struct mpcal_can_frame *f, bool worst)
 {
-	struct mpcal_can_frame_bits b = {0, 0};
+	struct mpcal_can_bits b = {0, 0};
 	uint32_t n = f->len;
 	bool eff = (f->flags & MPCAL_CANF_EFF) != 0;
 	if (!(f->flags & MPCAL_CANF_FD)) {

@@ -203,11 +203,11 @@ const struct mpcal_can_message *mpcal_can_layout(size_t *count);
  * inter-frame space: classic nominal 47 + 8n (std) / 67 + 8n (ext), worst case
  * with stuffing 55 + 10n / 80 + 10n as can-utils canframelen.c; FD split into
  * the arbitration-rate and data-rate parts. */
-struct mpcal_can_frame_bits {
+struct mpcal_can_bits {
 	uint32_t nominal_bits; /* bits at the arbitration bit rate */
 	uint32_t data_bits;    /* bits at the data bit rate (FD with BRS; else 0) */
 };
-struct mpcal_can_frame_bits mpcal_can_frame_bits(const struct mpcal_can_frame *f, bool worst);
+struct mpcal_can_bits mpcal_can_frame_bits(const struct mpcal_can_frame *f, bool worst);
 
 /* ---- Decoder / reassembler (host side). Frames in, samples out, in sequence
  * order. Fixed-size state, no allocation. */

@@ -1,0 +1,588 @@
+// CAN reassembler: round trips, mid-stream start, missing / duplicated /
+// reordered frames, sequence wrap, time reconstruction, FD, foreign frames.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cstring>
+#include <functional>
+#include <memory>
+#include <vector>
+
+#include "mpcal/can_layout.h"
+#include "util.hpp"
+
+using fmt_test::Lcg;
+
+namespace
+{
+
+struct Stream {
+	std::vector<mpcal_sample> samples;
+	std::vector<mpcal_can_frame> frames;
+	std::vector<uint32_t> frame_seq; // sample each frame belongs to
+};
+
+// n native 200 Hz samples from seq0, packed.
+Stream make_stream(uint32_t seq0, uint32_t n, const mpcal_can_config &cfg,
+                   uint64_t t0 = 1000000000ull, uint64_t period_ns = 5000000ull, uint64_t seed = 1)
+{
+	Stream st;
+	Lcg rng(seed);
+	for (uint32_t k = 0; k < n; k++) {
+		mpcal_sample s = fmt_test::native_sample(seq0 + k, t0 + k * period_ns, rng);
+		st.samples.push_back(s);
+		mpcal_can_frame f[MPCAL_CAN_MAX_FRAMES_PER_SAMPLE];
+		size_t m = mpcal_can_pack_sample(&s, &cfg, f, MPCAL_CAN_MAX_FRAMES_PER_SAMPLE);
+		EXPECT_GT(m, 0u);
+		for (size_t i = 0; i < m; i++) {
+			st.frames.push_back(f[i]);
+			st.frame_seq.push_back(s.seq);
+		}
+	}
+	return st;
+}
+
+struct Decoded {
+	std::vector<mpcal_sample> samples;
+	std::vector<uint32_t> gaps;
+};
+
+struct Dec {
+	std::unique_ptr<mpcal_can_decoder> d{new mpcal_can_decoder};
+	Decoded out;
+	Dec(const mpcal_can_config &cfg, uint64_t period = 0)
+	{
+		mpcal_can_decoder_init(d.get(), &cfg, period);
+	}
+	void push(const mpcal_can_frame &f)
+	{
+		mpcal_can_decoder_push(d.get(), &f);
+		pop();
+	}
+	void pop()
+	{
+		mpcal_sample s;
+		uint32_t gap;
+		while (mpcal_can_decoder_pop(d.get(), &s, &gap)) {
+			out.samples.push_back(s);
+			out.gaps.push_back(gap);
+		}
+	}
+	void flush()
+	{
+		mpcal_can_decoder_flush(d.get());
+		pop();
+	}
+	const mpcal_can_decoder_stats &stats() const
+	{
+		return d->stats;
+	}
+};
+
+mpcal_can_config default_cfg()
+{
+	mpcal_can_config c;
+	mpcal_can_config_default(&c);
+	return c;
+}
+
+// What the decoder should give back for a native nominal sample: everything
+// the wire carries, raw words rebuilt (ND/EA bits are not on the wire).
+mpcal_sample expected_from_wire(const mpcal_sample &in, bool gyro_range_known)
+{
+	mpcal_sample e = in;
+	e.flags |= MPCAL_SF_RAW_REBUILT;
+	e.present = MPCAL_P_ACCEL | MPCAL_P_GYRO | MPCAL_P_RAW(MPCAL_RAW_ACCEL_X) |
+	            MPCAL_P_RAW(MPCAL_RAW_ACCEL_Y) | MPCAL_P_RAW(MPCAL_RAW_ACCEL_Z) |
+	            MPCAL_P_RAW(MPCAL_RAW_TEMP_X) | MPCAL_P_RAW(MPCAL_RAW_TEMP_Y) |
+	            MPCAL_P_RAW(MPCAL_RAW_TEMP_Z);
+	e.raw[MPCAL_RAW_SUPPLY] = 0;
+	e.raw[MPCAL_RAW_AUX_ADC] = 0;
+	for (int i = 0; i < 3; i++) {
+		e.raw[MPCAL_RAW_ACCEL_X + i] &= 0x3FFF;
+		e.raw[MPCAL_RAW_TEMP_X + i] &= 0x0FFF;
+		if (gyro_range_known) {
+			e.raw[MPCAL_RAW_GYRO_X + i] &= 0x3FFF;
+			e.present |= MPCAL_P_RAW(MPCAL_RAW_GYRO_X + i);
+		} else {
+			e.raw[MPCAL_RAW_GYRO_X + i] = 0;
+			// without the range the gyro stays the wire value (0.01 deg/s)
+			int32_t w = e.gyro[i] / MPCAL_CAN_GYRO_UNITS_PER_BIT;
+			int32_t r = e.gyro[i] % MPCAL_CAN_GYRO_UNITS_PER_BIT;
+			if (2 * r >= MPCAL_CAN_GYRO_UNITS_PER_BIT)
+				w++;
+			else if (2 * r <= -MPCAL_CAN_GYRO_UNITS_PER_BIT)
+				w--;
+			e.gyro[i] = w * MPCAL_CAN_GYRO_UNITS_PER_BIT;
+		}
+	}
+	return e;
+}
+
+} // namespace
+
+TEST(CanDecoder, RoundTripExactOnTheGrid)
+{
+	mpcal_can_config cfg = default_cfg();
+	Stream st = make_stream(0, 1000, cfg);
+	Dec dec(cfg);
+	mpcal_can_decoder_set_sens_avg(dec.d.get(), 0x0402);
+	for (auto &f : st.frames)
+		dec.push(f);
+	dec.flush();
+	ASSERT_EQ(dec.out.samples.size(), st.samples.size());
+	for (size_t i = 0; i < st.samples.size(); i++) {
+		SCOPED_TRACE(i);
+		fmt_test::expect_sample_eq(dec.out.samples[i],
+		                           expected_from_wire(st.samples[i], true));
+		EXPECT_EQ(dec.out.gaps[i], 0u);
+	}
+	EXPECT_EQ(dec.stats().gaps, 0u);
+	EXPECT_EQ(dec.stats().incomplete, 0u);
+	EXPECT_EQ(dec.stats().timerefs, 5u);
+	EXPECT_EQ(dec.stats().no_time, 0u);
+}
+
+TEST(CanDecoder, WithoutGyroRangeKeepsWireValues)
+{
+	mpcal_can_config cfg = default_cfg();
+	Stream st = make_stream(0, 50, cfg);
+	Dec dec(cfg);
+	for (auto &f : st.frames)
+		dec.push(f);
+	dec.flush();
+	ASSERT_EQ(dec.out.samples.size(), 50u);
+	for (size_t i = 0; i < 50; i++)
+		fmt_test::expect_sample_eq(dec.out.samples[i],
+		                           expected_from_wire(st.samples[i], false));
+}
+
+TEST(CanDecoder, HealthConfigPageGivesTheGyroRange)
+{
+	mpcal_can_config cfg = default_cfg();
+	Lcg rng(5);
+	Dec dec(cfg);
+	mpcal_can_health h;
+	std::memset(&h, 0, sizeof(h));
+	h.sens_avg = 0x0102; // +-75 deg/s
+	h.missed_samples = 42;
+	mpcal_can_frame hf[16];
+	ASSERT_EQ(mpcal_can_pack_health(&h, 0, 0, &cfg, hf, 16), 11u);
+	for (size_t i = 0; i < 11; i++)
+		dec.push(hf[i]);
+	EXPECT_EQ(dec.d->health.missed_samples, 42u);
+	EXPECT_EQ(dec.d->health.sens_avg, 0x0102);
+	for (uint32_t k = 0; k < 10; k++) {
+		mpcal_sample s =
+		    fmt_test::native_sample(k, 5000000ull * k, rng, MPCAL_GYRO_UNITS_PER_LSB_75);
+		mpcal_can_frame f[8];
+		size_t n = mpcal_can_pack_sample(&s, &cfg, f, 8);
+		for (size_t i = 0; i < n; i++)
+			dec.push(f[i]);
+		ASSERT_EQ(dec.out.samples.size(), k + 1);
+		const mpcal_sample &o = dec.out.samples.back();
+		for (int i = 0; i < 3; i++) {
+			EXPECT_EQ(o.gyro[i], s.gyro[i]) << "exact at +-75 deg/s";
+			EXPECT_EQ(o.raw[MPCAL_RAW_GYRO_X + i],
+			          s.raw[MPCAL_RAW_GYRO_X + i] & 0x3FFF);
+		}
+	}
+}
+
+TEST(CanDecoder, CalibratedAndResampledValuesAreNotRebuilt)
+{
+	mpcal_can_config cfg = default_cfg();
+	Dec dec(cfg);
+	mpcal_can_decoder_set_sens_avg(dec.d.get(), 0x0402);
+	mpcal_sample s;
+	std::memset(&s, 0, sizeof(s));
+	s.present = MPCAL_P_ACCEL | MPCAL_P_GYRO;
+	s.flags = MPCAL_SF_ACCEL_CAL | MPCAL_SF_GYRO_CAL;
+	s.accel[0] = 1234567; // not a multiple of 2522
+	s.gyro[1] = -7654321;
+	mpcal_can_frame f[8];
+	size_t n = mpcal_can_pack_sample(&s, &cfg, f, 8);
+	for (size_t i = 0; i < n; i++)
+		dec.push(f[i]);
+	s.seq = 1;
+	s.flags = MPCAL_SF_RESAMPLED;
+	n = mpcal_can_pack_sample(&s, &cfg, f, 8);
+	for (size_t i = 0; i < n; i++)
+		dec.push(f[i]);
+	ASSERT_EQ(dec.out.samples.size(), 2u);
+	for (const auto &o : dec.out.samples) {
+		EXPECT_EQ(o.accel[0], 1234500);
+		EXPECT_EQ(o.gyro[1], -7650000);
+		EXPECT_EQ(o.present & MPCAL_P_RAW_ALL, 0u);
+	}
+	EXPECT_EQ(dec.out.samples[0].flags & (MPCAL_SF_ACCEL_CAL | MPCAL_SF_GYRO_CAL),
+	          MPCAL_SF_ACCEL_CAL | MPCAL_SF_GYRO_CAL);
+	EXPECT_NE(dec.out.samples[1].flags & MPCAL_SF_RESAMPLED, 0u);
+}
+
+TEST(CanDecoder, StartsMidStreamAndHoldsUntilTheTimeReference)
+{
+	mpcal_can_config cfg = default_cfg();
+	Stream st = make_stream(1000, 600, cfg); // references at 1000, 1200, 1400
+	Dec dec(cfg);
+	size_t first = 0;
+	while (st.frame_seq[first] < 1050) // join at sample 1050
+		first++;
+	for (size_t i = first; i < st.frames.size(); i++)
+		dec.push(st.frames[i]);
+	dec.flush();
+	ASSERT_EQ(dec.out.samples.size(), 550u);
+	for (size_t i = 0; i < 550; i++) {
+		const mpcal_sample &o = dec.out.samples[i];
+		const mpcal_sample &in = st.samples[50 + i];
+		ASSERT_EQ(o.seq, in.seq) << i;
+		EXPECT_EQ(o.t_ns, in.t_ns) << i;
+		EXPECT_EQ(o.flags & MPCAL_SF_NO_TIME, 0u);
+	}
+	EXPECT_EQ(dec.stats().gaps, 0u);
+}
+
+TEST(CanDecoder, NoTimeReferenceAtAllIsFlagged)
+{
+	mpcal_can_config cfg = default_cfg();
+	Stream st = make_stream(1, 150, cfg); // 1..150: no reference
+	Dec dec(cfg);
+	for (auto &f : st.frames)
+		dec.push(f);
+	EXPECT_EQ(dec.out.samples.size(), 0u) << "held while waiting for a reference";
+	dec.flush();
+	ASSERT_EQ(dec.out.samples.size(), 150u);
+	for (size_t i = 0; i < 150; i++) {
+		EXPECT_NE(dec.out.samples[i].flags & MPCAL_SF_NO_TIME, 0u);
+		EXPECT_EQ(dec.out.samples[i].t_ns, 0u);
+		EXPECT_EQ(dec.out.samples[i].seq, dec.out.samples[0].seq + i)
+		    << "relative numbering";
+	}
+	EXPECT_EQ(dec.stats().no_time, 150u);
+}
+
+TEST(CanDecoder, MissingWholeSamplesAreReportedAsAGap)
+{
+	mpcal_can_config cfg = default_cfg();
+	Stream st = make_stream(0, 400, cfg);
+	Dec dec(cfg);
+	for (size_t i = 0; i < st.frames.size(); i++)
+		if (st.frame_seq[i] < 100 || st.frame_seq[i] > 102)
+			dec.push(st.frames[i]);
+	dec.flush();
+	ASSERT_EQ(dec.out.samples.size(), 397u);
+	EXPECT_EQ(dec.out.samples[99].seq, 99u);
+	EXPECT_EQ(dec.out.samples[100].seq, 103u);
+	EXPECT_EQ(dec.out.gaps[100], 3u);
+	EXPECT_NE(dec.out.samples[100].flags & MPCAL_SF_CAN_GAP, 0u);
+	EXPECT_EQ(dec.out.samples[101].flags & MPCAL_SF_CAN_GAP, 0u);
+	EXPECT_EQ(dec.out.samples[100].t_ns, st.samples[103].t_ns);
+	EXPECT_EQ(dec.stats().gaps, 1u);
+	EXPECT_EQ(dec.stats().missing, 3u);
+}
+
+TEST(CanDecoder, MissingFrameMakesAnIncompleteSample)
+{
+	mpcal_can_config cfg = default_cfg();
+	Stream st = make_stream(0, 20, cfg);
+	Dec dec(cfg);
+	for (size_t i = 0; i < st.frames.size(); i++)
+		if (!(st.frame_seq[i] == 7 && st.frames[i].id == 0x281))
+			dec.push(st.frames[i]);
+	dec.flush();
+	ASSERT_EQ(dec.out.samples.size(), 20u);
+	const mpcal_sample &o = dec.out.samples[7];
+	EXPECT_EQ(o.seq, 7u);
+	EXPECT_NE(o.flags & MPCAL_SF_INCOMPLETE, 0u);
+	EXPECT_NE(o.present & MPCAL_P_ACCEL, 0u);
+	EXPECT_EQ(o.present & MPCAL_P_GYRO, 0u);
+	EXPECT_EQ(o.t_ns, st.samples[7].t_ns);
+	EXPECT_EQ(dec.stats().incomplete, 1u);
+	EXPECT_EQ(dec.stats().gaps, 0u);
+	for (size_t i = 0; i < 20; i++)
+		EXPECT_EQ(dec.out.samples[i].seq, i);
+}
+
+TEST(CanDecoder, DuplicatedFramesAreIgnored)
+{
+	mpcal_can_config cfg = default_cfg();
+	Stream st = make_stream(0, 300, cfg);
+	Dec dec(cfg);
+	mpcal_can_decoder_set_sens_avg(dec.d.get(), 0x0402);
+	for (auto &f : st.frames) {
+		dec.push(f);
+		dec.push(f);
+	}
+	dec.flush();
+	ASSERT_EQ(dec.out.samples.size(), 300u);
+	for (size_t i = 0; i < 300; i++)
+		fmt_test::expect_sample_eq(dec.out.samples[i],
+		                           expected_from_wire(st.samples[i], true));
+	// Data frames of an emitted sample are "late", others "duplicates"
+	EXPECT_EQ(dec.stats().duplicates + dec.stats().late, 300u * 3u);
+	EXPECT_EQ(dec.stats().gaps, 0u);
+	EXPECT_EQ(dec.stats().incomplete, 0u);
+}
+
+TEST(CanDecoder, ReorderedFramesWithinAndAcrossSamples)
+{
+	mpcal_can_config cfg = default_cfg();
+	Stream st = make_stream(0, 100, cfg);
+	// Swap ACCEL and GYRO of each sample, and move the GYRO of sample 50
+	// after the ACCEL of sample 52.
+	std::vector<mpcal_can_frame> fr = st.frames;
+	std::vector<uint32_t> sq = st.frame_seq;
+	for (size_t i = 0; i + 1 < fr.size(); i++)
+		if (fr[i].id == 0x181 && fr[i + 1].id == 0x281) {
+			std::swap(fr[i], fr[i + 1]);
+			i++;
+		}
+	auto find = [&](uint32_t seq, uint32_t id) {
+		for (size_t i = 0; i < fr.size(); i++)
+			if (sq[i] == seq && fr[i].id == id)
+				return i;
+		return fr.size();
+	};
+	size_t g50 = find(50, 0x281);
+	mpcal_can_frame moved = fr[g50];
+	fr.erase(fr.begin() + static_cast<long>(g50));
+	sq.erase(sq.begin() + static_cast<long>(g50));
+	size_t a52 = find(52, 0x181);
+	fr.insert(fr.begin() + static_cast<long>(a52) + 1, moved);
+	sq.insert(sq.begin() + static_cast<long>(a52) + 1, 50);
+
+	Dec dec(cfg);
+	mpcal_can_decoder_set_sens_avg(dec.d.get(), 0x0402);
+	for (auto &f : fr)
+		dec.push(f);
+	dec.flush();
+	ASSERT_EQ(dec.out.samples.size(), 100u);
+	for (size_t i = 0; i < 100; i++)
+		fmt_test::expect_sample_eq(dec.out.samples[i],
+		                           expected_from_wire(st.samples[i], true));
+	EXPECT_EQ(dec.stats().incomplete, 0u);
+	EXPECT_EQ(dec.stats().gaps, 0u);
+	EXPECT_EQ(dec.stats().late, 0u);
+}
+
+TEST(CanDecoder, SequenceWrapsAt32Bits)
+{
+	mpcal_can_config cfg = default_cfg();
+	cfg.timeref_every = 100;
+	// References fall where seq % 100 == 0, which is irregular across the
+	// wrap (2^32 % 100 = 96): spacing 96 there, still under 255.
+	uint32_t seq0 = 0xFFFFFF00u;
+	Stream st = make_stream(seq0, 600, cfg, 0xFFFFFFF0000ull);
+	Dec dec(cfg);
+	for (auto &f : st.frames)
+		dec.push(f);
+	dec.flush();
+	ASSERT_EQ(dec.out.samples.size(), 600u);
+	for (size_t i = 0; i < 600; i++) {
+		ASSERT_EQ(dec.out.samples[i].seq, static_cast<uint32_t>(seq0 + i)) << i;
+		EXPECT_EQ(dec.out.samples[i].t_ns, st.samples[i].t_ns) << i;
+	}
+	EXPECT_EQ(dec.stats().gaps, 0u);
+	EXPECT_EQ(dec.stats().resyncs, 0u);
+}
+
+TEST(CanDecoder, Sequence24BitBoundaryAndLostEpochPages)
+{
+	mpcal_can_config cfg = default_cfg();
+	uint32_t seq0 = (0x00FFFF00u / 200u) * 200u - 600u;
+	ASSERT_EQ(seq0 % 200u, 0u);
+	Stream st = make_stream(seq0, 2000, cfg, 0xFFFF0000ull); // time crosses 2^32 ns too
+	Dec dec(cfg);
+	int dropped = 0;
+	for (size_t i = 0; i < st.frames.size(); i++) {
+		bool epoch = st.frames[i].id == 0x4C1 && st.frames[i].data[2] == 0;
+		// keep the first EPOCH, drop all later ones
+		if (epoch && st.frame_seq[i] != seq0) {
+			dropped++;
+			continue;
+		}
+		dec.push(st.frames[i]);
+	}
+	dec.flush();
+	ASSERT_GT(dropped, 5);
+	ASSERT_EQ(dec.out.samples.size(), 2000u);
+	for (size_t i = 0; i < 2000; i++) {
+		ASSERT_EQ(dec.out.samples[i].seq, seq0 + i) << i;
+		ASSERT_EQ(dec.out.samples[i].t_ns, st.samples[i].t_ns) << i;
+	}
+	EXPECT_EQ(dec.stats().timerefs, 10u);
+}
+
+TEST(CanDecoder, NativeRatePeriodFromTheReferences)
+{
+	// 204.8 Hz: period 4882812.5 ns. Time stamps t0 + floor(k * P); the
+	// decoder measures the period between references and interpolates.
+	mpcal_can_config cfg = default_cfg();
+	Lcg rng(3);
+	Dec dec(cfg); // seeded with 5 ms: wrong until two references are seen
+	std::vector<uint64_t> truth;
+	for (uint32_t k = 0; k < 1000; k++) {
+		uint64_t t = 7000000000ull + (static_cast<uint64_t>(k) * 9765625ull) / 2ull;
+		truth.push_back(t);
+		mpcal_sample s = fmt_test::native_sample(k, t, rng);
+		mpcal_can_frame f[8];
+		size_t n = mpcal_can_pack_sample(&s, &cfg, f, 8);
+		for (size_t i = 0; i < n; i++)
+			dec.push(f[i]);
+	}
+	dec.flush();
+	ASSERT_EQ(dec.out.samples.size(), 1000u);
+	for (size_t k = 200; k < 1000; k++)
+		EXPECT_NEAR(static_cast<double>(dec.out.samples[k].t_ns),
+		            static_cast<double>(truth[k]), 1.0)
+		    << k;
+	EXPECT_TRUE(dec.d->have_period);
+}
+
+TEST(CanDecoder, LongOutageIsResynchronisedByTheNextReference)
+{
+	mpcal_can_config cfg = default_cfg();
+	Stream st = make_stream(0, 1000, cfg);
+	Dec dec(cfg);
+	for (size_t i = 0; i < st.frames.size(); i++)
+		if (st.frame_seq[i] < 300 || st.frame_seq[i] >= 600) // 300 samples lost
+			dec.push(st.frames[i]);
+	dec.flush();
+	// Samples after the reference at 600 are numbered and timed right.
+	ASSERT_FALSE(dec.out.samples.empty());
+	const mpcal_sample &last = dec.out.samples.back();
+	EXPECT_EQ(last.seq, 999u);
+	EXPECT_EQ(last.t_ns, st.samples[999].t_ns);
+	size_t n600 = 0;
+	for (const auto &s : dec.out.samples)
+		if (s.seq >= 600)
+			n600++;
+	EXPECT_EQ(n600, 400u);
+	EXPECT_GE(dec.stats().gaps, 1u);
+}
+
+TEST(CanDecoder, FdStream)
+{
+	mpcal_can_config cfg = default_cfg();
+	cfg.mode = MPCAL_CAN_FDMODE;
+	Lcg rng(11);
+	Dec dec(cfg);
+	mpcal_can_decoder_set_sens_avg(dec.d.get(), 0x0402);
+	std::vector<mpcal_sample> in;
+	for (uint32_t k = 0; k < 300; k++) {
+		if (k == 150 || k == 151)
+			continue; // lost
+		mpcal_sample s = fmt_test::native_sample(
+		    0xFFFFFF80u + k, 123456789ull + 4882812ull * k + (k % 3), rng);
+		s.present |= MPCAL_P_KF_ALL;
+		s.kf_acc[0] = 1000 * static_cast<int32_t>(k);
+		s.kf_vel[1] = -100 * static_cast<int32_t>(k);
+		s.kf_pos[2] = 1000 * static_cast<int32_t>(k);
+		s.flags |= MPCAL_SF_KF_ON;
+		in.push_back(s);
+		mpcal_can_frame f[2];
+		ASSERT_EQ(mpcal_can_pack_sample(&s, &cfg, f, 2), 1u);
+		dec.push(f[0]);
+	}
+	dec.flush();
+	ASSERT_EQ(dec.out.samples.size(), in.size());
+	for (size_t i = 0; i < in.size(); i++) {
+		const mpcal_sample &o = dec.out.samples[i];
+		EXPECT_EQ(o.seq, in[i].seq);
+		EXPECT_EQ(o.t_ns, in[i].t_ns) << "FD carries the exact time";
+		for (int a = 0; a < 3; a++) {
+			EXPECT_EQ(o.accel[a], in[i].accel[a]);
+			EXPECT_EQ(o.gyro[a], in[i].gyro[a]);
+			EXPECT_EQ(o.kf_acc[a], in[i].kf_acc[a]);
+			EXPECT_EQ(o.kf_vel[a], in[i].kf_vel[a]);
+			EXPECT_EQ(o.kf_pos[a], in[i].kf_pos[a]);
+		}
+		EXPECT_EQ(o.raw[MPCAL_RAW_SUPPLY], in[i].raw[MPCAL_RAW_SUPPLY]);
+		EXPECT_EQ(o.raw[MPCAL_RAW_AUX_ADC], in[i].raw[MPCAL_RAW_AUX_ADC]);
+		EXPECT_NE(o.flags & MPCAL_SF_KF_ON, 0u);
+	}
+	EXPECT_EQ(dec.out.gaps[150], 2u);
+	EXPECT_EQ(dec.stats().missing, 2u);
+}
+
+TEST(CanDecoder, ForeignAndMalformedFrames)
+{
+	mpcal_can_config cfg = default_cfg();
+	Dec dec(cfg);
+	mpcal_can_frame f;
+	std::memset(&f, 0, sizeof(f));
+	f.id = 0x182; // node 2
+	f.len = 8;
+	EXPECT_EQ(mpcal_can_decoder_push(dec.d.get(), &f), 0);
+	f.id = 0x181;
+	f.flags = MPCAL_CANF_EFF; // 29-bit 0x181 is someone else
+	EXPECT_EQ(mpcal_can_decoder_push(dec.d.get(), &f), 0);
+	f.flags = MPCAL_CANF_RTR;
+	EXPECT_EQ(mpcal_can_decoder_push(dec.d.get(), &f), 0);
+	EXPECT_EQ(dec.stats().foreign, 3u);
+	f.flags = 0;
+	f.len = 7;
+	EXPECT_EQ(mpcal_can_decoder_push(dec.d.get(), &f), MPCAL_CAN_E_LENGTH);
+	f.len = 8;
+	f.flags = MPCAL_CANF_FD;
+	EXPECT_EQ(mpcal_can_decoder_push(dec.d.get(), &f), MPCAL_CAN_E_FLAGS);
+	f.id = 0x141;
+	f.flags = 0;
+	EXPECT_EQ(mpcal_can_decoder_push(dec.d.get(), &f), MPCAL_CAN_E_FLAGS);
+	f.flags = MPCAL_CANF_FD;
+	f.len = 48;
+	EXPECT_EQ(mpcal_can_decoder_push(dec.d.get(), &f), MPCAL_CAN_E_LENGTH);
+	f.id = 0x4C1;
+	f.flags = 0;
+	f.len = 8;
+	f.data[2] = 200;
+	EXPECT_EQ(mpcal_can_decoder_push(dec.d.get(), &f), MPCAL_CAN_E_PAGE);
+	EXPECT_EQ(dec.stats().malformed, 5u);
+	dec.flush();
+	EXPECT_EQ(dec.out.samples.size(), 0u);
+}
+
+TEST(CanDecoder, RoundTripExtremesThroughTheWire)
+{
+	// Calibrated values at and beyond the int16 range: clamped values come
+	// back at the range limit with MPCAL_SF_WIRE_SAT.
+	mpcal_can_config cfg = default_cfg();
+	cfg.send_kf = true;
+	Dec dec(cfg);
+	const int32_t vals[] = {INT32_MIN, -16383500, -16383750, -1,       0,        1,
+	                        249,       250,       16383500,  16383750, INT32_MAX};
+	uint32_t seq = 0;
+	for (int32_t v : vals) {
+		mpcal_sample s;
+		std::memset(&s, 0, sizeof(s));
+		s.seq = seq++;
+		s.t_ns = 5000000ull * s.seq;
+		s.present = MPCAL_P_ACCEL | MPCAL_P_GYRO | MPCAL_P_KF_ALL;
+		s.flags = MPCAL_SF_ACCEL_CAL | MPCAL_SF_GYRO_CAL | MPCAL_SF_KF_ON;
+		s.accel[0] = v;
+		s.gyro[1] = v;
+		s.kf_pos[2] = v;
+		mpcal_can_frame f[8];
+		size_t n = mpcal_can_pack_sample(&s, &cfg, f, 8);
+		for (size_t i = 0; i < n; i++)
+			dec.push(f[i]);
+		ASSERT_EQ(dec.out.samples.size(), seq);
+		const mpcal_sample &o = dec.out.samples.back();
+		auto expect = [](int32_t x, int32_t upb, bool &sat) {
+			int64_t a = x < 0 ? -static_cast<int64_t>(x) : x;
+			int64_t q = (a + upb / 2) / upb;
+			if (x < 0)
+				q = -q;
+			sat = q > 32767 || q < -32767;
+			q = std::max<int64_t>(-32767, std::min<int64_t>(32767, q));
+			return static_cast<int32_t>(q * upb);
+		};
+		bool sa, sg, sp;
+		EXPECT_EQ(o.accel[0], expect(v, 500, sa)) << v;
+		EXPECT_EQ(o.gyro[1], expect(v, 10000, sg)) << v;
+		EXPECT_EQ(o.kf_pos[2], expect(v, 1000, sp)) << v;
+		EXPECT_EQ((o.flags & MPCAL_SF_WIRE_SAT) != 0, sa || sg || sp) << v;
+		EXPECT_EQ(o.flags & (MPCAL_SF_ACCEL_CAL | MPCAL_SF_GYRO_CAL | MPCAL_SF_KF_ON),
+		          MPCAL_SF_ACCEL_CAL | MPCAL_SF_GYRO_CAL | MPCAL_SF_KF_ON);
+	}
+}
