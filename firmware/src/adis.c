@@ -332,6 +332,15 @@ enum adis_read_result adis_read_sample(struct adis_dev *d, struct adis_raw *out,
 	 * on every word and a repeated read has it on none. A mixture means the
 	 * sample changed in the middle of the read sequence: the words belong to
 	 * two samples. */
+	/* Bits 13:12 of the 12-bit registers are unused and read 0 [DS p.14]:
+	 * set, they show a line stuck high part-way through the read. */
+	bool stuck = false;
+	static const unsigned w12[] = {ADIS_CH_SUPPLY, ADIS_CH_XTEMP, ADIS_CH_YTEMP, ADIS_CH_ZTEMP};
+	for (size_t i = 0; i < sizeof(w12) / sizeof(w12[0]); i++)
+		if (out->word[w12[i]] & 0x3000u)
+			stuck = true;
+	if (stuck)
+		return ADIS_READ_ALL_ONES;
 	unsigned nd = 0;
 	for (size_t i = 0; i < ADIS_NCH; i++)
 		nd += (out->word[i] & ADIS_OUT_ND) ? 1u : 0u;
@@ -347,6 +356,9 @@ enum adis_read_result adis_read_sample(struct adis_dev *d, struct adis_raw *out,
 			*err = rc;
 			return ADIS_READ_SPI_ERROR;
 		}
+		/* STATUS bits 7:6 are unused [DS Table 17]. */
+		if (out->status & 0x00C0u)
+			return out->status == 0xFFFFu ? ADIS_READ_ALL_ONES : ADIS_READ_SPI_ERROR;
 	}
 	return ADIS_READ_OK;
 }

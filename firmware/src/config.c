@@ -340,6 +340,10 @@ static int set_key(struct adisd_options *o, const char *sec, const char *key, co
 		o->log_level = (int)u;
 		return 0;
 	}
+	if (KEY("debug", "frame_period_us")) {
+		*why = "0 (datasheet timing) .. 100000 expected";
+		return parse_u32(v, 0, 100000, &o->debug_frame_period_us);
+	}
 #undef KEY
 	return -2;
 }
@@ -517,7 +521,7 @@ int adisd_options_parse(struct adisd_options *o, int argc, char **argv)
 	int c;
 	/* Pass 1: --config, --help, --version (the file comes before the rest). */
 	opterr = 0;
-	optind = 1;
+	optind = 0; /* glibc: 0 re-initialises getopt completely */
 	while ((c = getopt_long(argc, argv, "c:vhV", long_opts, NULL)) != -1) {
 		if (c == 'h') {
 			adisd_usage(stdout);
@@ -540,7 +544,7 @@ int adisd_options_parse(struct adisd_options *o, int argc, char **argv)
 	}
 	/* Pass 2: everything else overrides the file. */
 	opterr = 1;
-	optind = 1;
+	optind = 0; /* glibc: 0 re-initialises getopt completely */
 	const char *why;
 	while ((c = getopt_long(argc, argv, "c:vhV", long_opts, NULL)) != -1) {
 		switch (c) {

@@ -377,6 +377,13 @@ int adisd_setup(struct adisd *d, const struct adisd_options *o)
 
 	/* Driver, processing */
 	adis_init(&d->dev, d->bus, &d->clk, &o->adis);
+	if (o->debug_frame_period_us) {
+		adis_timing_for(d->dev.t_sample.sclk_hz, o->debug_frame_period_us * 1000u,
+		                d->dev.t_sample.cs_high_us, &d->dev.t_sample);
+		adisd_log(ADISD_LOG_WARNING, "[debug] frame_period_us = %u: sample reads ignore the "
+		                             "datasheet timing",
+		          (unsigned)o->debug_frame_period_us);
+	}
 	int32_t gyro_upl = mpcal_gyro_units_per_lsb((uint16_t)((unsigned)o->adis.range << 8));
 	adisd_calib_nominal(&d->calib, gyro_upl);
 	if (o->calib_path[0]) {
@@ -589,6 +596,17 @@ static int reinit(struct adisd *d, enum adisd_event why, int64_t value)
 	          adisd_event_name(why), (long long)value);
 	adisd_ev_drain(&d->ev);
 	rec_event(d, MPCAL_EV_SENSOR_FAULT, (uint32_t)why, adisd_event_name(why));
+	/* A re-initialisation that did not bring back a single good sample is
+	 * followed by a longer wait before the next one (doubling, capped). */
+	if (d->reinit_without_sample) {
+		adisd_sleep_for(&d->clk, d->reinit_backoff_ns);
+		d->reinit_backoff_ns = d->reinit_backoff_ns * 2 > d->opt.backoff_max_ns
+		                           ? d->opt.backoff_max_ns
+		                           : d->reinit_backoff_ns * 2;
+	} else {
+		d->reinit_backoff_ns = d->opt.backoff_min_ns;
+	}
+	d->reinit_without_sample = true;
 	adisd_rs_restart(&d->rs);
 	if (d->kf_on)
 		kf_fixed_init(&d->kf, &d->kf_par);
@@ -1003,6 +1021,7 @@ int adisd_run(struct adisd *d)
 			continue;
 		}
 		d->bad_reads = 0;
+		d->reinit_without_sample = false;
 		d->cnt.samples_read++;
 		clear_sensor_faults(d, ev.t_ns);
 		if (ev.queued)

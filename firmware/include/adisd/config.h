@@ -61,6 +61,9 @@ struct adisd_options {
 	int sched_fifo_priority; /* 0 = keep the default scheduler */
 	int cpu;                 /* -1 = no affinity */
 	int log_level;
+	/* [debug] for tests: frame period of sample reads in us (0 = from the
+	 * datasheet); below 40 us the sensor flags SPI failures. */
+	uint32_t debug_frame_period_us;
 };
 
 void adisd_options_defaults(struct adisd_options *o);

@@ -126,6 +126,8 @@ struct adisd {
 	uint32_t bad_reads, timeouts_in_row;
 	bool recovered_pending;
 	uint32_t reinit_attempt;
+	bool reinit_without_sample;
+	int64_t reinit_backoff_ns;
 	uint64_t out_target; /* stop after this many output sequence numbers, 0 = never */
 	uint32_t seq0;
 	bool seq0_set;

@@ -1,0 +1,235 @@
+// Calibration file reader and the fixed-point eq. 10 inversion, against a
+// double-precision reference; every malformed file gives a clear error.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <string>
+
+extern "C" {
+#include "adisd/calib.h"
+#include "adisd/json.h"
+#include "mpcal/adis16350_regs.h"
+}
+
+namespace {
+
+std::string calib_json(const std::string &acc_extra = "", const std::string &in_unit = "g",
+                       const std::string &top_extra = "", const std::string &gyro = "")
+{
+	return std::string("{\"format\": \"mpcal-calibration\", \"version\": 1,\n"
+	                   " \"created\": \"2026-12-13T12:00:00Z\", \"sensor\": {\"model\": \"ADIS16350\"},\n"
+	                   " \"accelerometer\": {\"model\": \"eq10\", \"input_unit\": \"") +
+	       in_unit + "\", \"output_unit\": \"" + in_unit +
+	       "\",\n"
+	       "   \"bias\": [0.0123, -0.0211, 0.0305], \"scale\": [0.011, -0.0075, 0.0042],\n"
+	       "   \"misalignment\": {\"yz\": 0.0031, \"zx\": -0.0022, \"zy\": 0.0045},\n"
+	       "   \"parameter_order\": [\"bx\",\"by\",\"bz\",\"sx\",\"sy\",\"sz\",\"theta_yz\",\"theta_zx\",\"theta_zy\"],\n"
+	       "   \"sigma\": [1e-4,1e-4,1e-4,1e-4,1e-4,1e-4,1e-4,1e-4,1e-4],\n"
+	       "   \"fit\": {\"poses\": 39, \"iterations\": 5, \"rms_residual\": 0.001, \"gravity\": 9.80, \"converged\": true}" +
+	       acc_extra + "}" + gyro + top_extra + "}\n";
+}
+
+int parse(const std::string &s, adisd_calib *c, std::string *err)
+{
+	char e[400] = "";
+	int rc = adisd_calib_parse(s.data(), s.size(), "test.json", MPCAL_GYRO_UNITS_PER_LSB_300, c, e,
+	                           sizeof(e));
+	*err = e;
+	return rc;
+}
+
+// f = M^-1 (l - b) in double, l in g.
+void reference(const double b[3], const double s[3], const double th[3], const int raw[3],
+               double f[3])
+{
+	double l[3];
+	for (int i = 0; i < 3; i++)
+		l[i] = raw[i] * ADIS_ACCEL_G_PER_LSB - b[i];
+	f[0] = l[0] / (1 + s[0]);
+	f[1] = (l[1] + th[0] * f[0]) / (1 + s[1]);
+	f[2] = (l[2] - th[1] * f[0] + th[2] * f[1]) / (1 + s[2]);
+}
+
+uint16_t word14(int v)
+{
+	return (uint16_t)(ADIS_OUT_ND | ((unsigned)v & 0x3FFFu));
+}
+
+TEST(Calib, AppliesEq10InverseWithinOneMicroG)
+{
+	adisd_calib c;
+	std::string err;
+	ASSERT_EQ(parse(calib_json(), &c, &err), 0) << err;
+	EXPECT_TRUE(c.accel.calibrated);
+	EXPECT_FALSE(c.gyro.calibrated);
+	EXPECT_NE(std::string(c.id).find("2026-12-13T12:00:00Z/"), std::string::npos);
+	const double b[3] = {0.0123, -0.0211, 0.0305}, s[3] = {0.011, -0.0075, 0.0042},
+	             th[3] = {0.0031, -0.0022, 0.0045};
+	const int cases[][3] = {{0, 0, 397}, {8191, -8192, 0}, {-397, 12, 5}, {1234, -4321, 2222}};
+	for (const auto &raw : cases) {
+		mpcal_sample smp;
+		std::memset(&smp, 0, sizeof(smp));
+		for (int i = 0; i < 3; i++)
+			smp.raw[MPCAL_RAW_ACCEL_X + i] = word14(raw[i]);
+		smp.present = MPCAL_P_RAW_ALL;
+		uint32_t sat = 0;
+		adisd_calib_apply(&c, &smp, &sat);
+		EXPECT_EQ(sat, 0u);
+		double f[3];
+		reference(b, s, th, raw, f);
+		for (int i = 0; i < 3; i++)
+			EXPECT_NEAR(smp.accel[i], f[i] * 1e6, 1.0) << "axis " << i;
+		EXPECT_TRUE(smp.flags & MPCAL_SF_ACCEL_CAL);
+		EXPECT_FALSE(smp.flags & MPCAL_SF_GYRO_CAL);
+		// The gyro stays at the nominal datasheet scale, exactly.
+		EXPECT_EQ(smp.gyro[0], 0);
+	}
+}
+
+TEST(Calib, NominalConversionIsExact)
+{
+	adisd_calib c;
+	adisd_calib_nominal(&c, MPCAL_GYRO_UNITS_PER_LSB_150);
+	mpcal_sample smp;
+	std::memset(&smp, 0, sizeof(smp));
+	smp.raw[MPCAL_RAW_ACCEL_X] = word14(-8192);
+	smp.raw[MPCAL_RAW_GYRO_Z] = word14(8191);
+	uint32_t sat = 0;
+	adisd_calib_apply(&c, &smp, &sat);
+	EXPECT_EQ(smp.accel[0], -8192 * MPCAL_ACCEL_UNITS_PER_LSB);
+	EXPECT_EQ(smp.gyro[2], 8191 * MPCAL_GYRO_UNITS_PER_LSB_150);
+	EXPECT_FALSE(smp.flags & (MPCAL_SF_ACCEL_CAL | MPCAL_SF_GYRO_CAL));
+}
+
+TEST(Calib, TemperatureTermsFirstOrder)
+{
+	std::string t = ",\n \"temperature\": {\"reference_c\": 25.0, \"bias_tempco\": [0.004, 0.004, 0.004],"
+	                " \"scale_tempco\": [1e-4, 1e-4, 1e-4]}";
+	adisd_calib c;
+	std::string err;
+	ASSERT_EQ(parse(calib_json(t), &c, &err), 0) << err;
+	mpcal_sample smp;
+	std::memset(&smp, 0, sizeof(smp));
+	int raw[3] = {100, -200, 397};
+	for (int i = 0; i < 3; i++) {
+		smp.raw[MPCAL_RAW_ACCEL_X + i] = word14(raw[i]);
+		smp.raw[MPCAL_RAW_TEMP_X + i] = (uint16_t)(ADIS_OUT_ND | 69u); // +10.0 C
+	}
+	smp.present = MPCAL_P_RAW_ALL;
+	uint32_t sat = 0;
+	adisd_calib_apply(&c, &smp, &sat);
+	EXPECT_TRUE(smp.flags & MPCAL_SF_TEMP_COMP);
+	const double s[3] = {0.011, -0.0075, 0.0042}, th[3] = {0.0031, -0.0022, 0.0045};
+	double dT = 69 * ADIS_TEMP_C_PER_LSB, b[3] = {0.0123 + 0.004 * dT, -0.0211 + 0.004 * dT, 0.0305 + 0.004 * dT};
+	double f[3];
+	reference(b, s, th, raw, f);
+	for (int i = 0; i < 3; i++) {
+		double fi = f[i] * (1 - 1e-4 * dT / (1 + s[i])); // first order in ks dT
+		EXPECT_NEAR(smp.accel[i], fi * 1e6, 2.0) << "axis " << i;
+	}
+}
+
+TEST(Calib, GyroInRadiansPerSecondIsConverted)
+{
+	std::string g = ",\n \"gyroscope\": {\"model\": \"eq10\", \"input_unit\": \"rad/s\", \"output_unit\": \"rad/s\","
+	                " \"bias\": [0.01, 0, 0], \"scale\": [0, 0, 0], \"misalignment\": {\"yz\": 0, \"zx\": 0, \"zy\": 0}}";
+	adisd_calib c;
+	std::string err;
+	ASSERT_EQ(parse(calib_json("", "g", "", g), &c, &err), 0) << err;
+	EXPECT_TRUE(c.gyro.calibrated);
+	mpcal_sample smp;
+	std::memset(&smp, 0, sizeof(smp));
+	uint32_t sat = 0;
+	adisd_calib_apply(&c, &smp, &sat);
+	EXPECT_NEAR(smp.gyro[0], -0.01 * 180 / M_PI * 1e6, 1.0);
+}
+
+struct Bad {
+	const char *name;
+	std::string text;
+	const char *expect; // substring of the message
+};
+
+TEST(Calib, RejectsBadFilesWithAClearMessage)
+{
+	std::string good = calib_json();
+	auto replace = [&](const std::string &from, const std::string &to) {
+		std::string s = good;
+		size_t p = s.find(from);
+		EXPECT_NE(p, std::string::npos) << from;
+		return s.replace(p, from.size(), to);
+	};
+	const Bad bad[] = {
+	    {"empty object", "{}", "format"},
+	    {"not an object", "[1,2]", "top level"},
+	    {"truncated", good.substr(0, good.size() / 2), "line"},
+	    {"NaN literal", replace("0.0123", "NaN"), "unexpected character"},
+	    {"trailing garbage", good + "x", "trailing"},
+	    {"wrong format", replace("mpcal-calibration", "other"), "format"},
+	    {"version 2", replace("\"version\": 1", "\"version\": 2"), "version"},
+	    {"wrong unit", calib_json("", "m/s^2"), "input_unit \"m/s^2\""},
+	    {"output unit differs", replace("\"output_unit\": \"g\"", "\"output_unit\": \"mg\""),
+	     "output_unit"},
+	    {"two biases", replace("\"bias\": [0.0123, -0.0211, 0.0305]", "\"bias\": [0.0123, -0.0211]"),
+	     "accelerometer.bias"},
+	    {"string in scale", replace("0.011", "\"x\""), "accelerometer.scale[0]"},
+	    {"implausible scale", replace("0.011", "0.9"), "implausible"},
+	    {"implausible bias (counts?)", replace("0.0123", "12.3"), "implausible"},
+	    {"no misalignment", replace("\"misalignment\"", "\"misalign\""), "misalignment"},
+	    {"unconverged", replace("\"converged\": true", "\"converged\": false"), "converged"},
+	    {"duplicate key", replace("\"version\": 1", "\"version\": 1, \"version\": 1"), "duplicate"},
+	    {"no triads", "{\"format\": \"mpcal-calibration\", \"version\": 1}", "neither"},
+	    {"bad model", replace("\"eq10\"", "\"eq11\""), "model"},
+	    {"control char", replace("ADIS16350", "ADIS\x01"), "control character"},
+	};
+	for (const Bad &b : bad) {
+		adisd_calib c;
+		std::memset(&c, 0x5A, sizeof(c));
+		adisd_calib before = c;
+		std::string err;
+		EXPECT_LT(parse(b.text, &c, &err), 0) << b.name;
+		EXPECT_NE(err.find(b.expect), std::string::npos) << b.name << ": " << err;
+		EXPECT_NE(err.find("test.json"), std::string::npos) << b.name << ": " << err;
+		EXPECT_EQ(std::memcmp(&c, &before, sizeof(c)), 0) << b.name << ": output touched";
+	}
+}
+
+TEST(Calib, LoadReportsMissingAndEmptyFiles)
+{
+	adisd_calib c;
+	char err[300];
+	EXPECT_LT(adisd_calib_load("/nonexistent/calib.json", 73260, &c, err, sizeof(err)), 0);
+	EXPECT_NE(std::string(err).find("cannot open"), std::string::npos) << err;
+	char path[] = "/tmp/adisd_calib_XXXXXX";
+	int fd = mkstemp(path);
+	ASSERT_GE(fd, 0);
+	close(fd);
+	EXPECT_LT(adisd_calib_load(path, 73260, &c, err, sizeof(err)), 0);
+	EXPECT_NE(std::string(err).find("empty"), std::string::npos) << err;
+	unlink(path);
+}
+
+TEST(Json, ParsesNestingAndReportsPositions)
+{
+	static adisd_json j;
+	char err[200];
+	const char *t = "{\"a\": [1, 2.5e3, -0.0, {\"b\": null}], \"c\": \"x\\\"y\", \"d\": true}";
+	ASSERT_EQ(adisd_json_parse(&j, t, std::strlen(t), err, sizeof(err)), 0) << err;
+	int32_t a = adisd_json_get(&j, 0, "a");
+	ASSERT_GE(a, 0);
+	EXPECT_EQ(j.nodes[a].n_children, 4u);
+	EXPECT_DOUBLE_EQ(j.nodes[adisd_json_at(&j, a, 1)].number, 2500.0);
+	char s[16];
+	adisd_json_str_copy(&j, adisd_json_get(&j, 0, "c"), s, sizeof(s));
+	EXPECT_STREQ(s, "x\"y");
+	const char *bad = "{\n  \"a\": 01\n}";
+	EXPECT_LT(adisd_json_parse(&j, bad, std::strlen(bad), err, sizeof(err)), 0);
+	EXPECT_NE(std::string(err).find("line 2"), std::string::npos) << err;
+	std::string deep(ADISD_JSON_MAX_DEPTH + 2, '[');
+	EXPECT_LT(adisd_json_parse(&j, deep.data(), deep.size(), err, sizeof(err)), 0);
+	EXPECT_NE(std::string(err).find("deep"), std::string::npos) << err;
+}
+
+} // namespace
