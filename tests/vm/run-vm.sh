@@ -8,13 +8,21 @@
 #   --bin PATH     executable copied to /test/bin/, with its shared libraries
 #   --file S=D     file copied to /test/D
 #   --env K=V      exported to the test script (as /test/env)
+#   --icount N     guest clock from the instruction count, 2^N ns per guest
+#                  instruction, idle time skipped (qemu -icount shift=N,sleep=off);
+#                  "off" for a real-time guest clock. Default: $MPCAL_VM_ICOUNT or 1.
+# Why icount: under TCG a real-time guest clock jumps whenever the host
+# deschedules the vCPU (the CI machine runs other tests beside the VM), and a
+# 200 Hz data-ready stream then loses edges to the harness, not to adisd. With
+# icount the guest is a steady ~500 MIPS machine whose time does not depend on
+# the host's load; waiting costs no wall time.
 # The VM sees DIR/share (--out) as /out (9p). The host keeps
 # OUT/console.log (kernel console) and OUT/tests.log (the script's output).
 # exit: 0 pass, 1 fail (or hang), 77 skipped (reason printed).
 set -euo pipefail
 
 here=$(cd "$(dirname "$0")" && pwd)
-cache= out= script= timeout=120 mem=512
+cache= out= script= timeout=120 mem=512 icount=${MPCAL_VM_ICOUNT:-1}
 bins=() files=() envs=()
 while [ $# -gt 0 ]; do
 	case $1 in
@@ -26,6 +34,7 @@ while [ $# -gt 0 ]; do
 	--env) envs+=("$2"); shift 2 ;;
 	--timeout) timeout=$2; shift 2 ;;
 	--mem) mem=$2; shift 2 ;;
+	--icount) icount=$2; shift 2 ;;
 	*) echo "run-vm: unknown argument $1" >&2; exit 1 ;;
 	esac
 done
@@ -71,9 +80,12 @@ done
 (cd "$root" && find . | LC_ALL=C sort | cpio -o -H newc --quiet -R 0:0) | gzip -1 >"$out/run.cpio.gz"
 cat "$cache/base.cpio.gz" "$out/run.cpio.gz" >"$out/initrd.img"
 
+accel=(-accel tcg)
+[ "$icount" = off ] || accel+=(-icount "shift=$icount,sleep=off")
+
 t0=$(date +%s%N)
 set +e
-timeout --kill-after=5 "$timeout" qemu-system-x86_64 -accel tcg -m "$mem" -smp 1 \
+timeout --kill-after=5 "$timeout" qemu-system-x86_64 "${accel[@]}" -m "$mem" -smp 1 \
 	-nodefaults -no-user-config -display none -no-reboot \
 	-serial "file:$out/console.log" -serial "file:$out/tests.log" \
 	-device isa-debug-exit,iobase=0xf4,iosize=0x04 \

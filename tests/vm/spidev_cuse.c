@@ -47,15 +47,26 @@
 /* spidev's default bufsiz module parameter: a message moves at most this. */
 #define SPIDEV_BUFSIZ 4096u
 #define MAX_XFERS     256u
-/* While a data-ready pulse is active, how often to look for its end. The data
- * sheet gives no pulse width; the emulator decides it. */
-#define PULSE_POLL_NS 500000u
+/* While a data-ready pulse is active, how often to look for its end after the
+ * first look. The data sheet gives no pulse width; the emulator decides it. */
+#define PULSE_POLL_NS 250000u
 
 struct line {
-	int fd;      /* gpio-sim sim_gpioL/pull, or -1 when that DIO is not wired */
-	int level;   /* what we last wrote */
-	int dio;     /* 1 or 2 */
-	bool forced; /* a late edge was delivered; released when the pulse ends */
+	int fd;                    /* gpio-sim sim_gpioL/pull, or -1 when that DIO is not wired */
+	int level;                 /* what we last wrote */
+	int dio;                   /* 1 or 2 */
+	bool forced;               /* a late edge was delivered; released when the pulse ends */
+	uint64_t release_check_ns; /* next look for the end of the active pulse */
+};
+
+/* SPI_IOC_MESSAGE replies held until their bus time is over. */
+#define MAX_PENDING 4u
+struct pending {
+	fuse_req_t req;
+	uint64_t due_ns; /* board time of the message's last CS rise */
+	int rc;
+	size_t rx_len;
+	uint8_t rx[SPIDEV_BUFSIZ];
 };
 
 struct server {
@@ -65,6 +76,10 @@ struct server {
 	struct line lines[2];
 	bool wire_cut;
 	int timer_fd;
+	int reply_fd;
+	struct pending pending[MAX_PENDING];
+	unsigned pending_head, n_pending;
+	uint64_t replies_unpaced;
 	/* spidev state */
 	uint32_t mode;
 	uint8_t bits;
@@ -118,6 +133,27 @@ static void line_write(struct line *l, int level)
 	l->level = level;
 }
 
+/* Arms timerfd fd for board time t_ns (absolute CLOCK_MONOTONIC); a time in
+ * the past fires at once. */
+static void arm(int fd, uint64_t t_ns)
+{
+	uint64_t abs_ns = t_ns + srv.t0_ns;
+	struct itimerspec its = {{0, 0},
+	                         {(time_t)(abs_ns / 1000000000u), (long)(abs_ns % 1000000000u)}};
+	if (its.it_value.tv_sec == 0 && its.it_value.tv_nsec == 0)
+		its.it_value.tv_nsec = 1; /* zero would disarm */
+	if (timerfd_settime(fd, TFD_TIMER_ABSTIME, &its, NULL) < 0)
+		logmsg("timerfd_settime: %s", strerror(errno));
+}
+
+/* Half the current sample period [DS: SMPL_PRD, Table 31]. */
+static uint64_t half_period_ns(void)
+{
+	uint16_t sp = adis_emu_peek_reg(srv.emu, ADIS_REG_SMPL_PRD);
+	double tb = (sp & ADIS_SMPL_PRD_SLOW_TB) ? ADIS_TB_SLOW_S : ADIS_TB_FAST_S;
+	return (uint64_t)(0.5e9 * tb * (double)((sp & ADIS_SMPL_PRD_NS_MASK) + 1u));
+}
+
 /* Bring the wired lines to the levels the sensor drives at board time t and
  * arm the timer for the next change.
  *
@@ -166,9 +202,16 @@ static void drdy_update(void)
 			l->forced = false;
 			line_write(l, lv);
 		}
-		if (!srv.wire_cut && l->level == active && l->dio == drdy_dio &&
-		    t + PULSE_POLL_NS < wake)
-			wake = t + PULSE_POLL_NS;
+		if (!srv.wire_cut && l->level == active && l->dio == drdy_dio) {
+			/* First look for the pulse's end half a sample period after the
+			 * edge (each wake-up costs the slow guest CPU time), then poll. */
+			if (edge_due)
+				l->release_check_ns = t + half_period_ns();
+			else if (t >= l->release_check_ns)
+				l->release_check_ns = t + PULSE_POLL_NS;
+			if (l->release_check_ns < wake)
+				wake = l->release_check_ns;
+		}
 	}
 	uint64_t edge;
 	srv.pending_edge_ns = 0;
@@ -177,15 +220,12 @@ static void drdy_update(void)
 		if (edge < wake)
 			wake = edge;
 	}
-	struct itimerspec its = {{0, 0}, {0, 0}};
 	if (wake != UINT64_MAX) {
-		uint64_t abs_ns = wake + srv.t0_ns;
-		its.it_value.tv_sec = (time_t)(abs_ns / 1000000000u);
-		its.it_value.tv_nsec = (long)(abs_ns % 1000000000u);
+		arm(srv.timer_fd, wake);
+	} else {
+		struct itimerspec off = {{0, 0}, {0, 0}};
+		timerfd_settime(srv.timer_fd, TFD_TIMER_ABSTIME, &off, NULL);
 	}
-	/* A zero it_value disarms; an absolute time in the past fires at once. */
-	if (timerfd_settime(srv.timer_fd, TFD_TIMER_ABSTIME, &its, NULL) < 0)
-		logmsg("timerfd_settime: %s", strerror(errno));
 }
 
 static void sd_open(fuse_req_t req, struct fuse_file_info *fi)
@@ -307,14 +347,47 @@ static void spi_message(fuse_req_t req, void *arg, unsigned n, const void *in_bu
 		fuse_reply_ioctl_retry(req, in_iov, n_in, out_iov, n_out);
 		return;
 	}
-	static uint8_t rx[SPIDEV_BUFSIZ];
+	/* A real controller returns when the bus is done: the reply waits for
+	 * the message's last CS rise, so the client sees the bus time and cannot
+	 * start its next message before the bus is free. */
+	struct pending *pd = NULL;
+	if (srv.n_pending < MAX_PENDING)
+		pd = &srv.pending[(srv.pending_head + srv.n_pending) % MAX_PENDING];
+	static uint8_t rx_now[SPIDEV_BUFSIZ];
+	uint8_t *rx = pd ? pd->rx : rx_now;
 	int rc = run_message(x, n, (const uint8_t *)in_buf + xsz, rx);
 	if (rc < 0) {
 		srv.bad_requests++;
 		fuse_reply_err(req, -rc);
 		return;
 	}
-	fuse_reply_ioctl(req, rc, rx, need_out);
+	if (!pd) {
+		srv.replies_unpaced++;
+		fuse_reply_ioctl(req, rc, rx, need_out);
+		return;
+	}
+	pd->req = req;
+	pd->rc = rc;
+	pd->rx_len = need_out;
+	pd->due_ns = srv.last_emu_ns;
+	if (srv.n_pending++ == 0)
+		arm(srv.reply_fd, pd->due_ns);
+}
+
+/* Sends the replies whose bus time is over. */
+static void reply_due(void)
+{
+	uint64_t t = mono_ns() - srv.t0_ns;
+	while (srv.n_pending) {
+		struct pending *pd = &srv.pending[srv.pending_head];
+		if (pd->due_ns > t) {
+			arm(srv.reply_fd, pd->due_ns);
+			return;
+		}
+		fuse_reply_ioctl(pd->req, pd->rc, pd->rx, pd->rx_len);
+		srv.pending_head = (srv.pending_head + 1) % MAX_PENDING;
+		srv.n_pending--;
+	}
 }
 
 /* A simple spidev ioctl: read (copy `size` bytes of *val out) or write (in). */
@@ -480,7 +553,7 @@ static void print_stats(FILE *f)
 	double mean_late = srv.edges ? (double)srv.edge_late_sum_ns / (double)srv.edges / 1e3 : 0.0;
 	fprintf(f,
 	        "uptime_s=%.3f messages=%" PRIu64 " frames=%" PRIu64 " bytes=%" PRIu64
-	        " mode_errors=%" PRIu64 " bad_requests=%" PRIu64 "\n"
+	        " mode_errors=%" PRIu64 " bad_requests=%" PRIu64 " replies_unpaced=%" PRIu64 "\n"
 	        "drdy_edges=%" PRIu64 " wakeups=%" PRIu64 " edge_late_mean_us=%.1f"
 	        " edge_late_max_us=%.1f edges_late_over_1ms=%" PRIu64 " edges_lost=%" PRIu64 "\n"
 	        "emu_frames=%" PRIu64 " emu_reads=%" PRIu64 " emu_writes=%" PRIu64
@@ -489,11 +562,11 @@ static void print_stats(FILE *f)
 	        " emu_samples_unread=%" PRIu64 " emu_drdy_pulses=%" PRIu64 " emu_commands=%" PRIu64
 	        "\n",
 	        (double)(mono_ns() - srv.t0_ns) / 1e9, srv.messages, srv.frames, srv.bytes,
-	        srv.mode_errors, srv.bad_requests, srv.edges, srv.wakeups, mean_late,
-	        (double)srv.edge_late_max_ns / 1e3, srv.edges_late_1ms, srv.edges_lost, s.frames,
-	        s.reads, s.writes, s.frames_ignored, s.timing_violations, s.stall_violations,
-	        s.period_violations, s.sclk_violations, s.samples, s.samples_unread, s.drdy_pulses,
-	        s.commands);
+	        srv.mode_errors, srv.bad_requests, srv.replies_unpaced, srv.edges, srv.wakeups,
+	        mean_late, (double)srv.edge_late_max_ns / 1e3, srv.edges_late_1ms, srv.edges_lost,
+	        s.frames, s.reads, s.writes, s.frames_ignored, s.timing_violations,
+	        s.stall_violations, s.period_violations, s.sclk_violations, s.samples,
+	        s.samples_unread, s.drdy_pulses, s.commands);
 }
 
 static void usage(FILE *f)
@@ -595,7 +668,8 @@ int main(int argc, char **argv)
 	sigprocmask(SIG_BLOCK, &sigs, NULL);
 	int sig_fd = signalfd(-1, &sigs, SFD_CLOEXEC);
 	srv.timer_fd = timerfd_create(CLOCK_MONOTONIC, TFD_CLOEXEC);
-	if (sig_fd < 0 || srv.timer_fd < 0) {
+	srv.reply_fd = timerfd_create(CLOCK_MONOTONIC, TFD_CLOEXEC);
+	if (sig_fd < 0 || srv.timer_fd < 0 || srv.reply_fd < 0) {
 		logmsg("signalfd/timerfd: %s", strerror(errno));
 		return 1;
 	}
@@ -621,12 +695,14 @@ int main(int argc, char **argv)
 	logmsg("/dev/%s up, scenario %s, seed %" PRIu64, devname, scenario, seed);
 
 	struct fuse_buf fbuf = {0};
-	struct pollfd pfd[3] = {
-	    {fuse_session_fd(se), POLLIN, 0}, {srv.timer_fd, POLLIN, 0}, {sig_fd, POLLIN, 0}};
+	struct pollfd pfd[4] = {{fuse_session_fd(se), POLLIN, 0},
+	                        {srv.timer_fd, POLLIN, 0},
+	                        {sig_fd, POLLIN, 0},
+	                        {srv.reply_fd, POLLIN, 0}};
 	int status = 0;
 	bool run = true;
 	while (run && !fuse_session_exited(se)) {
-		if (poll(pfd, 3, -1) < 0) {
+		if (poll(pfd, 4, -1) < 0) {
 			if (errno == EINTR)
 				continue;
 			logmsg("poll: %s", strerror(errno));
@@ -645,6 +721,11 @@ int main(int argc, char **argv)
 					run = false;
 				}
 			}
+		}
+		if (pfd[3].revents & POLLIN) {
+			uint64_t n;
+			if (read(srv.reply_fd, &n, sizeof n) == (ssize_t)sizeof n)
+				reply_due();
 		}
 		if (pfd[1].revents & POLLIN) {
 			uint64_t n;

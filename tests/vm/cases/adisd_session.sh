@@ -9,6 +9,10 @@
 # A fault is bracketed by marker frames 7FF#01 (start) and 7FF#02 (end) sent
 # with cansend, so the host-side check can count samples before, during and
 # after it in the candump log.
+# Everything is written to tmpfs while adisd streams and copied to the 9p
+# share (/out) at the end: a 9p write makes the guest wait for the host, and
+# under icount (see run-vm.sh) waiting advances the guest clock, which would
+# show up as a data-ready hiccup that is the harness's, not adisd's.
 . /test/lib.sh
 : "${SEED:=1}" "${FAULT:=none}" "${FAULT_AT:=4}" "${FAULT_LEN:=2}" "${LIMIT:=120}"
 
@@ -20,7 +24,7 @@ server=0
 start_server() {
 	spidev_cuse --scenario "/test/$SCENARIO" --seed "$SEED" \
 		--dio1 "$GPIO_SIM_DIR/sim_gpio0/pull" --dio2 "$GPIO_SIM_DIR/sim_gpio1/pull" \
-		--stats "/out/spidev_cuse.$server.stats" 2>>/out/spidev_cuse.log &
+		--stats "/tmp/spidev_cuse.$server.stats" 2>>/tmp/spidev_cuse.log &
 	cuse_pid=$!
 	server=$((server + 1))
 	wait_for /dev/spidev0.0 50
@@ -34,8 +38,8 @@ sleep 0.3
 
 t_start=$(cut -d' ' -f1 /proc/uptime)
 timeout "$LIMIT" adisd --config /test/adisd-vm.conf --sensor spidev:/dev/spidev0.0 \
-	--drdy "$GPIO_CHIP:0" --can vcan0 --duration "$DURATION" --log /out/adisd.rec \
-	>/out/adisd.stdout 2>/out/adisd.stderr &
+	--drdy "$GPIO_CHIP:0" --can vcan0 --duration "$DURATION" --log /tmp/adisd.rec \
+	>/tmp/adisd.stdout 2>/tmp/adisd.stderr &
 adisd_pid=$!
 
 marker() { cansend vcan0 "7FF#0$1" || echo "marker $1 not sent"; }
@@ -88,10 +92,11 @@ wait "$candump_pid"
 kill -TERM "$cuse_pid"
 wait "$cuse_pid"
 check "spidev server exits cleanly" [ $? -eq 0 ]
-mv /tmp/candump/candump-*.log /out/candump.log
+cp /tmp/candump/candump-*.log /out/candump.log
+cp /tmp/adisd.rec /tmp/adisd.stdout /tmp/adisd.stderr /tmp/spidev_cuse.* /out/
 check "candump log written" [ -s /out/candump.log ]
 echo "candump log: $(wc -l </out/candump.log) lines"
-cat /out/spidev_cuse.*.stats
+cat /tmp/spidev_cuse.*.stats
 echo "--- adisd stderr (last 40 lines)"
-tail -n 40 /out/adisd.stderr
+tail -n 40 /tmp/adisd.stderr
 summary
