@@ -25,7 +25,8 @@ mpcal_can_frame frame(uint32_t id, std::vector<uint8_t> data, uint8_t flags = 0)
 	f.id = id;
 	f.flags = flags;
 	f.len = static_cast<uint8_t>(data.size());
-	std::memcpy(f.data, data.data(), data.size());
+	if (!data.empty())
+		std::memcpy(f.data, data.data(), data.size());
 	return f;
 }
 

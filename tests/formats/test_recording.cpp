@@ -63,7 +63,8 @@ struct MemSource {
 		if (m->fail)
 			return -1;
 		size_t n = std::min({len, m->chunk, m->bytes->size() - m->pos});
-		std::memcpy(buf, m->bytes->data() + m->pos, n);
+		if (n)
+			std::memcpy(buf, m->bytes->data() + m->pos, n);
 		m->pos += n;
 		return static_cast<long>(n);
 	}
