@@ -1,10 +1,33 @@
 # Tests of the fixed-point helpers and the static-case Kalman filter.
 # Fixed-point-only tests need no Eigen and run in the cross builds (qemu);
 # the comparisons with the double reference need the host library.
+mpcal_add_gtest(test_fixed_point SOURCES test_fixed_point.cpp LIBS mpcal_common_headers)
+
+if(TARGET mpcal_kf_fixed)
+  mpcal_add_gtest(test_kf_fixed
+    SOURCES test_kf_fixed.cpp
+    LIBS mpcal_kf_fixed mpcal_kf_float)
+  target_compile_options(test_kf_fixed PRIVATE -O2)
+endif()
+
 if(TARGET mpcal_kf_reference AND TARGET mpcal_kf_fixed)
   mpcal_add_gtest(test_kf_reference
     SOURCES test_kf_reference.cpp
     LIBS mpcal_kf_reference mpcal_kf_fixed mpcal_kf_float)
   # the reference runs hundreds of thousands of steps: optimise even in Debug
   target_compile_options(test_kf_reference PRIVATE -O2)
+
+  # 17 million steps: the filter source is compiled into the test with -O2 so
+  # that the run takes seconds in any build type.
+  mpcal_add_gtest(test_kf_long
+    SOURCES test_kf_long.cpp ${PROJECT_SOURCE_DIR}/firmware/kalman/kf_fixed.c
+    LIBS mpcal_kf_reference
+    LABELS long
+    TIMEOUT 600)
+  target_include_directories(test_kf_long PRIVATE ${PROJECT_SOURCE_DIR}/firmware/kalman/include)
+  target_compile_options(test_kf_long PRIVATE -O2)
+endif()
+
+if(TARGET mpcal_kf_fixed)
+  add_subdirectory(bench)
 endif()

@@ -200,7 +200,7 @@ static inline int64_t mpcal_fx_mul64x32(int64_t a, int32_t b, unsigned s, uint32
 		half = UINT64_C(1) << (s - 1u);
 	} else {
 		const unsigned t = 32u - s; /* 1..32 */
-		if (h >> (63u - t)) {       /* q >= 2^63: does not fit */
+		if (h >> (64u - t)) {       /* q >= 2^64: does not fit */
 			mpcal_fx_note_sat(sat);
 			return neg ? INT64_MIN : INT64_MAX;
 		}
@@ -213,8 +213,13 @@ static inline int64_t mpcal_fx_mul64x32(int64_t a, int32_t b, unsigned s, uint32
 			half = UINT64_C(1) << (s - 1u);
 		}
 	}
-	if (rem > half || (rem == half && (q & 1u)))
+	if (rem > half || (rem == half && (q & 1u))) {
+		if (q == ~UINT64_C(0)) {
+			mpcal_fx_note_sat(sat);
+			return neg ? INT64_MIN : INT64_MAX;
+		}
 		q++;
+	}
 	if (neg) {
 		if (q > (uint64_t)INT64_MAX + 1u) {
 			mpcal_fx_note_sat(sat);

@@ -1,0 +1,286 @@
+// The fixed-point filter on its own (no Eigen: runs in the cross builds under
+// qemu): parameters, range limits and their flags, covariance structure,
+// symmetry of the rounding, the micro-SI outputs, and its steady gain against
+// the closed-form Riccati solution computed here.
+#include "kf_test_common.hpp"
+
+#include "mpcal/kf_float.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+
+namespace
+{
+
+constexpr double kDt = 1.0 / 200.0;
+
+struct kf_params params(double dt = kDt)
+{
+	struct kf_design d;
+	kf_design_default(&d, dt);
+	struct kf_params p;
+	EXPECT_EQ(kf_params_from_design(&p, &d), 0);
+	return p;
+}
+
+} // namespace
+
+TEST(KfFixed, ParametersFromTheDataSheet)
+{
+	const struct kf_params p = params();
+	// r = (1.85 mg * sqrt(350))^2 in ug^2, Q12
+	const double r = std::pow(1850.0 * std::sqrt(350.0), 2);
+	EXPECT_NEAR(std::ldexp(static_cast<double>(p.r), -KF_COV_FRAC), r, 1e-3);
+	// q = (700 ug)^2 / 100 s * 5 ms
+	EXPECT_NEAR(std::ldexp(static_cast<double>(p.q), -KF_COV_FRAC), 700.0 * 700.0 / 100.0 * kDt,
+	            1e-3);
+	EXPECT_NEAR(std::ldexp(static_cast<double>(p.p0_aa), -KF_COV_FRAC), 1e12, 1.0);
+	EXPECT_EQ(p.vel_limit, INT64_MAX);
+	EXPECT_EQ(p.pos_limit, INT64_MAX);
+}
+
+TEST(KfFixed, RejectsBadParameters)
+{
+	struct kf_design d;
+	kf_design_default(&d, kDt);
+	struct kf_params p;
+	struct kf_design bad = d;
+	bad.dt_s = 0.0;
+	EXPECT_EQ(kf_params_from_design(&p, &bad), -1);
+	bad = d;
+	bad.dt_s = std::nan("");
+	EXPECT_EQ(kf_params_from_design(&p, &bad), -1);
+	bad = d;
+	bad.noise_density_g_rthz = 0.0;
+	EXPECT_EQ(kf_params_from_design(&p, &bad), -1);
+	bad = d;
+	bad.noise_density_g_rthz = 1e-6; // 18.7 ug rms: below KF_R_MIN
+	EXPECT_EQ(kf_params_from_design(&p, &bad), -1);
+	bad = d;
+	bad.accel_rw_g2_per_s = -1.0;
+	EXPECT_EQ(kf_params_from_design(&p, &bad), -1);
+	bad = d;
+	bad.sigma0_pos_m = 1e6; // does not fit Q12 int64
+	EXPECT_EQ(kf_params_from_design(&p, &bad), -1);
+	bad = d;
+	bad.sigma0_acc_g = std::numeric_limits<double>::infinity();
+	EXPECT_EQ(kf_params_from_design(&p, &bad), -1);
+
+	ASSERT_EQ(kf_params_from_design(&p, &d), 0);
+	struct kf_fixed kf;
+	struct kf_params q = p;
+	q.r = 0;
+	EXPECT_EQ(kf_fixed_init(&kf, &q), -1);
+	q = p;
+	q.q = -1;
+	EXPECT_EQ(kf_fixed_init(&kf, &q), -1);
+	q = p;
+	q.pos_limit = 0;
+	EXPECT_EQ(kf_fixed_init(&kf, &q), -1);
+	q = p;
+	q.si_shift[1] = 63;
+	EXPECT_EQ(kf_fixed_init(&kf, &q), -1);
+	EXPECT_EQ(kf_fixed_init(&kf, &p), 0);
+	struct kf_float kff;
+	bad = d;
+	bad.dt_s = -1.0;
+	EXPECT_EQ(kf_float_init(&kff, &bad), -1);
+	EXPECT_EQ(kf_float_init(&kff, &d), 0);
+}
+
+TEST(KfFixed, ZeroInputStaysExactlyZeroAndSignsAreSymmetric)
+{
+	const struct kf_params p = params();
+	struct kf_fixed kf;
+	ASSERT_EQ(kf_fixed_init(&kf, &p), 0);
+	kft::StaticSensor s(3);
+	for (int t = 0; t < 5000; t++) {
+		auto z = s.next();
+		const int32_t in[3] = {0, z[1], -z[1]};
+		kf_fixed_update(&kf, in, nullptr);
+		ASSERT_EQ(kf.a[0], 0);
+		ASSERT_EQ(kf.v[0], 0);
+		ASSERT_EQ(kf.p[0], 0);
+		// ties to even is symmetric: the negated input gives the negated state exactly
+		ASSERT_EQ(kf.a[2], -kf.a[1]);
+		ASSERT_EQ(kf.v[2], -kf.v[1]);
+		ASSERT_EQ(kf.p[2], -kf.p[1]);
+	}
+	EXPECT_EQ(kf.flags, 0u);
+}
+
+TEST(KfFixed, SteadyGainIsTheRiccatiSolution)
+{
+	const struct kf_params p = params();
+	struct kf_fixed kf;
+	ASSERT_EQ(kf_fixed_init(&kf, &p), 0);
+	const int32_t in[3] = {0, 0, 0};
+	for (int t = 0; t < 300000; t++)
+		kf_fixed_update(&kf, in, nullptr);
+	// closed form of the scalar DARE for P-_aa and the linear fixed points of the
+	// cross covariances (dt-normalised units, see test_kf_reference.cpp)
+	const double q = std::ldexp(static_cast<double>(p.q), -KF_COV_FRAC);
+	const double r = std::ldexp(static_cast<double>(p.r), -KF_COV_FRAC);
+	const double pm = 0.5 * (q + std::sqrt(q * q + 4.0 * q * r));
+	const double s = pm + r, alpha = r / s, paa = pm * alpha;
+	const double pva = alpha * paa / (1.0 - alpha), ppa = alpha * pva / (1.0 - alpha);
+	const double ka = pm / s, kv = (pva + paa) / s, kp = (ppa + pva) / s;
+	// The rounded recursion has its own fixed point: one ulp of P_aa per step,
+	// amplified by 1 / (1 - alpha^2) ~ 1 / (2 K_a) = 3500, is 2.6e-6 relative
+	// (README, "Steady state of the rounded recursion").
+	EXPECT_NEAR(std::ldexp(static_cast<double>(kf.k[2]), -KF_GAIN_A_FRAC), ka, 1e-5 * ka);
+	EXPECT_NEAR(std::ldexp(static_cast<double>(kf.k[1]), -KF_GAIN_FRAC), kv, 1e-5 * kv);
+	EXPECT_NEAR(std::ldexp(static_cast<double>(kf.k[0]), -KF_GAIN_FRAC), kp, 1e-5 * kp);
+	EXPECT_NEAR(std::ldexp(static_cast<double>(kf.paa), -KF_COV_FRAC), paa, 1e-5 * paa);
+	EXPECT_EQ(kf.flags, 0u);
+}
+
+TEST(KfFixed, CovarianceStaysSymmetricPositiveDefinite)
+{
+	// Symmetric by storage (six unique entries); positive definite is checked
+	// with a Cholesky of the dequantised matrix at every step, over a run long
+	// enough for P_pp to grow by 15 orders of magnitude.
+	const struct kf_params p = params();
+	struct kf_fixed kf;
+	ASSERT_EQ(kf_fixed_init(&kf, &p), 0);
+	kft::StaticSensor s(8);
+	double first_pp = 0;
+	for (int t = 0; t < 200000; t++) {
+		const auto z = s.next();
+		kf_fixed_update(&kf, z.data(), nullptr);
+		ASSERT_GT(kf.paa, 0);
+		ASSERT_TRUE(kft::chol3_pd(kft::fixed_cov_si(kf, kDt))) << "step " << t;
+		if (t == 0)
+			first_pp = mpcal_i128_to_double(kf.ppp);
+	}
+	EXPECT_GT(mpcal_i128_to_double(kf.ppp), 1e9 * first_pp);
+	EXPECT_EQ(kf.flags, 0u);
+}
+
+TEST(KfFixed, VelocityAndPositionSaturateAndSaySo)
+{
+	struct kf_params p = params();
+	p.vel_limit = INT64_C(1) << 40;
+	p.pos_limit = INT64_C(1) << 30;
+	struct kf_fixed kf;
+	ASSERT_EQ(kf_fixed_init(&kf, &p), 0);
+	const int32_t up[3] = {2000000, 0, -2000000};
+	struct kf_fixed_out out;
+	int64_t prev_p = 0;
+	int t = 0;
+	for (; t < 200000 && !(out.flags & KF_FLAG_VEL(0)); t++) {
+		kf_fixed_update(&kf, up, &out);
+		if (!(out.flags & KF_FLAG_POS(0))) {
+			ASSERT_GE(out.pos[0], prev_p); // monotone until the limit, never wraps
+			prev_p = out.pos[0];
+		}
+	}
+	ASSERT_LT(t, 200000);
+	EXPECT_EQ(out.vel[0], p.vel_limit);
+	EXPECT_EQ(out.vel[2], -p.vel_limit);
+	EXPECT_EQ(out.pos[0], p.pos_limit);
+	EXPECT_EQ(out.pos[2], -p.pos_limit);
+	EXPECT_TRUE(out.flags & KF_FLAG_POS(0));
+	EXPECT_TRUE(out.flags & KF_FLAG_POS(2));
+	EXPECT_TRUE(out.flags & KF_FLAG_VEL(2));
+	EXPECT_FALSE(out.flags & (KF_FLAG_POS(1) | KF_FLAG_VEL(1))); // axis 1 is at rest
+	EXPECT_FALSE(out.flags & (KF_FLAG_COV | KF_FLAG_ARITH));
+	EXPECT_GT(kf.sat_count, 0u);
+	// the acceleration keeps being filtered at the limit
+	EXPECT_NEAR(kft::acc_si(out.acc[0]), 2e6 * kft::kUg, 1e-6);
+	// the state stays clamped and the flags are sticky ...
+	for (int i = 0; i < 100; i++)
+		kf_fixed_update(&kf, up, &out);
+	EXPECT_EQ(out.pos[0], p.pos_limit);
+	EXPECT_TRUE(out.flags & KF_FLAG_VEL(0));
+	// ... and the state comes back from the limit when the input reverses
+	const int32_t down[3] = {-2000000, 0, 2000000};
+	for (int i = 0; i < 20000; i++)
+		kf_fixed_update(&kf, down, &out);
+	EXPECT_LT(out.vel[0], p.vel_limit);
+	EXPECT_TRUE(out.flags & KF_FLAG_VEL(0)); // still reported
+	kf_fixed_clear_flags(&kf);
+	EXPECT_EQ(kf.flags, 0u);
+	kf_fixed_update(&kf, down, &out);
+	EXPECT_EQ(out.flags & (KF_FLAG_VEL(0) | KF_FLAG_VEL(2)), 0u);
+	// v is still positive, so p is still pushed against its limit: reported again
+	EXPECT_GT(out.vel[0], 0);
+	EXPECT_EQ(out.flags, KF_FLAG_POS(0) | KF_FLAG_POS(2));
+	EXPECT_EQ(kf.sat_count, 2u);
+}
+
+TEST(KfFixed, ExtremeInputsAreClampedNotWrapped)
+{
+	const struct kf_params p = params();
+	struct kf_fixed kf;
+	ASSERT_EQ(kf_fixed_init(&kf, &p), 0);
+	const int32_t extreme[3] = {INT32_MAX, INT32_MIN, 0};
+	struct kf_fixed_out out;
+	for (int t = 0; t < 2000; t++)
+		kf_fixed_update(&kf, extreme, &out);
+	// the innovation (+-67 g) and the state (+-134 g) are clamped, flagged per axis
+	EXPECT_TRUE(out.flags & KF_FLAG_ACC(0));
+	EXPECT_TRUE(out.flags & KF_FLAG_ACC(1));
+	EXPECT_FALSE(out.flags & KF_FLAG_ACC(2));
+	EXPECT_GT(out.acc[0], 0);
+	EXPECT_LT(out.acc[1], 0);
+	EXPECT_GT(out.vel[0], 0);
+	EXPECT_LT(out.vel[1], 0);
+	EXPECT_GT(out.pos[0], 0);
+	EXPECT_LT(out.pos[1], 0);
+	EXPECT_EQ(out.acc[1], -out.acc[0]);
+	EXPECT_GT(kft::acc_si(out.acc[0]), 100.0 * MPCAL_STANDARD_GRAVITY_MPS2);
+	// the covariance never depends on the data and is unaffected
+	EXPECT_FALSE(out.flags & KF_FLAG_COV);
+}
+
+TEST(KfFixed, MicroSiOutputs)
+{
+	const struct kf_params p = params();
+	struct kf_fixed kf;
+	ASSERT_EQ(kf_fixed_init(&kf, &p), 0);
+	struct kf_fixed_out o;
+	std::memset(&o, 0, sizeof o);
+	o.acc[0] = 16 * 1000000;                                     // 1 g
+	o.vel[1] = INT64_C(16) * 1000000 * 200;                      // 1 g for 1 s: 9.80665 m/s
+	o.pos[2] = -(INT64_C(1000000) * 40000) >> KF_POS_UNIT_SHIFT; // 1 g * (200 dt)^2: 9.80665 m
+	int32_t a[3], v[3], x[3];
+	EXPECT_EQ(kf_fixed_to_micro_si(&kf, &o, a, v, x), 0u);
+	EXPECT_NEAR(a[0], 9806650, 1);
+	EXPECT_NEAR(v[1], 9806650, 1);
+	EXPECT_NEAR(x[2], -9806650, 1);
+	EXPECT_EQ(a[1], 0);
+	o.pos[0] = INT64_MAX; // far beyond +-2147 m
+	o.vel[2] = INT64_MIN;
+	const uint32_t f = kf_fixed_to_micro_si(&kf, &o, a, v, x);
+	EXPECT_EQ(f, KF_FLAG_POS(0) | KF_FLAG_VEL(2));
+	EXPECT_EQ(x[0], INT32_MAX);
+	EXPECT_EQ(v[2], INT32_MIN);
+}
+
+TEST(KfFixed, FloatTwinAgreesOnAStaticRun)
+{
+	struct kf_design d;
+	kf_design_default(&d, kDt);
+	const struct kf_params p = params();
+	struct kf_fixed kf;
+	struct kf_float kff;
+	ASSERT_EQ(kf_fixed_init(&kf, &p), 0);
+	ASSERT_EQ(kf_float_init(&kff, &d), 0);
+	kft::StaticSensor s(4);
+	double max_da = 0;
+	for (int t = 0; t < 9000; t++) {
+		const auto z = s.next();
+		const float zf[3] = {static_cast<float>(z[0]), static_cast<float>(z[1]),
+		                     static_cast<float>(z[2])};
+		struct kf_fixed_out o;
+		kf_fixed_update(&kf, z.data(), &o);
+		kf_float_update(&kff, zf, nullptr);
+		for (int i = 0; i < 3; i++)
+			max_da = std::max(max_da,
+			                  std::fabs(std::ldexp(o.acc[i], -KF_ACC_FRAC) - kff.a[i]));
+	}
+	EXPECT_LT(max_da, 0.5 * kft::kLsbUg);
+}
