@@ -21,6 +21,10 @@ add_library(mpcal_core STATIC
 )
 target_include_directories(mpcal_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(mpcal_core PUBLIC mpcal_common_headers Eigen3::Eigen nlohmann_json::nlohmann_json)
+# Eigen without optimisation is some 50x slower: the Monte Carlo tests would not fit
+# the CI budget in the Debug (ASan) build. -O1 keeps debugging usable.
+set(MPCAL_HOST_DEBUG_OPT "$<$<CONFIG:Debug>:-O1>" CACHE INTERNAL "")
+target_compile_options(mpcal_core PRIVATE ${MPCAL_HOST_DEBUG_OPT})
 
 add_executable(mpcal app/main.cpp app/commands.cpp app/optional_stubs.cpp)
 target_link_libraries(mpcal PRIVATE mpcal_core CLI11::CLI11)

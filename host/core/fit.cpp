@@ -14,28 +14,31 @@ namespace mpcal
 namespace
 {
 
+// Normal equations accumulated row by row in fixed-size 9x9 form: fixed parameters
+// get a zero row/column and a unit diagonal, so their step is exactly zero.
+struct Normal {
+	Mat9 A;
+	Vec9 g;
+	double cost;
+};
+
 struct Problem {
 	const std::vector<Observation> &obs;
 	const FitOptions &opt;
-	std::vector<int> freeIdx;
 	std::vector<double> sigma; // residual standard deviation per observation
 	std::vector<double> omega; // IRLS weights
+	Vec9 freeMask;
 
 	Problem(const std::vector<Observation> &o, const FitOptions &op) : obs(o), opt(op)
 	{
-		for (int j = 0; j < 9; ++j)
-			if (!opt.fixed[j])
-				freeIdx.push_back(j);
 		sigma.assign(obs.size(), 1.0);
 		omega.assign(obs.size(), 1.0);
+		for (int j = 0; j < 9; ++j)
+			freeMask[j] = opt.fixed[j] ? 0.0 : 1.0;
 	}
 	int nf() const
 	{
-		return static_cast<int>(freeIdx.size());
-	}
-	int rows() const
-	{
-		return static_cast<int>(obs.size() + static_cast<size_t>(opt.prior_rows.rows()));
+		return static_cast<int>(freeMask.sum());
 	}
 
 	void update_sigma(const Vec9 &p)
@@ -47,34 +50,48 @@ struct Problem {
 		}
 	}
 
-	// Weighted residuals and Jacobian (free columns only).
-	double eval(const Vec9 &p, Eigen::VectorXd &r, Eigen::MatrixXd *J) const
+	double cost(const Vec9 &p) const
 	{
-		const int n = static_cast<int>(obs.size());
-		r.resize(rows());
-		if (J)
-			J->resize(rows(), nf());
-		Row9 g;
-		for (int i = 0; i < n; ++i) {
-			const double s = std::sqrt(omega[static_cast<size_t>(i)]) /
-			                 sigma[static_cast<size_t>(i)];
-			const double ri =
-			    norm_residual(p, obs[static_cast<size_t>(i)].mean,
-			                  obs[static_cast<size_t>(i)].target, J ? &g : nullptr);
-			r[i] = s * ri;
-			if (J)
-				for (int k = 0; k < nf(); ++k)
-					(*J)(i, k) = s * g[freeIdx[static_cast<size_t>(k)]];
+		double c = 0;
+		for (size_t i = 0; i < obs.size(); ++i) {
+			const double r =
+			    norm_residual(p, obs[i].mean, obs[i].target, nullptr) / sigma[i];
+			c += omega[i] * r * r;
+		}
+		if (opt.has_prior())
+			c += (opt.prior_rows * p - opt.prior_rhs).squaredNorm();
+		return 0.5 * c;
+	}
+
+	Normal normal(const Vec9 &p) const
+	{
+		Normal N;
+		N.A.setZero();
+		N.g.setZero();
+		double c = 0;
+		Row9 J;
+		for (size_t i = 0; i < obs.size(); ++i) {
+			const double w = omega[i] / (sigma[i] * sigma[i]);
+			const double r = norm_residual(p, obs[i].mean, obs[i].target, &J);
+			N.A.noalias() += (w * J.transpose()) * J;
+			N.g += J.transpose() * (w * r);
+			c += w * r * r;
 		}
 		if (opt.has_prior()) {
-			const Eigen::Index m = opt.prior_rows.rows();
-			r.tail(m) = opt.prior_rows * p - opt.prior_rhs;
-			if (J)
-				for (int k = 0; k < nf(); ++k)
-					J->block(n, k, m, 1) =
-					    opt.prior_rows.col(freeIdx[static_cast<size_t>(k)]);
+			const Eigen::VectorXd e = opt.prior_rows * p - opt.prior_rhs;
+			N.A += opt.prior_rows.transpose() * opt.prior_rows;
+			N.g += opt.prior_rows.transpose() * e;
+			c += e.squaredNorm();
 		}
-		return 0.5 * r.squaredNorm();
+		for (int j = 0; j < 9; ++j)
+			if (opt.fixed[j]) {
+				N.A.row(j).setZero();
+				N.A.col(j).setZero();
+				N.A(j, j) = 1.0;
+				N.g[j] = 0.0;
+			}
+		N.cost = 0.5 * c;
+		return N;
 	}
 
 	double robust_weight(double z) const
@@ -95,14 +112,6 @@ struct Problem {
 		return 1.0;
 	}
 };
-
-Eigen::MatrixXd inverse_or_nan(const Eigen::MatrixXd &A)
-{
-	Eigen::FullPivLU<Eigen::MatrixXd> lu(A);
-	if (!lu.isInvertible())
-		return Eigen::MatrixXd::Constant(A.rows(), A.cols(), NAN);
-	return lu.inverse();
-}
 
 Vec9 g_equiv_units(const FitOptions &opt)
 {
@@ -267,110 +276,99 @@ FitResult solve_norm_model(const std::vector<Observation> &obs, const FitOptions
 {
 	Problem pb(obs, opt);
 	FitResult R;
-	const int nf = pb.nf();
 	Vec9 p = start;
 	pb.update_sigma(p);
-	Eigen::VectorXd r, rn;
-	Eigen::MatrixXd J, Jn;
 	if (keep_history)
-		R.history.push_back({0, p, pb.eval(p, r, nullptr), 0.0});
+		R.history.push_back({0, p, pb.cost(p), 0.0});
 	bool converged = false;
 	const int max_rounds = opt.loss == Loss::L2 ? 4 : 60;
 	int total_it = 0;
 	for (int round = 0; round < max_rounds; ++round) {
-		double cost = pb.eval(p, r, &J);
+		Normal N = pb.normal(p);
 		double lambda = opt.levenberg ? 1e-4 : 0.0;
 		bool inner_conv = false;
 		for (int it = 0; it < opt.max_iterations; ++it) {
-			const Eigen::MatrixXd A = J.transpose() * J;
-			const Eigen::VectorXd grad = J.transpose() * r;
-			const Eigen::VectorXd dA = A.diagonal();
-			Eigen::VectorXd delta;
-			Vec9 pn;
+			const Vec9 Ainv_diag = N.A.ldlt().solve(Mat9::Identity()).diagonal();
+			Vec9 delta, pn;
 			double cn = 0;
 			bool accepted = false;
 			for (int tries = 0; tries < 40; ++tries) {
-				Eigen::MatrixXd Al = A;
-				Al.diagonal() += lambda * dA;
-				delta = Al.ldlt().solve(-grad);
-				pn = p;
-				for (int k = 0; k < nf; ++k)
-					pn[pb.freeIdx[static_cast<size_t>(k)]] += delta[k];
-				cn = pb.eval(pn, rn, &Jn);
-				if (!opt.levenberg || cn <= cost) {
+				Mat9 Al = N.A;
+				Al.diagonal() += lambda * N.A.diagonal();
+				delta = Al.ldlt().solve(-N.g).cwiseProduct(pb.freeMask);
+				pn = p + delta;
+				cn = pb.cost(pn);
+				if (!opt.levenberg || cn <= N.cost) {
 					accepted = true;
 					break;
 				}
 				lambda = std::max(lambda * 10.0, 1e-9);
 			}
 			// Step size relative to each parameter's formal sigma: meaningful in
-			// every unit, and 1e-12 of a sigma is at the floating-point floor.
+			// every unit whatever the parameter's magnitude.
 			double rel = 0;
-			const Eigen::VectorXd Adiag_inv =
-			    A.ldlt().solve(Eigen::MatrixXd::Identity(nf, nf)).diagonal();
-			for (int k = 0; k < nf; ++k)
-				rel = std::max(rel, std::fabs(delta[k]) /
-				                        std::sqrt(std::max(Adiag_inv[k], 1e-300)));
+			for (int k = 0; k < 9; ++k)
+				if (!opt.fixed[k])
+					rel = std::max(
+					    rel, std::fabs(delta[k]) /
+					             std::sqrt(std::max(Ainv_diag[k], 1e-300)));
 			if (!accepted) {
 				inner_conv =
 				    rel < 1e-6; // cannot decrease further: at the rounding floor
 				break;
 			}
-			const double drop = cost - cn;
+			const double drop = N.cost - cn;
 			p = pn;
-			cost = cn;
-			r.swap(rn);
-			J.swap(Jn);
 			++total_it;
-			if (rel > 1e-3) {
-				// Large steps move the residuals' sensitivities (the 1 + s of M):
-				// re-derive the pose weights while far from the solution, so the
-				// final round needs no second solve.
+			// Large steps move the residuals' sensitivities (the 1 + s of M):
+			// re-derive the pose weights while far from the solution, so the final
+			// round needs no second solve.
+			if (rel > 1e-3)
 				pb.update_sigma(p);
-				cost = pb.eval(p, r, &J);
-			}
+			N = pb.normal(p);
 			if (keep_history)
-				R.history.push_back({total_it, p, cost, lambda});
+				R.history.push_back({total_it, p, N.cost, lambda});
 			lambda = opt.levenberg ? lambda * 0.1 : 0.0;
-			if (!std::isfinite(cost))
+			if (!std::isfinite(N.cost))
 				break;
 			// Converged when the step is 1e-9 of a sigma (far below any statistical
-			// meaning, close to the rounding of the parameters), or when the cost
-			// no longer changes in its leading 15 digits.
-			if (rel < 1e-9 || (rel < 1e-6 && drop <= 1e-15 * cost)) {
+			// meaning, near the rounding of the parameters), or when the cost no
+			// longer changes in its leading 15 digits.
+			if (rel < 1e-9 || (rel < 1e-6 && drop <= 1e-15 * N.cost)) {
 				inner_conv = true;
 				break;
 			}
 		}
 		// Re-derive the weights at the new estimate; stop when they no longer move.
-		std::vector<double> old_s = pb.sigma, old_w = pb.omega;
+		const std::vector<double> old_s = pb.sigma, old_w = pb.omega;
 		pb.update_sigma(p);
 		for (size_t i = 0; i < obs.size(); ++i)
 			pb.omega[i] = pb.robust_weight(
 			    norm_residual(p, obs[i].mean, obs[i].target, nullptr) / pb.sigma[i]);
 		double change = 0;
 		for (size_t i = 0; i < obs.size(); ++i) {
-			const double a = old_w[i] / (old_s[i] * old_s[i]),
-			             b = pb.omega[i] / (pb.sigma[i] * pb.sigma[i]);
+			const double a = old_w[i] / (old_s[i] * old_s[i]);
+			const double b = pb.omega[i] / (pb.sigma[i] * pb.sigma[i]);
 			change = std::max(change, std::fabs(a - b) / std::max(a, b));
 		}
 		converged = inner_conv;
 		if (change < 1e-6)
 			break;
-		if (round + 1 == max_rounds && change > 1e-6)
+		if (round + 1 == max_rounds)
 			converged = false;
 	}
 	R.p = p;
 	R.iterations = total_it;
 	R.converged = converged;
-	pb.eval(p, r, &J);
-	const Eigen::MatrixXd A = J.transpose() * J;
-	const Eigen::MatrixXd Ainv = inverse_or_nan(A);
-	R.cov.setZero();
-	for (int a = 0; a < nf; ++a)
-		for (int b = 0; b < nf; ++b)
-			R.cov(pb.freeIdx[static_cast<size_t>(a)],
-			      pb.freeIdx[static_cast<size_t>(b)]) = Ainv(a, b);
+	const Normal N = pb.normal(p);
+	Eigen::FullPivLU<Mat9> lu(N.A);
+	Mat9 Ainv = lu.isInvertible() ? Mat9(lu.inverse()) : Mat9(Mat9::Constant(NAN));
+	for (int j = 0; j < 9; ++j)
+		if (opt.fixed[j]) {
+			Ainv.row(j).setZero();
+			Ainv.col(j).setZero();
+		}
+	R.cov = Ainv;
 	R.sigma = R.cov.diagonal().cwiseMax(0.0).cwiseSqrt();
 	for (int j = 0; j < 9; ++j)
 		if (std::isnan(R.cov(j, j)))
@@ -382,17 +380,20 @@ FitResult solve_norm_model(const std::vector<Observation> &obs, const FitOptions
 	R.studentized.resize(n);
 	double ss = 0;
 	R.chi2 = 0;
+	Row9 J;
 	for (size_t i = 0; i < n; ++i) {
-		R.residual[i] = norm_residual(p, obs[i].mean, obs[i].target, nullptr);
+		R.residual[i] = norm_residual(p, obs[i].mean, obs[i].target, &J);
 		ss += R.residual[i] * R.residual[i];
 		const double z = R.residual[i] / pb.sigma[i];
 		R.chi2 += z * z;
-		const Eigen::VectorXd Ji = J.row(static_cast<Eigen::Index>(i)).transpose();
-		const double h = Ji.dot(Ainv * Ji);
+		// Leverage of pose i; with known sigma the internally studentised residual
+		// is also the deleted (leave-one-out) one.
+		const double h =
+		    pb.omega[i] * (J * Ainv * J.transpose())(0, 0) / (pb.sigma[i] * pb.sigma[i]);
 		R.studentized[i] = (h < 1.0 && std::isfinite(h)) ? z / std::sqrt(1.0 - h) : z;
 	}
 	R.rms_residual = n ? std::sqrt(ss / static_cast<double>(n)) : 0.0;
-	R.dof = static_cast<int>(n) + static_cast<int>(opt.prior_rows.rows()) - nf;
+	R.dof = static_cast<int>(n) + static_cast<int>(opt.prior_rows.rows()) - pb.nf();
 	return R;
 }
 
@@ -419,9 +420,6 @@ FitResult fit_norm_model(const std::vector<Observation> &obs, const FitOptions &
 	for (bool f : opt.fixed)
 		nf += !f;
 	const int eff = static_cast<int>(obs.size()) + static_cast<int>(opt.prior_rows.rows());
-	if (eff < nf)
-		throw FitError("too few observations: " + std::to_string(obs.size()) + " for " +
-		               std::to_string(nf) + " parameters");
 	const Mat9 F0 = information_matrix(obs, opt, start);
 	const Observability O0 = analyse_observability(F0, opt);
 	if (!O0.ok) {
@@ -438,12 +436,38 @@ FitResult fit_norm_model(const std::vector<Observation> &obs, const FitOptions &
 		  << ", " << np.gravity_dir[2] << std::noshowpos << ") in sensor axes";
 		throw FitError(m.str());
 	}
+	if (eff < nf) // unreachable with a full-rank information matrix; kept as a guard
+		throw FitError("too few observations: " + std::to_string(obs.size()) + " for " +
+		               std::to_string(nf) + " parameters");
 	FitResult R = solve_norm_model(obs, opt, start, true);
 	R.obs = analyse_observability(information_matrix(obs, opt, R.p), opt);
 	R.next = suggest_next_pose(obs, opt, R.p);
-	for (size_t i = 0; i < obs.size(); ++i)
-		if (std::fabs(R.studentized[i]) > opt.outlier_sigma)
-			R.outliers.push_back(i);
+	// Outliers by backward deletion: name the pose with the largest studentised
+	// residual beyond the threshold, refit without it, repeat. One bad pose in an
+	// L2 fit drags its neighbours' residuals up; deleting one at a time keeps them
+	// from being named too.
+	{
+		std::vector<size_t> idx(obs.size());
+		std::iota(idx.begin(), idx.end(), size_t{0});
+		FitResult cur = R;
+		while (idx.size() > static_cast<size_t>(nf) + 2 &&
+		       R.outliers.size() < obs.size() / 4) {
+			size_t worst = 0;
+			for (size_t k = 1; k < idx.size(); ++k)
+				if (std::fabs(cur.studentized[k]) >
+				    std::fabs(cur.studentized[worst]))
+					worst = k;
+			if (!(std::fabs(cur.studentized[worst]) > opt.outlier_sigma))
+				break;
+			R.outliers.push_back(idx[worst]);
+			idx.erase(idx.begin() + static_cast<std::ptrdiff_t>(worst));
+			std::vector<Observation> sub;
+			for (size_t k : idx)
+				sub.push_back(obs[k]);
+			cur = solve_norm_model(sub, opt, R.p, false);
+		}
+		std::sort(R.outliers.begin(), R.outliers.end());
+	}
 	if (opt.jackknife && eff - 1 >= nf && obs.size() >= 3) {
 		const size_t n = obs.size();
 		std::vector<Vec9> ps;

@@ -5,3 +5,9 @@ endif()
 
 add_executable(mpcal_make_session make_session.cpp)
 target_link_libraries(mpcal_make_session PRIVATE mpcal_core)
+
+mpcal_add_gtest(mpcal_host_model SOURCES test_model.cpp LIBS mpcal_core LABELS host)
+target_compile_options(mpcal_host_model PRIVATE ${MPCAL_HOST_DEBUG_OPT})
+
+mpcal_add_gtest(mpcal_host_montecarlo SOURCES test_montecarlo.cpp LIBS mpcal_core LABELS host)
+target_compile_options(mpcal_host_montecarlo PRIVATE ${MPCAL_HOST_DEBUG_OPT})

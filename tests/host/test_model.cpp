@@ -1,0 +1,262 @@
+// The maths of eq. 10/11: analytic Jacobian against numeric differentiation,
+// known-truth recovery, convergence, and the classic six-position (eq. 4-5) and
+// linear (eq. 6) methods on the axis-aligned faces.
+#include "core/calibrate.hpp"
+#include "core/errors.hpp"
+#include "core/fit.hpp"
+#include "core/model.hpp"
+#include "synth.hpp"
+
+#include <gtest/gtest.h>
+#include <random>
+
+using namespace mpcal;
+
+TEST(Model, MatrixHasThePaperSignConvention)
+{
+	Vec9 p = Vec9::Zero();
+	p[SX] = 0.1;
+	p[SY] = 0.2;
+	p[SZ] = 0.3;
+	p[TYZ] = 0.01;
+	p[TZX] = 0.02;
+	p[TZY] = 0.03;
+	const Eigen::Matrix3d M = model_matrix(p);
+	// eq. 10: [[1+sx,0,0],[-theta_yz,1+sy,0],[theta_zx,-theta_zy,1+sz]]
+	EXPECT_DOUBLE_EQ(M(0, 0), 1.1);
+	EXPECT_DOUBLE_EQ(M(1, 0), -0.01);
+	EXPECT_DOUBLE_EQ(M(1, 1), 1.2);
+	EXPECT_DOUBLE_EQ(M(2, 0), 0.02);
+	EXPECT_DOUBLE_EQ(M(2, 1), -0.03);
+	EXPECT_DOUBLE_EQ(M(2, 2), 1.3);
+	EXPECT_EQ(M(0, 1), 0.0);
+	EXPECT_EQ(M(0, 2), 0.0);
+	EXPECT_EQ(M(1, 2), 0.0);
+}
+
+TEST(Model, CalibrateInvertsForward)
+{
+	std::mt19937_64 rng(7);
+	std::uniform_real_distribution<double> U(-0.05, 0.05);
+	for (int t = 0; t < 100; ++t) {
+		Vec9 p;
+		for (int k = 0; k < 9; ++k)
+			p[k] = U(rng);
+		const Eigen::Vector3d f(U(rng) * 20, U(rng) * 20, U(rng) * 20);
+		const Eigen::Vector3d back = calibrate(p, forward(p, f));
+		EXPECT_LT((back - f).norm(), 1e-14);
+		// and it is M^-1 (l - b)
+		const Eigen::Vector3d l(0.3, -0.7, 0.65);
+		const Eigen::Vector3d ref = model_matrix(p).inverse() * (l - p.head<3>());
+		EXPECT_LT((calibrate(p, l) - ref).norm(), 1e-14);
+	}
+}
+
+TEST(Model, AnalyticJacobianMatchesCentralDifferences)
+{
+	std::mt19937_64 rng(11);
+	std::uniform_real_distribution<double> U(-1, 1);
+	for (int t = 0; t < 200; ++t) {
+		Vec9 p;
+		for (int k = 0; k < 9; ++k)
+			p[k] = 0.05 * U(rng);
+		const Eigen::Vector3d l(U(rng), U(rng), U(rng));
+		Row9 J;
+		norm_residual(p, l, 1.0, &J);
+		for (int k = 0; k < 9; ++k) {
+			const double h = 1e-6;
+			Vec9 a = p, b = p;
+			a[k] += h;
+			b[k] -= h;
+			const double num = (norm_residual(a, l, 1.0, nullptr) -
+			                    norm_residual(b, l, 1.0, nullptr)) /
+			                   (2 * h);
+			EXPECT_NEAR(J[k], num, 1e-8 * (1 + std::fabs(num)))
+			    << "parameter " << kParamNames[k];
+		}
+	}
+}
+
+TEST(Model, ResidualSensitivityIsTheGradientWithRespectToTheMeasurement)
+{
+	const Vec9 p = synth::table1();
+	const Eigen::Vector3d l(0.4, -0.5, 0.77);
+	const Eigen::Vector3d w = residual_sensitivity(p, l);
+	for (int k = 0; k < 3; ++k) {
+		Eigen::Vector3d a = l, b = l;
+		a[k] += 1e-6;
+		b[k] -= 1e-6;
+		const double num =
+		    (norm_residual(p, a, 1, nullptr) - norm_residual(p, b, 1, nullptr)) / 2e-6;
+		EXPECT_NEAR(w[k], num, 1e-8);
+	}
+}
+
+TEST(Fit, RecoversKnownTruthExactlyFromNoiseFreePoses)
+{
+	const Vec9 truth = synth::table1();
+	auto obs = synth::pose_means(truth, synth::paper39(), 1.0, 1e-3, nullptr);
+	FitOptions o;
+	o.g_scale = 1.0;
+	const FitResult r = fit_norm_model(obs, o);
+	EXPECT_TRUE(r.converged);
+	for (int k = 0; k < 9; ++k)
+		EXPECT_NEAR(r.p[k], truth[k], 1e-13) << kParamNames[k];
+	// Quadratic convergence: a handful of iterations, not tens.
+	EXPECT_LE(r.iterations, 8);
+	EXPECT_LT(r.rms_residual, 1e-14);
+	ASSERT_GE(r.history.size(), 3u);
+	EXPECT_EQ(r.history.front().iteration, 0);
+	// The history ends at the solution: the Fig. 7 curve settles.
+	EXPECT_NEAR(r.history.back().p[BX], truth[BX], 1e-13);
+}
+
+TEST(Fit, GaussNewtonAndLevenbergMarquardtAgree)
+{
+	std::mt19937_64 rng(3);
+	const Vec9 truth = synth::table1();
+	auto obs = synth::pose_means(truth, synth::paper39(), 1.0, 6e-4, &rng);
+	FitOptions lm, gn;
+	gn.levenberg = false;
+	const FitResult a = solve_norm_model(obs, lm, Vec9::Zero(), false);
+	const FitResult b = solve_norm_model(obs, gn, Vec9::Zero(), false);
+	ASSERT_TRUE(a.converged && b.converged);
+	for (int k = 0; k < 9; ++k)
+		EXPECT_NEAR(a.p[k], b.p[k], 1e-12 + 1e-9 * a.sigma[k]);
+}
+
+TEST(Fit, JackknifeSigmaIsCloseToTheFormalSigmaOnWhiteNoise)
+{
+	std::mt19937_64 rng(5);
+	const Vec9 truth = synth::table1();
+	// Averaged over seeds, the jackknife variance estimates the same thing.
+	Vec9 ratio = Vec9::Zero();
+	const int n = 40;
+	for (int s = 0; s < n; ++s) {
+		auto obs = synth::pose_means(truth, synth::paper39(), 1.0, 6e-4, &rng);
+		const FitResult r = fit_norm_model(obs, FitOptions{});
+		ratio += (r.sigma_jackknife.array() / r.sigma.array()).square().matrix();
+	}
+	ratio /= n;
+	for (int k = 0; k < 9; ++k) {
+		EXPECT_GT(std::sqrt(ratio[k]), 0.8) << kParamNames[k];
+		EXPECT_LT(std::sqrt(ratio[k]), 1.35) << kParamNames[k];
+	}
+}
+
+TEST(Fit, OutlierPoseIsNamedAndRobustLossResistsIt)
+{
+	std::mt19937_64 rng(9);
+	const Vec9 truth = synth::table1();
+	auto obs = synth::pose_means(truth, synth::paper39(), 1.0, 6e-4, &rng);
+	for (size_t i = 0; i < obs.size(); ++i)
+		obs[i].label = "pose " + std::to_string(i + 1);
+	obs[16].mean *= 1.01; // 10 mg: someone leaned on the table
+	FitOptions l2;
+	const FitResult a = fit_norm_model(obs, l2);
+	ASSERT_EQ(a.outliers.size(), 1u);
+	EXPECT_EQ(a.outliers[0], 16u);
+	FitOptions hub;
+	hub.loss = Loss::Huber;
+	const FitResult b = fit_norm_model(obs, hub);
+	FitOptions cau;
+	cau.loss = Loss::Cauchy;
+	const FitResult c = fit_norm_model(obs, cau);
+	double ea = 0, eb = 0, ec = 0;
+	for (int k = 0; k < 9; ++k) {
+		ea = std::max(ea, std::fabs(a.p[k] - truth[k]) / a.sigma[k]);
+		eb = std::max(eb, std::fabs(b.p[k] - truth[k]) / b.sigma[k]);
+		ec = std::max(ec, std::fabs(c.p[k] - truth[k]) / c.sigma[k]);
+	}
+	EXPECT_LT(eb, ea);
+	EXPECT_LT(ec, ea);
+	EXPECT_LT(ec, 4.0);
+	EXPECT_LT(b.robust_weight[16], 0.3);
+	EXPECT_LT(c.robust_weight[16], 0.1);
+}
+
+TEST(Classic, SixPositionEq4And5RecoverBiasAndScaleOnAlignedFaces)
+{
+	Vec9 truth = synth::table1();
+	truth[TYZ] = truth[TZX] = truth[TZY] = 0; // eq. 4-5 know no angles
+	const double g = 0.9993;
+	auto obs = synth::pose_means(truth, synth::six_faces(0.0), g, 1e-3, nullptr);
+	const SixPositionResult r = six_position(obs, g);
+	for (int k = 0; k < 3; ++k) {
+		EXPECT_NEAR(r.bias[k], truth[k], 1e-14);
+		EXPECT_NEAR(r.scale[k], truth[3 + k], 1e-14);
+	}
+}
+
+TEST(Classic, LinearEq6RecoversTheFullMatrixOnAlignedFaces)
+{
+	const Vec9 truth = synth::table1();
+	auto obs = synth::pose_means(truth, synth::six_faces(0.0), 1.0, 1e-3, nullptr);
+	const SixPositionResult r = six_position(obs, 1.0);
+	const Eigen::Matrix3d M = model_matrix(truth);
+	EXPECT_LT((r.M_linear - M).cwiseAbs().maxCoeff(), 1e-13);
+	EXPECT_LT((r.b_linear - truth.head<3>()).cwiseAbs().maxCoeff(), 1e-13);
+	EXPECT_LT(r.rms_linear, 1e-14);
+}
+
+TEST(Classic, SixPositionNamesMissingFaces)
+{
+	auto obs = synth::pose_means(synth::table1(), synth::paper39(), 1.0, 1e-3, nullptr);
+	try {
+		six_position(obs, 1.0, 10.0);
+		FAIL() << "expected an error";
+	} catch (const FitError &e) {
+		EXPECT_NE(std::string(e.what()).find("missing"), std::string::npos) << e.what();
+	}
+}
+
+TEST(Observability, SixAxisAlignedFacesHaveRankSixOfNine)
+{
+	auto obs = synth::pose_means(synth::table1(), synth::six_faces(0.0), 1.0, 6e-4, nullptr);
+	FitOptions o;
+	const Observability O = analyse_observability(information_matrix(obs, o, Vec9::Zero()), o);
+	EXPECT_EQ(O.rank, 6);
+	EXPECT_FALSE(O.ok);
+	ASSERT_EQ(O.undetermined.size(), 3u);
+	EXPECT_EQ(O.undetermined[0], TYZ);
+	EXPECT_EQ(O.undetermined[1], TZX);
+	EXPECT_EQ(O.undetermined[2], TZY);
+	try {
+		fit_norm_model(obs, o);
+		FAIL() << "six faces must not give numbers";
+	} catch (const FitError &e) {
+		const std::string m = e.what();
+		EXPECT_NE(m.find("theta_yz"), std::string::npos) << m;
+		EXPECT_NE(m.find("rank 6 of 9"), std::string::npos) << m;
+	}
+}
+
+TEST(Observability, NextPoseSuggestionReducesTheWorstSigma)
+{
+	std::mt19937_64 rng(2);
+	// 12 poses crowded in the upper hemisphere: the z scale is poorly determined.
+	std::vector<Eigen::Vector3d> d;
+	for (int i = 0; i < 12; ++i) {
+		const double a = i * M_PI / 6, b = (i % 3 + 1) * 0.35;
+		d.emplace_back(std::sin(b) * std::cos(a), std::sin(b) * std::sin(a), std::cos(b));
+	}
+	auto obs = synth::pose_means(synth::table1(), d, 1.0, 6e-4, &rng);
+	FitOptions o;
+	o.max_sigma = 1.0;
+	const FitResult r = fit_norm_model(obs, o);
+	ASSERT_TRUE(r.next.has_value());
+	// Adding the suggested pose really lowers that parameter's sigma by the promised amount.
+	auto more = obs;
+	auto extra = synth::pose_means(r.p, {r.next->gravity_dir}, 1.0, 6e-4, nullptr);
+	more.push_back(extra[0]);
+	const FitResult r2 = solve_norm_model(more, o, r.p, false);
+	const int k = r.next->parameter;
+	EXPECT_LT(r2.sigma[k], 0.9 * r.sigma[k]);
+	EXPECT_NEAR(r2.sigma[k], r.next->sigma_after, 0.05 * r.next->sigma_after);
+	// and a random other direction helps less
+	auto more2 = obs;
+	more2.push_back(synth::pose_means(r.p, {Eigen::Vector3d(0.3, 0.2, 0.93).normalized()}, 1.0,
+	                                  6e-4, nullptr)[0]);
+	const FitResult r3 = solve_norm_model(more2, o, r.p, false);
+	EXPECT_LT(r2.sigma[k], r3.sigma[k]);
+}
