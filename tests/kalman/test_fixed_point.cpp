@@ -120,13 +120,13 @@ TEST(FixedPoint, Mul64x32IsExact)
 	EXPECT_EQ(mpcal_fx_mul64x32(INT64_MAX, INT32_MIN, 0, &sat), INT64_MIN);
 	EXPECT_EQ(mpcal_fx_mul64x32(INT64_MIN, -1, 0, &sat), INT64_MAX);
 	EXPECT_EQ(sat, 3u);
-	// (2^63 - 1)(2^31 - 1) / 2^63 = 2^31 - 1 - 0.99999...: rounds to 2^31 - 1
+	// (2^63 - 1)(2^31 - 1) / 2^63 = 2^31 - 1 - 2.3e-10: rounds to 2^31 - 1
 	EXPECT_EQ(mpcal_fx_mul64x32(INT64_MAX, INT32_MAX, 63, &sat), INT32_MAX);
 	EXPECT_EQ(mpcal_fx_mul64x32(INT64_MIN, INT32_MIN, 63, &sat), INT64_C(1) << 31);
-	EXPECT_EQ(mpcal_fx_mul64x32(INT64_C(1) << 32, INT32_MIN, 1, &sat),
-	          INT64_MIN); // exactly -2^63
-	EXPECT_EQ(mpcal_fx_mul64x32(INT64_C(1) << 32, INT32_MIN, 0, &sat),
-	          INT64_MIN); // -2^64: saturates
+	// exactly -2^63 fits, -2^64 saturates
+	EXPECT_EQ(mpcal_fx_mul64x32(INT64_C(1) << 32, INT32_MIN, 0, &sat), INT64_MIN);
+	EXPECT_EQ(sat, 3u);
+	EXPECT_EQ(mpcal_fx_mul64x32(INT64_C(1) << 33, INT32_MIN, 0, &sat), INT64_MIN);
 	EXPECT_EQ(sat, 4u);
 	EXPECT_EQ(mpcal_fx_mul32(-3, 3, 1), -4); // -4.5 -> -4
 	EXPECT_EQ(mpcal_fx_mul32_sat(INT32_MAX, INT32_MAX, 0, &sat), INT32_MAX);
