@@ -547,7 +547,7 @@ static int nums(struct parse *p, char **tok, int ntok, int first, int count, dou
 
 static int parse_time(struct parse *p, const char *tok, uint64_t *out)
 {
-	double v;
+	double v = 0;
 	if (num(p, tok, &v))
 		return -EINVAL;
 	if (v < 0 || v > 1e6)
@@ -578,7 +578,7 @@ static int parse_triad(struct parse *p, struct adis_emu_triad_errors *tr, struct
 	if (dst)
 		return nums(p, tok, ntok, 2, 3, dst);
 	if (!strcmp(k, "density") || !strcmp(k, "random_walk")) {
-		double v;
+		double v = 0;
 		if (nums(p, tok, ntok, 2, 1, &v))
 			return -EINVAL;
 		if (v < 0)
@@ -590,7 +590,7 @@ static int parse_triad(struct parse *p, struct adis_emu_triad_errors *tr, struct
 		return 0;
 	}
 	if (!strcmp(k, "bias_instability")) {
-		double v[2];
+		double v[2] = {0, 0};
 		if (nums(p, tok, ntok, 2, 2, v))
 			return -EINVAL;
 		if (v[0] < 0 || v[1] <= 0)
@@ -602,7 +602,7 @@ static int parse_triad(struct parse *p, struct adis_emu_triad_errors *tr, struct
 	if (is_gyro && !strcmp(k, "g_sensitivity")) {
 		struct adis_emu_scenario *sc = p->sc;
 		if (ntok == 5) {
-			double v[3];
+			double v[3] = {0, 0, 0};
 			if (nums(p, tok, ntok, 2, 3, v))
 				return -EINVAL;
 			memset(sc->gyro_g_sens, 0, sizeof sc->gyro_g_sens);
@@ -610,7 +610,7 @@ static int parse_triad(struct parse *p, struct adis_emu_triad_errors *tr, struct
 				sc->gyro_g_sens[i][i] = v[i];
 			return 0;
 		}
-		double v[9];
+		double v[9] = {0};
 		if (ntok != 11)
 			return perr(p, "g_sensitivity takes 3 (diagonal) or 9 (row-major) numbers");
 		if (nums(p, tok, ntok, 2, 9, v))
@@ -838,7 +838,7 @@ static int parse_axis(struct parse *p, const char *tok, double axis[3])
 static int parse_plate(struct parse *p, char **tok, int ntok)
 {
 	struct adis_emu_segments *sg = p->sc->seg;
-	double ramp = 1.0, dummy = 0, rate, dur, axis[3];
+	double ramp = 1.0, dummy = 0, rate = 0, dur = 0, axis[3] = {0, 0, 1};
 	char label[EMU_LABEL_LEN] = "";
 	if (take_opts(p, tok, &ntok, &dummy, 0, &ramp, 1, label))
 		return -EINVAL;
@@ -888,7 +888,7 @@ static int parse_line(struct parse *p, char **tok, int ntok)
 		return 0;
 	}
 	if (!strcmp(k, "site")) {
-		double v[2];
+		double v[2] = {0, 0};
 		if (nums(p, tok, ntok, 1, 2, v))
 			return -EINVAL;
 		if (fabs(v[0]) > 90 || v[1] < -500 || v[1] > 10000)
@@ -941,7 +941,7 @@ static int parse_line(struct parse *p, char **tok, int ntok)
 			return perr(p, "'temperature' needs a parameter");
 		const char *q = tok[1];
 		if (!strcmp(q, "ambient")) {
-			double v;
+			double v = 0;
 			if (nums(p, tok, ntok, 2, 1, &v))
 				return -EINVAL;
 			sc->n_ambient = 1;
@@ -951,7 +951,7 @@ static int parse_line(struct parse *p, char **tok, int ntok)
 			return 0;
 		}
 		if (!strcmp(q, "ambient_at")) {
-			double v[2];
+			double v[2] = {0, 0};
 			if (nums(p, tok, ntok, 2, 2, v))
 				return -EINVAL;
 			if (p->ambient_points >= ADIS_EMU_MAX_AMBIENT_POINTS)
@@ -966,7 +966,7 @@ static int parse_line(struct parse *p, char **tok, int ntok)
 		if (!strcmp(q, "axis_offset"))
 			return nums(p, tok, ntok, 2, 3, sc->temp_axis_offset_c);
 		if (!strcmp(q, "warmup")) {
-			double v[2];
+			double v[2] = {0, 0};
 			if (nums(p, tok, ntok, 2, 2, v))
 				return -EINVAL;
 			if (v[1] < 0)
@@ -989,7 +989,7 @@ static int parse_line(struct parse *p, char **tok, int ntok)
 	if (!strcmp(k, "fault"))
 		return parse_fault(p, tok, ntok);
 	if (!strcmp(k, "orientation")) {
-		double rpy[3];
+		double rpy[3] = {0, 0, 0};
 		if (nums(p, tok, ntok, 1, 3, rpy))
 			return -EINVAL;
 		if (sc->seg->have_motion)
@@ -1000,7 +1000,7 @@ static int parse_line(struct parse *p, char **tok, int ntok)
 		return 0;
 	}
 	if (!strcmp(k, "rest")) {
-		double dur, dummy = 0;
+		double dur = 0, dummy = 0;
 		char label[EMU_LABEL_LEN] = "";
 		if (take_opts(p, tok, &ntok, &dummy, 0, &dummy, 0, label))
 			return -EINVAL;
@@ -1011,7 +1011,7 @@ static int parse_line(struct parse *p, char **tok, int ntok)
 		return add_rest(p, dur, label);
 	}
 	if (!strcmp(k, "move")) {
-		double rpy[3], dur;
+		double rpy[3] = {0, 0, 0}, dur = 0;
 		if (ntok != 5)
 			return perr(p, "'move' takes ROLL PITCH YAW SECONDS");
 		if (nums(p, tok, 4, 1, 3, rpy) || dur_arg(p, tok[4], &dur))
@@ -1019,7 +1019,7 @@ static int parse_line(struct parse *p, char **tok, int ntok)
 		return add_move(p, rpy, dur);
 	}
 	if (!strcmp(k, "pose")) {
-		double rpy[3], dwell, move = 3.0, dummy = 0;
+		double rpy[3] = {0, 0, 0}, dwell = 0, move = 3.0, dummy = 0;
 		char label[EMU_LABEL_LEN] = "";
 		if (take_opts(p, tok, &ntok, &move, 1, &dummy, 0, label))
 			return -EINVAL;
