@@ -380,8 +380,9 @@ int adisd_setup(struct adisd *d, const struct adisd_options *o)
 	if (o->debug_frame_period_us) {
 		adis_timing_for(d->dev.t_sample.sclk_hz, o->debug_frame_period_us * 1000u,
 		                d->dev.t_sample.cs_high_us, &d->dev.t_sample);
-		adisd_log(ADISD_LOG_WARNING, "[debug] frame_period_us = %u: sample reads ignore the "
-		                             "datasheet timing",
+		adisd_log(ADISD_LOG_WARNING,
+		          "[debug] frame_period_us = %u: sample reads ignore the "
+		          "datasheet timing",
 		          (unsigned)o->debug_frame_period_us);
 	}
 	int32_t gyro_upl = mpcal_gyro_units_per_lsb((uint16_t)((unsigned)o->adis.range << 8));
@@ -704,6 +705,15 @@ static void emit(struct adisd *d, const struct mpcal_sample *o, int64_t edge_ns,
 {
 	struct mpcal_can_frame fr[MPCAL_CAN_MAX_FRAMES_PER_SAMPLE + 1];
 	int64_t t = log_time(d);
+	struct mpcal_sample rec_o;
+	if (d->recovered_pending) {
+		/* The first output after a re-initialisation says so, whichever
+		 * sensor samples it was made from. */
+		rec_o = *o;
+		rec_o.flags |= MPCAL_SF_RECOVERED;
+		o = &rec_o;
+		d->recovered_pending = false;
+	}
 	size_t n = mpcal_can_pack_sample(o, &d->cancfg, fr, MPCAL_CAN_MAX_FRAMES_PER_SAMPLE);
 	if (d->opt.can_health_every) {
 		/* One counter page per sample, spread over the first pages of
@@ -759,10 +769,6 @@ static void process(struct adisd *d, const struct adis_raw *raw, int64_t edge_ns
 	}
 	if (missed)
 		s.flags |= MPCAL_SF_GAP;
-	if (d->recovered_pending) {
-		s.flags |= MPCAL_SF_RECOVERED;
-		d->recovered_pending = false;
-	}
 	uint32_t sat = 0;
 	adisd_calib_apply(&d->calib, &s, &sat);
 	if (sat)

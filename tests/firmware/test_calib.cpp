@@ -13,29 +13,34 @@ extern "C" {
 #include "mpcal/adis16350_regs.h"
 }
 
-namespace {
+namespace
+{
 
 std::string calib_json(const std::string &acc_extra = "", const std::string &in_unit = "g",
                        const std::string &top_extra = "", const std::string &gyro = "")
 {
 	return std::string("{\"format\": \"mpcal-calibration\", \"version\": 1,\n"
-	                   " \"created\": \"2026-12-13T12:00:00Z\", \"sensor\": {\"model\": \"ADIS16350\"},\n"
+	                   " \"created\": \"2026-12-13T12:00:00Z\", \"sensor\": {\"model\": "
+	                   "\"ADIS16350\"},\n"
 	                   " \"accelerometer\": {\"model\": \"eq10\", \"input_unit\": \"") +
 	       in_unit + "\", \"output_unit\": \"" + in_unit +
 	       "\",\n"
 	       "   \"bias\": [0.0123, -0.0211, 0.0305], \"scale\": [0.011, -0.0075, 0.0042],\n"
 	       "   \"misalignment\": {\"yz\": 0.0031, \"zx\": -0.0022, \"zy\": 0.0045},\n"
-	       "   \"parameter_order\": [\"bx\",\"by\",\"bz\",\"sx\",\"sy\",\"sz\",\"theta_yz\",\"theta_zx\",\"theta_zy\"],\n"
+	       "   \"parameter_order\": "
+	       "[\"bx\",\"by\",\"bz\",\"sx\",\"sy\",\"sz\",\"theta_yz\",\"theta_zx\",\"theta_zy\"],"
+	       "\n"
 	       "   \"sigma\": [1e-4,1e-4,1e-4,1e-4,1e-4,1e-4,1e-4,1e-4,1e-4],\n"
-	       "   \"fit\": {\"poses\": 39, \"iterations\": 5, \"rms_residual\": 0.001, \"gravity\": 9.80, \"converged\": true}" +
+	       "   \"fit\": {\"poses\": 39, \"iterations\": 5, \"rms_residual\": 0.001, "
+	       "\"gravity\": 9.80, \"converged\": true}" +
 	       acc_extra + "}" + gyro + top_extra + "}\n";
 }
 
 int parse(const std::string &s, adisd_calib *c, std::string *err)
 {
 	char e[400] = "";
-	int rc = adisd_calib_parse(s.data(), s.size(), "test.json", MPCAL_GYRO_UNITS_PER_LSB_300, c, e,
-	                           sizeof(e));
+	int rc = adisd_calib_parse(s.data(), s.size(), "test.json", MPCAL_GYRO_UNITS_PER_LSB_300, c,
+	                           e, sizeof(e));
 	*err = e;
 	return rc;
 }
@@ -105,8 +110,9 @@ TEST(Calib, NominalConversionIsExact)
 
 TEST(Calib, TemperatureTermsFirstOrder)
 {
-	std::string t = ",\n \"temperature\": {\"reference_c\": 25.0, \"bias_tempco\": [0.004, 0.004, 0.004],"
-	                " \"scale_tempco\": [1e-4, 1e-4, 1e-4]}";
+	std::string t =
+	    ",\n \"temperature\": {\"reference_c\": 25.0, \"bias_tempco\": [0.004, 0.004, 0.004],"
+	    " \"scale_tempco\": [1e-4, 1e-4, 1e-4]}";
 	adisd_calib c;
 	std::string err;
 	ASSERT_EQ(parse(calib_json(t), &c, &err), 0) << err;
@@ -122,7 +128,8 @@ TEST(Calib, TemperatureTermsFirstOrder)
 	adisd_calib_apply(&c, &smp, &sat);
 	EXPECT_TRUE(smp.flags & MPCAL_SF_TEMP_COMP);
 	const double s[3] = {0.011, -0.0075, 0.0042}, th[3] = {0.0031, -0.0022, 0.0045};
-	double dT = 69 * ADIS_TEMP_C_PER_LSB, b[3] = {0.0123 + 0.004 * dT, -0.0211 + 0.004 * dT, 0.0305 + 0.004 * dT};
+	double dT = 69 * ADIS_TEMP_C_PER_LSB,
+	       b[3] = {0.0123 + 0.004 * dT, -0.0211 + 0.004 * dT, 0.0305 + 0.004 * dT};
 	double f[3];
 	reference(b, s, th, raw, f);
 	for (int i = 0; i < 3; i++) {
@@ -133,8 +140,10 @@ TEST(Calib, TemperatureTermsFirstOrder)
 
 TEST(Calib, GyroInRadiansPerSecondIsConverted)
 {
-	std::string g = ",\n \"gyroscope\": {\"model\": \"eq10\", \"input_unit\": \"rad/s\", \"output_unit\": \"rad/s\","
-	                " \"bias\": [0.01, 0, 0], \"scale\": [0, 0, 0], \"misalignment\": {\"yz\": 0, \"zx\": 0, \"zy\": 0}}";
+	std::string g = ",\n \"gyroscope\": {\"model\": \"eq10\", \"input_unit\": \"rad/s\", "
+	                "\"output_unit\": \"rad/s\","
+	                " \"bias\": [0.01, 0, 0], \"scale\": [0, 0, 0], \"misalignment\": {\"yz\": "
+	                "0, \"zx\": 0, \"zy\": 0}}";
 	adisd_calib c;
 	std::string err;
 	ASSERT_EQ(parse(calib_json("", "g", "", g), &c, &err), 0) << err;
@@ -172,14 +181,16 @@ TEST(Calib, RejectsBadFilesWithAClearMessage)
 	    {"wrong unit", calib_json("", "m/s^2"), "input_unit \"m/s^2\""},
 	    {"output unit differs", replace("\"output_unit\": \"g\"", "\"output_unit\": \"mg\""),
 	     "output_unit"},
-	    {"two biases", replace("\"bias\": [0.0123, -0.0211, 0.0305]", "\"bias\": [0.0123, -0.0211]"),
+	    {"two biases",
+	     replace("\"bias\": [0.0123, -0.0211, 0.0305]", "\"bias\": [0.0123, -0.0211]"),
 	     "accelerometer.bias"},
 	    {"string in scale", replace("0.011", "\"x\""), "accelerometer.scale[0]"},
 	    {"implausible scale", replace("0.011", "0.9"), "implausible"},
 	    {"implausible bias (counts?)", replace("0.0123", "12.3"), "implausible"},
 	    {"no misalignment", replace("\"misalignment\"", "\"misalign\""), "misalignment"},
 	    {"unconverged", replace("\"converged\": true", "\"converged\": false"), "converged"},
-	    {"duplicate key", replace("\"version\": 1", "\"version\": 1, \"version\": 1"), "duplicate"},
+	    {"duplicate key", replace("\"version\": 1", "\"version\": 1, \"version\": 1"),
+	     "duplicate"},
 	    {"no triads", "{\"format\": \"mpcal-calibration\", \"version\": 1}", "neither"},
 	    {"bad model", replace("\"eq10\"", "\"eq11\""), "model"},
 	    {"control char", replace("ADIS16350", "ADIS\x01"), "control character"},

@@ -12,7 +12,8 @@ extern "C" {
 #include "mpcal/adis16350_regs.h"
 }
 
-namespace {
+namespace
+{
 
 std::string write_tmp(const std::string &text)
 {
@@ -51,8 +52,9 @@ TEST(Config, ShippedDefaultConfigParses)
 
 TEST(Config, CommandLineOverridesTheFile)
 {
-	std::string f = write_tmp("[sensor]\nsource = spidev:/dev/spidev1.0\n[output]\nrate = native\n"
-	                          "[run]\nduration = 2.5\n");
+	std::string f =
+	    write_tmp("[sensor]\nsource = spidev:/dev/spidev1.0\n[output]\nrate = native\n"
+	              "[run]\nduration = 2.5\n");
 	adisd_options o;
 	ASSERT_EQ(parse_args(&o, {"--config", f, "--sensor", "emu:paper39", "--rate", "200",
 	                          "--can-log", "x.log", "--drdy", "gpiochip2:17"}),
@@ -71,7 +73,8 @@ TEST(Config, ErrorsNameFileLineAndKey)
 		std::string text;
 		std::string expect;
 	} cases[] = {
-	    {"[sensor]\nsource = emu:x\nbogus = 1\n", ":3: unknown key \"bogus\" in section [sensor]"},
+	    {"[sensor]\nsource = emu:x\nbogus = 1\n",
+	     ":3: unknown key \"bogus\" in section [sensor]"},
 	    {"[sensor]\ngyro_range = 200\n", ":2: [sensor] gyro_range = \"200\": 300, 150 or 75"},
 	    {"[output]\nrate = 204.8\n", ":2: [output] rate"},
 	    {"[output]\ncan_node = 64\n", "1..63"},
@@ -85,7 +88,8 @@ TEST(Config, ErrorsNameFileLineAndKey)
 		adisd_options o;
 		adisd_options_defaults(&o);
 		char err[300] = "";
-		EXPECT_EQ(adisd_options_load_ini(&o, f.c_str(), err, sizeof(err)), ADISD_EXIT_CONFIG)
+		EXPECT_EQ(adisd_options_load_ini(&o, f.c_str(), err, sizeof(err)),
+		          ADISD_EXIT_CONFIG)
 		    << c.text;
 		EXPECT_NE(std::string(err).find(f), std::string::npos) << err;
 		EXPECT_NE(std::string(err).find(c.expect), std::string::npos) << err;

@@ -1,0 +1,421 @@
+// The whole daemon on the emulator with injected faults: each fault is
+// detected, counted, logged once, and recovered from; the stream says so.
+#include "daemon_util.h"
+
+#include <cerrno>
+#include <cstring>
+
+extern "C" {
+#include "mpcal/adis16350_emu.h"
+#include "mpcal/adis16350_regs.h"
+}
+
+using namespace fwtest;
+
+namespace
+{
+
+void expect_grid(const std::vector<mpcal_sample> &s, bool allow_gaps)
+{
+	for (size_t i = 0; i < s.size(); i++) {
+		EXPECT_EQ(s[i].t_ns % ADISD_GRID_NS, 0u) << i;
+		if (i) {
+			uint32_t d = s[i].seq - s[i - 1].seq;
+			EXPECT_EQ(s[i].t_ns - s[i - 1].t_ns, (uint64_t)d * ADISD_GRID_NS) << i;
+			if (!allow_gaps) {
+				EXPECT_EQ(d, 1u) << i;
+			}
+		}
+	}
+}
+
+uint64_t seq_gaps(const std::vector<mpcal_sample> &s)
+{
+	uint64_t g = 0;
+	for (size_t i = 1; i < s.size(); i++)
+		g += s[i].seq - s[i - 1].seq - 1;
+	return g;
+}
+
+std::string emu(const std::string &body)
+{
+	return "emu:" + scenario_file(body);
+}
+
+TEST(Daemon, SteadyRunGivesDurationTimesRateOnTheGrid)
+{
+	std::string src = emu("rest 5 label=static\n");
+	Result r = run([&](adisd_options &o) {
+		snprintf(o.sensor, sizeof(o.sensor), "%s", src.c_str());
+		o.duration_ns = 3000000000LL;
+	});
+	ASSERT_EQ(r.rc, 0);
+	ASSERT_EQ(r.samples.size(), 600u);
+	expect_grid(r.samples, false);
+	for (const auto &s : r.samples) {
+		EXPECT_TRUE(s.flags & MPCAL_SF_RESAMPLED);
+		EXPECT_TRUE(s.flags & MPCAL_SF_KF_ON);
+		EXPECT_FALSE(s.flags & (MPCAL_SF_GAP | MPCAL_SF_EA));
+	}
+	for (int e = 0; e < ADISD_EV_COUNT; e++)
+		EXPECT_EQ(r.d->ev.total[e], 0u) << adisd_event_name((adisd_event)e);
+	EXPECT_EQ(r.header.output_rate_uhz, 200000000u);
+	EXPECT_TRUE(r.header.flags & MPCAL_REC_HF_RESAMPLED);
+	// SPI bus time: (N+1) frames at the 40 us fast-mode period, exactly.
+	EXPECT_EQ(r.d->timing.bus_time.max, ADIS_SAMPLE_FRAMES * 40000);
+}
+
+TEST(Daemon, NativeRateStreamsEverySensorSampleUntouched)
+{
+	std::string src = emu("rest 5 label=static\n");
+	Result r = run([&](adisd_options &o) {
+		snprintf(o.sensor, sizeof(o.sensor), "%s", src.c_str());
+		o.duration_ns = 2000000000LL;
+		o.rate_native = true;
+	});
+	ASSERT_EQ(r.rc, 0);
+	// 2 s at 819.2/8 = 204.8 Hz
+	EXPECT_EQ(r.samples.size(), 410u);
+	for (size_t i = 1; i < r.samples.size(); i++) {
+		EXPECT_EQ(r.samples[i].seq, r.samples[i - 1].seq + 1);
+		int64_t dt = (int64_t)(r.samples[i].t_ns - r.samples[i - 1].t_ns);
+		EXPECT_NEAR((double)dt, 4882800 / (1 + 35e-6),
+		            2.0); // the sensor's own clock, 35 ppm fast
+		EXPECT_FALSE(r.samples[i].flags & MPCAL_SF_RESAMPLED);
+		EXPECT_EQ(r.samples[i].accel[0],
+		          mpcal_raw14(r.samples[i].raw[MPCAL_RAW_ACCEL_X]) * 2522);
+	}
+}
+
+struct FaultCase {
+	const char *name;
+	const char *fault;
+	adisd_event must;
+	uint64_t min_count;
+	bool reinit;
+};
+
+class Faults : public ::testing::TestWithParam<FaultCase>
+{
+};
+
+TEST_P(Faults, DetectedCountedAndRecovered)
+{
+	const FaultCase &c = GetParam();
+	std::string src = emu(std::string(c.fault) + "\nrest 6 label=static\n");
+	Result r = run([&](adisd_options &o) {
+		snprintf(o.sensor, sizeof(o.sensor), "%s", src.c_str());
+		o.duration_ns = 4000000000LL;
+	});
+	ASSERT_EQ(r.rc, 0) << c.name;
+	EXPECT_GE(ev(r, c.must), c.min_count) << c.name;
+	if (c.reinit) {
+		EXPECT_GE(ev(r, ADISD_EV_REINIT), 1u) << c.name;
+		EXPECT_LE(ev(r, ADISD_EV_REINIT), 3u) << c.name;
+		// the stream says where it resumed
+		bool recovered = false;
+		for (const auto &s : r.samples)
+			recovered = recovered || (s.flags & MPCAL_SF_RECOVERED);
+		EXPECT_TRUE(recovered) << c.name;
+		EXPECT_GT(seq_gaps(r.samples), 20u) << c.name; // the outage is a gap, not made up
+	} else {
+		EXPECT_EQ(ev(r, ADISD_EV_REINIT), 0u) << c.name;
+	}
+	// data keeps flowing after the fault window (it ends at 1.5 s)
+	ASSERT_FALSE(r.samples.empty());
+	EXPECT_GT(r.samples.back().t_ns, 3500000000u) << c.name;
+	expect_grid(r.samples, true);
+	// logged once: the event log queued one line per episode, not per sample
+	EXPECT_LT(r.d->ev.head, 40u) << c.name;
+	// the recording carries the fault and the recovery as events
+	if (c.reinit) {
+		bool fault = false, recovery = false;
+		for (const auto &e : r.events) {
+			fault = fault || e.code == MPCAL_EV_SENSOR_FAULT;
+			recovery = recovery || e.code == MPCAL_EV_RECOVERY;
+		}
+		EXPECT_TRUE(fault && recovery) << c.name;
+	}
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Emulator, Faults,
+    ::testing::Values(
+        FaultCase{"ones", "fault disconnect_ones 1.0 1.5", ADISD_EV_ALL_ONES, 3, true},
+        FaultCase{"zeros", "fault disconnect_zeros 1.0 1.5", ADISD_EV_ALL_ZEROS, 3, true},
+        FaultCase{"ones_no_drdy", "fault disconnect_ones 1.0 1.5 drdy_stops", ADISD_EV_DRDY_TIMEOUT,
+                  3, true},
+        FaultCase{"drdy_stop", "fault drdy_stop 1.0 1.5", ADISD_EV_DRDY_TIMEOUT, 3, true},
+        FaultCase{"alarm", "fault alarm 1.0 1.5 1", ADISD_EV_ALARM, 100, false},
+        FaultCase{"supply", "fault supply 1.0 1.5 4.5", ADISD_EV_SUPPLY, 100, false}),
+    [](const ::testing::TestParamInfo<FaultCase> &i) { return std::string(i.param.name); });
+
+TEST(Daemon, AlarmSamplesCarryEaAndStatus)
+{
+	std::string src = emu("fault alarm 1.0 1.5 2\nrest 4 label=static\n");
+	Result r = run([&](adisd_options &o) {
+		snprintf(o.sensor, sizeof(o.sensor), "%s", src.c_str());
+		o.duration_ns = 2000000000LL;
+		o.rate_native = true;
+	});
+	ASSERT_EQ(r.rc, 0);
+	size_t ea = 0;
+	for (const auto &s : r.samples) {
+		bool in = s.t_ns > 1000000000u + 5000000u && s.t_ns < 1500000000u;
+		if (s.flags & MPCAL_SF_EA) {
+			ea++;
+			EXPECT_TRUE(s.present & MPCAL_P_STATUS);
+			EXPECT_TRUE(s.status & ADIS_STATUS_ALARM2);
+			EXPECT_TRUE(s.raw[MPCAL_RAW_ACCEL_X] & ADIS_OUT_EA);
+		} else {
+			EXPECT_FALSE(in) << s.t_ns;
+		}
+	}
+	EXPECT_NEAR((double)ea, 0.5 * 204.8, 3);
+	EXPECT_EQ(ev(r, ADISD_EV_EA), ea);
+}
+
+TEST(Daemon, SelfTestFailureAtStartIsRetriedWithBackoff)
+{
+	std::string src = emu("fault selftest_fail 0.0 1.0 all\nrest 5 label=static\n");
+	Result r = run([&](adisd_options &o) {
+		snprintf(o.sensor, sizeof(o.sensor), "%s", src.c_str());
+		o.duration_ns = 1000000000LL;
+	});
+	ASSERT_EQ(r.rc, 0);
+	EXPECT_GE(ev(r, ADISD_EV_START_FAIL), 2u); // 0.35 s, then 0.1 s, 0.2 s ... later
+	EXPECT_EQ(ev(r, ADISD_EV_SELFTEST), ev(r, ADISD_EV_START_FAIL));
+	EXPECT_EQ(r.samples.size(), 200u);
+	EXPECT_GT(r.samples.front().t_ns, 1000000000u);
+}
+
+TEST(Daemon, SensorThatNeverAnswersExitsUnavailable)
+{
+	std::string src = emu("fault disconnect_zeros 0.0 100.0\nrest 10 label=static\n");
+	Result r = run([&](adisd_options &o) {
+		snprintf(o.sensor, sizeof(o.sensor), "%s", src.c_str());
+		o.max_start_attempts = 4;
+	});
+	EXPECT_EQ(r.rc, ADISD_EXIT_UNAVAILABLE);
+	EXPECT_EQ(ev(r, ADISD_EV_START_FAIL), 4u);
+	EXPECT_TRUE(r.samples.empty());
+}
+
+// --- faults injected below the driver: a bus wrapper around the emulator
+
+struct Injector {
+	mpcal_spi_bus inner;
+	adisd *d = nullptr;
+	uint64_t sample_xfers = 0;
+	uint64_t fail_from = 0, fail_count = 0; // -EIO on these sample transfers
+	uint64_t stall_at = 0;                  // delay the loop after this one
+	int64_t stall_ns = 0;
+	uint64_t hup_at = 0; // raise "SIGHUP" here
+	std::function<void()> on_hup;
+};
+
+int inj_transfer(void *ctx, const uint16_t *tx, uint16_t *rx, size_t n, const mpcal_spi_timing *t)
+{
+	auto *in = (Injector *)ctx;
+	if (n == ADIS_SAMPLE_FRAMES) {
+		uint64_t k = ++in->sample_xfers;
+		if (k >= in->fail_from && k < in->fail_from + in->fail_count)
+			return -EIO;
+		if (k == in->hup_at) {
+			if (in->on_hup)
+				in->on_hup();
+			adisd_reload_requested = 1;
+		}
+		int rc = mpcal_spi_transfer(&in->inner, tx, rx, n, t);
+		if (k == in->stall_at)
+			in->d->vclk.t_ns += in->stall_ns; // the loop was descheduled
+		return rc;
+	}
+	return mpcal_spi_transfer(&in->inner, tx, rx, n, t);
+}
+
+void inj_close(void *)
+{
+}
+
+const mpcal_spi_bus_ops inj_ops = {inj_transfer, inj_close};
+
+int wrap(void *ctx, const mpcal_spi_bus *inner, mpcal_spi_bus *out)
+{
+	auto *in = (Injector *)ctx;
+	in->inner = *inner;
+	out->ops = &inj_ops;
+	out->ctx = in;
+	return 0;
+}
+
+TEST(Daemon, SpiErrorsAreCountedAndRecovered)
+{
+	std::string src = emu("rest 5 label=static\n");
+	Injector in;
+	in.fail_from = 200;
+	in.fail_count = 3;
+	Result r = run(
+	    [&](adisd_options &o) {
+		    snprintf(o.sensor, sizeof(o.sensor), "%s", src.c_str());
+		    o.duration_ns = 2000000000LL;
+	    },
+	    wrap, &in);
+	ASSERT_EQ(r.rc, 0);
+	EXPECT_EQ(ev(r, ADISD_EV_SPI_ERROR), 3u);
+	EXPECT_EQ(ev(r, ADISD_EV_REINIT), 1u);
+	EXPECT_GT(seq_gaps(r.samples), 0u);
+	expect_grid(r.samples, true);
+}
+
+TEST(Daemon, MissedSamplesAreCountedFromTheEdgeGap)
+{
+	std::string src = emu("rest 5 label=static\n");
+	Injector in;
+	in.stall_at = 300;
+	// 12 ms: two edges pass; the older sample is overwritten unread, the newer
+	// one is still in the registers when the loop reads.
+	in.stall_ns = 12000000;
+	Result r = run(
+	    [&](adisd_options &o) {
+		    snprintf(o.sensor, sizeof(o.sensor), "%s", src.c_str());
+		    o.duration_ns = 2000000000LL;
+		    o.rate_native = true;
+	    },
+	    wrap, &in, [&](adisd &d) { in.d = &d; });
+	ASSERT_EQ(r.rc, 0);
+	EXPECT_EQ(ev(r, ADISD_EV_MISSED), 1u);
+	EXPECT_EQ(ev(r, ADISD_EV_REINIT), 0u);
+	// native sequence numbers count sensor samples: a gap of exactly 1
+	EXPECT_EQ(seq_gaps(r.samples), 1u);
+	size_t flagged = 0;
+	for (const auto &s : r.samples)
+		flagged += (s.flags & MPCAL_SF_GAP) ? 1 : 0;
+	EXPECT_EQ(flagged, 1u);
+}
+
+TEST(Daemon, TimingViolationIsFlaggedNeverPassedOffAsData)
+{
+	std::string src = emu("rest 5 label=static\n");
+	Result r = run([&](adisd_options &o) {
+		snprintf(o.sensor, sizeof(o.sensor), "%s", src.c_str());
+		o.duration_ns = 500000000LL;
+		o.rate_native = true;
+		o.debug_frame_period_us = 20;
+	});
+	ASSERT_EQ(r.rc, 0);
+	uint64_t detected = ev(r, ADISD_EV_SPI_COMM) + ev(r, ADISD_EV_ALL_ONES) +
+	                    ev(r, ADISD_EV_SPI_ERROR) + ev(r, ADISD_EV_EA);
+	EXPECT_GT(detected, 0u);
+	for (const auto &s : r.samples)
+		EXPECT_TRUE(s.flags & MPCAL_SF_EA) << "a corrupted read left the daemon unflagged";
+}
+
+int enobufs_send(void *ctx, const mpcal_can_frame *, int64_t)
+{
+	auto *n = (uint64_t *)ctx;
+	return (++*n % 3 == 0) ? -ENOBUFS : 0;
+}
+int nop_flush(void *)
+{
+	return 0;
+}
+void nop_close(void *)
+{
+}
+const adisd_can_sink_ops enobufs_ops = {enobufs_send, nop_flush, nop_close};
+
+TEST(Daemon, FullCanQueueDropsAreCountedWithoutBlocking)
+{
+	std::string src = emu("rest 5 label=static\n");
+	uint64_t sent = 0;
+	adisd_can_stats dummy{};
+	Result r = run(
+	    [&](adisd_options &o) {
+		    snprintf(o.sensor, sizeof(o.sensor), "%s", src.c_str());
+		    o.duration_ns = 2000000000LL;
+	    },
+	    nullptr, nullptr,
+	    [&](adisd &d) {
+		    d.sinks[d.n_sinks].ops = &enobufs_ops;
+		    d.sinks[d.n_sinks].ctx = &sent;
+		    d.sinks[d.n_sinks].stats = &dummy;
+		    d.n_sinks++;
+	    });
+	ASSERT_EQ(r.rc, 0);
+	EXPECT_EQ(r.samples.size(), 400u); // nothing else lost
+	EXPECT_EQ(ev(r, ADISD_EV_CAN_DROP), sent / 3);
+	EXPECT_EQ(r.d->health.can_drops, sent / 3);
+}
+
+TEST(Daemon, SighupReloadsTheCalibrationWithoutLosingASample)
+{
+	std::string src = emu("rest 5 label=static\n");
+	std::string cal = tmp_path("cal.json");
+	Injector in;
+	// start with an invalid file: the daemon refuses to start on it
+	{
+		FILE *f = fopen(cal.c_str(), "w");
+		fprintf(f, "{\"format\": \"mpcal-calibration\"");
+		fclose(f);
+		Result bad = run([&](adisd_options &o) {
+			snprintf(o.sensor, sizeof(o.sensor), "%s", src.c_str());
+			snprintf(o.calib_path, sizeof(o.calib_path), "%s", cal.c_str());
+		});
+		EXPECT_EQ(bad.rc, ADISD_EXIT_DATAERR);
+	}
+	Injector in2;
+	Injector &inr = in2;
+	(void)in;
+	inr.hup_at = 250;
+	inr.on_hup = [&] {
+		FILE *f = fopen(cal.c_str(), "w");
+		fprintf(
+		    f, "{\"format\": \"mpcal-calibration\", \"version\": 1, \"created\": \"two\",\n"
+		       "\"accelerometer\": {\"model\": \"eq10\", \"input_unit\": \"g\", "
+		       "\"output_unit\": \"g\",\n"
+		       "\"bias\": [0.5, 0, 0], \"scale\": [0, 0, 0], \"misalignment\": {\"yz\": 0, "
+		       "\"zx\": 0, \"zy\": 0}}}\n");
+		fclose(f);
+	};
+	FILE *f = fopen(cal.c_str(), "w");
+	fprintf(f, "{\"format\": \"mpcal-calibration\", \"version\": 1, \"created\": \"one\",\n"
+	           "\"accelerometer\": {\"model\": \"eq10\", \"input_unit\": \"g\", "
+	           "\"output_unit\": \"g\",\n"
+	           "\"bias\": [0, 0, 0], \"scale\": [0, 0, 0], \"misalignment\": {\"yz\": 0, "
+	           "\"zx\": 0, \"zy\": 0}}}\n");
+	fclose(f);
+	Result r = run(
+	    [&](adisd_options &o) {
+		    snprintf(o.sensor, sizeof(o.sensor), "%s", src.c_str());
+		    snprintf(o.calib_path, sizeof(o.calib_path), "%s", cal.c_str());
+		    o.duration_ns = 2000000000LL;
+		    o.rate_native = true;
+	    },
+	    wrap, &inr);
+	ASSERT_EQ(r.rc, 0);
+	EXPECT_EQ(ev(r, ADISD_EV_CALIB_RELOAD), 1u);
+	EXPECT_EQ(r.samples.size(), 410u);
+	EXPECT_EQ(seq_gaps(r.samples), 0u);
+	size_t before = 0, after = 0;
+	for (const auto &s : r.samples) {
+		ASSERT_TRUE(s.flags & MPCAL_SF_ACCEL_CAL);
+		int32_t nominal = mpcal_raw14(s.raw[MPCAL_RAW_ACCEL_X]) * 2522;
+		if (s.accel[0] == nominal)
+			before++;
+		else if (s.accel[0] == nominal - 500000)
+			after++;
+		else
+			ADD_FAILURE() << "accel " << s.accel[0] << " is neither calibration";
+	}
+	EXPECT_EQ(before + after, r.samples.size());
+	EXPECT_NEAR((double)before, 250, 2);
+	bool loaded_event = false;
+	for (const auto &e : r.events)
+		loaded_event = loaded_event ||
+		               (e.code == MPCAL_EV_CALIB_LOADED && !strncmp(e.text, "two/", 4));
+	EXPECT_TRUE(loaded_event);
+	unlink(cal.c_str());
+}
+
+} // namespace

@@ -11,7 +11,8 @@ extern "C" {
 #include "mpcal/adis16350_regs.h"
 }
 
-namespace {
+namespace
+{
 
 struct Bench {
 	adis_emu_scenario *sc = nullptr;
@@ -23,8 +24,9 @@ struct Bench {
 	adis_config cfg;
 	explicit Bench(const std::string &faults = "")
 	{
-		std::string text = "mpcal-scenario 1\nname t\nsite 39.36 200\nregister SMPL_PRD 0x07\n" +
-		                   faults + "rest 20 label=static\n";
+		std::string text =
+		    "mpcal-scenario 1\nname t\nsite 39.36 200\nregister SMPL_PRD 0x07\n" + faults +
+		    "rest 20 label=static\n";
 		char err[300];
 		EXPECT_EQ(adis_emu_scenario_parse(text.c_str(), &sc, err, sizeof(err)), 0) << err;
 		emu = adis_emu_create(sc, 7);
@@ -71,7 +73,8 @@ TEST(Driver, StartsConfiguresAndReadsBack)
 	b.cfg.range = ADIS_SENS_RANGE_150;
 	b.init();
 	adis_startup_info info;
-	ASSERT_EQ(adis_start(&b.dev, &info), ADIS_START_OK) << adis_start_result_str(adis_start(&b.dev, &info));
+	ASSERT_EQ(adis_start(&b.dev, &info), ADIS_START_OK)
+	    << adis_start_result_str(adis_start(&b.dev, &info));
 	EXPECT_EQ(info.readback[0], 0x0007);
 	EXPECT_EQ(info.readback[1], 0x0203);
 	EXPECT_EQ(info.readback[2], ADIS_MSC_DRDY_ENABLE | ADIS_MSC_DRDY_ACTIVE_HIGH);

@@ -10,7 +10,8 @@ extern "C" {
 #include "adisd/resampler.h"
 }
 
-namespace {
+namespace
+{
 
 constexpr int64_t kPeriod = 4882813; // 204.8 Hz nominal, ns
 
@@ -90,7 +91,7 @@ TEST(Resampler, LinearIsExactOnARamp)
 	adisd_resampler r;
 	adisd_rs_init(&r, ADISD_RS_LINEAR, kPeriod);
 	Outputs run = feed(&r, 1000000000LL, kPeriod, 500,
-	               [](double t) { return (int32_t)std::lround(1e6 * t); });
+	                   [](double t) { return (int32_t)std::lround(1e6 * t); });
 	ASSERT_GT(run.out.size(), 400u);
 	for (size_t i = 64; i < run.out.size(); i++)
 		EXPECT_NEAR((double)run.out[i].accel[0], 1e6 * (double)run.out[i].t_ns * 1e-9, 1.0);
@@ -111,7 +112,8 @@ TEST(Resampler, TracksAnOscillatorErrorAndJitter)
 		double t_true = 5e9 + k * p_true;
 		int64_t t = (int64_t)t_true + jit;
 		// value: a 5 Hz sine of the TRUE sample time, amplitude 1e6
-		mpcal_sample s = make(t, (int32_t)std::lround(1e6 * std::sin(2 * M_PI * 5 * t_true * 1e-9)));
+		mpcal_sample s =
+		    make(t, (int32_t)std::lround(1e6 * std::sin(2 * M_PI * 5 * t_true * 1e-9)));
 		unsigned m = adisd_rs_push(&r, (uint64_t)k, &s, o, 4);
 		for (unsigned i = 0; i < m; i++)
 			out.push_back(o[i]);

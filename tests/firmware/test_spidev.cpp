@@ -17,7 +17,8 @@ extern "C" {
 #include "mpcal/spi_trace.h"
 }
 
-namespace {
+namespace
+{
 
 struct Fake {
 	const mpcal_spi_trace *tr = nullptr;
@@ -79,9 +80,11 @@ int fake_ioctl(int fd, unsigned long req, void *arg)
 	// The kernel's CS-high time is 10 us: longer ones are split per frame.
 	bool split = t.timing.cs_high_us > ADISD_SPIDEV_KERNEL_CS_HIGH_US;
 	size_t want_n = split ? 1 : t.n;
-	std::string where = "transfer " + std::to_string(f.xfer) + " (line " + std::to_string(t.line) + ")";
+	std::string where =
+	    "transfer " + std::to_string(f.xfer) + " (line " + std::to_string(t.line) + ")";
 	if (n != want_n) {
-		f.fail(where + ": " + std::to_string(n) + " spi_ioc_transfer, want " + std::to_string(want_n));
+		f.fail(where + ": " + std::to_string(n) + " spi_ioc_transfer, want " +
+		       std::to_string(want_n));
 		errno = EINVAL;
 		return -1;
 	}
@@ -104,8 +107,8 @@ int fake_ioctl(int fd, unsigned long req, void *arg)
 			f.fail(where + ": bits_per_word");
 		bool last = split || i + 1 == n;
 		if (x[i].cs_change != (last ? 0 : 1))
-			f.fail(where + ": cs_change " + std::to_string(x[i].cs_change) + " on frame " +
-			       std::to_string(fr));
+			f.fail(where + ": cs_change " + std::to_string(x[i].cs_change) +
+			       " on frame " + std::to_string(fr));
 		if (x[i].word_delay_usecs || x[i].tx_nbits || x[i].rx_nbits)
 			f.fail(where + ": fields that must be zero are set");
 		rb[0] = (uint8_t)(rx >> 8);
@@ -189,7 +192,8 @@ TEST(Spidev, OneIoctlPerSampleInFastMode)
 	for (size_t i = 0; i < tr->n_transfers; i++)
 		if (tr->transfers[i].n == ADIS_SAMPLE_FRAMES) {
 			samples++;
-			EXPECT_LE(tr->transfers[i].timing.cs_high_us, ADISD_SPIDEV_KERNEL_CS_HIGH_US);
+			EXPECT_LE(tr->transfers[i].timing.cs_high_us,
+			          ADISD_SPIDEV_KERNEL_CS_HIGH_US);
 		}
 	EXPECT_GT(samples, 100u);
 	mpcal_spi_trace_free(tr);

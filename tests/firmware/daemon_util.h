@@ -1,0 +1,133 @@
+// Runs the whole daemon (adisd_core) in-process on the emulator or a trace and
+// collects what it wrote: the native recording and the candump log.
+#pragma once
+
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <functional>
+#include <memory>
+#include <string>
+#include <unistd.h>
+#include <vector>
+
+extern "C" {
+#include "adisd/daemon.h"
+#include "mpcal/candump.h"
+#include "mpcal/recording.h"
+}
+
+namespace fwtest
+{
+
+inline std::string tmp_path(const char *stem)
+{
+	char p[128];
+	snprintf(p, sizeof(p), "/tmp/adisd_test_%d_%s", (int)getpid(), stem);
+	return p;
+}
+
+inline std::string scenario_file(const std::string &body, const char *stem = "scn")
+{
+	std::string path = tmp_path(stem) + ".scn";
+	FILE *f = fopen(path.c_str(), "w");
+	fprintf(
+	    f,
+	    "mpcal-scenario 1\nname test\nsite 39.36 200\nclock_ppm 35\nregister SMPL_PRD 0x07\n"
+	    "temperature warmup 0 0\n%s",
+	    body.c_str());
+	fclose(f);
+	return path;
+}
+
+struct Result {
+	int rc = -1;
+	std::unique_ptr<adisd> d;
+	std::vector<mpcal_sample> samples; // from the recording
+	std::vector<mpcal_rec_event> events;
+	mpcal_rec_header header{};
+	std::string can_log;
+};
+
+inline std::vector<mpcal_sample> read_recording(const std::string &path, Result *r)
+{
+	std::vector<mpcal_sample> out;
+	FILE *f = fopen(path.c_str(), "rb");
+	EXPECT_TRUE(f) << path;
+	if (!f)
+		return out;
+	mpcal_rec_reader rd;
+	int rc = mpcal_rec_reader_open_file(&rd, f);
+	EXPECT_EQ(rc, 0) << rd.message;
+	if (rc == 0) {
+		if (r)
+			r->header = rd.header;
+		mpcal_rec_item it;
+		while ((rc = mpcal_rec_read(&rd, &it)) == 1) {
+			if (it.type == MPCAL_REC_SAMPLE)
+				out.push_back(it.u.sample);
+			else if (r)
+				r->events.push_back(it.u.event);
+		}
+		EXPECT_EQ(rc, 0) << rd.message;
+	}
+	fclose(f);
+	return out;
+}
+
+// Runs adisd with the options (defaults + tweak), optionally a bus wrapper
+// and a hook called after setup (to add sinks).
+inline Result run(std::function<void(adisd_options &)> tweak,
+                  int (*wrap)(void *, const mpcal_spi_bus *, mpcal_spi_bus *) = nullptr,
+                  void *wrap_ctx = nullptr, std::function<void(adisd &)> after_setup = {})
+{
+	Result r;
+	adisd_options o;
+	adisd_options_defaults(&o);
+	o.log_level = 4;
+	std::string rec = tmp_path("rec"), can = tmp_path("can");
+	snprintf(o.log_path, sizeof(o.log_path), "%s", rec.c_str());
+	snprintf(o.can_log, sizeof(o.can_log), "%s", can.c_str());
+	tweak(o);
+	adisd_stop_requested = 0;
+	adisd_reload_requested = 0;
+	adisd_stats_requested = 0;
+	r.d.reset(new adisd{});
+	r.d->wrap_bus = wrap;
+	r.d->wrap_ctx = wrap_ctx;
+	r.rc = adisd_setup(r.d.get(), &o);
+	if (r.rc == 0) {
+		if (after_setup)
+			after_setup(*r.d);
+		r.rc = adisd_run(r.d.get());
+	}
+	adisd_teardown(r.d.get());
+	adisd_stop_requested = 0;
+	// A run that never got the sensor up has no recording (or an empty one).
+	FILE *probe = fopen(rec.c_str(), "rb");
+	bool have = probe && fgetc(probe) != EOF;
+	if (probe)
+		fclose(probe);
+	if (have)
+		r.samples = read_recording(rec, &r);
+	else
+		EXPECT_NE(r.rc, 0) << "a successful run must write its recording";
+	FILE *f = fopen(can.c_str(), "r");
+	if (f) {
+		char buf[4096];
+		size_t n;
+		while ((n = fread(buf, 1, sizeof(buf), f)) > 0)
+			r.can_log.append(buf, n);
+		fclose(f);
+	}
+	unlink(rec.c_str());
+	unlink(can.c_str());
+	return r;
+}
+
+inline uint64_t ev(const Result &r, adisd_event e)
+{
+	return r.d->ev.total[e];
+}
+
+} // namespace fwtest
