@@ -1,0 +1,12 @@
+# End-to-end: the adisd executable on the emulator (the paper's 39-position
+# session) writes a candump -l log and a native recording; both are decoded
+# with the shared formats library and compared.
+if(NOT TARGET adisd)
+  return()
+endif()
+mpcal_add_gtest(adisd_e2e_tests
+  SOURCES test_e2e_paper39.cpp
+  LIBS mpcal_formats
+  LABELS e2e firmware)
+target_compile_definitions(adisd_e2e_tests PRIVATE ADISD_EXE="$<TARGET_FILE:adisd>")
+add_dependencies(adisd_e2e_tests adisd)
