@@ -30,19 +30,42 @@ static size_t put_hex(char *p, uint32_t v, unsigned digits)
 	return digits;
 }
 
+/* Two decimal digits per step: the daemon formats a line per frame. */
+static const char dec2[] =
+    "00010203040506070809101112131415161718192021222324252627282930313233343536373839"
+    "40414243444546474849505152535455565758596061626364656667686970717273747576777879"
+    "8081828384858687888990919293949596979899";
+
 static size_t put_dec(char *p, uint64_t v, unsigned min_digits)
 {
 	char tmp[24];
-	unsigned n = 0;
-	do {
-		tmp[n++] = (char)('0' + (int)(v % 10u));
-		v /= 10u;
-	} while (v);
-	while (n < min_digits)
-		tmp[n++] = '0';
-	for (unsigned i = 0; i < n; i++)
-		p[i] = tmp[n - 1u - i];
-	return n;
+	unsigned n = sizeof(tmp);
+	while (v >= 100u) {
+		unsigned r = (unsigned)(v % 100u);
+		v /= 100u;
+		tmp[--n] = dec2[2u * r + 1u];
+		tmp[--n] = dec2[2u * r];
+	}
+	if (v >= 10u) {
+		tmp[--n] = dec2[2u * v + 1u];
+		tmp[--n] = dec2[2u * v];
+	} else {
+		tmp[--n] = (char)('0' + (int)v);
+	}
+	while (sizeof(tmp) - n < min_digits)
+		tmp[--n] = '0';
+	size_t len = sizeof(tmp) - n;
+	memcpy(p, &tmp[n], len);
+	return len;
+}
+
+static size_t put_bytes(char *p, const uint8_t *d, unsigned len)
+{
+	for (unsigned i = 0; i < len; i++) {
+		p[2 * i] = hexdig[d[i] >> 4];
+		p[2 * i + 1] = hexdig[d[i] & 0xFu];
+	}
+	return 2u * len;
 }
 
 int mpcal_candump_format(char *buf, size_t cap, uint64_t sec, uint32_t usec, const char *iface,
@@ -93,8 +116,7 @@ int mpcal_candump_format(char *buf, size_t cap, uint64_t sec, uint32_t usec, con
 			tmp[n++] = '#';
 			tmp[n++] = hexdig[nib];
 		}
-		for (unsigned i = 0; i < f->len; i++)
-			n += put_hex(&tmp[n], f->data[i], 2);
+		n += put_bytes(&tmp[n], f->data, f->len);
 		/* candump >= 2021 prints a raw DLC 9..15 of 8-byte classic frames. */
 		if (!fd && f->len == 8 && f->len8_dlc > 8 && f->len8_dlc <= 15) {
 			tmp[n++] = '_';
