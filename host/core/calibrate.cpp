@@ -5,6 +5,7 @@
 #include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <sstream>
 
 namespace mpcal
@@ -12,6 +13,14 @@ namespace mpcal
 
 namespace
 {
+
+std::string describe_up(const Eigen::Vector3d &u)
+{
+	char b[96];
+	std::snprintf(b, sizeof b, "up direction (%+.2f, %+.2f, %+.2f) in sensor axes", u[0], u[1],
+	              u[2]);
+	return b;
+}
 
 std::string label_of(const Interval &iv, size_t number, const char *what)
 {
@@ -117,13 +126,33 @@ AccelCalResult calibrate_accelerometer(const std::vector<Detection> &dets, doubl
 		throw InputError(m.str());
 	}
 
+	// The six-face trap first: with only axis-aligned poses the count does not matter,
+	// the norm cannot see the angles (rank 6 of 9), and the user must hear that.
+	if (all_axis_aligned(R.obs, 10.0)) {
+		const Observability O =
+		    analyse_observability(information_matrix(R.obs, o.fit, Vec9::Zero()), o.fit);
+		const NextPose np = suggest_next_pose(R.obs, o.fit, Vec9::Zero());
+		std::ostringstream m;
+		m.precision(3);
+		m << "all " << R.obs.size()
+		  << " poses are axis-aligned (one axis within 10 deg of vertical in each): a "
+		     "norm-only fit cannot see the non-orthogonality angles theta_yz, theta_zx, "
+		     "theta_zy there (information matrix rank "
+		  << O.rank
+		  << " of 9). Add poses with gravity between the axes, e.g. the 8 cube "
+		     "corners (+-1,+-1,+-1)/sqrt(3); the single most useful one has the "
+		  << describe_up(np.gravity_dir)
+		  << ". For bias and scale only, use --method six-position (eq. 4-5).";
+		throw FitError(m.str());
+	}
 	const size_t distinct = distinct_orientations(R.obs, o.distinct_tol_deg);
 	if (R.obs.size() < o.min_poses || distinct < 9) {
 		std::ostringstream m;
 		m << R.obs.size() << " static poses";
 		if (distinct < R.obs.size())
-			m << " but only " << distinct << " distinct orientations (within "
-			  << o.distinct_tol_deg << " deg)";
+			m << " but only " << distinct << " distinct orientation"
+			  << (distinct == 1 ? "" : "s") << " (within " << o.distinct_tol_deg
+			  << " deg; a repeated pose adds no information on the angles)";
 		m << ": the 9-parameter fit needs at least " << std::max<size_t>(o.min_poses, 9)
 		  << " well-spread orientations (18-36 recommended: the six faces and the eight "
 		     "cube "
@@ -131,20 +160,7 @@ AccelCalResult calibrate_accelerometer(const std::vector<Detection> &dets, doubl
 		  << see;
 		throw FitError(m.str());
 	}
-	try {
-		R.fit = fit_norm_model(R.obs, o.fit, Vec9::Zero());
-	} catch (const FitError &e) {
-		if (all_axis_aligned(R.obs, 10.0))
-			throw FitError(
-			    std::string("all poses are axis-aligned (one axis within 10 deg of "
-			                "vertical in each): a norm-only fit cannot see the "
-			                "non-orthogonality angles there. Add poses with gravity "
-			                "between the axes, e.g. the 8 cube corners "
-			                "(+-1,+-1,+-1)/sqrt(3), or use --method six-position for "
-			                "bias and scale only. Detail: ") +
-			    e.what());
-		throw;
-	}
+	R.fit = fit_norm_model(R.obs, o.fit, Vec9::Zero());
 	return R;
 }
 

@@ -11,3 +11,5 @@ target_compile_options(mpcal_host_model PRIVATE ${MPCAL_HOST_DEBUG_OPT})
 
 mpcal_add_gtest(mpcal_host_montecarlo SOURCES test_montecarlo.cpp LIBS mpcal_core LABELS host)
 target_compile_options(mpcal_host_montecarlo PRIVATE ${MPCAL_HOST_DEBUG_OPT})
+
+mpcal_add_gtest(mpcal_host_input SOURCES test_input.cpp LIBS mpcal_core LABELS host)
