@@ -412,13 +412,13 @@ std::string write_log(const std::vector<mpcal_can_frame> &frames, const char *na
 
 } // namespace
 
-TEST(CandumpCrossCheck, Log2ascParsesEveryLine)
+TEST(CandumpCrossCheck, Log2ascAndAsc2logAgreeByteForByte)
 {
 #if !MPCAL_FORMATS_HOST_TOOLS
 	GTEST_SKIP() << "cross build: host tools are not run under qemu";
 #endif
-	if (!have_program("log2asc"))
-		GTEST_SKIP() << "log2asc (can-utils) not installed";
+	if (!have_program("log2asc") || !have_program("asc2log"))
+		GTEST_SKIP() << "log2asc/asc2log (can-utils) not installed";
 	std::vector<mpcal_can_frame> frames = cross_frames();
 	std::string log = write_log(frames, "x.log");
 	std::string asc = tmp_path("x.asc");
@@ -484,6 +484,52 @@ TEST(CandumpCrossCheck, Log2ascParsesEveryLine)
 			}
 		}
 	}
+
+	// And back: asc2log prints frames with can-utils' own lib.c
+	// sprint_canframe, so its frame field must equal ours byte for byte.
+	// (Its timestamps come from the ASC date header, so only the time
+	// differences and the field widths are compared.)
+	std::string back = tmp_path("back.log");
+	run("asc2log -I " + asc + " -O " + back + " 2>&1", st);
+	ASSERT_EQ(st, 0) << "asc2log failed";
+	std::vector<std::string> ours, theirs;
+	for (const std::string *path : {&log, &back}) {
+		FILE *lf = std::fopen(path->c_str(), "r");
+		ASSERT_NE(lf, nullptr);
+		while (std::fgets(line, sizeof(line), lf))
+			(path == &log ? ours : theirs).push_back(line);
+		std::fclose(lf);
+	}
+	ASSERT_EQ(theirs.size(), ours.size());
+	uint64_t t0_ours = 0, t0_theirs = 0;
+	for (size_t i = 0; i < ours.size(); i++) {
+		std::istringstream a(ours[i]), b(theirs[i]);
+		std::string ta, ia, fa, tb, ib, fb;
+		a >> ta >> ia >> fa;
+		b >> tb >> ib >> fb;
+		if (frames[i].flags & MPCAL_CANF_FDF) {
+			// ASC has no FDF bit: compare with the frame as it comes back
+			mpcal_can_frame g = frames[i];
+			g.flags = static_cast<uint8_t>(g.flags & ~MPCAL_CANF_FDF);
+			std::istringstream c(fmt(0, 0, "can0", g));
+			std::string skip;
+			c >> skip >> skip >> fa;
+		}
+		EXPECT_EQ(fb, fa) << "can-utils formats this frame differently";
+		EXPECT_EQ(ib, ia);
+		ASSERT_EQ(ta.size(), 19u) << ta; // (SSSSSSSSSS.UUUUUU)
+		ASSERT_EQ(tb.size(), 19u) << tb;
+		uint64_t ua =
+		    std::stoull(ta.substr(1, 10)) * 1000000ull + std::stoull(ta.substr(12, 6));
+		uint64_t ub =
+		    std::stoull(tb.substr(1, 10)) * 1000000ull + std::stoull(tb.substr(12, 6));
+		if (i == 0) {
+			t0_ours = ua;
+			t0_theirs = ub;
+		}
+		EXPECT_EQ(ua - t0_ours, ub - t0_theirs) << ours[i] << theirs[i];
+	}
+	std::remove(back.c_str());
 	std::remove(log.c_str());
 	std::remove(asc.c_str());
 }
