@@ -371,12 +371,23 @@ enum kind {
 	K_NONE
 };
 
-static enum kind classify(const struct mpcal_can_decoder *d, uint32_t id)
+static enum kind classify(struct mpcal_can_decoder *d, uint32_t id)
 {
 	static const uint32_t base[] = {
 	    MPCAL_CAN_ID_ACCEL,   MPCAL_CAN_ID_GYRO,   MPCAL_CAN_ID_TEMP,
 	    MPCAL_CAN_ID_TIMEREF, MPCAL_CAN_ID_KF_ACC, MPCAL_CAN_ID_KF_VEL,
 	    MPCAL_CAN_ID_KF_POS,  MPCAL_CAN_ID_HEALTH, MPCAL_CAN_ID_FD_SAMPLE};
+	if (d->cfg.node_id == 0) {
+		/* Node id 0: take the node of the first ACCEL, GYRO or FD_SAMPLE
+		 * frame seen (ids that only adisd's sample frames use). */
+		static const uint32_t lock[] = {MPCAL_CAN_ID_ACCEL, MPCAL_CAN_ID_GYRO,
+		                                MPCAL_CAN_ID_FD_SAMPLE};
+		for (unsigned k = 0; k < sizeof(lock) / sizeof(lock[0]); k++)
+			if (id > lock[k] && id <= lock[k] + MPCAL_CAN_NODE_MAX)
+				d->cfg.node_id = (uint8_t)(id - lock[k]);
+		if (d->cfg.node_id == 0)
+			return K_NONE;
+	}
 	for (unsigned k = 0; k < sizeof(base) / sizeof(base[0]); k++)
 		if (id == base[k] + d->cfg.node_id)
 			return (enum kind)k;

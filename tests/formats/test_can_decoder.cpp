@@ -586,3 +586,32 @@ TEST(CanDecoder, RoundTripExtremesThroughTheWire)
 		          MPCAL_SF_ACCEL_CAL | MPCAL_SF_GYRO_CAL | MPCAL_SF_KF_ON);
 	}
 }
+
+TEST(CanDecoder, NodeIdZeroLearnsTheNode)
+{
+	mpcal_can_config cfg = default_cfg();
+	cfg.node_id = 7;
+	Stream st = make_stream(0, 450, cfg);
+	mpcal_can_config any = default_cfg();
+	any.node_id = 0;
+	Dec dec(any);
+	// another node's TPDO4 before ours must not be taken for adisd
+	mpcal_can_frame other;
+	std::memset(&other, 0, sizeof(other));
+	other.id = 0x485;
+	other.len = 8;
+	dec.push(other);
+	for (auto &f : st.frames)
+		dec.push(f);
+	dec.flush();
+	EXPECT_EQ(dec.d->cfg.node_id, 7);
+	// The first TIMEREF came before the node was known; the samples are
+	// held and numbered from the next reference.
+	ASSERT_EQ(dec.out.samples.size(), 450u);
+	for (size_t i = 0; i < 450; i++) {
+		EXPECT_EQ(dec.out.samples[i].seq, i);
+		EXPECT_EQ(dec.out.samples[i].t_ns, st.samples[i].t_ns);
+	}
+	// the other node, and TIMEREF, EPOCH and TEMP of sample 0 (before its ACCEL)
+	EXPECT_EQ(dec.stats().foreign, 4u);
+}

@@ -280,7 +280,8 @@ struct mpcal_can_decoder {
 	uint32_t ready_gap[MPCAL_CAN_DEC_READY_MAX];
 };
 
-/* cfg gives the node id and which frames to expect (NULL: defaults). The
+/* cfg gives the node id (NULL: defaults; node_id 0: use the node of the first
+ * ACCEL, GYRO or FD_SAMPLE frame seen, d->cfg.node_id then tells which). The
  * nominal sample period seeds the time reconstruction until two time
  * references have been seen (0: 5 ms, the 200 Hz grid). */
 void mpcal_can_decoder_init(struct mpcal_can_decoder *d, const struct mpcal_can_config *cfg,
