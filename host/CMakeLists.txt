@@ -17,8 +17,14 @@ add_library(mpcal_core STATIC
   core/input.cpp
   core/report.cpp
   core/apply.cpp
-  core/input_noformats.cpp
 )
+# Recordings and candump logs come through the formats library when it is built.
+if(TARGET mpcal_formats)
+  target_sources(mpcal_core PRIVATE core/input_formats.cpp)
+  target_link_libraries(mpcal_core PUBLIC mpcal_formats)
+else()
+  target_sources(mpcal_core PRIVATE core/input_noformats.cpp)
+endif()
 target_include_directories(mpcal_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(mpcal_core PUBLIC mpcal_common_headers Eigen3::Eigen nlohmann_json::nlohmann_json)
 # Eigen without optimisation is some 50x slower: the Monte Carlo tests would not fit
