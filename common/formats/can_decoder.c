@@ -14,6 +14,7 @@
 
 #include "can_internal.h"
 #include "le.h"
+#include "mpcal/adis16350_regs.h"
 #include "mpcal/can_layout.h"
 
 #define DEFAULT_PERIOD_NS 5000000u /* the 200.000 Hz grid */
@@ -26,6 +27,7 @@ void mpcal_can_decoder_init(struct mpcal_can_decoder *d, const struct mpcal_can_
 		d->cfg = *cfg;
 	else
 		mpcal_can_config_default(&d->cfg);
+	d->period_given = nominal_period_ns != 0;
 	d->nominal_period_ns = nominal_period_ns ? nominal_period_ns : DEFAULT_PERIOD_NS;
 	d->period_ns_q16 = d->nominal_period_ns << 16;
 }
@@ -69,12 +71,15 @@ static void ready_push(struct mpcal_can_decoder *d, const struct mpcal_sample *s
 		d->stats.no_time++;
 }
 
-static uint64_t time_of(const struct mpcal_can_decoder *d, uint32_t seq)
+static uint64_t time_of(const struct mpcal_can_decoder *d, const struct mpcal_sample *s)
 {
-	int64_t k = sdiff(seq, d->ref_seq);
-	/* period in ns * 2^16; |k| < 2^31 and the period < 2^40 ns * 2^16 would
-	 * overflow, so split into whole and fractional parts. */
+	int64_t k = sdiff(s->seq, d->ref_seq);
 	uint64_t p = d->period_ns_q16;
+	if (!d->have_period && !d->period_given && !(s->flags & MPCAL_SF_RESAMPLED) &&
+	    d->native_period_ns_q16)
+		p = d->native_period_ns_q16;
+	/* p is ns * 2^16; split into whole and fractional ns so k * p cannot
+	 * overflow for any sequence distance. */
 	int64_t whole = k * (int64_t)(p >> 16);
 	int64_t frac = (k * (int64_t)(p & 0xFFFFu) + (k >= 0 ? 0x8000 : -0x8000)) / 65536;
 	return (uint64_t)((int64_t)d->ref_t_ns + whole + frac);
@@ -91,7 +96,7 @@ static void hold_release(struct mpcal_can_decoder *d, bool without_time)
 			s.flags |= MPCAL_SF_NO_TIME;
 			s.t_ns = 0;
 		} else {
-			s.t_ns = time_of(d, s.seq);
+			s.t_ns = time_of(d, &s);
 		}
 		ready_push(d, &s, gap);
 	}
@@ -100,9 +105,11 @@ static void hold_release(struct mpcal_can_decoder *d, bool without_time)
 static void hold_push(struct mpcal_can_decoder *d, const struct mpcal_sample *s, uint32_t gap)
 {
 	if (d->hold_count == MPCAL_CAN_DEC_HOLD) {
-		/* No time reference for a whole hold buffer: give up waiting and emit
-		 * what is held, flagged, so a stream without TIMEREF still decodes. */
-		hold_release(d, true);
+		/* A whole hold buffer without the reference (or the period) it waits
+		 * for: give up waiting, so a stream without TIMEREF still decodes;
+		 * with a reference the times use the period estimate there is,
+		 * without one they are flagged. */
+		hold_release(d, !(d->anchored && d->have_time));
 	}
 	uint32_t i = (d->hold_head + d->hold_count) % MPCAL_CAN_DEC_HOLD;
 	d->hold[i] = *s;
@@ -135,6 +142,23 @@ static bool rebuild_axis(int32_t *value, uint16_t *raw, int32_t units_per_lsb)
 	*value = (int32_t)(r * units_per_lsb);
 	*raw = (uint16_t)((uint32_t)r & 0x3FFFu);
 	return true;
+}
+
+/* Native samples are not on a grid: their times wait for the period
+ * measured between two references, unless the caller gave one. */
+static bool needs_period(const struct mpcal_can_decoder *d, const struct mpcal_sample *s)
+{
+	return !(s->flags & MPCAL_SF_RESAMPLED) && !d->have_period && !d->period_given;
+}
+
+static void try_release_hold(struct mpcal_can_decoder *d)
+{
+	if (!d->anchored || !d->have_time)
+		return;
+	for (uint32_t k = 0; k < d->hold_count; k++)
+		if (needs_period(d, &d->hold[(d->hold_head + k) % MPCAL_CAN_DEC_HOLD]))
+			return;
+	hold_release(d, false);
 }
 
 static void finalize(struct mpcal_can_decoder *d, struct mpcal_can_decoder_slot *sl)
@@ -219,8 +243,8 @@ static void finalize(struct mpcal_can_decoder *d, struct mpcal_can_decoder_slot 
 
 	if (sl->have & MPCAL_CAN_DEC_HAVE_FD) {
 		ready_push(d, &s, gap); /* carries its own time */
-	} else if (d->anchored && d->have_time) {
-		s.t_ns = time_of(d, s.seq);
+	} else if (d->anchored && d->have_time && !needs_period(d, &s) && d->hold_count == 0) {
+		s.t_ns = time_of(d, &s);
 		ready_push(d, &s, gap);
 	} else {
 		hold_push(d, &s, gap);
@@ -316,7 +340,7 @@ static void use_reference(struct mpcal_can_decoder *d, uint32_t rel, uint32_t se
 	d->ref_t_ns = t_ns;
 	d->have_time = true;
 	d->stats.timerefs++;
-	hold_release(d, false);
+	try_release_hold(d);
 }
 
 /* Note a data-frame sequence; returns false for a frame of an emitted sample. */
@@ -468,6 +492,18 @@ static int push_fd(struct mpcal_can_decoder *d, const struct mpcal_can_frame *f)
 	return 0;
 }
 
+/* Until two references give the measured period, the sensor's nominal one
+ * (SMPL_PRD: (NS + 1) base periods) is a better guess for a native stream
+ * than the 200 Hz grid. */
+static void seed_period_from_config(struct mpcal_can_decoder *d, uint16_t smpl_prd)
+{
+	if (d->have_period || d->period_given)
+		return;
+	double tb = (smpl_prd & ADIS_SMPL_PRD_SLOW_TB) ? ADIS_TB_SLOW_S : ADIS_TB_FAST_S;
+	double ns = tb * 1e9 * (double)((smpl_prd & ADIS_SMPL_PRD_NS_MASK) + 1u);
+	d->native_period_ns_q16 = (uint64_t)(ns * 65536.0 + 0.5);
+}
+
 static void push_health(struct mpcal_can_decoder *d, const uint8_t *p)
 {
 	unsigned page = p[2];
@@ -510,6 +546,7 @@ static void push_health(struct mpcal_can_decoder *d, const uint8_t *p)
 		h->sens_avg = mpcal_get_le16(v + 2);
 		h->msc_ctrl_lo = v[4];
 		mpcal_can_decoder_set_sens_avg(d, h->sens_avg);
+		seed_period_from_config(d, h->smpl_prd);
 		break;
 	default:
 		return;
@@ -688,7 +725,7 @@ void mpcal_can_decoder_flush(struct mpcal_can_decoder *d)
 	struct mpcal_can_decoder_slot *lo;
 	while ((lo = lowest_open(d)) != NULL)
 		finalize(d, lo);
-	hold_release(d, true);
+	hold_release(d, !(d->anchored && d->have_time));
 }
 
 int mpcal_can_decoder_pop(struct mpcal_can_decoder *d, struct mpcal_sample *out,

@@ -161,7 +161,7 @@ TEST(CanDecoder, HealthConfigPageGivesTheGyroRange)
 {
 	mpcal_can_config cfg = default_cfg();
 	Lcg rng(5);
-	Dec dec(cfg);
+	Dec dec(cfg, 5000000); // period given: native samples come out at once
 	mpcal_can_health h;
 	std::memset(&h, 0, sizeof(h));
 	h.sens_avg = 0x0102; // +-75 deg/s
@@ -192,7 +192,7 @@ TEST(CanDecoder, HealthConfigPageGivesTheGyroRange)
 TEST(CanDecoder, CalibratedAndResampledValuesAreNotRebuilt)
 {
 	mpcal_can_config cfg = default_cfg();
-	Dec dec(cfg);
+	Dec dec(cfg, 5000000); // period given: native samples come out at once
 	mpcal_can_decoder_set_sens_avg(dec.d.get(), 0x0402);
 	mpcal_sample s;
 	std::memset(&s, 0, sizeof(s));
@@ -419,7 +419,7 @@ TEST(CanDecoder, NativeRatePeriodFromTheReferences)
 	// decoder measures the period between references and interpolates.
 	mpcal_can_config cfg = default_cfg();
 	Lcg rng(3);
-	Dec dec(cfg); // seeded with 5 ms: wrong until two references are seen
+	Dec dec(cfg); // no period given: native samples wait for the measured one
 	std::vector<uint64_t> truth;
 	for (uint32_t k = 0; k < 1000; k++) {
 		uint64_t t = 7000000000ull + (static_cast<uint64_t>(k) * 9765625ull) / 2ull;
@@ -432,11 +432,50 @@ TEST(CanDecoder, NativeRatePeriodFromTheReferences)
 	}
 	dec.flush();
 	ASSERT_EQ(dec.out.samples.size(), 1000u);
-	for (size_t k = 200; k < 1000; k++)
+	for (size_t k = 0; k < 1000; k++)
 		EXPECT_NEAR(static_cast<double>(dec.out.samples[k].t_ns),
 		            static_cast<double>(truth[k]), 1.0)
 		    << k;
 	EXPECT_TRUE(dec.d->have_period);
+	EXPECT_EQ(dec.stats().no_time, 0u);
+}
+
+TEST(CanDecoder, NativeStreamEndingBeforeTheSecondReferenceUsesTheSensorPeriod)
+{
+	// 150 native samples, one reference: the period cannot be measured, so
+	// the HEALTH CONFIG page's SMPL_PRD (0x07: 8 base periods of 0.61035 ms)
+	// gives it.
+	mpcal_can_config cfg = default_cfg();
+	Lcg rng(8);
+	Dec dec(cfg);
+	mpcal_can_health h;
+	std::memset(&h, 0, sizeof(h));
+	h.smpl_prd = 0x0007;
+	h.sens_avg = 0x0402;
+	mpcal_can_frame hf;
+	ASSERT_EQ(mpcal_can_pack_health_page(&h, MPCAL_CAN_HP_CONFIG, 0, 0, &cfg, &hf), 1u);
+	dec.push(hf);
+	std::vector<uint64_t> truth;
+	for (uint32_t k = 0; k < 150; k++) {
+		uint64_t t = 1000000000ull + (static_cast<uint64_t>(k) * 9765625ull) / 2ull;
+		truth.push_back(t);
+		mpcal_sample s = fmt_test::native_sample(k, t, rng);
+		mpcal_can_frame f[8];
+		size_t n = mpcal_can_pack_sample(&s, &cfg, f, 8);
+		for (size_t i = 0; i < n; i++)
+			dec.push(f[i]);
+	}
+	EXPECT_EQ(dec.out.samples.size(), 0u) << "waiting for the period";
+	dec.flush();
+	ASSERT_EQ(dec.out.samples.size(), 150u);
+	for (size_t k = 0; k < 150; k++) {
+		// 0.61035 ms (the rounded data-sheet base period) vs 1/1638.4 s: 2.6 ppm
+		double tol = 2.0 + 2.6e-6 * 4882812.5 * static_cast<double>(k);
+		EXPECT_NEAR(static_cast<double>(dec.out.samples[k].t_ns),
+		            static_cast<double>(truth[k]), tol)
+		    << k;
+		EXPECT_EQ(dec.out.samples[k].flags & MPCAL_SF_NO_TIME, 0u);
+	}
 }
 
 TEST(CanDecoder, LongOutageIsResynchronisedByTheNextReference)
@@ -548,7 +587,7 @@ TEST(CanDecoder, RoundTripExtremesThroughTheWire)
 	// back at the range limit with MPCAL_SF_WIRE_SAT.
 	mpcal_can_config cfg = default_cfg();
 	cfg.send_kf = true;
-	Dec dec(cfg);
+	Dec dec(cfg, 5000000); // period given: native samples come out at once
 	const int32_t vals[] = {INT32_MIN, -16383500, -16383750, -1,       0,        1,
 	                        249,       250,       16383500,  16383750, INT32_MAX};
 	uint32_t seq = 0;

@@ -234,7 +234,7 @@ TEST(CanPack, TemperatureIsExactForEveryRawValue)
 		mpcal_can_frame f[8];
 		size_t n = mpcal_can_pack_sample(&s, &c, f, 8);
 		if (r == -2048)
-			mpcal_can_decoder_init(d, &c, 0);
+			mpcal_can_decoder_init(d, &c, 5000000); // a given period: no waiting
 		for (size_t i = 0; i < n; i++)
 			ASSERT_EQ(mpcal_can_decoder_push(d, &f[i]), 0);
 		mpcal_sample o;

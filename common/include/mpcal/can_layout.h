@@ -212,7 +212,7 @@ struct mpcal_can_bits mpcal_can_frame_bits(const struct mpcal_can_frame *f, bool
 /* ---- Decoder / reassembler (host side). Frames in, samples out, in sequence
  * order. Fixed-size state, no allocation. */
 #define MPCAL_CAN_DEC_WINDOW 4   /* samples kept open for late/reordered frames */
-#define MPCAL_CAN_DEC_HOLD   256 /* samples held until the first time reference */
+#define MPCAL_CAN_DEC_HOLD   512 /* samples held until the time is known */
 
 struct mpcal_can_decoder_stats {
 	uint64_t frames;     /* frames pushed */
@@ -247,14 +247,17 @@ struct mpcal_can_decoder_slot {
 #define MPCAL_CAN_DEC_HAVE_FD     0x40u
 #define MPCAL_CAN_DEC_READY_MAX   (MPCAL_CAN_DEC_WINDOW + MPCAL_CAN_DEC_HOLD)
 
-/* The whole state (about 60 KiB); treat as opaque. */
+/* The whole state (about 110 KiB): allocate it statically or on the heap;
+ * treat it as opaque. */
 struct mpcal_can_decoder {
 	struct mpcal_can_config cfg;
 	struct mpcal_can_decoder_stats stats;
 	struct mpcal_can_health health; /* latest HEALTH pages */
 	uint32_t health_seen;           /* bit per page received */
 	uint64_t nominal_period_ns;
-	uint16_t sens_avg; /* gyro range for rebuilding raw gyro words */
+	bool period_given;             /* the caller set nominal_period_ns */
+	uint64_t native_period_ns_q16; /* from the HEALTH CONFIG page's SMPL_PRD, 0 unknown */
+	uint16_t sens_avg;             /* gyro range for rebuilding raw gyro words */
 	bool sens_avg_known;
 	bool have_ref;     /* newest is meaningful */
 	bool anchored;     /* sequence numbers are absolute (else relative) */
