@@ -125,13 +125,19 @@ set(VM_MIN_SEG 400)
 
 set(_vm_sessions adisd_stream adisd_fault_drdy adisd_fault_can adisd_fault_spidev)
 if(_vm_adisd_missing STREQUAL "")
-  find_program(VM_MPCAL_FOUND NAMES mpcal)
   set(_sess ${VM_DIR}/session.sh --cache ${MPCAL_VM_CACHE}
       --adisd $<TARGET_FILE:adisd> --cuse $<TARGET_FILE:vm_spidev_cuse>
       --check $<TARGET_FILE:vm_candump_check>)
+  # The fit needs the host tool and its JSON library (host builds only).
   set(_fit "")
-  if(TARGET mpcal)
-    set(_fit --mpcal $<TARGET_FILE:mpcal>)
+  if(TARGET mpcal AND TARGET nlohmann_json::nlohmann_json)
+    add_executable(vm_fit_compare fit_compare.cpp)
+    target_link_libraries(vm_fit_compare PRIVATE nlohmann_json::nlohmann_json)
+    set_target_properties(vm_fit_compare PROPERTIES OUTPUT_NAME fit_compare)
+    set(_fit --mpcal $<TARGET_FILE:mpcal> --compare $<TARGET_FILE:vm_fit_compare>)
+  else()
+    message(STATUS "VM tests: no mpcal host tool in this build: vm_adisd_stream checks the "
+                   "stream but fits nothing")
   endif()
   vm_test(vm_adisd_stream TIMEOUT 400 COMMAND ${_sess} --name stream
     --out ${MPCAL_VM_OUT}/adisd_stream --timeout 360

@@ -8,14 +8,17 @@
  *
  * usage: candump_check LOG [--node N] [--marker ID] [--max-gaps N]
  *                          [--min-samples N] [--min-segment K:N] [--max-missing N]
- *                          [--min-health COUNTER:N]
+ *                          [--min-health COUNTER:N] [--text OUT]
+ * --text writes the decoded samples as a text session for mpcal
+ * (columns t,ax,ay,az,gx,gy,gz: seconds, g, deg/s), with a header line.
  * COUNTER is one of the HEALTH frame's counters as last logged (missed,
  * spi_errors, can_drops, recoveries, drdy_timeouts), so a fault test can
- * check that adisd counted the fault and told the bus. Prints key=value lines; exit 0 when every given bound holds, 1 otherwise,
- * 2 on a bad log or usage.
+ * check that adisd counted the fault and told the bus. Prints key=value lines; exit 0 when every
+ * given bound holds, 1 otherwise, 2 on a bad log or usage.
  */
 #include <errno.h>
 #include <inttypes.h>
+#include <stdbool.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -31,11 +34,30 @@ struct seg_count {
 	uint64_t samples, gap_flagged, recovered;
 };
 
+static FILE *text_out;
+static uint64_t text_t0;
+static bool text_have_t0;
+
+static void write_text(const struct mpcal_sample *s)
+{
+	if (!text_out || !(s->present & MPCAL_P_ACCEL) || !(s->present & MPCAL_P_GYRO) ||
+	    (s->flags & MPCAL_SF_NO_TIME))
+		return;
+	if (!text_have_t0) {
+		text_t0 = s->t_ns;
+		text_have_t0 = true;
+	}
+	fprintf(text_out, "%.6f %.6f %.6f %.6f %.6f %.6f %.6f\n",
+	        (double)(s->t_ns - text_t0) * 1e-9, s->accel[0] * 1e-6, s->accel[1] * 1e-6,
+	        s->accel[2] * 1e-6, s->gyro[0] * 1e-6, s->gyro[1] * 1e-6, s->gyro[2] * 1e-6);
+}
+
 static void drain(struct seg_count *seg, uint64_t *first_seq_gap)
 {
 	struct mpcal_sample s;
 	uint32_t missing;
 	while (mpcal_can_decoder_pop(&dec, &s, &missing) == 1) {
+		write_text(&s);
 		seg->samples++;
 		if (s.flags & MPCAL_SF_GAP)
 			seg->gap_flagged++;
@@ -73,7 +95,15 @@ int main(int argc, char **argv)
 			node = (unsigned)strtoul(v, NULL, 0);
 		else if (!strcmp(a, "--marker"))
 			marker = (uint32_t)strtoul(v, NULL, 0);
-		else if (!strcmp(a, "--max-gaps"))
+		else if (!strcmp(a, "--text")) {
+			text_out = fopen(v, "w");
+			if (!text_out) {
+				fprintf(stderr, "candump_check: cannot write %s: %s\n", v,
+				        strerror(errno));
+				return 2;
+			}
+			fprintf(text_out, "t ax ay az gx gy gz\n");
+		} else if (!strcmp(a, "--max-gaps"))
 			max_gaps = strtoll(v, NULL, 0);
 		else if (!strcmp(a, "--max-missing"))
 			max_missing = strtoll(v, NULL, 0);
@@ -139,6 +169,10 @@ int main(int argc, char **argv)
 	fclose(fp);
 	mpcal_can_decoder_flush(&dec);
 	drain(&seg[cur], &first_gap);
+	if (text_out && fclose(text_out) != 0) {
+		fprintf(stderr, "candump_check: writing the text session failed\n");
+		return 2;
+	}
 
 	const struct mpcal_can_decoder_stats *st = &dec.stats;
 	uint64_t total = 0;

@@ -5,11 +5,11 @@
 #
 # usage: session.sh --name NAME --cache DIR --out DIR --adisd PATH --cuse PATH
 #          --check PATH --scenario FILE --duration S [--fault none|drdy|can|spidev]
-#          [--mpcal PATH] [--truth-check PATH] [--timeout S] [-- CHECK_ARGS...]
+#          [--mpcal PATH --compare PATH] [--timeout S] [-- CHECK_ARGS...]
 # CHECK_ARGS go to candump_check (bounds on gaps, samples, segments, health).
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
-name= cache= out= adisd= cuse= check= scenario= duration= fault=none mpcal= timeout=300
+name= cache= out= adisd= cuse= check= scenario= duration= fault=none mpcal= compare= timeout=300
 while [ $# -gt 0 ]; do
 	case $1 in
 	--name) name=$2; shift 2 ;;
@@ -22,6 +22,7 @@ while [ $# -gt 0 ]; do
 	--duration) duration=$2; shift 2 ;;
 	--fault) fault=$2; shift 2 ;;
 	--mpcal) mpcal=$2; shift 2 ;;
+	--compare) compare=$2; shift 2 ;;
 	--timeout) timeout=$2; shift 2 ;;
 	--) shift; break ;;
 	*) echo "session: unknown argument $1" >&2; exit 1 ;;
@@ -47,6 +48,7 @@ rc=${PIPESTATUS[0]}
 [ "$rc" -eq 0 ] || { echo "session $name: FAILED: candump log check"; exit 1; }
 
 if [ -n "$mpcal" ]; then
-	"$here/fit-check.sh" "$mpcal" "$log" "$out" || exit $?
+	"$here/fit-check.sh" "$mpcal" "$compare" "$check" "$log" "$out/share/truth.json" "$out" ||
+		{ echo "session $name: FAILED: the fit does not recover the emulated unit"; exit 1; }
 fi
 echo "session $name: passed (VM $(cat "$out/boot-seconds") s)"

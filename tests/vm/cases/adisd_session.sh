@@ -24,7 +24,8 @@ server=0
 start_server() {
 	spidev_cuse --scenario "/test/$SCENARIO" --seed "$SEED" \
 		--dio1 "$GPIO_SIM_DIR/sim_gpio0/pull" --dio2 "$GPIO_SIM_DIR/sim_gpio1/pull" \
-		--stats "/tmp/spidev_cuse.$server.stats" 2>>/tmp/spidev_cuse.log &
+		--stats "/tmp/spidev_cuse.$server.stats" --truth /tmp/truth.json \
+		2>>/tmp/spidev_cuse.log &
 	cuse_pid=$!
 	server=$((server + 1))
 	wait_for /dev/spidev0.0 50
@@ -93,7 +94,7 @@ kill -TERM "$cuse_pid"
 wait "$cuse_pid"
 check "spidev server exits cleanly" [ $? -eq 0 ]
 cp /tmp/candump/candump-*.log /out/candump.log
-cp /tmp/adisd.rec /tmp/adisd.stdout /tmp/adisd.stderr /tmp/spidev_cuse.* /out/
+cp /tmp/adisd.rec /tmp/adisd.stdout /tmp/adisd.stderr /tmp/spidev_cuse.* /tmp/truth.json /out/
 check "candump log written" [ -s /out/candump.log ]
 echo "candump log: $(wc -l </out/candump.log) lines"
 cat /tmp/spidev_cuse.*.stats

@@ -1,0 +1,37 @@
+#!/bin/bash
+# Fits the candump log of the VM's 39-position session with mpcal and checks
+# the result against the emulator's ground truth (fit_compare).
+#
+# usage: fit-check.sh MPCAL FIT_COMPARE CANDUMP_CHECK LOG TRUTH OUTDIR
+# The VM session's poses dwell 1.5 s (not the paper's minutes), so the
+# detector's settings are scaled down with them; the site (latitude, height)
+# is the one the scenario states, as a user would give it for their lab.
+set -euo pipefail
+mpcal=$1 compare=$2 check=$3 log=$4 truth=$5 out=$6
+read -r lat height < <("$compare" --site "$truth")
+detect=(--min-dwell 0.6 --edge 0.15 --window 0.4)
+fit=(fit --latitude "$lat" --height "$height" "${detect[@]}" -o "$out/calib.json")
+
+input=$log
+if ! "$mpcal" "${fit[@]}" --format candump "$log" >"$out/fit.txt" 2>&1; then
+	if grep -q 'built without the formats library' "$out/fit.txt"; then
+		# This mpcal cannot read candump logs yet: decode the same log with
+		# the project's CAN decoder into a text session and fit that.
+		echo "fit-check: mpcal reads no candump logs in this build; fitting the log decoded to text"
+		input=$out/session.txt
+		"$check" "$log" --text "$input" >/dev/null
+		"$mpcal" "${fit[@]}" "$input" >"$out/fit.txt" 2>&1 || {
+			cat "$out/fit.txt"
+			echo "fit-check: FAILED: mpcal fit"
+			exit 1
+		}
+	else
+		cat "$out/fit.txt"
+		echo "fit-check: FAILED: mpcal fit"
+		exit 1
+	fi
+fi
+echo "fit-check: mpcal fit $input"
+cat "$out/fit.txt"
+"$compare" "$truth" "$out/calib.json" | tee "$out/fit_compare.txt"
+exit "${PIPESTATUS[0]}"
