@@ -34,4 +34,11 @@ target_compile_options(mpcal_core PRIVATE ${MPCAL_HOST_DEBUG_OPT})
 
 add_executable(mpcal app/main.cpp app/commands.cpp app/optional_stubs.cpp)
 target_link_libraries(mpcal PRIVATE mpcal_core CLI11::CLI11)
+target_compile_options(mpcal PRIVATE ${MPCAL_HOST_DEBUG_OPT})
+# mpcal kf: the Kalman engineer's double reference (host/kalman).
+if(TARGET mpcal_kf_reference)
+  target_sources(mpcal PRIVATE app/kf_cmd.cpp)
+  target_link_libraries(mpcal PRIVATE mpcal_kf_reference)
+  target_compile_definitions(mpcal PRIVATE MPCAL_HAVE_KF)
+endif()
 install(TARGETS mpcal RUNTIME DESTINATION bin COMPONENT host)
