@@ -145,16 +145,18 @@ if(_vm_adisd_missing STREQUAL "")
     -- --max-gaps 0 --max-missing 0 --min-samples ${VM_SESSION_SAMPLES})
   foreach(f drdy can spidev)
     if(f STREQUAL "drdy")
-      set(_h drdy_timeouts:1)
+      set(_h --min-health drdy_timeouts:1)
     elseif(f STREQUAL "can")
-      set(_h can_drops:1)
+      # The HEALTH frames cannot tell of frames lost while the interface was
+      # down (they are lost with it); adisd's own counters are checked in the VM.
+      set(_h "")
     else()
-      set(_h recoveries:1)
+      set(_h --min-health recoveries:1)
     endif()
     vm_test(vm_adisd_fault_${f} TIMEOUT 200 COMMAND ${_sess} --name fault_${f}
       --out ${MPCAL_VM_OUT}/adisd_fault_${f} --timeout 160
       --scenario ${VM_FAULT_SCENARIO} --duration ${VM_FAULT_SECONDS} --fault ${f}
-      -- --min-segment 0:${VM_MIN_SEG} --min-segment 2:${VM_MIN_SEG} --min-health ${_h})
+      -- --min-segment 0:${VM_MIN_SEG} --min-segment 2:${VM_MIN_SEG} ${_h})
   endforeach()
 else()
   foreach(t ${_vm_sessions})

@@ -29,6 +29,10 @@ while [ $# -gt 0 ]; do
 	esac
 done
 check_args=("$@")
+# adisd's wall-clock bound inside the VM: its --duration plus start-up and a
+# fault's recovery, well inside the VM's own timeout.
+limit=$((duration + 25))
+[ "$limit" -lt "$((timeout - 20))" ] || { echo "session: --timeout $timeout too short for --duration $duration" >&2; exit 1; }
 
 set +e
 "$here/run-vm.sh" --cache "$cache" --out "$out" --timeout "$timeout" \
@@ -36,7 +40,7 @@ set +e
 	--file "$scenario=$(basename "$scenario")" --file "$here/adisd-vm.conf=adisd-vm.conf" \
 	--bin "$adisd" --bin "$cuse" --bin "$(command -v candump)" --bin "$(command -v cansend)" \
 	--env "SCENARIO=$(basename "$scenario")" --env "DURATION=$duration" --env "FAULT=$fault" \
-	--env "LIMIT=$((timeout - 30))"
+	--env "LIMIT=$limit"
 rc=$?
 set -e
 [ $rc -eq 0 ] || exit $rc

@@ -38,10 +38,14 @@ candump_pid=$!
 sleep 0.3
 
 t_start=$(cut -d' ' -f1 /proc/uptime)
-timeout "$LIMIT" adisd --config /test/adisd-vm.conf --sensor spidev:/dev/spidev0.0 \
+adisd --config /test/adisd-vm.conf --sensor spidev:/dev/spidev0.0 \
 	--drdy "$GPIO_CHIP:0" --can vcan0 --duration "$DURATION" --log /tmp/adisd.rec \
 	>/tmp/adisd.stdout 2>/tmp/adisd.stderr &
 adisd_pid=$!
+# A watchdog instead of timeout(1): adisd exits 0 on SIGTERM, so the exit
+# status alone cannot tell "finished its --duration" from "was stopped".
+(sleep "$LIMIT" && kill -TERM "$adisd_pid" 2>/dev/null && touch /tmp/adisd.stopped) &
+watchdog_pid=$!
 
 marker() { cansend vcan0 "7FF#0$1" || echo "marker $1 not sent"; }
 case $FAULT in
@@ -83,10 +87,23 @@ esac
 
 wait "$adisd_pid"
 rc=$?
+kill "$watchdog_pid" 2>/dev/null
 t_end=$(cut -d' ' -f1 /proc/uptime)
 echo "adisd ran from $t_start s to $t_end s of uptime, exit status $rc"
-check "adisd exits 0 after --duration $DURATION" [ "$rc" -eq 0 ]
-check "adisd neither hung nor crashed" sh -c "[ $rc -ne 124 ] && [ $rc -lt 128 ]"
+check "adisd finished its --duration $DURATION by itself (within $LIMIT s)" [ ! -e /tmp/adisd.stopped ]
+check "adisd exits 0" [ "$rc" -eq 0 ]
+case $FAULT in
+can)
+	# Frames that could not be sent while vcan0 was down are counted
+	# (ENOBUFS drops or send errors), not lost silently.
+	check "adisd counted the frames it could not send while vcan0 was down" \
+		grep -Eq 'CAN sink 0: sent [0-9]+, (dropped [1-9]|dropped [0-9]+, errors [1-9])' /tmp/adisd.stderr
+	;;
+spidev)
+	check "adisd logged why the SPI transfers failed" \
+		grep -Eiq 'SPI.*(not connected|no such device|cannot open)' /tmp/adisd.stderr
+	;;
+esac
 sleep 0.2
 kill -INT "$candump_pid"
 wait "$candump_pid"
