@@ -7,4 +7,5 @@ target_link_libraries(mpcal_kf_fixed PUBLIC mpcal_common_headers)
 
 add_library(mpcal_kf_float STATIC kf_float.c)
 target_include_directories(mpcal_kf_float PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(mpcal_kf_float PUBLIC mpcal_common_headers)
+# kf_design and kf_design_default() come from the fixed-point library
+target_link_libraries(mpcal_kf_float PUBLIC mpcal_kf_fixed)

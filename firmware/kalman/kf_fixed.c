@@ -84,8 +84,8 @@ int kf_params_from_design(struct kf_params *p, const struct kf_design *d)
 		return -1;
 	if (p->r < KF_R_MIN)
 		return -1;
-	p->vel_limit = INT64_MAX;
-	p->pos_limit = INT64_MAX;
+	p->vel_limit = KF_STATE_LIMIT_MAX;
+	p->pos_limit = KF_STATE_LIMIT_MAX;
 	/* micro-SI per state unit */
 	const double f_acc = MPCAL_STANDARD_GRAVITY_MPS2 / (double)(1 << KF_ACC_FRAC);
 	const double f_vel = MPCAL_STANDARD_GRAVITY_MPS2 * d->dt_s / (double)(1 << KF_ACC_FRAC);
@@ -102,12 +102,14 @@ int kf_fixed_init(struct kf_fixed *kf, const struct kf_params *p)
 {
 	memset(kf, 0, sizeof(*kf));
 	if (p->r < KF_R_MIN || p->q < 0 || p->p0_aa < 0 || p->p0_vv < 0 || p->p0_pp < 0 ||
-	    p->vel_limit <= 0 || p->pos_limit <= 0)
+	    p->vel_limit <= 0 || p->pos_limit <= 0 || p->vel_limit > KF_STATE_LIMIT_MAX ||
+	    p->pos_limit > KF_STATE_LIMIT_MAX)
 		return -1;
 	for (int i = 0; i < 3; i++)
 		if (p->si_mul[i] <= 0 || p->si_shift[i] > 62)
 			return -1;
 	kf->par = *p;
+	kf->r_m = mpcal_fx_mant31(p->r, &kf->r_e);
 	kf->paa = p->p0_aa;
 	kf->pvv = mpcal_i128_from64(p->p0_vv);
 	kf->ppp = mpcal_i128_from64(p->p0_pp);
@@ -128,107 +130,169 @@ static void count(struct kf_fixed *kf, uint32_t n, uint32_t flag)
 	kf->sat_count = kf->sat_count > UINT32_MAX - n ? UINT32_MAX : kf->sat_count + n;
 }
 
+/* |P_vv|, |P_pv|, |P_pp| range limit (Q12): below it no sum of the prediction
+ * can overflow 128 bits, so one check per update suffices. */
+#define KF_BLOCK_LIMIT_HI (INT64_C(1) << 60) /* 2^124 as the high word */
+
+static int block_in_range(struct mpcal_i128 v)
+{
+	return v.hi < KF_BLOCK_LIMIT_HI && v.hi >= -KF_BLOCK_LIMIT_HI;
+}
+
+/* m * 2^-x as int64 Q`frac`, saturating (for the gain accessor) */
+static int64_t mant_to_q(int32_t m, int x, unsigned frac)
+{
+	uint32_t sat = 0;
+	return mpcal_fx_shift(m, (int)frac - x, &sat);
+}
+
+int64_t kf_fixed_gain(const struct kf_fixed *kf, int j)
+{
+	if (j < 0 || j > 2)
+		return 0;
+	return mant_to_q(kf->km[j], kf->kx[j], j == 2 ? KF_GAIN_A_FRAC : KF_GAIN_FRAC);
+}
+
+/* w * inv as 31-bit mantissa m and exponent x with K = m * 2^-x, where
+ * w = mw * 2^ew and 1/S = inv * 2^-(62 + sh) */
+static int32_t gain_mant(int32_t mw, unsigned ew, int32_t inv, unsigned sh, int *x)
+{
+	unsigned e2;
+	const int32_t m = mpcal_fx_mant31((int64_t)mw * inv, &e2);
+	*x = 62 + (int)sh - (int)e2 - (int)ew;
+	return m;
+}
+
+/* shift amount for a product with a gain mantissa, kept in [1, 62]: beyond
+ * 62 the product (< 2^62) rounds to 0 or +-1 anyway */
+static unsigned prod_shift(int x)
+{
+	return x < 1 ? 1u : (x > 62 ? 62u : (unsigned)x);
+}
+
 void kf_fixed_update(struct kf_fixed *kf, const int32_t accel_in[3], struct kf_fixed_out *out)
 {
 	uint32_t csat = 0; /* covariance */
-	uint32_t asat = 0; /* other arithmetic */
-	const int64_t r = kf->par.r;
 	const int64_t paa = kf->paa, pva = kf->pva, ppa = kf->ppa;
 
-	/* Prediction of the covariance, P- = Phi P Phi^T + Q with Phi = [[1,1,0],[0,1,1],[0,0,1]]
-	 * in dt-normalised units: additions only, exact. */
-	struct mpcal_i128 ppp = kf->ppp, ppv = kf->ppv, pvv = kf->pvv;
-	ppp = mpcal_i128_add(ppp, ppv, &csat);
-	ppp = mpcal_i128_add(ppp, ppv, &csat);
-	ppp = mpcal_i128_add(ppp, pvv, &csat); /* P_pp + 2 P_pv + P_vv */
-	ppv = mpcal_i128_add(ppv, pvv, &csat);
-	ppv = mpcal_i128_add64(ppv, ppa, &csat);
-	ppv = mpcal_i128_add64(ppv, pva, &csat); /* P_pv + P_vv + P_pa + P_va */
-	pvv = mpcal_i128_add64(pvv, pva, &csat);
-	pvv = mpcal_i128_add64(pvv, pva, &csat);
-	pvv = mpcal_i128_add64(pvv, paa, &csat);                  /* P_vv + 2 P_va + P_aa */
+	/* Prediction of the acceleration column (P- = Phi P Phi^T + Q with
+	 * Phi = [[1,1,0],[0,1,1],[0,0,1]] in dt-normalised units): additions only. */
 	const int64_t wp = mpcal_fx_add64(ppa, pva, &csat);       /* P-_pa */
 	const int64_t wv = mpcal_fx_add64(pva, paa, &csat);       /* P-_va */
 	const int64_t wa = mpcal_fx_add64(paa, kf->par.q, &csat); /* P-_aa */
-	const int64_t s = mpcal_fx_add64(wa, r, &csat); /* innovation variance, >= r >= 2^32 */
+	const int64_t s = mpcal_fx_add64(wa, kf->par.r, &csat);   /* innovation variance >= r */
 
 	/* The one division: 1/S from S normalised to [2^31, 2^32]; sh >= 1 since
 	 * S >= r >= KF_R_MIN = 2^32. */
 	const unsigned sh = mpcal_fx_bitlen((uint64_t)s) - 32u;
-	const int64_t sn = mpcal_fx_rshift_round(s, sh);
+	const int64_t sn = mpcal_fx_rshift_round62(s, sh);
 	int64_t inv64 = (INT64_C(1) << 62) / sn; /* in [2^30, 2^31] */
 	if (((INT64_C(1) << 62) % sn) * 2 >= sn)
 		inv64++;
 	const int32_t inv = mpcal_fx_sat32(inv64, &csat);
-	/* K = w / S = w * inv / 2^(62 + sh): K_v, K_p in Q32, K_a (< 1) in Q48 */
-	const unsigned ksh = 30u + sh;
-	const int64_t ka = mpcal_fx_mul64x32(wa, inv, ksh - (KF_GAIN_A_FRAC - KF_GAIN_FRAC), &csat);
-	const int64_t kv = mpcal_fx_mul64x32(wv, inv, ksh, &csat);
-	const int64_t kp = mpcal_fx_mul64x32(wp, inv, ksh, &csat);
-	/* alpha = r / S in (0, 1], as a 31-bit mantissa am * 2^-(62 - e): it is tiny
-	 * while P_aa >> r, and a fixed Q31 would lose its precision there */
-	const int64_t a62 = mpcal_fx_mul64x32(r, inv, sh, &csat); /* Q62 */
-	const unsigned nb = mpcal_fx_bitlen((uint64_t)a62);
-	const unsigned e = nb > 31u ? nb - 31u : 0u;
-	const int32_t am = mpcal_fx_sat32(mpcal_fx_rshift_round(a62, e), &csat);
 
-	/* Measurement update of the acceleration column: P+ = P- * r / S. */
-	int64_t naa = mpcal_fx_mul64x32(wa, am, 62u - e, &csat);
+	/* Every covariance and gain product is 32 x 32 -> 64 bits on 31-bit
+	 * mantissas (5e-10 relative each; README, "Precision budget"). */
+	unsigned ewa, ewv, ewp;
+	const int32_t mwa = mpcal_fx_mant31(wa, &ewa);
+	const int32_t mwv = mpcal_fx_mant31(wv, &ewv);
+	const int32_t mwp = mpcal_fx_mant31(wp, &ewp);
+	int xa, xv, xp, xr;
+	const int32_t ma = gain_mant(mwa, ewa, inv, sh, &xa);         /* K_a = w_a / S */
+	const int32_t mv = gain_mant(mwv, ewv, inv, sh, &xv);         /* K_v = w_v / S */
+	const int32_t mp = gain_mant(mwp, ewp, inv, sh, &xp);         /* K_p = w_p / S */
+	const int32_t mr = gain_mant(kf->r_m, kf->r_e, inv, sh, &xr); /* alpha = r / S */
+	if (xv < 0 || xp < 0)
+		csat++; /* a gain >= 2^31 (dt-normalised): clamped below */
+
+	/* Measurement update of the acceleration column: P+ = P- * r / S (the
+	 * Joseph form for H = e_a), a product of positive factors. */
+	const unsigned sr = prod_shift(xr);
+	int64_t naa =
+	    mpcal_fx_lshift_sat(mpcal_fx_rshift_round62((int64_t)mwa * mr, sr), ewa, &csat);
 	if (naa < 1)
-		naa = 1; /* never reached for r, S > 0; keeps P_aa > 0 by construction */
+		naa = 1; /* keeps P_aa > 0 whatever the rounding */
 	kf->paa = naa;
-	kf->pva = mpcal_fx_mul64x32(wv, am, 62u - e, &csat);
-	kf->ppa = mpcal_fx_mul64x32(wp, am, 62u - e, &csat);
-	/* ... and of the growing block: B+ = B- - w w^T / S, one product per entry. */
-	kf->pvv = mpcal_i128_sub(pvv, mpcal_i128_rshift_round(mpcal_i128_mul64(kv, wv), 32), &csat);
-	kf->ppv = mpcal_i128_sub(ppv, mpcal_i128_rshift_round(mpcal_i128_mul64(kp, wv), 32), &csat);
-	kf->ppp = mpcal_i128_sub(ppp, mpcal_i128_rshift_round(mpcal_i128_mul64(kp, wp), 32), &csat);
-	kf->k[0] = kp;
-	kf->k[1] = kv;
-	kf->k[2] = ka;
+	kf->pva = mpcal_fx_lshift_sat(mpcal_fx_rshift_round62((int64_t)mwv * mr, sr), ewv, &csat);
+	kf->ppa = mpcal_fx_lshift_sat(mpcal_fx_rshift_round62((int64_t)mwp * mr, sr), ewp, &csat);
+
+	/* The growing velocity/position block: prediction (exact additions), then
+	 * B+ = B- - w w^T / S = B- - K w^T, one product per entry. The gain does not
+	 * depend on it; at its range limit it is frozen (still positive definite)
+	 * and KF_FLAG_COV says so. */
+	if (!(kf->flags & KF_FLAG_COV)) {
+		uint32_t bsat = 0;
+		/* all three below 2^124 and the column below 2^63: no sum can overflow */
+		const struct mpcal_i128 ppp0 = kf->ppp, ppv0 = kf->ppv, pvv0 = kf->pvv;
+		struct mpcal_i128 ppp = mpcal_i128_add_bounded(ppp0, ppv0);
+		ppp = mpcal_i128_add_bounded(ppp, ppv0);
+		ppp = mpcal_i128_add_bounded(ppp, pvv0); /* P_pp + 2 P_pv + P_vv */
+		struct mpcal_i128 ppv = mpcal_i128_add_bounded(ppv0, pvv0);
+		ppv = mpcal_i128_add_bounded(ppv, mpcal_i128_from64(wp)); /* + P_pa + P_va */
+		struct mpcal_i128 pvv = mpcal_i128_add_bounded(pvv0, mpcal_i128_from64(pva));
+		pvv = mpcal_i128_add_bounded(pvv, mpcal_i128_from64(wv)); /* P_vv + 2 P_va + P_aa */
+		const unsigned bv = prod_shift(xv), bp = prod_shift(xp);
+		pvv = mpcal_i128_sub(pvv, mpcal_i128_rshift_round(mpcal_i128_mul64(mv, wv), bv),
+		                     &bsat);
+		ppv = mpcal_i128_sub(ppv, mpcal_i128_rshift_round(mpcal_i128_mul64(mp, wv), bp),
+		                     &bsat);
+		ppp = mpcal_i128_sub(ppp, mpcal_i128_rshift_round(mpcal_i128_mul64(mp, wp), bp),
+		                     &bsat);
+		if (bsat || !block_in_range(ppp) || !block_in_range(ppv) || !block_in_range(pvv)) {
+			csat++;
+		} else {
+			kf->ppp = ppp;
+			kf->ppv = ppv;
+			kf->pvv = pvv;
+		}
+	}
+	kf->km[0] = mp;
+	kf->km[1] = mv;
+	kf->km[2] = ma;
+	kf->kx[0] = xp;
+	kf->kx[1] = xv;
+	kf->kx[2] = xa;
 	count(kf, csat, KF_FLAG_COV);
 
+	/* shifts of the state products K y: K_a y to Q24, K_v y to Q4, K_p y to
+	 * units of 2^8, from y in Q5 */
+	const unsigned sa = prod_shift(xa - (KF_STATE_A_FRAC - KF_INNOV_FRAC));
+	const unsigned sv = prod_shift(xv - (KF_ACC_FRAC - KF_INNOV_FRAC));
+	const unsigned sp = prod_shift(xp + KF_INNOV_FRAC + KF_POS_UNIT_SHIFT);
+
+	/* Per axis. With |v|, |p| <= their limits <= KF_STATE_LIMIT_MAX = 2^62 and
+	 * |a| <= 2^51, no sum below can overflow (the increments are < 2^50), so
+	 * each state is range-checked once, at its limit. */
 	const int64_t vlim = kf->par.vel_limit, plim = kf->par.pos_limit;
 	for (int i = 0; i < 3; i++) {
 		uint32_t zsat = 0, vsat = 0, psat = 0;
 		const int64_t a = kf->a[i]; /* Q24 */
-		/* prediction: p += v, v += a (dt-normalised), a unchanged */
-		int64_t p = mpcal_fx_add64(
-		    kf->p[i], mpcal_fx_rshift_round(kf->v[i], KF_ACC_FRAC + KF_POS_UNIT_SHIFT),
-		    &psat);
-		int64_t v = mpcal_fx_add64(
-		    kf->v[i], mpcal_fx_rshift_round(a, KF_STATE_A_FRAC - KF_ACC_FRAC), &vsat);
-		/* innovation in Q5: z (ug, int32) * 32 - a rounded to Q5, always fits int64 */
+		/* innovation in Q5: z (ug, int32) * 32 - a rounded to Q5 */
 		const int64_t y64 = (int64_t)accel_in[i] * (1 << KF_INNOV_FRAC) -
-		                    mpcal_fx_rshift_round(a, KF_STATE_A_FRAC - KF_INNOV_FRAC);
+		                    mpcal_fx_rshift_round62(a, KF_STATE_A_FRAC - KF_INNOV_FRAC);
 		const int32_t y = mpcal_fx_sat32(y64, &zsat);
-		kf->a[i] = mpcal_fx_clamp64(
-		    mpcal_fx_add64(
-		        a,
-		        mpcal_fx_mul64x32(ka, y, KF_GAIN_A_FRAC + KF_INNOV_FRAC - KF_STATE_A_FRAC,
-		                          &asat),
-		        &asat),
-		    -KF_STATE_A_LIMIT, KF_STATE_A_LIMIT, &zsat);
-		v = mpcal_fx_add64(
-		    v, mpcal_fx_mul64x32(kv, y, KF_GAIN_FRAC + KF_INNOV_FRAC - KF_ACC_FRAC, &asat),
-		    &vsat);
-		p = mpcal_fx_add64(
-		    p,
-		    mpcal_fx_mul64x32(kp, y, KF_GAIN_FRAC + KF_INNOV_FRAC + KF_POS_UNIT_SHIFT,
-		                      &asat),
-		    &psat);
+		/* prediction p += v, v += a (dt-normalised), then the update */
+		const int64_t p =
+		    kf->p[i] + mpcal_fx_rshift_round62(kf->v[i], KF_ACC_FRAC + KF_POS_UNIT_SHIFT) +
+		    mpcal_fx_rshift_round62((int64_t)mp * y, sp);
+		const int64_t v = kf->v[i] +
+		                  mpcal_fx_rshift_round62(a, KF_STATE_A_FRAC - KF_ACC_FRAC) +
+		                  mpcal_fx_rshift_round62((int64_t)mv * y, sv);
+		kf->a[i] = mpcal_fx_clamp64(a + mpcal_fx_rshift_round62((int64_t)ma * y, sa),
+		                            -KF_STATE_A_LIMIT, KF_STATE_A_LIMIT, &zsat);
 		kf->v[i] = mpcal_fx_clamp64(v, -vlim, vlim, &vsat);
 		kf->p[i] = mpcal_fx_clamp64(p, -plim, plim, &psat);
-		count(kf, zsat, KF_FLAG_ACC(i));
-		count(kf, vsat, KF_FLAG_VEL(i));
-		count(kf, psat, KF_FLAG_POS(i));
+		if (zsat | vsat | psat) {
+			count(kf, zsat, KF_FLAG_ACC(i));
+			count(kf, vsat, KF_FLAG_VEL(i));
+			count(kf, psat, KF_FLAG_POS(i));
+		}
 	}
-	count(kf, asat, KF_FLAG_ARITH);
 	kf->n++;
 	if (out) {
 		for (int i = 0; i < 3; i++) {
-			out->acc[i] =
-			    (int32_t)mpcal_fx_rshift_round(kf->a[i], KF_STATE_A_FRAC - KF_ACC_FRAC);
+			out->acc[i] = (int32_t)mpcal_fx_rshift_round62(kf->a[i], KF_STATE_A_FRAC -
+			                                                             KF_ACC_FRAC);
 			out->vel[i] = kf->v[i];
 			out->pos[i] = kf->p[i];
 		}

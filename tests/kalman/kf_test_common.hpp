@@ -95,9 +95,9 @@ inline std::array<double, 9> fixed_cov_si(const struct kf_fixed &kf, double dt)
 // Gains K_p (s^2), K_v (s), K_a (1) in SI.
 inline std::array<double, 3> fixed_gain_si(const struct kf_fixed &kf, double dt)
 {
-	return {std::ldexp(static_cast<double>(kf.k[0]), -KF_GAIN_FRAC) * dt * dt,
-	        std::ldexp(static_cast<double>(kf.k[1]), -KF_GAIN_FRAC) * dt,
-	        std::ldexp(static_cast<double>(kf.k[2]), -KF_GAIN_A_FRAC)};
+	return {std::ldexp(static_cast<double>(kf_fixed_gain(&kf, 0)), -KF_GAIN_FRAC) * dt * dt,
+	        std::ldexp(static_cast<double>(kf_fixed_gain(&kf, 1)), -KF_GAIN_FRAC) * dt,
+	        std::ldexp(static_cast<double>(kf_fixed_gain(&kf, 2)), -KF_GAIN_A_FRAC)};
 }
 
 // Cholesky of a symmetric 3x3 after scaling to unit diagonal (so the test

@@ -211,3 +211,39 @@ TEST(FixedPoint, Bitlen)
 	EXPECT_EQ(mpcal_fx_bitlen(255), 8u);
 	EXPECT_EQ(mpcal_fx_bitlen(~UINT64_C(0)), 64u);
 }
+
+TEST(FixedPoint, PortableAndNativePathsAgree)
+{
+	// The portable code is what armhf runs; on 64-bit targets the native one.
+	std::mt19937_64 rng(3);
+	for (int i = 0; i < 300000; i++) {
+		const auto a = static_cast<int64_t>(rng()) >> (rng() % 64);
+		const auto b32 =
+		    static_cast<int32_t>(static_cast<int64_t>(rng()) >> (32 + rng() % 32));
+		const auto b = static_cast<int64_t>(rng()) >> (rng() % 64);
+		const unsigned s = static_cast<unsigned>(rng() % 64);
+		uint32_t s1 = 0, s2 = 0;
+		ASSERT_EQ(mpcal_fx_mul64x32(a, b32, s, &s1),
+		          mpcal_fx_mul64x32_portable(a, b32, s, &s2))
+		    << a << " * " << b32 << " >> " << s;
+		ASSERT_EQ(s1, s2);
+		const struct mpcal_i128 p1 = mpcal_i128_mul64(a, b),
+		                        p2 = mpcal_i128_mul64_portable(a, b);
+		ASSERT_EQ(p1.lo, p2.lo);
+		ASSERT_EQ(p1.hi, p2.hi);
+		if (s >= 1) {
+			const struct mpcal_i128 r1 = mpcal_i128_rshift_round(p1, s);
+			const struct mpcal_i128 r2 = mpcal_i128_rshift_round_portable(p1, s);
+			ASSERT_EQ(r1.lo, r2.lo);
+			ASSERT_EQ(r1.hi, r2.hi);
+		}
+		// sums that may overflow: shift the product up
+		struct mpcal_i128 big = p1;
+		big.hi = static_cast<int64_t>(rng());
+		const struct mpcal_i128 q1 = mpcal_i128_add(big, p1, &s1);
+		const struct mpcal_i128 q2 = mpcal_i128_add_portable(big, p1, &s2);
+		ASSERT_EQ(q1.lo, q2.lo);
+		ASSERT_EQ(q1.hi, q2.hi);
+		ASSERT_EQ(s1, s2);
+	}
+}

@@ -37,8 +37,8 @@ TEST(KfFixed, ParametersFromTheDataSheet)
 	EXPECT_NEAR(std::ldexp(static_cast<double>(p.q), -KF_COV_FRAC), 700.0 * 700.0 / 100.0 * kDt,
 	            1e-3);
 	EXPECT_NEAR(std::ldexp(static_cast<double>(p.p0_aa), -KF_COV_FRAC), 1e12, 1.0);
-	EXPECT_EQ(p.vel_limit, INT64_MAX);
-	EXPECT_EQ(p.pos_limit, INT64_MAX);
+	EXPECT_EQ(p.vel_limit, KF_STATE_LIMIT_MAX);
+	EXPECT_EQ(p.pos_limit, KF_STATE_LIMIT_MAX);
 }
 
 TEST(KfFixed, RejectsBadParameters)
@@ -130,9 +130,12 @@ TEST(KfFixed, SteadyGainIsTheRiccatiSolution)
 	// The rounded recursion has its own fixed point: one ulp of P_aa per step,
 	// amplified by 1 / (1 - alpha^2) ~ 1 / (2 K_a) = 3500, is 2.6e-6 relative
 	// (README, "Steady state of the rounded recursion").
-	EXPECT_NEAR(std::ldexp(static_cast<double>(kf.k[2]), -KF_GAIN_A_FRAC), ka, 1e-5 * ka);
-	EXPECT_NEAR(std::ldexp(static_cast<double>(kf.k[1]), -KF_GAIN_FRAC), kv, 1e-5 * kv);
-	EXPECT_NEAR(std::ldexp(static_cast<double>(kf.k[0]), -KF_GAIN_FRAC), kp, 1e-5 * kp);
+	EXPECT_NEAR(std::ldexp(static_cast<double>(kf_fixed_gain(&kf, 2)), -KF_GAIN_A_FRAC), ka,
+	            1e-5 * ka);
+	EXPECT_NEAR(std::ldexp(static_cast<double>(kf_fixed_gain(&kf, 1)), -KF_GAIN_FRAC), kv,
+	            1e-5 * kv);
+	EXPECT_NEAR(std::ldexp(static_cast<double>(kf_fixed_gain(&kf, 0)), -KF_GAIN_FRAC), kp,
+	            1e-5 * kp);
 	EXPECT_NEAR(std::ldexp(static_cast<double>(kf.paa), -KF_COV_FRAC), paa, 1e-5 * paa);
 	EXPECT_EQ(kf.flags, 0u);
 }

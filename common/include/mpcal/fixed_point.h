@@ -138,6 +138,15 @@ static inline int64_t mpcal_fx_rshift_round(int64_t v, unsigned s)
 	return q;
 }
 
+/* The same for |v| < 2^62 and 1 <= s <= 62 (the caller has bounded v): adding
+ * half - 1 plus the parity bit of the quotient turns the floor shift into
+ * round to nearest, ties to even, with no compare. */
+static inline int64_t mpcal_fx_rshift_round62(int64_t v, unsigned s)
+{
+	const int64_t half_m1 = (INT64_C(1) << (s - 1u)) - 1;
+	return (v + half_m1 + ((v >> s) & 1)) >> s;
+}
+
 /* v * 2^s, saturating, for 0 <= s <= 62 (defined for negative v, unlike <<). */
 static inline int64_t mpcal_fx_lshift_sat(int64_t v, unsigned s, uint32_t *sat)
 {
@@ -151,6 +160,15 @@ static inline int64_t mpcal_fx_lshift_sat(int64_t v, unsigned s, uint32_t *sat)
 		return INT64_MIN;
 	}
 	return v * ((int64_t)1 << s);
+}
+
+/* round(v * 2^sh) for -62 <= sh <= 62: a rounding right shift for sh < 0,
+ * a saturating left shift for sh > 0. */
+static inline int64_t mpcal_fx_shift(int64_t v, int sh, uint32_t *sat)
+{
+	if (sh >= 0)
+		return mpcal_fx_lshift_sat(v, (unsigned)sh, sat);
+	return mpcal_fx_rshift_round(v, (unsigned)(-sh));
 }
 
 /* Change the number of fractional bits from `from` to `to` (each 0..62). */
@@ -180,7 +198,7 @@ static inline int32_t mpcal_fx_mul32_sat(int32_t a, int32_t b, unsigned s, uint3
  * 0 <= s <= 63, saturated to int64. The 95-bit product is formed exactly from
  * two 32x32 partial products of the magnitudes (sign-magnitude rounding with
  * ties to even is the same as two's complement ties to even). */
-static inline int64_t mpcal_fx_mul64x32(int64_t a, int32_t b, unsigned s, uint32_t *sat)
+static inline int64_t mpcal_fx_mul64x32_portable(int64_t a, int32_t b, unsigned s, uint32_t *sat)
 {
 	const int neg = (a < 0) != (b < 0);
 	const uint64_t ma = a < 0 ? (uint64_t)0 - (uint64_t)a : (uint64_t)a;
@@ -300,8 +318,8 @@ static inline struct mpcal_i128 mpcal_i128_max(int neg)
 	return r;
 }
 
-static inline struct mpcal_i128 mpcal_i128_add(struct mpcal_i128 a, struct mpcal_i128 b,
-                                               uint32_t *sat)
+static inline struct mpcal_i128 mpcal_i128_add_portable(struct mpcal_i128 a, struct mpcal_i128 b,
+                                                        uint32_t *sat)
 {
 	struct mpcal_i128 r;
 	r.lo = a.lo + b.lo;
@@ -328,24 +346,13 @@ static inline struct mpcal_i128 mpcal_i128_neg(struct mpcal_i128 a)
 	return r;
 }
 
-static inline struct mpcal_i128 mpcal_i128_add64(struct mpcal_i128 a, int64_t b, uint32_t *sat)
-{
-	return mpcal_i128_add(a, mpcal_i128_from64(b), sat);
-}
-
-static inline struct mpcal_i128 mpcal_i128_sub(struct mpcal_i128 a, struct mpcal_i128 b,
-                                               uint32_t *sat)
-{
-	return mpcal_i128_add(a, mpcal_i128_neg(b), sat);
-}
-
 static inline int mpcal_i128_is_neg(struct mpcal_i128 a)
 {
 	return a.hi < 0;
 }
 
 /* Exact a * b (|product| < 2^126). */
-static inline struct mpcal_i128 mpcal_i128_mul64(int64_t a, int64_t b)
+static inline struct mpcal_i128 mpcal_i128_mul64_portable(int64_t a, int64_t b)
 {
 	const int neg = (a < 0) != (b < 0);
 	const uint64_t ma = a < 0 ? (uint64_t)0 - (uint64_t)a : (uint64_t)a;
@@ -362,7 +369,7 @@ static inline struct mpcal_i128 mpcal_i128_mul64(int64_t a, int64_t b)
 }
 
 /* round(a / 2^s), ties to even, 1 <= s <= 63. */
-static inline struct mpcal_i128 mpcal_i128_rshift_round(struct mpcal_i128 a, unsigned s)
+static inline struct mpcal_i128 mpcal_i128_rshift_round_portable(struct mpcal_i128 a, unsigned s)
 {
 	const uint64_t rem = a.lo & ((UINT64_C(1) << s) - 1u);
 	const uint64_t half = UINT64_C(1) << (s - 1u);
@@ -391,6 +398,145 @@ static inline double mpcal_i128_to_double(struct mpcal_i128 a)
 {
 	/* hi * 2^64 + lo; both parts convert exactly enough (53-bit result) */
 	return ldexp((double)a.hi, 64) + (double)a.lo;
+}
+
+/* --- Native fast paths --------------------------------------------------- */
+/* Where the compiler has a 128-bit integer (x86-64, aarch64; not armhf), the
+ * same operations with the same results (tested against the portable ones):
+ * the wide products are then one or two multiply instructions. */
+#if defined(__SIZEOF_INT128__) && !defined(MPCAL_FX_PORTABLE)
+#define MPCAL_FX_NATIVE_I128 1
+__extension__ typedef __int128 mpcal_fx_n128;
+__extension__ typedef unsigned __int128 mpcal_fx_u128;
+
+static inline mpcal_fx_n128 mpcal_i128_to_native(struct mpcal_i128 a)
+{
+	return (mpcal_fx_n128)(((mpcal_fx_u128)(uint64_t)a.hi << 64) | a.lo);
+}
+
+static inline struct mpcal_i128 mpcal_i128_from_native(mpcal_fx_n128 v)
+{
+	struct mpcal_i128 r;
+	r.lo = (uint64_t)v;
+	r.hi = (int64_t)(v >> 64);
+	return r;
+}
+
+/* round(v / 2^s), ties to even, 1 <= s <= 126, |v| < 2^126: adding
+ * half - 1 plus the parity bit of the quotient makes the floor shift round
+ * to nearest with ties to even, without a remainder compare. */
+static inline mpcal_fx_n128 mpcal_fx_n128_rshift_round(mpcal_fx_n128 v, unsigned s)
+{
+	const mpcal_fx_n128 half_m1 = ((mpcal_fx_n128)1 << (s - 1u)) - 1;
+	return (v + half_m1 + ((v >> s) & 1)) >> s;
+}
+
+static inline int64_t mpcal_fx_mul64x32(int64_t a, int32_t b, unsigned s, uint32_t *sat)
+{
+	mpcal_fx_n128 p = (mpcal_fx_n128)a * b;
+	if (s)
+		p = mpcal_fx_n128_rshift_round(p, s);
+	if (p > INT64_MAX) {
+		mpcal_fx_note_sat(sat);
+		return INT64_MAX;
+	}
+	if (p < INT64_MIN) {
+		mpcal_fx_note_sat(sat);
+		return INT64_MIN;
+	}
+	return (int64_t)p;
+}
+
+static inline struct mpcal_i128 mpcal_i128_add(struct mpcal_i128 a, struct mpcal_i128 b,
+                                               uint32_t *sat)
+{
+	mpcal_fx_n128 r;
+	if (__builtin_add_overflow(mpcal_i128_to_native(a), mpcal_i128_to_native(b), &r)) {
+		mpcal_fx_note_sat(sat);
+		return mpcal_i128_max(a.hi < 0);
+	}
+	const struct mpcal_i128 o = mpcal_i128_from_native(r);
+	if (o.hi == INT64_MIN && o.lo == 0) {
+		mpcal_fx_note_sat(sat);
+		return mpcal_i128_max(1);
+	}
+	return o;
+}
+
+static inline struct mpcal_i128 mpcal_i128_mul64(int64_t a, int64_t b)
+{
+	return mpcal_i128_from_native((mpcal_fx_n128)a * b);
+}
+
+static inline struct mpcal_i128 mpcal_i128_rshift_round(struct mpcal_i128 a, unsigned s)
+{
+	return mpcal_i128_from_native(mpcal_fx_n128_rshift_round(mpcal_i128_to_native(a), s));
+}
+#else
+static inline int64_t mpcal_fx_mul64x32(int64_t a, int32_t b, unsigned s, uint32_t *sat)
+{
+	return mpcal_fx_mul64x32_portable(a, b, s, sat);
+}
+static inline struct mpcal_i128 mpcal_i128_add(struct mpcal_i128 a, struct mpcal_i128 b,
+                                               uint32_t *sat)
+{
+	return mpcal_i128_add_portable(a, b, sat);
+}
+static inline struct mpcal_i128 mpcal_i128_mul64(int64_t a, int64_t b)
+{
+	return mpcal_i128_mul64_portable(a, b);
+}
+static inline struct mpcal_i128 mpcal_i128_rshift_round(struct mpcal_i128 a, unsigned s)
+{
+	return mpcal_i128_rshift_round_portable(a, s);
+}
+#endif
+
+/* a + b for operands the caller has bounded (|a|, |b| < 2^126): no overflow
+ * is possible, so no check. */
+static inline struct mpcal_i128 mpcal_i128_add_bounded(struct mpcal_i128 a, struct mpcal_i128 b)
+{
+#ifdef MPCAL_FX_NATIVE_I128
+	return mpcal_i128_from_native(mpcal_i128_to_native(a) + mpcal_i128_to_native(b));
+#else
+	struct mpcal_i128 r;
+	r.lo = a.lo + b.lo;
+	r.hi = (int64_t)((uint64_t)a.hi + (uint64_t)b.hi + (r.lo < a.lo ? 1u : 0u));
+	return r;
+#endif
+}
+
+static inline struct mpcal_i128 mpcal_i128_add64(struct mpcal_i128 a, int64_t b, uint32_t *sat)
+{
+	return mpcal_i128_add(a, mpcal_i128_from64(b), sat);
+}
+
+static inline struct mpcal_i128 mpcal_i128_sub(struct mpcal_i128 a, struct mpcal_i128 b,
+                                               uint32_t *sat)
+{
+	return mpcal_i128_add(a, mpcal_i128_neg(b), sat);
+}
+
+/* v >= 0 as m * 2^e with 0 <= m < 2^31 (31 significant bits, rounded to
+ * nearest): lets a 64-bit factor that is shared by many products be applied
+ * with 32x32 -> 64-bit multiplications. */
+static inline int32_t mpcal_fx_mant31(int64_t v, unsigned *e)
+{
+	const uint64_t u = (uint64_t)v;
+	const unsigned nb = mpcal_fx_bitlen(u);
+	if (nb <= 31u) {
+		*e = 0;
+		return (int32_t)v;
+	}
+	unsigned sh = nb - 31u;
+	/* round to nearest, ties to even, in unsigned arithmetic (no overflow) */
+	uint64_t m = (u + ((UINT64_C(1) << (sh - 1u)) - 1u) + ((u >> sh) & 1u)) >> sh;
+	if (m > (uint64_t)INT32_MAX) { /* rounded up to 2^31 */
+		m >>= 1;
+		sh++;
+	}
+	*e = sh;
+	return (int32_t)m;
 }
 
 /* --- Conversion at start-up (not for the sample loop: uses libm) --------- */

@@ -19,15 +19,17 @@
  *   a      int64  Q24  ug              state; clamped to +-134 g (KF_STATE_A_LIMIT)
  *          int32  Q4   ug              output (struct kf_fixed_out), step 1/16 ug
  *   y      int32  Q5   ug              innovation z - a, range +-67 g
- *   v      int64  Q4   ug*dt           range +-5.8e17 ug*dt (5 years at 20 g, 200 Hz)
- *   p      int64  Q-8  ug*dt^2         range +-2.4e21 ug*dt^2 (see KF_POS_UNIT_SHIFT)
- *   gains  int64  Q48  K_a (< 1); Q32 K_v (~1, in dt), K_p (~1/K_a, in dt^2)
+ *   v      int64  Q4   ug*dt           range +-2^62 = +-2.9e17 ug*dt (2.3 years at 20 g)
+ *   p      int64  Q-8  ug*dt^2         range +-2^62 units = +-1.2e21 ug*dt^2
+ *                                      (68 h at 1 g, 21 h at 10 g, 200 Hz)
+ *   gains  31-bit mantissa and exponent (km, kx), 5e-10 relative; reported by
+ *          kf_fixed_gain() as Q48 K_a (< 1), Q32 K_v (~1, in dt), Q32 K_p (~1/K_a, dt^2)
  *   P      Q12 in (ug, ug*dt, ug*dt^2) units; the acceleration column
  *          (P_aa, P_va, P_pa) as int64, the growing velocity/position block
  *          (P_vv, P_pv, P_pp) as 128-bit integers (struct mpcal_i128).
  *
  * Range limits: v and p saturate at vel_limit / pos_limit of struct kf_params
- * (defaults: the container limits), the state stays clamped there and the
+ * (default and maximum KF_STATE_LIMIT_MAX = 2^62), the state stays clamped there and the
  * per-axis flag KF_FLAG_VEL(axis) / KF_FLAG_POS(axis) is set and stays set
  * (sticky) until kf_fixed_init() or kf_fixed_clear_flags(). Any saturation
  * inside the arithmetic sets KF_FLAG_ARITH and is counted in kf->sat_count;
@@ -55,6 +57,9 @@ extern "C" {
 /* r >= 2^32 in Q12 (2^20 ug^2, 1.02 mg rms): keeps 1/S in range */
 #define KF_R_MIN    (INT64_C(1) << 32)
 #define KF_COV_FRAC 12 /* every covariance entry */
+/* Largest allowed |v| and |p| limit (and the default): 2^62, so that the
+ * state sums never overflow and are checked once. */
+#define KF_STATE_LIMIT_MAX (INT64_C(1) << 62)
 
 /* Flags of struct kf_fixed_out and kf->flags. Bits 0..8 have the layout of
  * MPCAL_KF_SAT_* in mpcal/sample.h (acc, vel, pos per axis). */
@@ -90,8 +95,8 @@ struct kf_params {
 	int64_t p0_aa;     /* Q12 ug^2 */
 	int64_t p0_vv;     /* Q12 (ug*dt)^2 */
 	int64_t p0_pp;     /* Q12 (ug*dt^2)^2 */
-	int64_t vel_limit; /* |v| limit, Q4 ug*dt, > 0 */
-	int64_t pos_limit; /* |p| limit, units of 2^8 ug*dt^2, > 0 */
+	int64_t vel_limit; /* |v| limit, Q4 ug*dt, 0 < limit <= KF_STATE_LIMIT_MAX */
+	int64_t pos_limit; /* |p| limit, units of 2^8 ug*dt^2, idem */
 	/* kf_fixed_to_micro_si(): output = round(state * si_mul / 2^si_shift) */
 	int32_t si_mul[3]; /* acc, vel, pos */
 	uint8_t si_shift[3];
@@ -110,7 +115,11 @@ struct kf_fixed {
 	/* shared covariance, all Q12 */
 	int64_t paa, pva, ppa;
 	struct mpcal_i128 pvv, ppv, ppp;
-	int64_t k[3];       /* last gains K_p, K_v (Q32), K_a (Q48) */
+	/* last gains K_p, K_v, K_a (dt-normalised) as km * 2^-kx: see kf_fixed_gain() */
+	int32_t km[3];
+	int kx[3];
+	int32_t r_m; /* r = r_m * 2^r_e */
+	unsigned r_e;
 	uint32_t flags;     /* sticky KF_FLAG_* */
 	uint32_t sat_count; /* sticky count of saturations (mpcal_fx_* convention) */
 	uint64_t n;         /* updates done */
@@ -124,7 +133,8 @@ struct kf_fixed_out {
 };
 
 /* Start from x = 0, P = diag(p0_pp, p0_vv, p0_aa). Returns 0, or -1 for
- * invalid parameters (r < KF_R_MIN, q < 0, p0 < 0, limits <= 0). */
+ * invalid parameters (r < KF_R_MIN, q < 0, p0 < 0, limits not in
+ * (0, KF_STATE_LIMIT_MAX]). */
 int kf_fixed_init(struct kf_fixed *kf, const struct kf_params *p);
 
 /* One sample: accel_in[i] is the acceleration of axis i in micro-g (the unit of
@@ -133,6 +143,10 @@ int kf_fixed_init(struct kf_fixed *kf, const struct kf_params *p);
 void kf_fixed_update(struct kf_fixed *kf, const int32_t accel_in[3], struct kf_fixed_out *out);
 
 void kf_fixed_clear_flags(struct kf_fixed *kf);
+
+/* The gain of the last update: j = 0 K_p (Q32, in dt^2), 1 K_v (Q32, in dt),
+ * 2 K_a (Q48); 0 for another j. */
+int64_t kf_fixed_gain(const struct kf_fixed *kf, int j);
 
 /* The outputs in the units of mpcal_sample (1e-6 m/s^2, 1e-6 m/s, 1e-6 m),
  * saturated to int32 with the KF_FLAG_ACC/VEL/POS bits of what did not fit
