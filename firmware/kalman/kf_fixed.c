@@ -207,21 +207,21 @@ void kf_fixed_update(struct kf_fixed *kf, const int32_t accel_in[3], struct kf_f
 
 	/* Measurement update of the acceleration column: P+ = P- * r / S (the
 	 * Joseph form for H = e_a), a product of positive factors. */
+	/* alpha <= 1, so each result is at most its w (< 2^63): the shifts back by
+	 * e_w cannot overflow */
 	const unsigned sr = prod_shift(xr);
-	int64_t naa =
-	    mpcal_fx_lshift_sat(mpcal_fx_rshift_round62((int64_t)mwa * mr, sr), ewa, &csat);
+	int64_t naa = (int64_t)((uint64_t)mpcal_fx_rshift_round62((int64_t)mwa * mr, sr) << ewa);
 	if (naa < 1)
 		naa = 1; /* keeps P_aa > 0 whatever the rounding */
 	kf->paa = naa;
-	kf->pva = mpcal_fx_lshift_sat(mpcal_fx_rshift_round62((int64_t)mwv * mr, sr), ewv, &csat);
-	kf->ppa = mpcal_fx_lshift_sat(mpcal_fx_rshift_round62((int64_t)mwp * mr, sr), ewp, &csat);
+	kf->pva = (int64_t)((uint64_t)mpcal_fx_rshift_round62((int64_t)mwv * mr, sr) << ewv);
+	kf->ppa = (int64_t)((uint64_t)mpcal_fx_rshift_round62((int64_t)mwp * mr, sr) << ewp);
 
 	/* The growing velocity/position block: prediction (exact additions), then
 	 * B+ = B- - w w^T / S = B- - K w^T, one product per entry. The gain does not
 	 * depend on it; at its range limit it is frozen (still positive definite)
 	 * and KF_FLAG_COV says so. */
 	if (!(kf->flags & KF_FLAG_COV)) {
-		uint32_t bsat = 0;
 		/* all three below 2^124 and the column below 2^63: no sum can overflow */
 		const struct mpcal_i128 ppp0 = kf->ppp, ppv0 = kf->ppv, pvv0 = kf->pvv;
 		struct mpcal_i128 ppp = mpcal_i128_add_bounded(ppp0, ppv0);
@@ -232,13 +232,14 @@ void kf_fixed_update(struct kf_fixed *kf, const int32_t accel_in[3], struct kf_f
 		struct mpcal_i128 pvv = mpcal_i128_add_bounded(pvv0, mpcal_i128_from64(pva));
 		pvv = mpcal_i128_add_bounded(pvv, mpcal_i128_from64(wv)); /* P_vv + 2 P_va + P_aa */
 		const unsigned bv = prod_shift(xv), bp = prod_shift(xp);
-		pvv = mpcal_i128_sub(pvv, mpcal_i128_rshift_round(mpcal_i128_mul64(mv, wv), bv),
-		                     &bsat);
-		ppv = mpcal_i128_sub(ppv, mpcal_i128_rshift_round(mpcal_i128_mul64(mp, wv), bp),
-		                     &bsat);
-		ppp = mpcal_i128_sub(ppp, mpcal_i128_rshift_round(mpcal_i128_mul64(mp, wp), bp),
-		                     &bsat);
-		if (bsat || !block_in_range(ppp) || !block_in_range(ppv) || !block_in_range(pvv)) {
+		/* the products are below 2^94: bounded too */
+		pvv = mpcal_i128_add_bounded(
+		    pvv, mpcal_i128_neg(mpcal_i128_rshift_round(mpcal_i128_mul64(mv, wv), bv)));
+		ppv = mpcal_i128_add_bounded(
+		    ppv, mpcal_i128_neg(mpcal_i128_rshift_round(mpcal_i128_mul64(mp, wv), bp)));
+		ppp = mpcal_i128_add_bounded(
+		    ppp, mpcal_i128_neg(mpcal_i128_rshift_round(mpcal_i128_mul64(mp, wp), bp)));
+		if (!block_in_range(ppp) || !block_in_range(ppv) || !block_in_range(pvv)) {
 			csat++;
 		} else {
 			kf->ppp = ppp;
