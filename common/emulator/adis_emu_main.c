@@ -65,13 +65,16 @@ static double sext(uint16_t w, unsigned bits)
 int main(int argc, char **argv)
 {
 	enum { OPT_SMPL = 1000, OPT_SENS, OPT_WHITE, OPT_CHECK, OPT_BENCH };
-	static const struct option opts[] = {
-	    {"seed", required_argument, NULL, 's'},   {"output", required_argument, NULL, 'o'},
-	    {"truth", required_argument, NULL, 't'},  {"smpl-prd", required_argument, NULL, OPT_SMPL},
-	    {"sens-avg", required_argument, NULL, OPT_SENS},
-	    {"white-only", no_argument, NULL, OPT_WHITE},
-	    {"check", no_argument, NULL, OPT_CHECK},  {"bench", required_argument, NULL, OPT_BENCH},
-	    {"help", no_argument, NULL, 'h'},         {NULL, 0, NULL, 0}};
+	static const struct option opts[] = {{"seed", required_argument, NULL, 's'},
+	                                     {"output", required_argument, NULL, 'o'},
+	                                     {"truth", required_argument, NULL, 't'},
+	                                     {"smpl-prd", required_argument, NULL, OPT_SMPL},
+	                                     {"sens-avg", required_argument, NULL, OPT_SENS},
+	                                     {"white-only", no_argument, NULL, OPT_WHITE},
+	                                     {"check", no_argument, NULL, OPT_CHECK},
+	                                     {"bench", required_argument, NULL, OPT_BENCH},
+	                                     {"help", no_argument, NULL, 'h'},
+	                                     {NULL, 0, NULL, 0}};
 	uint64_t seed = 1;
 	const char *out_path = NULL, *truth_path = NULL;
 	int have_smpl = 0, have_sens = 0, white = 0, check = 0, bench = 0;
@@ -152,8 +155,8 @@ int main(int argc, char **argv)
 		printf("scenario %s: %.3f s, %d static poses, %d plate segments, %d faults, "
 		       "gravity %.6f m/s2\n",
 		       sc->name, (double)adis_emu_scenario_duration_ns(sc) * 1e-9,
-		       adis_emu_scenario_pose_count(sc), adis_emu_scenario_plate_count(sc), sc->n_faults,
-		       sc->gravity_mps2);
+		       adis_emu_scenario_pose_count(sc), adis_emu_scenario_plate_count(sc),
+		       sc->n_faults, sc->gravity_mps2);
 		adis_emu_scenario_free(sc);
 		return 0;
 	}
@@ -175,10 +178,11 @@ int main(int argc, char **argv)
 			adis_emu_destroy(e);
 		}
 		qsort(rates, (size_t)bench, sizeof rates[0], cmp_double);
-		printf("adis-emu bench: %s, %llu samples per run, %d runs: median %.0f samples/s CPU "
-		       "(min %.0f, max %.0f)\n",
-		       sc->name, (unsigned long long)n, bench, rates[bench / 2], rates[0],
-		       rates[bench - 1]);
+		printf(
+		    "adis-emu bench: %s, %llu samples per run, %d runs: median %.0f samples/s CPU "
+		    "(min %.0f, max %.0f)\n",
+		    sc->name, (unsigned long long)n, bench, rates[bench / 2], rates[0],
+		    rates[bench - 1]);
 		adis_emu_scenario_free(sc);
 		return 0;
 	}
@@ -200,27 +204,29 @@ int main(int argc, char **argv)
 	const uint16_t sa = sc->flash[ADIS_REG_SENS_AVG / 2];
 	const unsigned range = (sa & ADIS_SENS_RANGE_MASK) >> ADIS_SENS_RANGE_SHIFT;
 	const double glsb = (range & ADIS_SENS_RANGE_300 || range == 0) ? ADIS_GYRO_DPS_PER_LSB_300
-	                    : (range & ADIS_SENS_RANGE_150)              ? ADIS_GYRO_DPS_PER_LSB_300 / 2
-	                                                                 : ADIS_GYRO_DPS_PER_LSB_300 / 4;
+	                    : (range & ADIS_SENS_RANGE_150) ? ADIS_GYRO_DPS_PER_LSB_300 / 2
+	                                                    : ADIS_GYRO_DPS_PER_LSB_300 / 4;
 	if (f && !rc)
-		fprintf(f, "t_ns,index,pose,plate,supply_out,xgyro_out,ygyro_out,zgyro_out,xaccl_out,"
-		           "yaccl_out,zaccl_out,xtemp_out,ytemp_out,ztemp_out,aux_adc,gx_dps,gy_dps,"
-		           "gz_dps,ax_g,ay_g,az_g,tx_c,ty_c,tz_c,supply_v,true_fx_g,true_fy_g,"
-		           "true_fz_g,true_wx_dps,true_wy_dps,true_wz_dps\n");
+		fprintf(f,
+		        "t_ns,index,pose,plate,supply_out,xgyro_out,ygyro_out,zgyro_out,xaccl_out,"
+		        "yaccl_out,zaccl_out,xtemp_out,ytemp_out,ztemp_out,aux_adc,gx_dps,gy_dps,"
+		        "gz_dps,ax_g,ay_g,az_g,tx_c,ty_c,tz_c,supply_v,true_fx_g,true_fy_g,"
+		        "true_fz_g,true_wx_dps,true_wy_dps,true_wz_dps\n");
 	struct adis_emu_sample s;
 	uint64_t n = 0;
 	while (!rc && adis_emu_next_sample(e, &s) == 1) {
 		n++;
 		if (!f)
 			continue;
-		fprintf(f, "%llu,%llu,%d,%d", (unsigned long long)s.t_ns, (unsigned long long)s.index,
-		        s.pose, s.plate);
+		fprintf(f, "%llu,%llu,%d,%d", (unsigned long long)s.t_ns,
+		        (unsigned long long)s.index, s.pose, s.plate);
 		for (int i = 0; i < ADIS_EMU_OUT_COUNT; i++)
 			fprintf(f, ",0x%04x", s.out[i]);
 		for (int k = 0; k < 3; k++)
 			fprintf(f, ",%.6f", sext(s.out[ADIS_EMU_OUT_XGYRO + k], 14) * glsb);
 		for (int k = 0; k < 3; k++)
-			fprintf(f, ",%.6f", sext(s.out[ADIS_EMU_OUT_XACCL + k], 14) * ADIS_ACCEL_G_PER_LSB);
+			fprintf(f, ",%.6f",
+			        sext(s.out[ADIS_EMU_OUT_XACCL + k], 14) * ADIS_ACCEL_G_PER_LSB);
 		for (int k = 0; k < 3; k++)
 			fprintf(f, ",%.4f",
 			        ADIS_TEMP_C_AT_ZERO +

@@ -9,8 +9,8 @@
 #include "emu_internal.h"
 #include "mpcal/physics.h"
 
-#define NOUT ADIS_EMU_OUT_COUNT
-#define FILT_MAX 64u
+#define NOUT       ADIS_EMU_OUT_COUNT
+#define FILT_MAX   64u
 #define ALARM_HIST 256u
 
 enum busy {
@@ -37,9 +37,9 @@ struct adis_emu {
 	struct emu_rng rng;
 	uint16_t reg[32]; /* word registers; outputs hold data bits only */
 	uint16_t flash[32];
-	uint16_t nd;      /* bit i: output i holds unread data */
-	int touched;      /* an output register was read since the last update */
-	int have_update;  /* an update happened since power-on/reset */
+	uint16_t nd;     /* bit i: output i holds unread data */
+	int touched;     /* an output register was read since the last update */
+	int have_update; /* an update happened since power-on/reset */
 	uint16_t status;
 	uint16_t pending; /* MISO word of the next frame */
 	int alarm_cond;   /* alarm condition at the last sample (for the alarm output) */
@@ -101,7 +101,7 @@ static unsigned sens_range_code(uint16_t sens)
 static double gyro_lsb_dps(uint16_t sens)
 {
 	const unsigned r = sens_range_code(sens);
-	return r == ADIS_SENS_RANGE_300 ? ADIS_GYRO_DPS_PER_LSB_300
+	return r == ADIS_SENS_RANGE_300   ? ADIS_GYRO_DPS_PER_LSB_300
 	       : r == ADIS_SENS_RANGE_150 ? ADIS_GYRO_DPS_PER_LSB_300 / 2.0
 	                                  : ADIS_GYRO_DPS_PER_LSB_300 / 4.0;
 }
@@ -109,7 +109,7 @@ static double gyro_lsb_dps(uint16_t sens)
 static double gyro_rated_dps(uint16_t sens)
 {
 	const unsigned r = sens_range_code(sens);
-	return r == ADIS_SENS_RANGE_300 ? ADIS_EMU_GYRO_RATED_DPS_300
+	return r == ADIS_SENS_RANGE_300   ? ADIS_EMU_GYRO_RATED_DPS_300
 	       : r == ADIS_SENS_RANGE_150 ? ADIS_EMU_GYRO_RATED_DPS_300 / 2.0
 	                                  : ADIS_EMU_GYRO_RATED_DPS_300 / 4.0;
 }
@@ -231,11 +231,11 @@ static double filt_step(struct filt *f, unsigned n, double x)
 static void load_from_flash(struct adis_emu *e)
 {
 	memset(e->reg, 0, sizeof e->reg);
-	static const uint8_t nv[] = {
-	    ADIS_REG_ENDURANCE, ADIS_REG_XGYRO_OFF, ADIS_REG_YGYRO_OFF, ADIS_REG_ZGYRO_OFF,
-	    ADIS_REG_XACCL_OFF, ADIS_REG_YACCL_OFF, ADIS_REG_ZACCL_OFF, ADIS_REG_ALM_MAG1,
-	    ADIS_REG_ALM_MAG2,  ADIS_REG_ALM_SMPL1, ADIS_REG_ALM_SMPL2, ADIS_REG_ALM_CTRL,
-	    ADIS_REG_SMPL_PRD,  ADIS_REG_SENS_AVG,  ADIS_REG_MSC_CTRL};
+	static const uint8_t nv[] = {ADIS_REG_ENDURANCE, ADIS_REG_XGYRO_OFF, ADIS_REG_YGYRO_OFF,
+	                             ADIS_REG_ZGYRO_OFF, ADIS_REG_XACCL_OFF, ADIS_REG_YACCL_OFF,
+	                             ADIS_REG_ZACCL_OFF, ADIS_REG_ALM_MAG1,  ADIS_REG_ALM_MAG2,
+	                             ADIS_REG_ALM_SMPL1, ADIS_REG_ALM_SMPL2, ADIS_REG_ALM_CTRL,
+	                             ADIS_REG_SMPL_PRD,  ADIS_REG_SENS_AVG,  ADIS_REG_MSC_CTRL};
 	for (size_t i = 0; i < sizeof nv; i++)
 		e->reg[nv[i] / 2] = e->flash[nv[i] / 2];
 	e->reg[ADIS_REG_MSC_CTRL / 2] &= 0x00FFu; /* upper byte volatile */
@@ -409,7 +409,8 @@ static void eval_alarms(struct adis_emu *e, const int *unf, uint64_t t)
 		const int roc = (ctrl & (j ? ADIS_ALM_CTRL_ROC2 : ADIS_ALM_CTRL_ROC1)) != 0;
 		int x = v;
 		if (roc) {
-			unsigned n = e->reg[(j ? ADIS_REG_ALM_SMPL2 : ADIS_REG_ALM_SMPL1) / 2] & 0xFFu;
+			unsigned n =
+			    e->reg[(j ? ADIS_REG_ALM_SMPL2 : ADIS_REG_ALM_SMPL1) / 2] & 0xFFu;
 			if (n == 0)
 				n = 1;
 			x = v - e->alarm_hist[j][(e->alarm_idx + ALARM_HIST - n) % ALARM_HIST];
@@ -454,8 +455,9 @@ static void produce_sample(struct adis_emu *e, uint64_t t)
 		}
 	}
 	for (int k = 0; k < 3; k++)
-		w_dps[k] = (w[k] + r[0][k] * e->we_n[0] + r[1][k] * e->we_n[1] + r[2][k] * e->we_n[2]) /
-		           MPCAL_DEG2RAD;
+		w_dps[k] =
+		    (w[k] + r[0][k] * e->we_n[0] + r[1][k] * e->we_n[1] + r[2][k] * e->we_n[2]) /
+		    MPCAL_DEG2RAD;
 	const double t_s = (double)t * 1e-9;
 	double temp[3];
 	emu_temperatures(sc, t_s, &e->amb_cursor, temp);
@@ -530,8 +532,8 @@ static void produce_sample(struct adis_emu *e, uint64_t t)
 	const double glsb = gyro_lsb_dps(sens);
 	int unf[6], code[6];
 	for (int k = 0; k < 3; k++) {
-		const double goff =
-		    sext(e->reg[ADIS_REG_XGYRO_OFF / 2 + k], ADIS_GYRO_OFF_BITS) * ADIS_GYRO_OFF_DPS_PER_LSB;
+		const double goff = sext(e->reg[ADIS_REG_XGYRO_OFF / 2 + k], ADIS_GYRO_OFF_BITS) *
+		                    ADIS_GYRO_OFF_DPS_PER_LSB;
 		const double aoff = sext(e->reg[ADIS_REG_XACCL_OFF / 2 + k], ADIS_ACCEL_OFF_BITS) *
 		                    ADIS_ACCEL_OFF_G_PER_LSB;
 		const double yg = filt_step(&e->filt[k], e->filt_n, lw[k]);
@@ -551,9 +553,8 @@ static void produce_sample(struct adis_emu *e, uint64_t t)
 		tcode[k] = (int)lrint((tv - ADIS_TEMP_C_AT_ZERO) / ADIS_TEMP_C_PER_LSB);
 	}
 	double vcc = supply_at(e, t);
-	const double vcc_read = vcc + (sc->supply_noise_v > 0
-	                                   ? sc->supply_noise_v * emu_rng_gauss(&e->rng)
-	                                   : 0.0);
+	const double vcc_read =
+	    vcc + (sc->supply_noise_v > 0 ? sc->supply_noise_v * emu_rng_gauss(&e->rng) : 0.0);
 	e->sample_count++;
 	e->st.samples++;
 
@@ -564,7 +565,8 @@ static void produce_sample(struct adis_emu *e, uint64_t t)
 	}
 
 	/* self-clearing STATUS conditions [DS p.20] */
-	e->status &= (uint16_t)~(ADIS_STATUS_OVERRANGE | ADIS_STATUS_VCC_HIGH | ADIS_STATUS_VCC_LOW);
+	e->status &=
+	    (uint16_t) ~(ADIS_STATUS_OVERRANGE | ADIS_STATUS_VCC_HIGH | ADIS_STATUS_VCC_LOW);
 	if (over)
 		e->status |= ADIS_STATUS_OVERRANGE;
 	if (vcc > ADIS_SUPPLY_MAX_V)
@@ -611,7 +613,8 @@ static void produce_sample(struct adis_emu *e, uint64_t t)
 		s->pose = sg->pose;
 		if (sg->kind == ADIS_EMU_SEG_PLATE) {
 			const double tau = (double)(t - sg->t0) * 1e-9;
-			if (tau >= sg->ramp_s && tau <= (double)(sg->t1 - sg->t0) * 1e-9 - sg->ramp_s)
+			if (tau >= sg->ramp_s &&
+			    tau <= (double)(sg->t1 - sg->t0) * 1e-9 - sg->ramp_s)
 				s->plate = sg->plate;
 		}
 	}
@@ -820,8 +823,8 @@ static void write_byte(struct adis_emu *e, uint8_t baddr, uint8_t v, uint64_t fa
 		return; /* read-only and reserved addresses ignore writes */
 	}
 	const uint16_t old = e->reg[w];
-	uint16_t nv = hi ? (uint16_t)((old & 0x00FFu) | ((unsigned)v << 8))
-	                 : (uint16_t)((old & 0xFF00u) | v);
+	uint16_t nv =
+	    hi ? (uint16_t)((old & 0x00FFu) | ((unsigned)v << 8)) : (uint16_t)((old & 0xFF00u) | v);
 	nv &= mask;
 	e->reg[w] = nv;
 	switch (w * 2) {
@@ -849,10 +852,11 @@ static void write_byte(struct adis_emu *e, uint8_t baddr, uint8_t v, uint64_t fa
 		break;
 	case ADIS_REG_SLP_CNT:
 		if (!hi && v) {
-			/* CS must rise soon after the 16th clock or the part stays awake [DS p.16] */
+			/* CS must rise soon after the 16th clock or the part stays awake [DS p.16]
+			 */
 			const uint64_t clk_end = fall + (uint64_t)(16.0e9 / (double)sclk);
-			const uint64_t lim =
-			    fast_mode(e) ? ADIS_EMU_SLP_WAKE_CS_FAST_NS : ADIS_EMU_SLP_WAKE_CS_NORMAL_NS;
+			const uint64_t lim = fast_mode(e) ? ADIS_EMU_SLP_WAKE_CS_FAST_NS
+			                                  : ADIS_EMU_SLP_WAKE_CS_NORMAL_NS;
 			if (rise <= clk_end + lim)
 				start_busy(e, B_SLEEP, rise,
 				           (uint64_t)llround(v * ADIS_SLP_CNT_S_PER_LSB * 1e9));

@@ -15,13 +15,13 @@
  * constant-rate middle part. */
 struct emu_seg {
 	enum adis_emu_seg_kind kind;
-	uint64_t t0, t1; /* board ns */
-	double r0[3][3]; /* orientation at t0 */
-	double r1[3][3]; /* orientation at t1 */
-	double axis[3];  /* MOVE: body frame; PLATE: nav frame; unit vectors */
-	double angle;    /* MOVE: total angle, rad */
-	double rate;     /* PLATE: constant rate, rad/s */
-	double ramp_s;   /* PLATE: ramp duration at each end */
+	uint64_t t0, t1;   /* board ns */
+	double r0[3][3];   /* orientation at t0 */
+	double r1[3][3];   /* orientation at t1 */
+	double axis[3];    /* MOVE: body frame; PLATE: nav frame; unit vectors */
+	double angle;      /* MOVE: total angle, rad */
+	double rate;       /* PLATE: constant rate, rad/s */
+	double ramp_s;     /* PLATE: ramp duration at each end */
 	double rpy_deg[3]; /* REST: the orientation as given */
 	int pose, plate;
 	char label[EMU_LABEL_LEN];

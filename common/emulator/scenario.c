@@ -250,8 +250,8 @@ static void plate_profile(const struct emu_seg *s, double tau, double *phi, doub
 	}
 }
 
-void emu_fixture_eval(const struct adis_emu_segments *sg, uint64_t t, int *cursor,
-                      double r[3][3], double w[3], double a[3], int *seg_index)
+void emu_fixture_eval(const struct adis_emu_segments *sg, uint64_t t, int *cursor, double r[3][3],
+                      double w[3], double a[3], int *seg_index)
 {
 	int i = *cursor;
 	if (sg->n == 0) {
@@ -303,8 +303,8 @@ void emu_fixture_eval(const struct adis_emu_segments *sg, uint64_t t, int *curso
 		emu_matmul(rr, s->r0, r);
 		/* body rate: R^T axis (unchanged by the rotation about that axis) */
 		for (int k = 0; k < 3; k++) {
-			const double ub =
-			    s->r0[0][k] * s->axis[0] + s->r0[1][k] * s->axis[1] + s->r0[2][k] * s->axis[2];
+			const double ub = s->r0[0][k] * s->axis[0] + s->r0[1][k] * s->axis[1] +
+			                  s->r0[2][k] * s->axis[2];
 			w[k] = dphi * ub;
 			a[k] = ddphi * ub;
 		}
@@ -358,9 +358,9 @@ double emu_ambient_c(const struct adis_emu_scenario *sc, double t_s, int *cursor
 void emu_temperatures(const struct adis_emu_scenario *sc, double t_s, int *cursor, double temp_c[3])
 {
 	const double amb = emu_ambient_c(sc, t_s, cursor);
-	const double warm =
-	    sc->warmup_tau_s > 0 ? sc->warmup_rise_c * (1.0 - exp(-t_s / sc->warmup_tau_s))
-	                         : sc->warmup_rise_c;
+	const double warm = sc->warmup_tau_s > 0
+	                        ? sc->warmup_rise_c * (1.0 - exp(-t_s / sc->warmup_tau_s))
+	                        : sc->warmup_rise_c;
 	for (int k = 0; k < 3; k++)
 		temp_c[k] = amb + sc->temp_axis_offset_c[k] + warm;
 }
@@ -647,9 +647,11 @@ static int parse_register(struct parse *p, char **tok, int ntok)
 		if (!strcmp(tok[1], reg_names[i].name))
 			addr = reg_names[i].addr;
 	if (addr < 0)
-		return perr(p, "'%s' is not a nonvolatile register (ENDURANCE, *_OFF, ALM_*, MSC_CTRL, "
-		               "SMPL_PRD, SENS_AVG)",
-		            tok[1]);
+		return perr(
+		    p,
+		    "'%s' is not a nonvolatile register (ENDURANCE, *_OFF, ALM_*, MSC_CTRL, "
+		    "SMPL_PRD, SENS_AVG)",
+		    tok[1]);
 	char *end;
 	errno = 0;
 	unsigned long v = strtoul(tok[2], &end, 0);
@@ -679,7 +681,8 @@ static int parse_fault(struct parse *p, char **tok, int ntok)
 	const char *k = tok[1];
 	int extra = ntok - 4;
 	if (!strcmp(k, "disconnect_ones") || !strcmp(k, "disconnect_zeros")) {
-		f.kind = k[11] == 'o' ? ADIS_EMU_FAULT_DISCONNECT_ONES : ADIS_EMU_FAULT_DISCONNECT_ZEROS;
+		f.kind =
+		    k[11] == 'o' ? ADIS_EMU_FAULT_DISCONNECT_ONES : ADIS_EMU_FAULT_DISCONNECT_ZEROS;
 		if (extra == 1 && !strcmp(tok[4], "drdy_stops"))
 			f.mask = 1;
 		else if (extra != 0)
@@ -695,7 +698,8 @@ static int parse_fault(struct parse *p, char **tok, int ntok)
 	} else if (!strcmp(k, "selftest_fail")) {
 		f.kind = ADIS_EMU_FAULT_SELFTEST_FAIL;
 		if (extra != 1)
-			return perr(p, "selftest_fail takes the failing axes: all or a list like xg,za");
+			return perr(
+			    p, "selftest_fail takes the failing axes: all or a list like xg,za");
 		if (!strcmp(tok[4], "all")) {
 			f.mask = 0xFC00;
 		} else {
@@ -709,7 +713,8 @@ static int parse_fault(struct parse *p, char **tok, int ntok)
 					if (!strcmp(s, names[i]))
 						hit = i;
 				if (hit < 0)
-					return perr(p, "'%s' is not an axis (xg yg zg xa ya za)", s);
+					return perr(p, "'%s' is not an axis (xg yg zg xa ya za)",
+					            s);
 				f.mask |= (uint16_t)(1u << (10 + hit));
 			}
 		}
@@ -725,8 +730,9 @@ static int parse_fault(struct parse *p, char **tok, int ntok)
 		if (f.value < 0 || f.value > 7.5)
 			return perr(p, "supply voltage %g V outside 0 .. 7.5 V", f.value);
 	} else {
-		return perr(p, "unknown fault '%s' (disconnect_ones, disconnect_zeros, drdy_stop, "
-		               "selftest_fail, alarm, supply, flash_fail)",
+		return perr(p,
+		            "unknown fault '%s' (disconnect_ones, disconnect_zeros, drdy_stop, "
+		            "selftest_fail, alarm, supply, flash_fail)",
 		            k);
 	}
 	sc->faults[sc->n_faults++] = f;
@@ -810,8 +816,9 @@ static int parse_axis(struct parse *p, const char *tok, double axis[3])
 	static const struct {
 		const char *n;
 		double v[3];
-	} named[] = {{"x", {1, 0, 0}},  {"y", {0, 1, 0}},  {"z", {0, 0, 1}},  {"-x", {-1, 0, 0}},
-	             {"-y", {0, -1, 0}}, {"-z", {0, 0, -1}}, {"up", {0, 0, 1}}, {"down", {0, 0, -1}}};
+	} named[] = {{"x", {1, 0, 0}},   {"y", {0, 1, 0}},    {"z", {0, 0, 1}},
+	             {"-x", {-1, 0, 0}}, {"-y", {0, -1, 0}},  {"-z", {0, 0, -1}},
+	             {"up", {0, 0, 1}},  {"down", {0, 0, -1}}};
 	for (size_t i = 0; i < sizeof named / sizeof named[0]; i++)
 		if (!strcmp(tok, named[i].n)) {
 			memcpy(axis, named[i].v, sizeof named[i].v);
@@ -847,7 +854,8 @@ static int parse_plate(struct parse *p, char **tok, int ntok)
 	if (parse_axis(p, tok[1], axis) || num(p, tok[2], &rate) || dur_arg(p, tok[3], &dur))
 		return -EINVAL;
 	if (fabs(rate) > 2000)
-		return perr(p, "plate rate %g deg/s is beyond any rate table here (2000 deg/s)", rate);
+		return perr(p, "plate rate %g deg/s is beyond any rate table here (2000 deg/s)",
+		            rate);
 	struct emu_seg *s = segs_push(sg);
 	if (!s)
 		return perr(p, "out of memory");
@@ -876,8 +884,9 @@ static int parse_line(struct parse *p, char **tok, int ntok)
 		if (strcmp(k, "mpcal-scenario") || ntok != 2)
 			return perr(p, "the first line must be 'mpcal-scenario 1'");
 		if (strcmp(tok[1], "1"))
-			return perr(p, "scenario format version %s is not supported (this build reads 1)",
-			            tok[1]);
+			return perr(
+			    p, "scenario format version %s is not supported (this build reads 1)",
+			    tok[1]);
 		p->have_version = 1;
 		return 0;
 	}
@@ -892,7 +901,8 @@ static int parse_line(struct parse *p, char **tok, int ntok)
 		if (nums(p, tok, ntok, 1, 2, v))
 			return -EINVAL;
 		if (fabs(v[0]) > 90 || v[1] < -500 || v[1] > 10000)
-			return perr(p, "site latitude must be in [-90, 90] deg, height in [-500, 10000] m");
+			return perr(
+			    p, "site latitude must be in [-90, 90] deg, height in [-500, 10000] m");
 		sc->latitude_deg = v[0];
 		sc->height_m = v[1];
 		if (!p->gravity_override)
@@ -903,7 +913,8 @@ static int parse_line(struct parse *p, char **tok, int ntok)
 		if (nums(p, tok, ntok, 1, 1, &sc->gravity_mps2))
 			return -EINVAL;
 		if (sc->gravity_mps2 < 9.7 || sc->gravity_mps2 > 9.9)
-			return perr(p, "gravity %g m/s2 is not on Earth's surface", sc->gravity_mps2);
+			return perr(p, "gravity %g m/s2 is not on Earth's surface",
+			            sc->gravity_mps2);
 		p->gravity_override = 1;
 		return 0;
 	}
@@ -917,7 +928,8 @@ static int parse_line(struct parse *p, char **tok, int ntok)
 	if (!strcmp(k, "supply")) {
 		if (ntok != 2 && ntok != 3)
 			return perr(p, "'supply' takes VOLTS [NOISE_VOLTS]");
-		if (num(p, tok[1], &sc->supply_v) || (ntok == 3 && num(p, tok[2], &sc->supply_noise_v)))
+		if (num(p, tok[1], &sc->supply_v) ||
+		    (ntok == 3 && num(p, tok[2], &sc->supply_noise_v)))
 			return -EINVAL;
 		if (sc->supply_v < 0 || sc->supply_v > 7.5 || sc->supply_noise_v < 0)
 			return perr(p, "supply must be in 0 .. 7.5 V with noise >= 0");
@@ -955,7 +967,8 @@ static int parse_line(struct parse *p, char **tok, int ntok)
 			if (nums(p, tok, ntok, 2, 2, v))
 				return -EINVAL;
 			if (p->ambient_points >= ADIS_EMU_MAX_AMBIENT_POINTS)
-				return perr(p, "at most %d ambient points", ADIS_EMU_MAX_AMBIENT_POINTS);
+				return perr(p, "at most %d ambient points",
+				            ADIS_EMU_MAX_AMBIENT_POINTS);
 			if (p->ambient_points > 0 && v[0] <= sc->ambient_t_s[p->ambient_points - 1])
 				return perr(p, "ambient_at times must increase");
 			sc->ambient_t_s[p->ambient_points] = v[0];
@@ -993,8 +1006,9 @@ static int parse_line(struct parse *p, char **tok, int ntok)
 		if (nums(p, tok, ntok, 1, 3, rpy))
 			return -EINVAL;
 		if (sc->seg->have_motion)
-			return perr(p, "'orientation' sets the start and must come before the fixture "
-			               "script; use 'move' or 'pose' later");
+			return perr(p,
+			            "'orientation' sets the start and must come before the fixture "
+			            "script; use 'move' or 'pose' later");
 		emu_rpy_to_r(rpy, sc->seg->cur);
 		memcpy(sc->seg->cur_rpy, rpy, sizeof rpy);
 		return 0;

@@ -19,7 +19,8 @@ static void vec(FILE *f, const double *v, int n)
 static void triad(FILE *f, const char *name, const struct adis_emu_triad_errors *t,
                   const struct adis_emu_noise *n, const char *unit)
 {
-	fprintf(f, "    \"%s\": {\n      \"unit\": \"%s\",\n      \"model\": \"eq10\",\n", name, unit);
+	fprintf(f, "    \"%s\": {\n      \"unit\": \"%s\",\n      \"model\": \"eq10\",\n", name,
+	        unit);
 	fprintf(f, "      \"bias\": ");
 	vec(f, t->bias, 3);
 	fprintf(f, ",\n      \"scale\": ");
@@ -62,20 +63,22 @@ int emu_write_truth_json(FILE *f, const struct adis_emu_scenario *sc, const stru
 		struct adis_emu_stats st;
 		adis_emu_get_stats(e, &st);
 		fprintf(f, "  \"seed\": %llu,\n", (unsigned long long)emu_seed(e));
-		fprintf(f,
-		        "  \"run\": {\"frames\": %llu, \"timing_violations\": %llu, \"samples\": %llu, "
-		        "\"samples_unread\": %llu, \"drdy_pulses\": %llu, \"flash_updates\": %llu},\n",
-		        (unsigned long long)st.frames, (unsigned long long)st.timing_violations,
-		        (unsigned long long)st.samples, (unsigned long long)st.samples_unread,
-		        (unsigned long long)st.drdy_pulses, (unsigned long long)st.flash_updates);
+		fprintf(
+		    f,
+		    "  \"run\": {\"frames\": %llu, \"timing_violations\": %llu, \"samples\": %llu, "
+		    "\"samples_unread\": %llu, \"drdy_pulses\": %llu, \"flash_updates\": %llu},\n",
+		    (unsigned long long)st.frames, (unsigned long long)st.timing_violations,
+		    (unsigned long long)st.samples, (unsigned long long)st.samples_unread,
+		    (unsigned long long)st.drdy_pulses, (unsigned long long)st.flash_updates);
 	}
 	fprintf(f, "  \"duration_s\": %.9f,\n", (double)adis_emu_scenario_duration_ns(sc) * 1e-9);
-	fprintf(f,
-	        "  \"site\": {\"latitude_deg\": %.17g, \"height_m\": %.17g, \"gravity_mps2\": %.17g, "
-	        "\"gravity_g\": %.17g, \"gravity_model\": \"WGS84 Somigliana + 2nd-order height "
-	        "(NIMA TR8350.2 eq. 4-3) unless overridden\", \"earth_rate_radps\": %.17g},\n",
-	        sc->latitude_deg, sc->height_m, sc->gravity_mps2,
-	        sc->gravity_mps2 / MPCAL_STANDARD_GRAVITY_MPS2, MPCAL_EARTH_RATE_RADPS);
+	fprintf(
+	    f,
+	    "  \"site\": {\"latitude_deg\": %.17g, \"height_m\": %.17g, \"gravity_mps2\": %.17g, "
+	    "\"gravity_g\": %.17g, \"gravity_model\": \"WGS84 Somigliana + 2nd-order height "
+	    "(NIMA TR8350.2 eq. 4-3) unless overridden\", \"earth_rate_radps\": %.17g},\n",
+	    sc->latitude_deg, sc->height_m, sc->gravity_mps2,
+	    sc->gravity_mps2 / MPCAL_STANDARD_GRAVITY_MPS2, MPCAL_EARTH_RATE_RADPS);
 	fprintf(f, "  \"standard_gravity_mps2\": %.17g,\n", MPCAL_STANDARD_GRAVITY_MPS2);
 	fprintf(f, "  \"clock_ppm\": %.17g,\n  \"lever_arm_m\": ", sc->clock_ppm);
 	vec(f, sc->lever_arm_m, 3);
@@ -123,9 +126,11 @@ int emu_write_truth_json(FILE *f, const struct adis_emu_scenario *sc, const stru
 			eg_comp[r] += sc->gyro_g_comp_residual * gs;
 		}
 		emu_r_to_rpy(s->r0, rpy);
-		fprintf(f, "%s\n    {\"index\": %d, \"label\": \"%s\", \"t0_s\": %.9f, \"t1_s\": %.9f, ",
-		        first ? "" : ",", s->pose, s->label, (double)s->t0 * 1e-9,
-		        (double)s->t1 * 1e-9);
+		fprintf(
+		    f,
+		    "%s\n    {\"index\": %d, \"label\": \"%s\", \"t0_s\": %.9f, \"t1_s\": %.9f, ",
+		    first ? "" : ",", s->pose, s->label, (double)s->t0 * 1e-9,
+		    (double)s->t1 * 1e-9);
 		fprintf(f, "\"rpy_deg\": ");
 		vec(f, rpy, 3);
 		fprintf(f, ", \"r_nb\": [");
@@ -159,12 +164,14 @@ int emu_write_truth_json(FILE *f, const struct adis_emu_scenario *sc, const stru
 		adis_emu_scenario_plate_interval(sc, s->plate, &t0, &t1, ax, &rate);
 		double wb[3];
 		for (int k = 0; k < 3; k++)
-			wb[k] = rate * (s->r0[0][k] * ax[0] + s->r0[1][k] * ax[1] + s->r0[2][k] * ax[2]);
-		fprintf(f,
-		        "%s\n    {\"index\": %d, \"label\": \"%s\", \"t0_s\": %.9f, \"t1_s\": %.9f, "
-		        "\"ramp_s\": %.9f, \"rate_dps\": %.17g, \"axis_nav\": ",
-		        first ? "" : ",", s->plate, s->label, (double)t0 * 1e-9, (double)t1 * 1e-9,
-		        s->ramp_s, rate);
+			wb[k] = rate *
+			        (s->r0[0][k] * ax[0] + s->r0[1][k] * ax[1] + s->r0[2][k] * ax[2]);
+		fprintf(
+		    f,
+		    "%s\n    {\"index\": %d, \"label\": \"%s\", \"t0_s\": %.9f, \"t1_s\": %.9f, "
+		    "\"ramp_s\": %.9f, \"rate_dps\": %.17g, \"axis_nav\": ",
+		    first ? "" : ",", s->plate, s->label, (double)t0 * 1e-9, (double)t1 * 1e-9,
+		    s->ramp_s, rate);
 		vec(f, ax, 3);
 		fprintf(f, ", \"plate_rate_body_dps\": ");
 		vec(f, wb, 3);
@@ -178,8 +185,9 @@ int emu_write_truth_json(FILE *f, const struct adis_emu_scenario *sc, const stru
 		double rpy0[3], rpy1[3];
 		emu_r_to_rpy(s->r0, rpy0);
 		emu_r_to_rpy(s->r1, rpy1);
-		fprintf(f, "%s\n    {\"kind\": \"%s\", \"t0_s\": %.9f, \"t1_s\": %.9f, \"pose\": %d, "
-		           "\"plate\": %d, \"rpy0_deg\": ",
+		fprintf(f,
+		        "%s\n    {\"kind\": \"%s\", \"t0_s\": %.9f, \"t1_s\": %.9f, \"pose\": %d, "
+		        "\"plate\": %d, \"rpy0_deg\": ",
 		        i ? "," : "", kinds[s->kind], (double)s->t0 * 1e-9, (double)s->t1 * 1e-9,
 		        s->pose, s->plate);
 		vec(f, rpy0, 3);
@@ -188,16 +196,17 @@ int emu_write_truth_json(FILE *f, const struct adis_emu_scenario *sc, const stru
 		fprintf(f, "}");
 	}
 	fprintf(f, "\n  ],\n  \"faults\": [");
-	static const char *fk[] = {"disconnect_ones", "disconnect_zeros", "drdy_stop",
-	                           "selftest_fail",   "alarm",            "supply",
-	                           "flash_fail"};
+	static const char *fk[] = {
+	    "disconnect_ones", "disconnect_zeros", "drdy_stop", "selftest_fail",
+	    "alarm",           "supply",           "flash_fail"};
 	for (int i = 0; i < sc->n_faults; i++) {
 		const struct adis_emu_fault *fl = &sc->faults[i];
-		fprintf(f,
-		        "%s\n    {\"kind\": \"%s\", \"t0_s\": %.9f, \"t1_s\": %.9f, \"value\": %.17g, "
-		        "\"mask\": %u}",
-		        i ? "," : "", fk[fl->kind], (double)fl->t0_ns * 1e-9, (double)fl->t1_ns * 1e-9,
-		        fl->value, fl->mask);
+		fprintf(
+		    f,
+		    "%s\n    {\"kind\": \"%s\", \"t0_s\": %.9f, \"t1_s\": %.9f, \"value\": %.17g, "
+		    "\"mask\": %u}",
+		    i ? "," : "", fk[fl->kind], (double)fl->t0_ns * 1e-9, (double)fl->t1_ns * 1e-9,
+		    fl->value, fl->mask);
 	}
 	fprintf(f, "\n  ],\n  \"temperature_timeline\": {\"step_s\": 1, \"columns\": [\"t_s\", "
 	           "\"x_C\", \"y_C\", \"z_C\"], \"rows\": [");

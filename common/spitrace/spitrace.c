@@ -80,9 +80,9 @@ static int rec_transfer(void *ctx, const uint16_t *tx, uint16_t *rx, size_t n,
 	const uint64_t t1 = r->now(r->clock_ctx);
 	const struct mpcal_spi_timing z = {0, 0, 0};
 	const struct mpcal_spi_timing *tm = t ? t : &z;
-	int w = fprintf(r->f, "X %" PRIu64 " %" PRIu64 " %" PRIu32 " %" PRIu32 " %" PRIu32 " %d %zu",
-	                t0, t1 >= t0 ? t1 - t0 : 0, tm->sclk_hz, tm->delay_after_us, tm->cs_high_us,
-	                rc, n);
+	int w = fprintf(
+	    r->f, "X %" PRIu64 " %" PRIu64 " %" PRIu32 " %" PRIu32 " %" PRIu32 " %d %zu", t0,
+	    t1 >= t0 ? t1 - t0 : 0, tm->sclk_hz, tm->delay_after_us, tm->cs_high_us, rc, n);
 	for (size_t i = 0; i < n && w >= 0; i++)
 		w = fprintf(r->f, " %04x:%04x", tx ? tx[i] : 0u, out[i]);
 	if (w < 0 || fputc('\n', r->f) == EOF)
@@ -262,14 +262,16 @@ int mpcal_spi_trace_parse(const char *text, const char *name, struct mpcal_spi_t
 			int v;
 			char extra;
 			if (sscanf(buf, "mpcal-spitrace %d %c", &v, &extra) != 1) {
-				rc = terr(err, errlen, name, line,
-				          "not an SPI trace: the first line must be 'mpcal-spitrace 1'");
+				rc = terr(
+				    err, errlen, name, line,
+				    "not an SPI trace: the first line must be 'mpcal-spitrace 1'");
 				break;
 			}
 			if (v != MPCAL_SPITRACE_VERSION) {
 				rc = terr(err, errlen, name, line,
-				          "trace format version %d is not supported (this build reads %d)", v,
-				          MPCAL_SPITRACE_VERSION);
+				          "trace format version %d is not supported (this build "
+				          "reads %d)",
+				          v, MPCAL_SPITRACE_VERSION);
 				break;
 			}
 			have_header = 1;
@@ -328,8 +330,8 @@ int mpcal_spi_trace_parse(const char *text, const char *name, struct mpcal_spi_t
 			continue;
 		}
 		if (buf[0] != 'X' || buf[1] != ' ') {
-			rc = terr(err, errlen, name, line, "unknown record '%c' (expected X, E or #)",
-			          buf[0]);
+			rc = terr(err, errlen, name, line,
+			          "unknown record '%c' (expected X, E or #)", buf[0]);
 			break;
 		}
 		uint64_t v[7];
@@ -343,7 +345,8 @@ int mpcal_spi_trace_parse(const char *text, const char *name, struct mpcal_spi_t
 			bad = parse_u64(&p, &v[6]);
 		if (bad) {
 			rc = terr(err, errlen, name, line,
-			          "transfer: expected t_ns dur_ns sclk_hz delay_after_us cs_high_us rc n");
+			          "transfer: expected t_ns dur_ns sclk_hz delay_after_us "
+			          "cs_high_us rc n");
 			break;
 		}
 		if (v[2] > UINT32_MAX || v[3] > UINT32_MAX || v[4] > UINT32_MAX ||
@@ -375,8 +378,8 @@ int mpcal_spi_trace_parse(const char *text, const char *name, struct mpcal_spi_t
 			uint16_t a, b;
 			if (hex16(p, &a) || p[4] != ':' || hex16(p + 5, &b) ||
 			    (p[9] && p[9] != ' ' && p[9] != '\t')) {
-				rc = terr(err, errlen, name, line, "transfer: word %u is not TTTT:RRRR hex",
-				          i);
+				rc = terr(err, errlen, name, line,
+				          "transfer: word %u is not TTTT:RRRR hex", i);
 				break;
 			}
 			((uint16_t *)tx.p)[tx.n++] = a;
@@ -513,10 +516,11 @@ static int rp_transfer(void *ctx, const uint16_t *tx, uint16_t *rx, size_t n,
 		return rp->failed;
 	const struct mpcal_spi_trace *tr = rp->tr;
 	if (rp->pos >= tr->n_transfers)
-		return depart(rp, -ENODATA,
-		              "transfer %zu (%zu frames, first tx 0x%04x): the trace ended after %zu "
-		              "transfers",
-		              rp->pos, n, n && tx ? tx[0] : 0u, tr->n_transfers);
+		return depart(
+		    rp, -ENODATA,
+		    "transfer %zu (%zu frames, first tx 0x%04x): the trace ended after %zu "
+		    "transfers",
+		    rp->pos, n, n && tx ? tx[0] : 0u, tr->n_transfers);
 	const struct mpcal_spi_trace_transfer *x = &tr->transfers[rp->pos];
 	if (n != x->n)
 		return depart(rp, -EPROTO,
@@ -525,22 +529,24 @@ static int rp_transfer(void *ctx, const uint16_t *tx, uint16_t *rx, size_t n,
 	for (size_t i = 0; i < n; i++) {
 		const uint16_t want = tr->tx[x->first + i], got = tx ? tx[i] : 0u;
 		if (want != got)
-			return depart(rp, -EPROTO,
-			              "frame %zu (transfer %zu, word %zu, trace line %u): expected tx "
-			              "0x%04x, got 0x%04x",
-			              (size_t)x->first + i, rp->pos, i, x->line, want, got);
+			return depart(
+			    rp, -EPROTO,
+			    "frame %zu (transfer %zu, word %zu, trace line %u): expected tx "
+			    "0x%04x, got 0x%04x",
+			    (size_t)x->first + i, rp->pos, i, x->line, want, got);
 	}
 	if (!(rp->flags & MPCAL_REPLAY_IGNORE_TIMING)) {
 		const struct mpcal_spi_timing z = {0, 0, 0};
 		const struct mpcal_spi_timing *tm = t ? t : &z;
-		if (tm->sclk_hz != x->timing.sclk_hz || tm->delay_after_us != x->timing.delay_after_us ||
+		if (tm->sclk_hz != x->timing.sclk_hz ||
+		    tm->delay_after_us != x->timing.delay_after_us ||
 		    tm->cs_high_us != x->timing.cs_high_us)
-			return depart(rp, -EPROTO,
-			              "transfer %zu (trace line %u, frame %u): expected timing sclk %u Hz "
-			              "delay %u us cs_high %u us, got %u Hz %u us %u us",
-			              rp->pos, x->line, x->first, x->timing.sclk_hz,
-			              x->timing.delay_after_us, x->timing.cs_high_us, tm->sclk_hz,
-			              tm->delay_after_us, tm->cs_high_us);
+			return depart(
+			    rp, -EPROTO,
+			    "transfer %zu (trace line %u, frame %u): expected timing sclk %u Hz "
+			    "delay %u us cs_high %u us, got %u Hz %u us %u us",
+			    rp->pos, x->line, x->first, x->timing.sclk_hz, x->timing.delay_after_us,
+			    x->timing.cs_high_us, tm->sclk_hz, tm->delay_after_us, tm->cs_high_us);
 	}
 	if (rx)
 		memcpy(rx, tr->rx + x->first, n * sizeof *rx);

@@ -59,7 +59,8 @@ int main(int argc, char **argv)
 		while (adis_emu_drdy_next_edge(e, t, &edge) == 0) {
 			t = edge + 10000;
 			for (int i = 0; i <= ADIS_EMU_OUT_COUNT; i++) {
-				const uint8_t a = (uint8_t)(ADIS_REG_SUPPLY_OUT + 2 * (i % ADIS_EMU_OUT_COUNT));
+				const uint8_t a =
+				    (uint8_t)(ADIS_REG_SUPPLY_OUT + 2 * (i % ADIS_EMU_OUT_COUNT));
 				sink += adis_emu_frame(e, t, t + 8000, 2000000, adis_read_cmd(a));
 				t += 40000;
 			}

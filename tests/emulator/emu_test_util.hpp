@@ -15,13 +15,20 @@ extern "C" {
 #include "mpcal/adis16350_regs.h"
 }
 
-namespace emutest {
+namespace emutest
+{
 
 struct ScenarioDeleter {
-	void operator()(adis_emu_scenario *s) const { adis_emu_scenario_free(s); }
+	void operator()(adis_emu_scenario *s) const
+	{
+		adis_emu_scenario_free(s);
+	}
 };
 struct EmuDeleter {
-	void operator()(adis_emu *e) const { adis_emu_destroy(e); }
+	void operator()(adis_emu *e) const
+	{
+		adis_emu_destroy(e);
+	}
 };
 using ScenarioPtr = std::unique_ptr<adis_emu_scenario, ScenarioDeleter>;
 using EmuPtr = std::unique_ptr<adis_emu, EmuDeleter>;
@@ -60,9 +67,14 @@ struct Master {
 	uint64_t cs_high_ns = 110000;
 	uint64_t delay_after_ns = 0;
 
-	explicit Master(adis_emu *em) : e(em) {}
+	explicit Master(adis_emu *em) : e(em)
+	{
+	}
 
-	uint64_t frame_ns() const { return (16000000000ull + sclk - 1) / sclk + delay_after_ns; }
+	uint64_t frame_ns() const
+	{
+		return (16000000000ull + sclk - 1) / sclk + delay_after_ns;
+	}
 	uint16_t frame(uint16_t mosi)
 	{
 		const uint64_t fall = t, rise = t + frame_ns();
@@ -77,13 +89,19 @@ struct Master {
 		frame(adis_read_cmd(addr));
 		return frame(adis_read_cmd(ADIS_REG_SMPL_PRD));
 	}
-	void write8(uint8_t baddr, uint8_t v) { frame(adis_write_cmd(baddr, v)); }
+	void write8(uint8_t baddr, uint8_t v)
+	{
+		frame(adis_write_cmd(baddr, v));
+	}
 	void write16(uint8_t addr, uint16_t v)
 	{
 		write8(addr, (uint8_t)(v & 0xFF));
 		write8((uint8_t)(addr + 1), (uint8_t)(v >> 8));
 	}
-	void wait_ns(uint64_t ns) { t += ns; }
+	void wait_ns(uint64_t ns)
+	{
+		t += ns;
+	}
 	void wait_until(uint64_t ns)
 	{
 		if (ns > t)

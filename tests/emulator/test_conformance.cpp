@@ -7,7 +7,8 @@
 
 using namespace emutest;
 
-namespace {
+namespace
+{
 
 const char *kQuiet = "accel bias_instability 0 1\ngyro bias_instability 0 1\n";
 
@@ -42,7 +43,8 @@ TEST(Conformance, PowerOnStartupTime)
 	EXPECT_EQ(d.m.read(ADIS_REG_SENS_AVG), ADIS_SENS_AVG_DEFAULT);
 	// first sample one sample period after start-up
 	uint64_t edge;
-	EXPECT_EQ(adis_emu_drdy_next_edge(d.e.get(), 0, &edge), -1) << "data-ready is off by default";
+	EXPECT_EQ(adis_emu_drdy_next_edge(d.e.get(), 0, &edge), -1)
+	    << "data-ready is off by default";
 	d.m.write8(ADIS_REG_MSC_CTRL, ADIS_MSC_DRDY_ENABLE | ADIS_MSC_DRDY_ACTIVE_HIGH);
 	ASSERT_EQ(adis_emu_drdy_next_edge(d.e.get(), 0, &edge), 0);
 	EXPECT_NEAR((double)edge, ADIS_POWERUP_NS + ADIS_TB_FAST_S * 2 * 1e9, 1.0);
@@ -111,10 +113,12 @@ TEST(Conformance, RegisterWidths)
 		uint8_t addr;
 		uint16_t mask;
 	} regs[] = {
-	    {ADIS_REG_XGYRO_OFF, 0x1FFF}, {ADIS_REG_YGYRO_OFF, 0x1FFF}, {ADIS_REG_ZGYRO_OFF, 0x1FFF},
-	    {ADIS_REG_XACCL_OFF, 0x0FFF}, {ADIS_REG_YACCL_OFF, 0x0FFF}, {ADIS_REG_ZACCL_OFF, 0x0FFF},
-	    {ADIS_REG_ALM_MAG1, 0xBFFF},  {ADIS_REG_ALM_MAG2, 0xBFFF},  {ADIS_REG_ALM_SMPL1, 0x00FF},
-	    {ADIS_REG_ALM_SMPL2, 0x00FF}, {ADIS_REG_AUX_DAC, 0x0FFF},   {ADIS_REG_GPIO_CTRL, 0x0303},
+	    {ADIS_REG_XGYRO_OFF, 0x1FFF}, {ADIS_REG_YGYRO_OFF, 0x1FFF},
+	    {ADIS_REG_ZGYRO_OFF, 0x1FFF}, {ADIS_REG_XACCL_OFF, 0x0FFF},
+	    {ADIS_REG_YACCL_OFF, 0x0FFF}, {ADIS_REG_ZACCL_OFF, 0x0FFF},
+	    {ADIS_REG_ALM_MAG1, 0xBFFF},  {ADIS_REG_ALM_MAG2, 0xBFFF},
+	    {ADIS_REG_ALM_SMPL1, 0x00FF}, {ADIS_REG_ALM_SMPL2, 0x00FF},
+	    {ADIS_REG_AUX_DAC, 0x0FFF},   {ADIS_REG_GPIO_CTRL, 0x0303},
 	};
 	Dev d;
 	for (auto &r : regs) {
@@ -320,7 +324,8 @@ TEST(Conformance, DataReadyLineAndPolarity)
 	for (int dio2 = 0; dio2 < 2; dio2++)
 		for (int high = 0; high < 2; high++) {
 			Dev d;
-			const uint8_t v = (uint8_t)(ADIS_MSC_DRDY_ENABLE | (high ? ADIS_MSC_DRDY_ACTIVE_HIGH : 0) |
+			const uint8_t v = (uint8_t)(ADIS_MSC_DRDY_ENABLE |
+			                            (high ? ADIS_MSC_DRDY_ACTIVE_HIGH : 0) |
 			                            (dio2 ? ADIS_MSC_DRDY_DIO2 : 0));
 			d.m.write8(ADIS_REG_MSC_CTRL, v);
 			uint64_t edge;
@@ -342,7 +347,8 @@ TEST(Conformance, DataReadyLineAndPolarity)
 TEST(Conformance, DioPriority)
 {
 	Dev d;
-	d.m.write16(ADIS_REG_GPIO_CTRL, ADIS_GPIO_DIO1_OUTPUT | ADIS_GPIO_DIO1_LEVEL | ADIS_GPIO_DIO2_OUTPUT);
+	d.m.write16(ADIS_REG_GPIO_CTRL,
+	            ADIS_GPIO_DIO1_OUTPUT | ADIS_GPIO_DIO1_LEVEL | ADIS_GPIO_DIO2_OUTPUT);
 	EXPECT_EQ(adis_emu_dio_level(d.e.get(), 1, d.m.t), 1);
 	EXPECT_EQ(adis_emu_dio_level(d.e.get(), 2, d.m.t), 0);
 	// alarm output on DIO1, active high, no alarm: low
@@ -417,9 +423,9 @@ TEST(Conformance, SensAvgFilterNoise)
 // (12 bit), gyro 0.018315 deg/s/LSB (13 bit) = 1/4 output LSB at +-300 deg/s.
 TEST(Conformance, OffsetRegisters)
 {
-	const std::string text = static_scenario(30, std::string(kQuiet) +
-	                                                 "accel density 0\ngyro density 0\n"
-	                                                 "temperature noise 0\n");
+	const std::string text =
+	    static_scenario(30, std::string(kQuiet) + "accel density 0\ngyro density 0\n"
+	                                              "temperature noise 0\n");
 	auto sc = parse(text);
 	EmuPtr e(adis_emu_create(sc.get(), 3));
 	Master m(e.get());
@@ -446,7 +452,8 @@ TEST(Conformance, StatusOverrangeSelfClearing)
 	EXPECT_TRUE(m.read(ADIS_REG_STATUS) & ADIS_STATUS_OVERRANGE);
 	EXPECT_EQ(m.read(ADIS_REG_STATUS), 0u) << "the read cleared it";
 	m.wait_ns(2000000);
-	EXPECT_TRUE(m.read(ADIS_REG_STATUS) & ADIS_STATUS_OVERRANGE) << "persists: back next update";
+	EXPECT_TRUE(m.read(ADIS_REG_STATUS) & ADIS_STATUS_OVERRANGE)
+	    << "persists: back next update";
 	const int z = sext14(m.read(ADIS_REG_ZGYRO_OUT));
 	EXPECT_NEAR(z * ADIS_GYRO_DPS_PER_LSB_300, 300.0, 1.0) << "clipped at the rated range";
 	m.wait_until(5000000000ull);
@@ -483,10 +490,10 @@ TEST(Conformance, MagnitudeAlarm)
 	d.m.write16(ADIS_REG_ALM_MAG1, ADIS_ALM_MAG_GREATER | 300);
 	// ALARM2: XACCL less than -300 LSB (never)
 	d.m.write16(ADIS_REG_ALM_MAG2, (uint16_t)((-300) & 0x3FFF));
-	d.m.write16(ADIS_REG_ALM_CTRL, (uint16_t)((7u << ADIS_ALM_CTRL_SRC1_SHIFT) |
-	                                         (5u << ADIS_ALM_CTRL_SRC2_SHIFT) |
-	                                         ADIS_ALM_CTRL_FILTERED | ADIS_ALM_CTRL_OUT_ENABLE |
-	                                         ADIS_ALM_CTRL_OUT_ACTIVE_HIGH | ADIS_ALM_CTRL_OUT_DIO2));
+	d.m.write16(ADIS_REG_ALM_CTRL,
+	            (uint16_t)((7u << ADIS_ALM_CTRL_SRC1_SHIFT) | (5u << ADIS_ALM_CTRL_SRC2_SHIFT) |
+	                       ADIS_ALM_CTRL_FILTERED | ADIS_ALM_CTRL_OUT_ENABLE |
+	                       ADIS_ALM_CTRL_OUT_ACTIVE_HIGH | ADIS_ALM_CTRL_OUT_DIO2));
 	d.m.wait_ns(20000000);
 	EXPECT_EQ(d.m.read(ADIS_REG_STATUS), ADIS_STATUS_ALARM1);
 	EXPECT_EQ(adis_emu_dio_level(d.e.get(), 2, d.m.t), 1);
@@ -525,8 +532,8 @@ TEST(Conformance, InternalSelfTest)
 	Dev f("fault selftest_fail 0 10 zg,xa\n");
 	f.m.write8(ADIS_REG_MSC_CTRL + 1, (uint8_t)(ADIS_MSC_INT_SELFTEST >> 8));
 	f.m.wait_ns(ADIS_SELFTEST_NS + 1000000);
-	EXPECT_EQ(f.m.read(ADIS_REG_STATUS), ADIS_STATUS_SELFTEST_ERR | ADIS_STATUS_ZGYRO_ST_FAIL |
-	                                         ADIS_STATUS_XACCL_ST_FAIL);
+	EXPECT_EQ(f.m.read(ADIS_REG_STATUS),
+	          ADIS_STATUS_SELFTEST_ERR | ADIS_STATUS_ZGYRO_ST_FAIL | ADIS_STATUS_XACCL_ST_FAIL);
 }
 
 // [DS p.19]: manual self-test: bit 8 positive (gyro ~723 LSB, accel ~146 LSB),
@@ -535,7 +542,8 @@ TEST(Conformance, ManualSelfTest)
 {
 	Dev d("accel density 0\ngyro density 0\n");
 	d.m.wait_until(500000000ull);
-	const int g0 = sext14(d.m.read(ADIS_REG_XGYRO_OUT)), a0 = sext14(d.m.read(ADIS_REG_YACCL_OUT));
+	const int g0 = sext14(d.m.read(ADIS_REG_XGYRO_OUT)),
+	          a0 = sext14(d.m.read(ADIS_REG_YACCL_OUT));
 	d.m.write8(ADIS_REG_MSC_CTRL + 1, (uint8_t)(ADIS_MSC_MAN_SELFTEST_POS >> 8));
 	d.m.wait_ns(20000000);
 	EXPECT_NEAR(sext14(d.m.read(ADIS_REG_XGYRO_OUT)) - g0, ADIS_GYRO_SELFTEST_LSB, 1);
@@ -551,8 +559,8 @@ TEST(Conformance, ManualSelfTest)
 TEST(Conformance, SoftwareReset)
 {
 	Dev d;
-	d.m.write8(ADIS_REG_SMPL_PRD, 0x07);        // NV but not flashed
-	d.m.write16(ADIS_REG_GPIO_CTRL, 0x0303);    // volatile
+	d.m.write8(ADIS_REG_SMPL_PRD, 0x07);     // NV but not flashed
+	d.m.write16(ADIS_REG_GPIO_CTRL, 0x0303); // volatile
 	d.m.write8(ADIS_REG_GLOB_CMD, ADIS_CMD_SW_RESET);
 	const uint64_t t_cmd = d.m.t - d.m.cs_high_ns;
 	EXPECT_EQ(adis_emu_busy_until(d.e.get()), t_cmd + ADIS_RESET_NS);
@@ -741,7 +749,8 @@ TEST(Conformance, SpiPathEqualsFastPath)
 		m.wait_until(edge + 10000);
 		m.frame(adis_read_cmd(ADIS_REG_SUPPLY_OUT));
 		for (int i = 1; i <= ADIS_EMU_OUT_COUNT; i++) {
-			const uint16_t w = m.frame(adis_read_cmd((uint8_t)(ADIS_REG_SUPPLY_OUT + 2 * i)));
+			const uint16_t w =
+			    m.frame(adis_read_cmd((uint8_t)(ADIS_REG_SUPPLY_OUT + 2 * i)));
 			ASSERT_EQ(w, s.out[i - 1]) << "sample " << n << " register " << i - 1;
 		}
 		n++;

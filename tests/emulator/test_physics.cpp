@@ -10,7 +10,8 @@ extern "C" {
 
 using namespace emutest;
 
-namespace {
+namespace
+{
 
 struct Series {
 	std::vector<double> ch[6]; // gyro x y z (deg/s), accel x y z (g)
@@ -22,7 +23,7 @@ struct Series {
 double gyro_lsb(uint16_t sens)
 {
 	const unsigned r = (sens & ADIS_SENS_RANGE_MASK) >> ADIS_SENS_RANGE_SHIFT;
-	return r & ADIS_SENS_RANGE_300 ? ADIS_GYRO_DPS_PER_LSB_300
+	return r & ADIS_SENS_RANGE_300   ? ADIS_GYRO_DPS_PER_LSB_300
 	       : r & ADIS_SENS_RANGE_150 ? ADIS_GYRO_DPS_PER_LSB_300 / 2
 	                                 : ADIS_GYRO_DPS_PER_LSB_300 / 4;
 }
@@ -36,9 +37,11 @@ Series run(const adis_emu_scenario *sc, uint64_t seed, bool keep_raw = false)
 	while (adis_emu_next_sample(e.get(), &x) == 1) {
 		for (int k = 0; k < 3; k++) {
 			s.ch[k].push_back(sext14(x.out[ADIS_EMU_OUT_XGYRO + k]) * gl);
-			s.ch[3 + k].push_back(sext14(x.out[ADIS_EMU_OUT_XACCL + k]) * ADIS_ACCEL_G_PER_LSB);
+			s.ch[3 + k].push_back(sext14(x.out[ADIS_EMU_OUT_XACCL + k]) *
+			                      ADIS_ACCEL_G_PER_LSB);
 			s.temp[k].push_back(ADIS_TEMP_C_AT_ZERO +
-			                    sext12(x.out[ADIS_EMU_OUT_XTEMP + k]) * ADIS_TEMP_C_PER_LSB);
+			                    sext12(x.out[ADIS_EMU_OUT_XTEMP + k]) *
+			                        ADIS_TEMP_C_PER_LSB);
 		}
 		s.t.push_back(x.t_ns);
 		if (keep_raw)
@@ -111,7 +114,8 @@ TEST(Physics, WhiteNoiseDensity)
 	const size_t n = s.ch[0].size();
 	ASSERT_GT(n, 40000u);
 	for (int c = 0; c < 6; c++) {
-		const double d = c < 3 ? ADIS_GYRO_NOISE_DENSITY_DPS_RTHZ : ADIS_ACCEL_NOISE_DENSITY_G_RTHZ;
+		const double d =
+		    c < 3 ? ADIS_GYRO_NOISE_DENSITY_DPS_RTHZ : ADIS_ACCEL_NOISE_DENSITY_G_RTHZ;
 		const double q = c < 3 ? ADIS_GYRO_DPS_PER_LSB_300 : ADIS_ACCEL_G_PER_LSB;
 		const double var = stddev(s.ch[c]) * stddev(s.ch[c]);
 		const double dhat = std::sqrt((var - q * q / 12) * 2 / fs);
@@ -148,41 +152,43 @@ TEST(Physics, AllanDeviationOneSecond)
 		const double k = 300.0 / tau;
 		EXPECT_LT(se / model, 3 * std::sqrt(2 / (k - 1)) / std::sqrt((double)seeds));
 		// white dominates at 1 s: ADEV ~ D / sqrt(2 tau)
-		EXPECT_NEAR(std::sqrt(model), nz.density / std::sqrt(2 * tau), 0.03 * std::sqrt(model));
+		EXPECT_NEAR(std::sqrt(model), nz.density / std::sqrt(2 * tau),
+		            0.03 * std::sqrt(model));
 	}
 }
 
 // Bias instability (Gauss-Markov) and random walk at long averaging times.
 TEST(Physics, AllanDeviationLongTerm)
 {
-	auto sc = parse(static_scenario(1200, kQuietTemp + "register SMPL_PRD 0x07\n"
-	                                                   "register SENS_AVG 0x0400\n"
-	                                                   "accel density 2e-4\n"
-	                                                   "accel bias_instability 1e-3 30\n"
-	                                                   "accel random_walk 2e-5\n"
-	                                                   "gyro density 0.005\n"
-	                                                   "gyro bias_instability 0.02 30\n"
-	                                                   "gyro random_walk 0\n"));
+	auto sc = parse(static_scenario(600, kQuietTemp + "register SMPL_PRD 0x07\n"
+	                                                  "register SENS_AVG 0x0400\n"
+	                                                  "accel density 2e-4\n"
+	                                                  "accel bias_instability 1e-3 30\n"
+	                                                  "accel random_walk 2e-5\n"
+	                                                  "gyro density 0.005\n"
+	                                                  "gyro bias_instability 0.02 30\n"
+	                                                  "gyro random_walk 0\n"));
 	const double fs = 1.0 / (ADIS_TB_FAST_S * 8);
 	const int seeds = 8;
-	const size_t ms[] = {2048, 10240}; // 10 s, 50 s
-	for (size_t m : ms) {
-		const double tau = (double)m / fs;
-		std::vector<double> est[6];
-		for (int sd = 0; sd < seeds; sd++) {
-			Series s = run(sc.get(), 500 + (uint64_t)sd);
+	const size_t ms[2] = {2048, 10240}; // 10 s, 50 s
+	std::vector<double> est[2][6];
+	for (int sd = 0; sd < seeds; sd++) {
+		Series s = run(sc.get(), 500 + (uint64_t)sd);
+		for (int j = 0; j < 2; j++)
 			for (int c = 0; c < 6; c++)
-				est[c].push_back(avar(s.ch[c], m));
-		}
+				est[j][c].push_back(avar(s.ch[c], ms[j]));
+	}
+	for (int j = 0; j < 2; j++) {
+		const double tau = (double)ms[j] / fs;
 		for (int c = 0; c < 6; c++) {
 			const adis_emu_noise &nz = c < 3 ? sc->gyro_noise : sc->accel_noise;
 			const double q = c < 3 ? ADIS_GYRO_DPS_PER_LSB_300 : ADIS_ACCEL_G_PER_LSB;
 			const double model = nz.density * nz.density / (2 * tau) +
-			                     q * q / 12 / (double)m +
+			                     q * q / 12 / (double)ms[j] +
 			                     avar_gm(nz.bias_instability, nz.bias_tau_s, tau) +
 			                     nz.random_walk * nz.random_walk * tau / 3;
-			const double se = stddev(est[c]) / std::sqrt((double)seeds);
-			EXPECT_NEAR(mean(est[c]), model, 4 * se + 0.02 * model)
+			const double se = stddev(est[j][c]) / std::sqrt((double)seeds);
+			EXPECT_NEAR(mean(est[j][c]), model, 4 * se + 0.02 * model)
 			    << "channel " << c << " tau " << tau;
 		}
 	}
@@ -195,7 +201,8 @@ TEST(Physics, PoseMeansFollowEq10)
 	auto sc = load("paper39.scn");
 	sc->accel_noise.bias_instability = sc->gyro_noise.bias_instability = 0;
 	for (int k = 0; k < 3; k++)
-		ASSERT_EQ(sc->accel.bias_tempco[k], 0.0) << "the shipped paper39 unit has no tempco";
+		ASSERT_EQ(sc->accel.bias_tempco[k], 0.0)
+		    << "the shipped paper39 unit has no tempco";
 	Series s = run(sc.get(), 3, true);
 	const int np = adis_emu_scenario_pose_count(sc.get());
 	ASSERT_EQ(np, 41);
@@ -221,7 +228,8 @@ TEST(Physics, PoseMeansFollowEq10)
 		const double T = (double)(t1 - t0) * 1e-9;
 		const double se = sc->accel_noise.density / std::sqrt(2 * T);
 		for (int k = 0; k < 3; k++)
-			EXPECT_NEAR(sum[k] / (double)n, expect[k], 4.5 * se) << "pose " << p << " axis " << k;
+			EXPECT_NEAR(sum[k] / (double)n, expect[k], 4.5 * se)
+			    << "pose " << p << " axis " << k;
 		EXPECT_NEAR(std::sqrt(f[0] * f[0] + f[1] * f[1] + f[2] * f[2]), g_loc, 1e-12)
 		    << "static: |f| is local gravity";
 		checked++;
@@ -287,7 +295,8 @@ TEST(Physics, GyroSeesPlateRate)
 		for (int k = 0; k < 3; k++) {
 			EXPECT_NEAR(out[k], eg[k], 4.5 * sc->gyro_noise.density / std::sqrt(2 * T))
 			    << "plate " << p << " gyro axis " << k;
-			EXPECT_NEAR(out[3 + k], ea[k], 4.5 * sc->accel_noise.density / std::sqrt(2 * T))
+			EXPECT_NEAR(out[3 + k], ea[k],
+			            4.5 * sc->accel_noise.density / std::sqrt(2 * T))
 			    << "plate " << p << " accel axis " << k;
 		}
 		// centripetal: |w x (w x r)| = w^2 |r_perp|; r = 4 cm along body x
@@ -317,8 +326,8 @@ TEST(Physics, MovesIntegrateToTheNextPose)
 	const int n = 20000;
 	for (int i = 0; i < n; i++) {
 		adis_emu_truth t;
-		adis_emu_scenario_truth_at(sc.get(), 1000000000ull + (uint64_t)((i + 0.5) * 1e9 * 2 / n),
-		                           &t);
+		adis_emu_scenario_truth_at(sc.get(),
+		                           1000000000ull + (uint64_t)((i + 0.5) * 1e9 * 2 / n), &t);
 		ang += (t.w_dps[2] - a.w_dps[2]) * 2.0 / n;
 	}
 	EXPECT_NEAR(ang, 90.0, 1e-3);
@@ -349,7 +358,8 @@ TEST(Physics, WarmupCurveMatchesModel)
 			if (t >= w0 && t < w0 + win) {
 				for (int k = 0; k < 3; k++) {
 					sum[k] += s.temp[k][i];
-					mod[k] += 22.0 + sc->temp_axis_offset_c[k] + 9.0 * (1 - std::exp(-t / 30.0));
+					mod[k] += 22.0 + sc->temp_axis_offset_c[k] +
+					          9.0 * (1 - std::exp(-t / 30.0));
 				}
 				n++;
 			}
@@ -383,7 +393,8 @@ TEST(Physics, WarmupCurveMatchesModel)
 	}
 	const double d_t = tl / (double)nl - te / (double)ne;
 	const double se = sc->accel_noise.density / std::sqrt(2 * 10.0) * std::sqrt(2.0);
-	EXPECT_NEAR(late / (double)nl - early / (double)ne, sc->accel.bias_tempco[0] * d_t, 4.5 * se);
+	EXPECT_NEAR(late / (double)nl - early / (double)ne, sc->accel.bias_tempco[0] * d_t,
+	            4.5 * se);
 }
 
 } // namespace

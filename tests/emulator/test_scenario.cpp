@@ -12,7 +12,8 @@ extern "C" {
 
 using namespace emutest;
 
-namespace {
+namespace
+{
 
 TEST(Scenario, ShippedScenariosLoad)
 {
@@ -50,9 +51,9 @@ TEST(Scenario, ShippedScenariosLoad)
 		double u[3] = {tr.f_g[0] / n, tr.f_g[1] / n, tr.f_g[2] / n};
 		octants[(u[0] > 0) | ((u[1] > 0) << 1) | ((u[2] > 0) << 2)]++;
 		if (p > 1) {
-			const double ang =
-			    std::acos(std::min(1.0, u[0] * prev[0] + u[1] * prev[1] + u[2] * prev[2])) /
-			    MPCAL_DEG2RAD;
+			const double ang = std::acos(std::min(1.0, u[0] * prev[0] + u[1] * prev[1] +
+			                                               u[2] * prev[2])) /
+			                   MPCAL_DEG2RAD;
 			EXPECT_GT(ang, 40.0) << "pose " << p;
 			EXPECT_LT(ang, 50.0) << "pose " << p;
 		}
@@ -100,8 +101,9 @@ TEST(Scenario, Eq10SignConvention)
 	adis_emu_accel_model(sc.get(), fz, 25, out);
 	EXPECT_DOUBLE_EQ(out[2], 2 * 1.03 + 4 * 0.006 + 0.3);
 	// temperature terms relative to 25 C
-	auto t = parse("mpcal-scenario 1\naccel bias 0 0 0\naccel scale 0 0 0\naccel misalign 0 0 0\n"
-	               "accel bias_tempco 0.004 0 0\naccel scale_tempco 0 1e-4 0\nrest 1\n");
+	auto t =
+	    parse("mpcal-scenario 1\naccel bias 0 0 0\naccel scale 0 0 0\naccel misalign 0 0 0\n"
+	          "accel bias_tempco 0.004 0 0\naccel scale_tempco 0 1e-4 0\nrest 1\n");
 	adis_emu_accel_model(t.get(), fy, 35, out);
 	EXPECT_NEAR(out[0], 0.04, 1e-15);
 	EXPECT_NEAR(out[1], 1.001, 1e-15);
@@ -111,7 +113,8 @@ TEST(Scenario, Eq10SignConvention)
 // read +1 g on the axis pointing up.
 TEST(Scenario, OrientationConvention)
 {
-	auto sc = parse("mpcal-scenario 1\nrest 1\npose 0 -90 0 1\npose 90 0 0 1\npose 180 0 0 1\n");
+	auto sc =
+	    parse("mpcal-scenario 1\nrest 1\npose 0 -90 0 1\npose 90 0 0 1\npose 180 0 0 1\n");
 	const double want[4][3] = {{0, 0, 1}, {1, 0, 0}, {0, 1, 0}, {0, 0, -1}};
 	const double g = sc->gravity_mps2 / MPCAL_STANDARD_GRAVITY_MPS2;
 	for (int p = 0; p < 4; p++) {
@@ -133,13 +136,16 @@ TEST(Scenario, ErrorsNameFileAndLine)
 	    {"", "<text>:1: empty scenario"},
 	    {"rest 1\n", "<text>:1: the first line must be 'mpcal-scenario 1'"},
 	    {"mpcal-scenario 2\nrest 1\n", "<text>:1: scenario format version 2 is not supported"},
-	    {"# comment\n\nmpcal-scenario 1\nfrobnicate 3\n", "<text>:4: unknown keyword 'frobnicate'"},
+	    {"# comment\n\nmpcal-scenario 1\nfrobnicate 3\n",
+	     "<text>:4: unknown keyword 'frobnicate'"},
 	    {"mpcal-scenario 1\naccel bias 1 2\n", "<text>:2: 'accel' takes 3 numbers, got 2"},
 	    {"mpcal-scenario 1\naccel bias 1 2 x\n", "<text>:2: 'x' is not a number"},
 	    {"mpcal-scenario 1\naccel wobble 1\n", "<text>:2: unknown accel parameter 'wobble'"},
-	    {"mpcal-scenario 1\nrest 1\norientation 0 0 0\n", "<text>:3: 'orientation' sets the start"},
+	    {"mpcal-scenario 1\nrest 1\norientation 0 0 0\n",
+	     "<text>:3: 'orientation' sets the start"},
 	    {"mpcal-scenario 1\nrest -1\n", "<text>:2: duration -1 s must be in"},
-	    {"mpcal-scenario 1\nfault alarm 2 1 1\n", "<text>:2: fault window must end after it starts"},
+	    {"mpcal-scenario 1\nfault alarm 2 1 1\n",
+	     "<text>:2: fault window must end after it starts"},
 	    {"mpcal-scenario 1\nfault melt 1 2\n", "<text>:2: unknown fault 'melt'"},
 	    {"mpcal-scenario 1\nfault selftest_fail 1 2 qq\n", "<text>:2: 'qq' is not an axis"},
 	    {"mpcal-scenario 1\nregister STATUS 1\n", "<text>:2: 'STATUS' is not a nonvolatile"},
@@ -241,7 +247,8 @@ TEST(Scenario, TruthFile)
 	s2 << g.rdbuf();
 	EXPECT_NE(s2.str().find("\"seed\": 77"), std::string::npos);
 	std::remove(p.c_str());
-	EXPECT_NE(adis_emu_scenario_write_truth(sc.get(), "/nonexistent/t.json", err, sizeof err), 0);
+	EXPECT_NE(adis_emu_scenario_write_truth(sc.get(), "/nonexistent/t.json", err, sizeof err),
+	          0);
 }
 
 } // namespace

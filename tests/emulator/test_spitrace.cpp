@@ -14,7 +14,8 @@ extern "C" {
 
 using namespace emutest;
 
-namespace {
+namespace
+{
 
 uint64_t clock_of(void *ctx)
 {
@@ -46,11 +47,11 @@ struct Driver {
 	int run(const std::vector<uint16_t> *edges_in, std::vector<uint16_t> *mutate = nullptr,
 	        size_t mutate_at = 0)
 	{
-		const uint16_t cfg[] = {adis_write_cmd(ADIS_REG_SMPL_PRD, 0x07),
-		                        adis_write_cmd(ADIS_REG_MSC_CTRL,
-		                                       ADIS_MSC_DRDY_ENABLE | ADIS_MSC_DRDY_ACTIVE_HIGH),
-		                        adis_read_cmd(ADIS_REG_SMPL_PRD), adis_read_cmd(ADIS_REG_MSC_CTRL),
-		                        0};
+		const uint16_t cfg[] = {
+		    adis_write_cmd(ADIS_REG_SMPL_PRD, 0x07),
+		    adis_write_cmd(ADIS_REG_MSC_CTRL,
+		                   ADIS_MSC_DRDY_ENABLE | ADIS_MSC_DRDY_ACTIVE_HIGH),
+		    adis_read_cmd(ADIS_REG_SMPL_PRD), adis_read_cmd(ADIS_REG_MSC_CTRL), 0};
 		uint16_t rx[MPCAL_SPI_MAX_FRAMES];
 		const mpcal_spi_timing slow = {300000, 0, 110};
 		int rc = mpcal_spi_transfer(&bus, cfg, rx, 5, &slow);
@@ -66,7 +67,8 @@ struct Driver {
 				*now = edge + 20000;
 			}
 			std::vector<uint16_t> tx;
-			for (uint8_t a = ADIS_REG_XGYRO_OUT; a <= ADIS_REG_ZACCL_OUT; a = (uint8_t)(a + 2))
+			for (uint8_t a = ADIS_REG_XGYRO_OUT; a <= ADIS_REG_ZACCL_OUT;
+			     a = (uint8_t)(a + 2))
 				tx.push_back(adis_read_cmd(a));
 			tx.push_back(0);
 			if (mutate && s == mutate_at)
@@ -210,10 +212,10 @@ TEST(SpiTrace, ReplayDetectsADepartingFrame)
 TEST(SpiTrace, ReplayChecksTimingUnlessTold)
 {
 	Recording r = record("timing");
-	const uint16_t cfg[] = {adis_write_cmd(ADIS_REG_SMPL_PRD, 0x07),
-	                        adis_write_cmd(ADIS_REG_MSC_CTRL,
-	                                       ADIS_MSC_DRDY_ENABLE | ADIS_MSC_DRDY_ACTIVE_HIGH),
-	                        adis_read_cmd(ADIS_REG_SMPL_PRD), adis_read_cmd(ADIS_REG_MSC_CTRL), 0};
+	const uint16_t cfg[] = {
+	    adis_write_cmd(ADIS_REG_SMPL_PRD, 0x07),
+	    adis_write_cmd(ADIS_REG_MSC_CTRL, ADIS_MSC_DRDY_ENABLE | ADIS_MSC_DRDY_ACTIVE_HIGH),
+	    adis_read_cmd(ADIS_REG_SMPL_PRD), adis_read_cmd(ADIS_REG_MSC_CTRL), 0};
 	const mpcal_spi_timing other = {1000000, 0, 110};
 	uint16_t rx[8];
 	mpcal_spi_bus bus;
@@ -238,7 +240,9 @@ int failing_transfer(void *, const uint16_t *, uint16_t *rx, size_t n, const mpc
 		rx[i] = 0xDEAD;
 	return -EIO;
 }
-void no_close(void *) {}
+void no_close(void *)
+{
+}
 const mpcal_spi_bus_ops failing_ops = {failing_transfer, no_close};
 
 TEST(SpiTrace, RecordsBackendErrors)
@@ -246,14 +250,16 @@ TEST(SpiTrace, RecordsBackendErrors)
 	const std::string path = tmp_path("err");
 	uint64_t now = 5;
 	mpcal_spi_bus inner = {&failing_ops, nullptr};
-	mpcal_spi_recorder *rec = mpcal_spi_recorder_open(path.c_str(), &inner, clock_of, &now, nullptr);
+	mpcal_spi_recorder *rec =
+	    mpcal_spi_recorder_open(path.c_str(), &inner, clock_of, &now, nullptr);
 	ASSERT_NE(rec, nullptr);
 	mpcal_spi_bus bus;
 	mpcal_spi_recorder_bus(rec, &bus);
 	uint16_t tx[2] = {0x3C00, 0}, rx[2];
 	EXPECT_EQ(mpcal_spi_transfer(&bus, tx, rx, 2, &kFast), -EIO);
 	EXPECT_EQ(mpcal_spi_recorder_close(rec), 0);
-	EXPECT_NE(slurp(path).find("X 5 0 2000000 0 32 -5 2 3c00:dead 0000:dead"), std::string::npos)
+	EXPECT_NE(slurp(path).find("X 5 0 2000000 0 32 -5 2 3c00:dead 0000:dead"),
+	          std::string::npos)
 	    << slurp(path);
 	mpcal_spi_replay *rp = open_replay(path, 0);
 	mpcal_spi_replay_bus(rp, &bus);
@@ -273,7 +279,8 @@ TEST(SpiTrace, RejectsBadTraces)
 	    {"mpcal-spitrace 2\n", "t:1: trace format version 2 is not supported"},
 	    {"mpcal-spitrace 1\nX 1 2 3\n", "t:2: transfer: expected"},
 	    {"mpcal-spitrace 1\nX 10 0 2000000 0 32 0 1 zzzz:0000\n", "t:2: transfer: word 0"},
-	    {"mpcal-spitrace 1\nX 10 0 2000000 0 32 0 1 0000:0000 0000:0000\n", "t:2: transfer: more"},
+	    {"mpcal-spitrace 1\nX 10 0 2000000 0 32 0 1 0000:0000 0000:0000\n",
+	     "t:2: transfer: more"},
 	    {"mpcal-spitrace 1\nX 10 0 2000000 0 32 0 1 0000:0000\nX 9 0 2000000 0 32 0 1 "
 	     "0000:0000\n",
 	     "t:3: transfer time goes backwards"},
@@ -292,8 +299,8 @@ TEST(SpiTrace, RejectsBadTraces)
 	EXPECT_NE(mpcal_spi_trace_load("/nonexistent/x.trace", &tr, err, sizeof err), 0);
 	EXPECT_NE(std::string(err).find("/nonexistent/x.trace:0: cannot open"), std::string::npos);
 	// a minimal valid one, CRLF and comments allowed
-	ASSERT_EQ(mpcal_spi_trace_parse("mpcal-spitrace 1\r\n# c\r\nX 1 2 3 4 5 0 1 abcd:1234\r\n", "t",
-	                                &tr, err, sizeof err),
+	ASSERT_EQ(mpcal_spi_trace_parse("mpcal-spitrace 1\r\n# c\r\nX 1 2 3 4 5 0 1 abcd:1234\r\n",
+	                                "t", &tr, err, sizeof err),
 	          0)
 	    << err;
 	EXPECT_EQ(tr->n_frames, 1u);

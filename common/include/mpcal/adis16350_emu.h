@@ -19,7 +19,17 @@
 #include <stddef.h>
 #include <stdint.h>
 
+/* adis16350_regs.h's adis_write_cmd trips -Wsign-conversion under
+ * -fsanitize=undefined (GCC 12: the shifted uint16_t is promoted to int). Until
+ * that header casts it, keep the warning off for the include only. */
+#if defined(__GNUC__) && !defined(__cplusplus)
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wsign-conversion"
+#endif
 #include "mpcal/adis16350_regs.h"
+#if defined(__GNUC__) && !defined(__cplusplus)
+#pragma GCC diagnostic pop
+#endif
 #include "mpcal/spi_bus.h"
 
 #ifdef __cplusplus
@@ -27,20 +37,21 @@ extern "C" {
 #endif
 
 /* --- Numbers the data sheet gives that adis16350_regs.h does not carry (yet). */
-#define ADIS_EMU_ANALOG_BW_HZ 350.0 /* -3 dB bandwidth, gyro and accel [DS Table 1] */
-#define ADIS_EMU_SENS_MIN_M_150 2u  /* +-150 deg/s needs filter M >= 2 [DS Table 21] */
-#define ADIS_EMU_SENS_MIN_M_75 4u   /* +-75 deg/s needs filter M >= 4 [DS Table 21] */
-#define ADIS_EMU_SLP_WAKE_CS_FAST_NS 10000u   /* SLP_CNT write: CS rise <10 us after 16th edge, fast */
+#define ADIS_EMU_ANALOG_BW_HZ   350.0 /* -3 dB bandwidth, gyro and accel [DS Table 1] */
+#define ADIS_EMU_SENS_MIN_M_150 2u    /* +-150 deg/s needs filter M >= 2 [DS Table 21] */
+#define ADIS_EMU_SENS_MIN_M_75  4u    /* +-75 deg/s needs filter M >= 4 [DS Table 21] */
+#define ADIS_EMU_SLP_WAKE_CS_FAST_NS                                                               \
+	10000u /* SLP_CNT write: CS rise <10 us after 16th edge, fast */
 #define ADIS_EMU_SLP_WAKE_CS_NORMAL_NS 80000u /* ... < 80 us in normal mode [DS p.16] */
-#define ADIS_EMU_GYRO_RATED_DPS_300 300.0     /* rated range at SENS_AVG range 100 [DS Table 21] */
+#define ADIS_EMU_GYRO_RATED_DPS_300    300.0  /* rated range at SENS_AVG range 100 [DS Table 21] */
 
 /* --- Scenario: everything a run needs except the seed. The struct is public so
  * that Monte Carlo code can load a scenario and then vary the unit's errors or
  * the noise before creating an emulator; the fixture script stays opaque. */
 
 #define ADIS_EMU_MAX_AMBIENT_POINTS 32
-#define ADIS_EMU_MAX_FAULTS 32
-#define ADIS_EMU_NAME_LEN 64
+#define ADIS_EMU_MAX_FAULTS         32
+#define ADIS_EMU_NAME_LEN           64
 
 /* One sensor triad's true errors, eq. 1/2/10 of Artese & Trecroci:
  *   l = M (f) + S2 (f.^2) + b,   M = [1+sx 0 0; -theta_yz 1+sy 0; theta_zx -theta_zy 1+sz]
@@ -76,7 +87,7 @@ struct adis_emu_fault {
 	enum adis_emu_fault_kind kind;
 	uint64_t t0_ns, t1_ns; /* active for t0 <= t < t1 */
 	double value;          /* SUPPLY: volts; ALARM: 1 or 2 */
-	uint16_t mask;         /* SELFTEST_FAIL: STATUS axis bits [15:10]; DISCONNECT: 1 = drdy stops too */
+	uint16_t mask; /* SELFTEST_FAIL: STATUS axis bits [15:10]; DISCONNECT: 1 = drdy stops too */
 };
 
 struct adis_emu_segments; /* the fixture script, opaque */
@@ -140,9 +151,8 @@ int adis_emu_scenario_pose_count(const struct adis_emu_scenario *sc);
 int adis_emu_scenario_pose_interval(const struct adis_emu_scenario *sc, int pose, uint64_t *t0_ns,
                                     uint64_t *t1_ns);
 int adis_emu_scenario_plate_count(const struct adis_emu_scenario *sc);
-int adis_emu_scenario_plate_interval(const struct adis_emu_scenario *sc, int plate,
-                                     uint64_t *t0_ns, uint64_t *t1_ns, double axis_nav[3],
-                                     double *rate_dps);
+int adis_emu_scenario_plate_interval(const struct adis_emu_scenario *sc, int plate, uint64_t *t0_ns,
+                                     uint64_t *t1_ns, double axis_nav[3], double *rate_dps);
 /* Eq. 10 forward model of the unit at temperature temp_c (deg C), no noise. */
 void adis_emu_accel_model(const struct adis_emu_scenario *sc, const double f_g[3], double temp_c,
                           double out_g[3]);
@@ -187,16 +197,16 @@ void adis_emu_hw_reset(struct adis_emu *e, uint64_t t_ns);
 struct adis_emu_stats {
 	uint64_t frames;
 	uint64_t reads, writes;
-	uint64_t frames_ignored;      /* part starting up / resetting / asleep / disconnected */
-	uint64_t timing_violations;   /* all of the below */
-	uint64_t stall_violations;    /* CS high shorter than tDATASTALL */
-	uint64_t period_violations;   /* CS fall to CS fall shorter than tDATARATE */
-	uint64_t sclk_violations;     /* SCLK outside the mode's range, or CS low < 16 clocks */
-	uint64_t samples;             /* internal samples produced */
-	uint64_t samples_unread;      /* overwritten before any output register was read */
-	uint64_t drdy_pulses;         /* data-ready pulses driven */
+	uint64_t frames_ignored;    /* part starting up / resetting / asleep / disconnected */
+	uint64_t timing_violations; /* all of the below */
+	uint64_t stall_violations;  /* CS high shorter than tDATASTALL */
+	uint64_t period_violations; /* CS fall to CS fall shorter than tDATARATE */
+	uint64_t sclk_violations;   /* SCLK outside the mode's range, or CS low < 16 clocks */
+	uint64_t samples;           /* internal samples produced */
+	uint64_t samples_unread;    /* overwritten before any output register was read */
+	uint64_t drdy_pulses;       /* data-ready pulses driven */
 	uint64_t flash_updates;
-	uint64_t commands;            /* GLOB_CMD commands accepted */
+	uint64_t commands; /* GLOB_CMD commands accepted */
 	uint64_t selftests;
 };
 void adis_emu_get_stats(const struct adis_emu *e, struct adis_emu_stats *out);
@@ -223,13 +233,13 @@ enum adis_emu_out_index {
 };
 
 struct adis_emu_sample {
-	uint64_t t_ns;  /* board time of the register update */
-	uint64_t index; /* 0, 1, ... since power-on */
+	uint64_t t_ns;                    /* board time of the register update */
+	uint64_t index;                   /* 0, 1, ... since power-on */
 	uint16_t out[ADIS_EMU_OUT_COUNT]; /* register words 0x02..0x16 as read right after
 	                                     the update (ND set, EA per STATUS) */
-	double true_f_g[3];     /* true specific force at the sensor, body frame, g */
-	double true_w_dps[3];   /* true angular rate incl. Earth rate, deg/s */
-	double temp_c[3];       /* true gyro temperatures */
+	double true_f_g[3];               /* true specific force at the sensor, body frame, g */
+	double true_w_dps[3];             /* true angular rate incl. Earth rate, deg/s */
+	double temp_c[3];                 /* true gyro temperatures */
 	int pose, plate, segment;
 };
 /* Advance to the next internal sample and return it: 1, or 0 after the scenario end. */

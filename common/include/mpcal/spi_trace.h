@@ -16,7 +16,7 @@
 extern "C" {
 #endif
 
-#define MPCAL_SPITRACE_VERSION 1
+#define MPCAL_SPITRACE_VERSION        1
 #define MPCAL_SPITRACE_EVENT_NAME_LEN 32
 
 /* --- Recorder. The clock gives the board time of each transfer. */
@@ -39,13 +39,13 @@ int mpcal_spi_recorder_close(struct mpcal_spi_recorder *rec);
 
 /* --- Reader */
 struct mpcal_spi_trace_transfer {
-	uint64_t t_ns;     /* board time when the transfer started */
-	uint64_t dur_ns;   /* until it returned */
+	uint64_t t_ns;   /* board time when the transfer started */
+	uint64_t dur_ns; /* until it returned */
 	struct mpcal_spi_timing timing;
-	int rc;            /* what the recorded backend returned */
-	uint32_t n;        /* frames */
-	uint32_t first;    /* index of its first frame in the trace's word arrays */
-	uint32_t line;     /* line number in the file */
+	int rc;         /* what the recorded backend returned */
+	uint32_t n;     /* frames */
+	uint32_t first; /* index of its first frame in the trace's word arrays */
+	uint32_t line;  /* line number in the file */
 };
 struct mpcal_spi_trace_event {
 	uint64_t t_ns;
@@ -74,14 +74,15 @@ void mpcal_spi_trace_free(struct mpcal_spi_trace *tr);
  * MPCAL_REPLAY_QUIET, printed to stderr; every later transfer fails too. After
  * the last recorded transfer, transfer() returns -ENODATA. */
 #define MPCAL_REPLAY_IGNORE_TIMING 1u
-#define MPCAL_REPLAY_QUIET 2u
+#define MPCAL_REPLAY_QUIET         2u
 struct mpcal_spi_replay;
 /* Takes ownership of tr. */
 struct mpcal_spi_replay *mpcal_spi_replay_open(struct mpcal_spi_trace *tr, unsigned flags);
 void mpcal_spi_replay_bus(struct mpcal_spi_replay *rp, struct mpcal_spi_bus *out);
 /* The trace being replayed (for its events and times). */
 const struct mpcal_spi_trace *mpcal_spi_replay_trace(const struct mpcal_spi_replay *rp);
-/* Transfers consumed so far; the recorded start time of the next one (0 and *t, or -1 at the end). */
+/* Transfers consumed so far; the recorded start time of the next one (0 and *t, or -1 at the end).
+ */
 size_t mpcal_spi_replay_position(const struct mpcal_spi_replay *rp);
 int mpcal_spi_replay_next_time(const struct mpcal_spi_replay *rp, uint64_t *t_ns);
 /* NULL while no departure happened. */
