@@ -35,6 +35,11 @@ target_compile_options(mpcal_core PRIVATE ${MPCAL_HOST_DEBUG_OPT})
 add_executable(mpcal app/main.cpp app/commands.cpp app/optional_stubs.cpp)
 target_link_libraries(mpcal PRIVATE mpcal_core CLI11::CLI11)
 target_compile_options(mpcal PRIVATE ${MPCAL_HOST_DEBUG_OPT})
+# mpcal capture: SocketCAN + the CAN reassembler of the formats library.
+if(TARGET mpcal_formats)
+  target_sources(mpcal PRIVATE app/capture.cpp)
+  target_compile_definitions(mpcal PRIVATE MPCAL_HAVE_CAPTURE)
+endif()
 # mpcal kf: the Kalman engineer's double reference (host/kalman).
 if(TARGET mpcal_kf_reference)
   target_sources(mpcal PRIVATE app/kf_cmd.cpp)
