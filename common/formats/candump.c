@@ -77,8 +77,8 @@ int mpcal_candump_format(char *buf, size_t cap, uint64_t sec, uint32_t usec, con
 	if (ilen == 0 || ilen >= MPCAL_CANDUMP_IFACE_MAX)
 		return -1;
 	for (size_t i = 0; i < ilen; i++)
-		if (iface[i] == ' ' || iface[i] == '\t' || iface[i] == '\n' || iface[i] == '\r')
-			return -1;
+		if ((unsigned char)iface[i] <= 0x20u || iface[i] == 0x7F)
+			return -1; /* blanks and control characters would break the line */
 	bool fd = (f->flags & MPCAL_CANF_FD) != 0;
 	bool rtr = (f->flags & MPCAL_CANF_RTR) != 0;
 	if (fd ? (f->len > 64 || !fd_len_valid(f->len) || rtr) : f->len > 8)
@@ -356,6 +356,9 @@ int mpcal_candump_parse_line(const char *line, size_t len, struct mpcal_candump_
 	if (i - ib >= MPCAL_CANDUMP_IFACE_MAX)
 		return fail(err, ib, "interface name longer than %d characters",
 		            MPCAL_CANDUMP_IFACE_MAX - 1);
+	for (size_t k = ib; k < i; k++)
+		if ((unsigned char)line[k] < 0x20u || line[k] == 0x7F)
+			return fail(err, k, "control character in interface name");
 	memcpy(out->iface, &line[ib], i - ib);
 	out->iface[i - ib] = '\0';
 	if (i >= len)

@@ -235,6 +235,7 @@ TEST(CandumpParser, RejectsMalformedLinesWithAReason)
 	    {"(1700000000.123456) can0 123#1122334455667788_3", "9..F"},
 	    {"(1700000000.123456) can0 20000004##000", "error frame"},
 	    {"(99999999999999999999.000000) can0 123#", "overflow"},
+	    {"(1700000000.123456) ca\x01n0 123#", "control character"},
 	};
 	for (const Bad &b : bad) {
 		mpcal_candump_record r;
