@@ -55,3 +55,11 @@ target_link_libraries(adisd PRIVATE adisd_core)
 install(TARGETS adisd RUNTIME DESTINATION ${CMAKE_INSTALL_SBINDIR} COMPONENT firmware)
 install(FILES packaging/adisd.service DESTINATION lib/systemd/system COMPONENT firmware)
 install(FILES packaging/adisd.conf DESTINATION /etc/adisd COMPONENT firmware)
+
+# Benchmarks for the documentation (not tests): see firmware/README.md.
+add_executable(bench_sample_path bench/bench_sample_path.c)
+target_link_libraries(bench_sample_path PRIVATE adisd_core)
+target_compile_definitions(bench_sample_path PRIVATE
+  ADISD_BENCH_SCENARIO="${PROJECT_SOURCE_DIR}/common/scenarios/paper39.scn")
+add_executable(bench_resampler bench/bench_resampler.c)
+target_link_libraries(bench_resampler PRIVATE adisd_core)

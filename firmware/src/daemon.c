@@ -736,6 +736,7 @@ static void emit(struct adisd *d, const struct mpcal_sample *o, int64_t edge_ns,
 	else
 		lat = adisd_host_mono_ns() - edge_ns;
 	adisd_hist_add(&d->timing.latency, lat);
+	adisd_hist_add(&d->timing.age, adisd_now(&d->clk) - (int64_t)o->t_ns);
 	d->cnt.samples_out++;
 	d->since_flush++;
 	if (!d->seq0_set) {
@@ -746,8 +747,8 @@ static void emit(struct adisd *d, const struct mpcal_sample *o, int64_t edge_ns,
 		adisd_stop_requested = 1;
 }
 
-static void process(struct adisd *d, const struct adis_raw *raw, int64_t edge_ns, uint64_t missed,
-                    int64_t host_read_end)
+void adisd_process_sample(struct adisd *d, const struct adis_raw *raw, int64_t edge_ns,
+                          uint64_t missed, int64_t host_read_end)
 {
 	struct mpcal_sample s;
 	memset(&s, 0, sizeof(s));
@@ -1032,7 +1033,7 @@ int adisd_run(struct adisd *d)
 		clear_sensor_faults(d, ev.t_ns);
 		if (ev.queued)
 			adisd_ev(&d->ev, ADISD_EV_MISSED, 0, ev.queued, ev.t_ns);
-		process(d, &raw, ev.t_ns, missed, host_end);
+		adisd_process_sample(d, &raw, ev.t_ns, missed, host_end);
 		between_samples(d);
 	}
 	return d->exit_code;
@@ -1063,6 +1064,13 @@ void adisd_print_stats(const struct adisd *d, FILE *fp)
 	        (double)l->min * 1e-3, (double)adisd_hist_quantile(l, 0.5) * 1e-3,
 	        (double)adisd_hist_quantile(l, 0.99) * 1e-3,
 	        (double)adisd_hist_quantile(l, 0.999) * 1e-3, (double)l->max * 1e-3);
+	const struct adisd_hist *g = &t->age;
+	fprintf(
+	    fp,
+	    "<6>adisd: output age when queued (time stamp to frame): min %.1f us, mean %.1f us, "
+	    "max %.1f us\n",
+	    (double)g->min * 1e-3, g->n ? (double)g->sum / (double)g->n * 1e-3 : 0.0,
+	    (double)g->max * 1e-3);
 	fprintf(fp,
 	        "<6>adisd: SPI bus time per sample: n %" PRIu64 ", min %.1f us, mean %.1f us, "
 	        "max %.1f us (%u frames; datasheet minimum %u x %.0f us = %.0f us)\n",

@@ -120,62 +120,52 @@ void adisd_rs_weights(enum adisd_rs_kind kind, int32_t mu_q16, int64_t w[4])
 	w[1] = ONE_Q30 - wm1 - w1 - w2; /* weights sum to exactly one: DC gain 1 */
 }
 
-static int32_t raw_value(unsigned ch, uint16_t w)
+/* Sign-extended data bits of a 14-bit output word, without branches. */
+static inline int32_t sx14(uint16_t w)
 {
-	if (ch == MPCAL_RAW_SUPPLY || ch == MPCAL_RAW_AUX_ADC)
-		return mpcal_raw12u(w);
-	if (ch >= MPCAL_RAW_TEMP_X && ch <= MPCAL_RAW_TEMP_Z)
-		return mpcal_raw12s(w);
-	return mpcal_raw14(w);
+	return (int32_t)((uint32_t)w << 18) >> 18;
 }
 
-static uint16_t raw_encode(unsigned ch, int64_t v, uint16_t flags, bool *sat)
+static inline int64_t mac4(const int32_t w[4], int32_t a, int32_t b, int32_t c, int32_t d)
 {
-	int64_t lo, hi;
-	uint16_t mask;
-	if (ch == MPCAL_RAW_SUPPLY || ch == MPCAL_RAW_AUX_ADC) {
-		lo = 0, hi = 0x0FFF, mask = ADIS_OUT_MASK12;
-	} else if (ch >= MPCAL_RAW_TEMP_X && ch <= MPCAL_RAW_TEMP_Z) {
-		lo = -2048, hi = 2047, mask = ADIS_OUT_MASK12;
-	} else {
-		lo = -8192, hi = 8191, mask = ADIS_OUT_MASK14;
-	}
-	if (v < lo || v > hi) {
-		*sat = true;
-		v = v < lo ? lo : hi;
-	}
-	return (uint16_t)(((uint32_t)(int32_t)v & mask) | (flags & (ADIS_OUT_ND | ADIS_OUT_EA)));
+	return (int64_t)w[0] * a + (int64_t)w[1] * b + (int64_t)w[2] * c + (int64_t)w[3] * d;
 }
 
-static void combine(const struct mpcal_sample *const y[4], const int64_t w[4], int nearest,
+static void interp3(const int32_t w[4], const int32_t *a, const int32_t *b, const int32_t *c,
+                    const int32_t *d, int32_t *o, bool *sat)
+{
+	for (int i = 0; i < 3; i++)
+		o[i] = sat32(rshift30(mac4(w, a[i], b[i], c[i], d[i])), sat);
+}
+
+/* The output sample at mu between y[1] and y[2]. The gyro and accelerometer
+ * words are interpolated like the scaled values (rounded to whole LSB, with the
+ * ND/EA bits of the nearer sample); supply and temperature words, which change
+ * by less than an LSB per sample, are the nearer sample's words as read. */
+static void combine(const struct mpcal_sample *const y[4], const int64_t w64[4], int nearest,
                     struct mpcal_sample *o)
 {
 	const struct mpcal_sample *n = y[nearest];
+	const int32_t w[4] = {(int32_t)w64[0], (int32_t)w64[1], (int32_t)w64[2], (int32_t)w64[3]};
 	bool sat = false;
 	*o = *n;
-	for (unsigned ch = 0; ch < MPCAL_RAW_COUNT; ch++) {
-		if (!(n->present & MPCAL_P_RAW(ch)))
-			continue;
-		int64_t acc = 0;
-		for (int i = 0; i < 4; i++)
-			acc += w[i] * raw_value(ch, y[i]->raw[ch]);
-		o->raw[ch] = raw_encode(ch, rshift30(acc), n->raw[ch], &sat);
+	for (unsigned ch = MPCAL_RAW_GYRO_X; ch <= MPCAL_RAW_ACCEL_Z; ch++) {
+		int64_t v = rshift30(mac4(w, sx14(y[0]->raw[ch]), sx14(y[1]->raw[ch]),
+		                          sx14(y[2]->raw[ch]), sx14(y[3]->raw[ch])));
+		if (v < -8192 || v > 8191) {
+			sat = true;
+			v = v < -8192 ? -8192 : 8191;
+		}
+		o->raw[ch] = (uint16_t)(((uint32_t)(int32_t)v & ADIS_OUT_MASK14) |
+		                        (n->raw[ch] & (ADIS_OUT_ND | ADIS_OUT_EA)));
 	}
-#define INTERP3(field)                                                                             \
-	for (int a = 0; a < 3; a++) {                                                              \
-		int64_t acc = 0;                                                                   \
-		for (int i = 0; i < 4; i++)                                                        \
-			acc += w[i] * y[i]->field[a];                                              \
-		o->field[a] = sat32(rshift30(acc), &sat);                                          \
-	}
-	INTERP3(accel)
-	INTERP3(gyro)
+	interp3(w, y[0]->accel, y[1]->accel, y[2]->accel, y[3]->accel, o->accel, &sat);
+	interp3(w, y[0]->gyro, y[1]->gyro, y[2]->gyro, y[3]->gyro, o->gyro, &sat);
 	if (n->present & MPCAL_P_KF_ALL) {
-		INTERP3(kf_acc)
-		INTERP3(kf_vel)
-		INTERP3(kf_pos)
+		interp3(w, y[0]->kf_acc, y[1]->kf_acc, y[2]->kf_acc, y[3]->kf_acc, o->kf_acc, &sat);
+		interp3(w, y[0]->kf_vel, y[1]->kf_vel, y[2]->kf_vel, y[3]->kf_vel, o->kf_vel, &sat);
+		interp3(w, y[0]->kf_pos, y[1]->kf_pos, y[2]->kf_pos, y[3]->kf_pos, o->kf_pos, &sat);
 	}
-#undef INTERP3
 	/* The two samples that bracket the grid time decide flags and STATUS. */
 	const struct mpcal_sample *a = y[1], *b = y[2];
 	o->flags = (a->flags | b->flags) & MPCAL_SF_FIRMWARE_MASK;

@@ -151,6 +151,11 @@ int adisd_run(struct adisd *d);
 /* Flushes and closes every output and the sensor. */
 void adisd_teardown(struct adisd *d);
 void adisd_print_stats(const struct adisd *d, FILE *fp);
+/* One good sensor sample through the whole pipeline: decode, calibration,
+ * Kalman filter, resampler, CAN packing, sinks, recording (the loop calls it;
+ * exposed for the instruction-count benchmark). */
+void adisd_process_sample(struct adisd *d, const struct adis_raw *raw, int64_t edge_ns,
+                          uint64_t missed, int64_t host_read_end);
 /* Sensor start-up with the configured retries and backoff (also used to
  * re-initialise). 0 or ADISD_EXIT_UNAVAILABLE. */
 int adisd_start_sensor(struct adisd *d, bool reinit);

@@ -27,6 +27,7 @@ int64_t adisd_hist_quantile(const struct adisd_hist *h, double q);
 struct adisd_timing {
 	struct adisd_hist latency;  /* data-ready edge to the last frame of the sample queued */
 	struct adisd_hist bus_time; /* SPI transfer time of one sample read */
+	struct adisd_hist age;      /* output time stamp to frame queued (resampler buffering) */
 	/* edge interval minus the tracked sensor period */
 	uint64_t jit_n;
 	int64_t jit_max_abs_ns;

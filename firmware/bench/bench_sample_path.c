@@ -1,0 +1,84 @@
+/* Benchmark (not a test): CPU instructions per sample of the daemon's sample
+ * pipeline, adisd_process_sample(): decode, eq. 10 calibration, fixed-point
+ * Kalman filter, 200 Hz resampler and CAN packing, exactly the code the loop
+ * runs, with no sink attached (a sink is one write(2) per frame). Input: real
+ * register words from the emulator (paper39), generated before the measured
+ * part. Count with callgrind and take the difference of two lengths:
+ *   valgrind --tool=callgrind --callgrind-out-file=cg.%p bench_sample_path 20000
+ *   valgrind --tool=callgrind --callgrind-out-file=cg.%p bench_sample_path 40000
+ *   (Ir(40000) - Ir(20000)) / 20000 = instructions per sensor sample
+ * Argument 2 "native" measures --rate native (no resampler). */
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "adisd/daemon.h"
+#include "mpcal/adis16350_emu.h"
+
+#define TABLE 4096
+
+static const char calib_json[] =
+    "{\"format\": \"mpcal-calibration\", \"version\": 1, \"created\": \"bench\",\n"
+    " \"accelerometer\": {\"model\": \"eq10\", \"input_unit\": \"g\", \"output_unit\": \"g\",\n"
+    "  \"bias\": [0.0123, -0.0211, 0.0305], \"scale\": [0.011, -0.0075, 0.0042],\n"
+    "  \"misalignment\": {\"yz\": 0.0031, \"zx\": -0.0022, \"zy\": 0.0045}},\n"
+    " \"gyroscope\": {\"model\": \"eq10\", \"input_unit\": \"deg/s\", \"output_unit\": \"deg/s\",\n"
+    "  \"bias\": [0.1, -0.2, 0.3], \"scale\": [0.001, 0.002, -0.001],\n"
+    "  \"misalignment\": {\"yz\": 0.001, \"zx\": 0.002, \"zy\": -0.001}}}\n";
+
+static struct adisd d;
+static struct adis_raw table[TABLE];
+
+int main(int argc, char **argv)
+{
+	long n = argc > 1 ? atol(argv[1]) : 100000;
+	int native = argc > 2 && !strcmp(argv[2], "native");
+	char err[300];
+	struct adis_emu_scenario *sc;
+	if (adis_emu_scenario_load(ADISD_BENCH_SCENARIO, &sc, err, sizeof(err)) < 0) {
+		fprintf(stderr, "%s\n", err);
+		return 1;
+	}
+	struct adis_emu *e = adis_emu_create(sc, 1);
+	struct adis_emu_sample es;
+	for (int i = 0; i < TABLE; i++) {
+		/* skip the warm-up rest so the table holds motion too */
+		for (int s = 0; s < 7; s++)
+			adis_emu_next_sample(e, &es);
+		for (int c = 0; c < ADIS_NCH; c++)
+			table[i].word[c] = es.out[c];
+		table[i].ea = false;
+	}
+	adis_emu_destroy(e);
+	adis_emu_scenario_free(sc);
+
+	adisd_options_defaults(&d.opt);
+	d.opt.rate_native = native;
+	d.virtual_time = true;
+	adisd_clock_virtual(&d.clk, &d.vclk);
+	d.period_nominal_ns = adis_sample_period_ns(d.opt.adis.smpl_prd);
+	if (adisd_calib_parse(calib_json, sizeof(calib_json) - 1, "bench",
+	                      MPCAL_GYRO_UNITS_PER_LSB_300, &d.calib, err, sizeof(err)) < 0) {
+		fprintf(stderr, "%s\n", err);
+		return 1;
+	}
+	struct kf_design des;
+	kf_design_default(&des, (double)d.period_nominal_ns * 1e-9);
+	if (kf_params_from_design(&d.kf_par, &des) < 0 || kf_fixed_init(&d.kf, &d.kf_par) < 0)
+		return 1;
+	d.kf_on = true;
+	adisd_rs_init(&d.rs, ADISD_RS_CUBIC, d.period_nominal_ns);
+	mpcal_can_config_default(&d.cancfg);
+	d.opt.can_health_every = 200;
+
+	for (long k = 0; k < n; k++) {
+		int64_t t = 1000000000LL + k * d.period_nominal_ns;
+		d.vclk.t_ns = t + 440000;
+		d.k = (uint64_t)k;
+		adisd_process_sample(&d, &table[k % TABLE], t, 0, 0);
+	}
+	printf("%ld sensor samples, %llu output samples, kf n %llu, state a[0] %lld\n", n,
+	       (unsigned long long)d.cnt.samples_out, (unsigned long long)d.kf.n,
+	       (long long)d.kf.a[0]);
+	return 0;
+}
