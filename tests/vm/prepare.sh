@@ -183,7 +183,7 @@ mkdir -p "$root"/{bin,dev,proc,sys,tmp,out,run,mnt}
 cp "$busybox" "$root/bin/busybox"
 echo "$abi" >"$root/kernel-abi"
 depmod -b "$root" "$abi"
-(cd "$root" && find . | LC_ALL=C sort | cpio -o -H newc --quiet -R 0:0) | gzip -9 >"$work/base.cpio.gz"
+(cd "$root" && find . | LC_ALL=C sort | cpio -o -H newc --quiet -R 0:0) | gzip -6 >"$work/base.cpio.gz"
 
 mv "$work/vmlinux" "$cache/vmlinux"
 mv "$work/base.cpio.gz" "$cache/base.cpio.gz"
