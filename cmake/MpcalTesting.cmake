@@ -2,6 +2,11 @@
 # A GoogleTest program whose cases are discovered when ctest runs (PRE_TEST), so
 # cross builds discover them under CMAKE_CROSSCOMPILING_EMULATOR (qemu-user).
 # GTEST_SKIP() is reported as skipped, never as passed.
+# Tests that start other project programs (adisd, mpcal) prefix them with
+# MPCAL_TEST_LAUNCHER: empty natively, "qemu-aarch64 -L /usr/aarch64-linux-gnu" in a
+# cross build, where the child is a foreign binary too.
+string(REPLACE ";" " " _mpcal_launcher "${CMAKE_CROSSCOMPILING_EMULATOR}")
+
 function(mpcal_add_gtest name)
   cmake_parse_arguments(T "" "TIMEOUT" "SOURCES;LIBS;LABELS" ${ARGN})
   if(NOT T_TIMEOUT)
@@ -16,7 +21,8 @@ function(mpcal_add_gtest name)
   target_compile_definitions(${name} PRIVATE
     MPCAL_TEST_DATA_DIR="${PROJECT_SOURCE_DIR}/tests/data"
     MPCAL_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-    MPCAL_BINARY_DIR="${PROJECT_BINARY_DIR}")
+    MPCAL_BINARY_DIR="${PROJECT_BINARY_DIR}"
+    MPCAL_TEST_LAUNCHER="${_mpcal_launcher}")
   gtest_discover_tests(${name}
     DISCOVERY_MODE PRE_TEST
     DISCOVERY_TIMEOUT 120
