@@ -67,6 +67,7 @@ struct adis_emu {
 	unsigned filt_n;
 	double last_filtered[6]; /* analog, filtered, before offsets */
 	int16_t alarm_hist[2][ALARM_HIST];
+	unsigned alarm_src[2]; /* source of each history, 0 = none yet */
 	unsigned alarm_idx;
 	uint64_t sample_count;
 	struct adis_emu_sample cur;
@@ -262,6 +263,7 @@ static void do_reset(struct adis_emu *e, uint64_t t)
 	e->pending = ADIS_EMU_NO_REPLY;
 	e->pulsed = 0;
 	e->alarm_cond = 0;
+	e->alarm_src[0] = e->alarm_src[1] = 0;
 	e->have_prev = 0;
 	start_busy(e, B_RESET, t, ADIS_RESET_NS);
 }
@@ -403,6 +405,12 @@ static void eval_alarms(struct adis_emu *e, const int *unf, uint64_t t)
 		int v;
 		if (!alarm_source_value(e, src, unf, filtered, &v))
 			continue;
+		if (src != e->alarm_src[j]) {
+			/* a new source starts with a flat history: no false rate of change */
+			for (unsigned i = 0; i < ALARM_HIST; i++)
+				e->alarm_hist[j][i] = (int16_t)v;
+			e->alarm_src[j] = src;
+		}
 		e->alarm_hist[j][e->alarm_idx] = (int16_t)v;
 		const uint16_t mag = e->reg[(j ? ADIS_REG_ALM_MAG2 : ADIS_REG_ALM_MAG1) / 2];
 		const int thr = alarm_threshold(src, mag);

@@ -509,6 +509,44 @@ TEST(Conformance, MagnitudeAlarm)
 	EXPECT_EQ(f.m.read(ADIS_REG_STATUS), ADIS_STATUS_ALARM2);
 }
 
+// [DS Table 37]: rate-of-change alarm: the change over ALM_SMPL samples of
+// unfiltered data against ALM_MAG; a step (the manual self-test stimulus) trips it.
+TEST(Conformance, RateOfChangeAlarm)
+{
+	Dev d("accel density 0\ngyro density 0\n");
+	d.m.write16(ADIS_REG_ALM_MAG1, ADIS_ALM_MAG_GREATER | 50);
+	d.m.write16(ADIS_REG_ALM_SMPL1, 10);
+	d.m.write16(ADIS_REG_ALM_CTRL,
+	            (uint16_t)((7u << ADIS_ALM_CTRL_SRC1_SHIFT) | ADIS_ALM_CTRL_ROC1));
+	d.m.wait_ns(50000000);
+	EXPECT_EQ(d.m.read(ADIS_REG_STATUS), 0u) << "static: no change";
+	d.m.write8(ADIS_REG_MSC_CTRL + 1, (uint8_t)(ADIS_MSC_MAN_SELFTEST_POS >> 8));
+	d.m.wait_ns(5000000);
+	EXPECT_EQ(d.m.read(ADIS_REG_STATUS), ADIS_STATUS_ALARM1) << "+146 LSB step";
+	d.m.wait_ns(50000000);
+	d.m.read(ADIS_REG_STATUS);
+	d.m.wait_ns(5000000);
+	EXPECT_EQ(d.m.read(ADIS_REG_STATUS), 0u) << "the step is older than 10 samples";
+}
+
+// [DS Table 28, Table 1]: MSC_CTRL bit 7 turns on the gyro linear-acceleration
+// compensation; with it the g-sensitivity is the datasheet's 0.05 deg/s/g.
+TEST(Conformance, GyroAccelCompensation)
+{
+	Dev d("accel density 0\ngyro density 0\n");
+	d.m.wait_until(500000000ull);
+	const int z_off = sext14(d.m.read(ADIS_REG_ZGYRO_OUT));
+	d.m.write8(ADIS_REG_MSC_CTRL, ADIS_MSC_GYRO_ACCEL_COMP);
+	d.m.wait_ns(20000000);
+	const int z_on = sext14(d.m.read(ADIS_REG_ZGYRO_OUT));
+	const double g = d.sc->gravity_mps2 / 9.80665;
+	const double want = d.sc->gyro_g_sens[2][2] * (1 - d.sc->gyro_g_comp_residual) * g /
+	                    ADIS_GYRO_DPS_PER_LSB_300;
+	EXPECT_NEAR(z_off - z_on, want, 1.0);
+	EXPECT_NEAR(d.sc->gyro_g_sens[2][2] * d.sc->gyro_g_comp_residual,
+	            ADIS_GYRO_G_SENSITIVITY_DPS_PER_G, 1e-12);
+}
+
 // [DS p.19-20]: internal self-test (MSC_CTRL bit 10) runs ~35 ms, clears its bit,
 // STATUS bit 5 and the axis bits [15:10] report failures; no output meanwhile.
 TEST(Conformance, InternalSelfTest)
