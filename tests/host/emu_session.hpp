@@ -1,0 +1,72 @@
+// Sessions from the ADIS16350 emulator's physics path (common/emulator), decoded
+// with the datasheet-nominal scales exactly as adisd's nominal stream would be.
+#pragma once
+
+#include "core/model.hpp"
+#include "core/series.hpp"
+
+#include "mpcal/adis16350_emu.h"
+#include "mpcal/sample.h"
+
+#include <memory>
+#include <stdexcept>
+#include <string>
+
+namespace emu
+{
+
+struct ScenarioDeleter {
+	void operator()(adis_emu_scenario *s) const
+	{
+		adis_emu_scenario_free(s);
+	}
+};
+using Scenario = std::unique_ptr<adis_emu_scenario, ScenarioDeleter>;
+
+inline Scenario load(const std::string &path)
+{
+	adis_emu_scenario *sc = nullptr;
+	char err[256];
+	if (adis_emu_scenario_load(path.c_str(), &sc, err, sizeof err) != 0)
+		throw std::runtime_error(err);
+	return Scenario(sc);
+}
+
+inline mpcal::Vec9 accel_truth(const adis_emu_scenario &sc)
+{
+	mpcal::Vec9 p;
+	for (int k = 0; k < 3; ++k) {
+		p[k] = sc.accel.bias[k];
+		p[3 + k] = sc.accel.scale[k];
+		p[6 + k] = sc.accel.misalign[k];
+	}
+	return p;
+}
+
+inline mpcal::Series run(const adis_emu_scenario &sc, uint64_t seed)
+{
+	adis_emu *e = adis_emu_create(&sc, seed);
+	if (!e)
+		throw std::runtime_error("adis_emu_create failed");
+	mpcal::Series s;
+	s.source = std::string("emu:") + sc.name;
+	s.format = "emulator";
+	adis_emu_sample x;
+	const double gyro_lsb = ADIS_GYRO_DPS_PER_LSB_300; // SENS_AVG range bits 100
+	while (adis_emu_next_sample(e, &x) == 1) {
+		s.t.push_back(static_cast<double>(x.t_ns) * 1e-9);
+		Eigen::Vector3d a, g;
+		for (int k = 0; k < 3; ++k) {
+			a[k] = mpcal_raw14(x.out[ADIS_EMU_OUT_XACCL + k]) * ADIS_ACCEL_G_PER_LSB;
+			g[k] = mpcal_raw14(x.out[ADIS_EMU_OUT_XGYRO + k]) * gyro_lsb;
+		}
+		s.acc.push_back(a);
+		s.gyr.push_back(g);
+	}
+	adis_emu_destroy(e);
+	s.accel_unit = mpcal::AccelUnit::G;
+	s.gyro_unit = mpcal::GyroUnit::DPS;
+	return s;
+}
+
+} // namespace emu

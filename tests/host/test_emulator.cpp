@@ -1,0 +1,134 @@
+// mpcal on the emulator's sessions: the detector against the scripted truth, the
+// six-face trap on six_position.scn, and a Monte Carlo over 200 seeds of the
+// paper's 39 orientations (tests/host/data/mc39.scn) against the Cramer-Rao bound
+// computed from the same poses and the emulator's noise model.
+#include "core/calibrate.hpp"
+#include "core/detect.hpp"
+#include "core/errors.hpp"
+#include "core/text_input.hpp"
+#include "emu_session.hpp"
+
+#include <Eigen/Dense>
+#include <gtest/gtest.h>
+
+using namespace mpcal;
+
+namespace
+{
+
+const std::string kScn = std::string(MPCAL_SOURCE_DIR) + "/common/scenarios/";
+const std::string kData = std::string(MPCAL_SOURCE_DIR) + "/tests/host/data/";
+
+} // namespace
+
+TEST(Emulator, DetectorFindsThePapers39PosesInsideTheirTrueDwells)
+{
+	auto sc = emu::load(kScn + "paper39.scn");
+	Series s = emu::run(*sc, 1);
+	finish_series(s, 0.0);
+	const Detection d = detect(s, DetectOptions{});
+	// The warm-up rest and p01 share an orientation, as do p39 and the final rest:
+	// with no motion between them each pair is one still interval, so 39 in all.
+	EXPECT_EQ(d.kept_static(), 39u);
+	size_t rejected = 0;
+	for (const auto &iv : d.intervals) {
+		if (!iv.kept) {
+			++rejected;
+			continue;
+		}
+		// Every 10 ms of a kept interval must be truly still: the motion edges are out.
+		for (double t = iv.t0; t <= iv.t1; t += 0.01) {
+			adis_emu_truth tr;
+			adis_emu_scenario_truth_at(sc.get(), static_cast<uint64_t>(t * 1e9), &tr);
+			ASSERT_NE(tr.kind, ADIS_EMU_SEG_MOVE)
+			    << "interval " << iv.t0 << "-" << iv.t1 << " s contains motion at " << t
+			    << " s";
+		}
+	}
+	EXPECT_EQ(rejected, 0u);
+}
+
+TEST(Emulator, SixPositionScenarioGivesTheObservabilityErrorNotNumbers)
+{
+	auto sc = emu::load(kScn + "six_position.scn");
+	Series s = emu::run(*sc, 3);
+	finish_series(s, 0.0);
+	const Detection d = detect(s, DetectOptions{});
+	AccelCalOptions o;
+	try {
+		calibrate_accelerometer({d}, sc->gravity_mps2 / 9.80665, "g", o);
+		FAIL() << "six axis-aligned poses must not give a calibration";
+	} catch (const FitError &e) {
+		const std::string m = e.what();
+		EXPECT_NE(m.find("axis-aligned"), std::string::npos) << m;
+		EXPECT_NE(m.find("rank 6 of 9"), std::string::npos) << m;
+		EXPECT_NE(m.find("cube"), std::string::npos) << m;
+	}
+	// and the classic methods do run on it
+	const auto obs = static_observations({d}, sc->gravity_mps2 / 9.80665, nullptr);
+	const SixPositionResult r = six_position(obs, sc->gravity_mps2 / 9.80665);
+	const Vec9 t = emu::accel_truth(*sc);
+	for (int k = 0; k < 3; ++k)
+		EXPECT_NEAR(r.bias[k], t[k], 2e-3);
+}
+
+TEST(Emulator, MonteCarloOnThePapers39OrientationsReachesTheCramerRaoBound)
+{
+	auto sc = emu::load(kData + "mc39.scn");
+	const Vec9 truth = emu::accel_truth(*sc);
+	const double g = sc->gravity_mps2 / 9.80665;
+	// The emulator's accelerometer noise: white, density D at the input of the
+	// (unity-DC-gain) Bartlett filter, then quantised at the LSB. The mean of n
+	// samples therefore has variance (D^2 fs/2 + LSB^2/12) / n per axis.
+	const double fs = 1.0 / (ADIS_TB_FAST_S * (ADIS_SMPL_PRD_200HZ + 1));
+	const double D = sc->accel_noise.density;
+	const double per_n = D * D * fs / 2.0 + ADIS_ACCEL_G_PER_LSB * ADIS_ACCEL_G_PER_LSB / 12.0;
+	constexpr int kSeeds = 200;
+	Vec9 sq = Vec9::Zero(), covered = Vec9::Zero(), crb_sum = Vec9::Zero();
+	FitOptions fo;
+	fo.g_scale = g;
+	for (int seed = 1; seed <= kSeeds; ++seed) {
+		Series s = emu::run(*sc, static_cast<uint64_t>(seed));
+		finish_series(s, 0.0);
+		const Detection d = detect(s, DetectOptions{});
+		AccelCalOptions o;
+		o.fit.jackknife = false;
+		const AccelCalResult r = calibrate_accelerometer({d}, g, "g", o);
+		ASSERT_TRUE(r.fit.converged);
+		ASSERT_EQ(r.obs.size(), 39u) << "seed " << seed;
+		// Cramer-Rao bound for exactly these poses: true means, model noise.
+		std::vector<Observation> ideal;
+		for (size_t i = 0; i < r.obs.size(); ++i) {
+			const Interval &iv = d.intervals[r.refs[i].interval];
+			Observation ob;
+			adis_emu_truth tr;
+			adis_emu_scenario_truth_at(
+			    sc.get(), static_cast<uint64_t>(0.5 * (iv.t0 + iv.t1) * 1e9), &tr);
+			ob.mean = forward(truth, Eigen::Vector3d(tr.f_g[0], tr.f_g[1], tr.f_g[2]));
+			ob.cov = Eigen::Matrix3d::Identity() * per_n / static_cast<double>(iv.n);
+			ob.target = g;
+			ideal.push_back(ob);
+		}
+		const Mat9 crb = information_matrix(ideal, fo, truth).inverse();
+		crb_sum += crb.diagonal();
+		const Vec9 e = r.fit.p - truth;
+		sq += e.cwiseAbs2();
+		for (int k = 0; k < 9; ++k)
+			covered[k] += std::fabs(e[k]) <= 1.959964 * r.fit.sigma[k];
+	}
+	double all = 0;
+	for (int k = 0; k < 9; ++k) {
+		const double rms = std::sqrt(sq[k] / kSeeds),
+		             bound = std::sqrt(crb_sum[k] / kSeeds);
+		const double cov = covered[k] / kSeeds;
+		std::printf("  %-9s rms %.3e  CRB %.3e  ratio %.3f  coverage %.3f\n",
+		            kParamNames[k], rms, bound, rms / bound, cov);
+		EXPECT_LE(rms, 1.2 * bound) << kParamNames[k];
+		EXPECT_GE(cov, 0.90) << kParamNames[k];
+		all += cov;
+	}
+	all /= 9;
+	std::printf("  coverage over all parameters %.4f\n", all);
+	EXPECT_GE(all, 0.93);
+	EXPECT_LE(all, 0.97);
+}
