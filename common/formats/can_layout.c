@@ -563,3 +563,48 @@ struct mpcal_can_bits mpcal_can_frame_bits(const struct mpcal_can_frame *f, bool
 	}
 	return b;
 }
+
+int mpcal_can_bus_load(const struct mpcal_can_config *cfg, unsigned rate_hz,
+                       double health_pages_per_s, bool with_kf, struct mpcal_can_load *out)
+{
+	if (mpcal_can_config_check(cfg) != 0 || !out || rate_hz == 0 || health_pages_per_s < 0)
+		return MPCAL_CAN_E_CONFIG;
+	memset(out, 0, sizeof(*out));
+	for (unsigned k = 0; k < rate_hz; k++) {
+		struct mpcal_sample s;
+		memset(&s, 0, sizeof(s));
+		s.seq = k;
+		s.present = MPCAL_P_ACCEL | MPCAL_P_GYRO | MPCAL_P_RAW_ALL;
+		if (with_kf)
+			s.present |= MPCAL_P_KF_ALL;
+		struct mpcal_can_frame f[MPCAL_CAN_MAX_FRAMES_PER_SAMPLE];
+		size_t n = mpcal_can_pack_sample(&s, cfg, f, MPCAL_CAN_MAX_FRAMES_PER_SAMPLE);
+		for (size_t i = 0; i < n; i++)
+			for (unsigned w = 0; w < 2; w++) {
+				struct mpcal_can_bits b = mpcal_can_frame_bits(&f[i], w != 0);
+				out->nominal_bits_per_s[w] += b.nominal_bits;
+				out->data_bits_per_s[w] += b.data_bits;
+			}
+		out->frames_per_s += (double)n;
+	}
+	struct mpcal_can_health h;
+	memset(&h, 0, sizeof(h));
+	struct mpcal_can_frame hf;
+	mpcal_can_pack_health_page(&h, MPCAL_CAN_HP_MISSED, 0, 0, cfg, &hf);
+	for (unsigned w = 0; w < 2; w++) {
+		struct mpcal_can_bits b = mpcal_can_frame_bits(&hf, w != 0);
+		out->nominal_bits_per_s[w] += health_pages_per_s * b.nominal_bits;
+	}
+	out->frames_per_s += health_pages_per_s;
+	return 0;
+}
+
+double mpcal_can_load_fraction(const struct mpcal_can_load *l, bool worst, double nominal_bitrate,
+                               double data_bitrate)
+{
+	unsigned w = worst ? 1u : 0u;
+	double t = l->nominal_bits_per_s[w] / nominal_bitrate;
+	if (l->data_bits_per_s[w] > 0)
+		t += l->data_bits_per_s[w] / data_bitrate;
+	return t;
+}

@@ -3,7 +3,11 @@
 #include <gtest/gtest.h>
 
 #include <climits>
+#include <cstdio>
 #include <cstring>
+#include <fstream>
+#include <string>
+#include <utility>
 #include <vector>
 
 #include "mpcal/adis16350_regs.h"
@@ -395,4 +399,80 @@ TEST(CanBusLoad, FrameBitCounts)
 	b = mpcal_can_frame_bits(&f, false);
 	EXPECT_EQ(b.data_bits, 0u);
 	EXPECT_EQ(b.nominal_bits, 29u + 294u);
+}
+
+TEST(CanBusLoad, ReadmeTableIsCurrent)
+{
+	// The README's table, row by row, must be what mpcal_can_bus_load gives
+	// for the current layout (same rows and formats as mpcal-can-busload).
+	std::ifstream in(std::string(MPCAL_SOURCE_DIR) + "/common/formats/README.md");
+	ASSERT_TRUE(in.good());
+	std::vector<std::string> table;
+	std::string line;
+	bool inside = false;
+	while (std::getline(in, line)) {
+		if (line.rfind("| layout | frames/s |", 0) == 0)
+			inside = true;
+		else if (inside && line.empty())
+			break;
+		else if (inside && line.rfind("|---", 0) != 0)
+			table.push_back(line);
+	}
+	struct Row {
+		const char *name;
+		uint8_t mode;
+		uint16_t temp_every;
+		bool kf;
+	} rows[] = {
+	    {"classic: ACCEL+GYRO", MPCAL_CAN_CLASSIC, 0, false},
+	    {"classic: ACCEL+GYRO, TEMP every 20 samples", MPCAL_CAN_CLASSIC, 20, false},
+	    {"classic default: ACCEL+GYRO+TEMP every sample", MPCAL_CAN_CLASSIC, 1, false},
+	    {"classic default + KF_ACC/KF_VEL/KF_POS", MPCAL_CAN_CLASSIC, 1, true},
+	    {"FD: 32-byte FD_SAMPLE (BRS)", MPCAL_CAN_FDMODE, 1, false},
+	    {"FD: 64-byte FD_SAMPLE with KF (BRS)", MPCAL_CAN_FDMODE, 1, true},
+	};
+	ASSERT_EQ(table.size(), sizeof(rows) / sizeof(rows[0]));
+	for (size_t i = 0; i < table.size(); i++) {
+		mpcal_can_config c = cfg_node(1);
+		c.mode = rows[i].mode;
+		c.temp_every = rows[i].temp_every;
+		c.send_kf = rows[i].kf;
+		mpcal_can_load l;
+		ASSERT_EQ(mpcal_can_bus_load(&c, 200, 11.0, rows[i].kf, &l), 0);
+		char buf[512];
+		int n = std::snprintf(buf, sizeof(buf), "| %s | %.0f | %.1f–%.1f k |", rows[i].name,
+		                      l.frames_per_s,
+		                      (l.nominal_bits_per_s[0] + l.data_bits_per_s[0]) / 1e3,
+		                      (l.nominal_bits_per_s[1] + l.data_bits_per_s[1]) / 1e3);
+		std::string want(buf, static_cast<size_t>(n));
+		if (rows[i].mode == MPCAL_CAN_CLASSIC) {
+			for (double r : {125e3, 250e3, 500e3, 1e6}) {
+				n = std::snprintf(buf, sizeof(buf), " %.1f–%.1f %% |",
+				                  100.0 * mpcal_can_load_fraction(&l, false, r, 0),
+				                  100.0 * mpcal_can_load_fraction(&l, true, r, 0));
+				want.append(buf, static_cast<size_t>(n));
+			}
+			want += " – | – |";
+		} else {
+			want += " – | – | – | – |";
+			for (auto r : {std::make_pair(500e3, 2e6), std::make_pair(1e6, 5e6)}) {
+				n = std::snprintf(
+				    buf, sizeof(buf), " %.2f–%.2f %% |",
+				    100.0 * mpcal_can_load_fraction(&l, false, r.first, r.second),
+				    100.0 * mpcal_can_load_fraction(&l, true, r.first, r.second));
+				want.append(buf, static_cast<size_t>(n));
+			}
+		}
+		EXPECT_EQ(table[i], want);
+	}
+	// The facts' figure for 2 standard frames at 500k (8.9-10.8 %) plus our
+	// time reference and health pages.
+	mpcal_can_config c = cfg_node(1);
+	c.temp_every = 0;
+	mpcal_can_load l;
+	ASSERT_EQ(mpcal_can_bus_load(&c, 200, 0.0, false, &l), 0);
+	EXPECT_NEAR(mpcal_can_load_fraction(&l, false, 500e3, 0), 0.0888 + 2 * 111 / 500e3, 1e-4);
+	EXPECT_NEAR(mpcal_can_load_fraction(&l, true, 500e3, 0), 0.108 + 2 * 135 / 500e3, 1e-4);
+	c.node_id = 0;
+	EXPECT_EQ(mpcal_can_bus_load(&c, 200, 0.0, false, &l), MPCAL_CAN_E_CONFIG);
 }

@@ -209,6 +209,23 @@ struct mpcal_can_bits {
 };
 struct mpcal_can_bits mpcal_can_frame_bits(const struct mpcal_can_frame *f, bool worst);
 
+/* Bus traffic of the stream over one second, from the frames the packer
+ * really produces for rate_hz samples (all raw words and accel/gyro present,
+ * the Kalman outputs if with_kf) plus health_pages_per_s HEALTH pages.
+ * Index [0] without stuff bits, [1] worst-case stuffing. 0 or
+ * MPCAL_CAN_E_CONFIG. */
+struct mpcal_can_load {
+	double frames_per_s;
+	double nominal_bits_per_s[2]; /* at the arbitration bit rate */
+	double data_bits_per_s[2];    /* at the FD data bit rate */
+};
+int mpcal_can_bus_load(const struct mpcal_can_config *cfg, unsigned rate_hz,
+                       double health_pages_per_s, bool with_kf, struct mpcal_can_load *out);
+/* Fraction of the bus time used (0.1 = 10 %); data_bitrate is ignored for a
+ * classic stream. */
+double mpcal_can_load_fraction(const struct mpcal_can_load *l, bool worst, double nominal_bitrate,
+                               double data_bitrate);
+
 /* ---- Decoder / reassembler (host side). Frames in, samples out, in sequence
  * order. Fixed-size state, no allocation. */
 #define MPCAL_CAN_DEC_WINDOW 4   /* samples kept open for late/reordered frames */
