@@ -43,7 +43,7 @@ struct mpcal_rec_header {
 	uint16_t sens_avg;
 	uint16_t msc_ctrl;
 	uint16_t gyro_range_dps;          /* 75, 150 or 300 */
-	uint32_t sensor_rate_nominal_uhz; /* 819.2/(NS+1) Hz in uHz, e.g. 204800000 */
+	uint32_t sensor_rate_nominal_uhz; /* 1/((NS+1) * base period) in uHz, e.g. 204800000 */
 	uint32_t sensor_rate_true_uhz;    /* measured against the board clock, 0 unknown */
 	uint32_t output_rate_uhz;         /* 200000000 when resampled */
 	char firmware_version[32];        /* NUL-terminated */
