@@ -15,18 +15,18 @@ target_link_libraries(emu_bench PRIVATE mpcal_emu)
 if(TARGET adis-emu)
   foreach(scn paper39 six_position rate_plate static9000 warmup faults)
     mpcal_add_program_test(emu_tool_check_${scn}
-      COMMAND $<TARGET_FILE:adis-emu> --check ${PROJECT_SOURCE_DIR}/common/scenarios/${scn}.scn
+      COMMAND adis-emu --check ${PROJECT_SOURCE_DIR}/common/scenarios/${scn}.scn
       LABELS emulator)
   endforeach()
   mpcal_add_program_test(emu_tool_run_static9000
-    COMMAND $<TARGET_FILE:adis-emu> -s 3 -o ${CMAKE_CURRENT_BINARY_DIR}/static9000.csv
+    COMMAND adis-emu -s 3 -o ${CMAKE_CURRENT_BINARY_DIR}/static9000.csv
             -t ${CMAKE_CURRENT_BINARY_DIR}/static9000.truth.json
             ${PROJECT_SOURCE_DIR}/common/scenarios/static9000.scn
     LABELS emulator)
   set_tests_properties(emu_tool_run_static9000 PROPERTIES
     PASS_REGULAR_EXPRESSION "static9000 seed 3: 9390 samples, 46.000 s")
   mpcal_add_program_test(emu_tool_bad_scenario
-    COMMAND $<TARGET_FILE:adis-emu> --check ${CMAKE_CURRENT_SOURCE_DIR}/data/bad_keyword.scn
+    COMMAND adis-emu --check ${CMAKE_CURRENT_SOURCE_DIR}/data/bad_keyword.scn
     LABELS emulator)
   set_tests_properties(emu_tool_bad_scenario PROPERTIES
     PASS_REGULAR_EXPRESSION "bad_keyword.scn:3: unknown keyword 'rset'")
