@@ -892,8 +892,16 @@ static void realtime_setup(struct adisd *d)
 			          "CAP_SYS_NICE or LimitRTPRIO)",
 			          d->opt.sched_fifo_priority, strerror(errno));
 	}
-	if (d->opt.mlockall && !d->virtual_time) {
-		if (mlockall(MCL_CURRENT | MCL_FUTURE) < 0)
+	if (d->opt.mlockall && !d->replay) {
+		/* MCL_ONFAULT (Linux 4.4): lock every page the daemon touches, and
+		 * only those, instead of pulling all of libc's and libm's text into
+		 * RAM (that alone is 2.8 MiB). The sample loop's pages are touched
+		 * by the first samples and stay resident from then on. */
+		int flags = MCL_CURRENT | MCL_FUTURE;
+#ifdef MCL_ONFAULT
+		flags |= MCL_ONFAULT;
+#endif
+		if (mlockall(flags) < 0)
 			adisd_log(ADISD_LOG_WARNING,
 			          "mlockall: %s (needs CAP_IPC_LOCK or "
 			          "LimitMEMLOCK)",

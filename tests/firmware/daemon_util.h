@@ -85,6 +85,7 @@ inline Result run(std::function<void(adisd_options &)> tweak,
 	adisd_options o;
 	adisd_options_defaults(&o);
 	o.log_level = 4;
+	o.mlockall = false; // the test process is not the daemon
 	std::string rec = tmp_path("rec"), can = tmp_path("can");
 	snprintf(o.log_path, sizeof(o.log_path), "%s", rec.c_str());
 	snprintf(o.can_log, sizeof(o.can_log), "%s", can.c_str());
