@@ -706,7 +706,8 @@ static int parse_fault(struct parse *p, char **tok, int ntok)
 			/* xg yg zg xa ya za, comma separated */
 			char buf[64];
 			snprintf(buf, sizeof buf, "%s", tok[4]);
-			for (char *s = strtok(buf, ","); s; s = strtok(NULL, ",")) {
+			for (char *sp = NULL, *s = strtok_r(buf, ",", &sp); s;
+			     s = strtok_r(NULL, ",", &sp)) {
 				static const char *names[6] = {"xg", "yg", "zg", "xa", "ya", "za"};
 				int hit = -1;
 				for (int i = 0; i < 6; i++)
@@ -827,7 +828,7 @@ static int parse_axis(struct parse *p, const char *tok, double axis[3])
 	char buf[96];
 	snprintf(buf, sizeof buf, "%s", tok);
 	int k = 0;
-	for (char *s = strtok(buf, ","); s; s = strtok(NULL, ",")) {
+	for (char *sp = NULL, *s = strtok_r(buf, ",", &sp); s; s = strtok_r(NULL, ",", &sp)) {
 		if (k == 3 || num(p, s, &axis[k]))
 			return perr(p, "axis '%s' is not x|y|z|-x|-y|-z|up|down or ax,ay,az", tok);
 		k++;
@@ -1086,7 +1087,8 @@ static int parse_text(const char *text, const char *file, struct adis_emu_scenar
 			*hash = '\0';
 		char *tok[MAX_TOKENS];
 		int ntok = 0;
-		for (char *t = strtok(buf, " \t\r"); t; t = strtok(NULL, " \t\r")) {
+		for (char *sp = NULL, *t = strtok_r(buf, " \t\r", &sp); t;
+		     t = strtok_r(NULL, " \t\r", &sp)) {
 			if (ntok == MAX_TOKENS) {
 				rc = perr(&p, "more than %d words on a line", MAX_TOKENS);
 				break;

@@ -3,6 +3,7 @@
 // ../shared/facts/adis16350.md and common/include/mpcal/adis16350_regs.h.
 #include "emu_test_util.hpp"
 
+#include <cerrno>
 #include <cstring>
 
 using namespace emutest;
@@ -812,6 +813,49 @@ TEST(Conformance, Deterministic)
 		diff += std::memcmp(sa.out, scc.out, sizeof sa.out) != 0;
 	}
 	EXPECT_GT(diff, 4000);
+}
+
+} // namespace
+
+namespace
+{
+
+// The emulator-backed mpcal_spi_bus: frames at the transfer's timing on the
+// virtual clock, the datasheet rules applied to them.
+TEST(Conformance, EmulatorSpiBus)
+{
+	Dev d;
+	uint64_t now = ADIS_POWERUP_NS + 1000;
+	mpcal_spi_bus bus;
+	ASSERT_EQ(adis_emu_spi_bus_open(&bus, d.e.get(), &now), 0);
+	const uint16_t tx[4] = {adis_read_cmd(ADIS_REG_SMPL_PRD), adis_read_cmd(ADIS_REG_SENS_AVG),
+	                        adis_read_cmd(ADIS_REG_MSC_CTRL), 0};
+	uint16_t rx[4];
+	const mpcal_spi_timing ok = {2000000, 0, 32};
+	const uint64_t t0 = now;
+	ASSERT_EQ(mpcal_spi_transfer(&bus, tx, rx, 4, &ok), 0);
+	EXPECT_EQ(now - t0, 4u * 40000u) << "16 clocks at 2 MHz + 32 us high per frame";
+	EXPECT_EQ(rx[0], ADIS_EMU_NO_REPLY);
+	EXPECT_EQ(rx[1], ADIS_SMPL_PRD_DEFAULT);
+	EXPECT_EQ(rx[2], ADIS_SENS_AVG_DEFAULT);
+	EXPECT_EQ(rx[3], 0u);
+	EXPECT_EQ(d.stats().timing_violations, 0u);
+	// 39 us per frame: the 3 frames after the first break the 40 us period
+	const mpcal_spi_timing short_high = {2000000, 0, 31};
+	ASSERT_EQ(mpcal_spi_transfer(&bus, tx, rx, 4, &short_high), 0);
+	EXPECT_EQ(d.stats().period_violations, 3u);
+	EXPECT_EQ(rx[1], ADIS_EMU_CORRUPT(ADIS_EMU_NO_REPLY));
+	// delay_after_us keeps CS low longer
+	const mpcal_spi_timing delayed = {300000, 50, 110};
+	const uint64_t t1 = now;
+	ASSERT_EQ(mpcal_spi_transfer(&bus, tx, rx, 2, &delayed), 0);
+	EXPECT_EQ(now - t1, 2u * (53334u + 50000u + 110000u));
+	// bad arguments
+	const mpcal_spi_timing zero = {0, 0, 0};
+	EXPECT_EQ(mpcal_spi_transfer(&bus, tx, rx, 4, &zero), -EINVAL);
+	uint16_t big[MPCAL_SPI_MAX_FRAMES + 1] = {0};
+	EXPECT_EQ(mpcal_spi_transfer(&bus, big, big, MPCAL_SPI_MAX_FRAMES + 1, &ok), -EINVAL);
+	bus.ops->close(bus.ctx);
 }
 
 } // namespace
