@@ -747,6 +747,9 @@ static int take_opts(struct parse *p, char **tok, int *ntok, double *move_s, int
 	while (*ntok > 1 && strchr(tok[*ntok - 1], '=')) {
 		char *t = tok[*ntok - 1];
 		if (!strncmp(t, "label=", 6)) {
+			if (strlen(t + 6) >= EMU_LABEL_LEN)
+				return perr(p, "label longer than %d characters",
+				            EMU_LABEL_LEN - 1);
 			snprintf(label, EMU_LABEL_LEN, "%s", t + 6);
 		} else if (allow_move && !strncmp(t, "move=", 5)) {
 			if (num(p, t + 5, move_s))

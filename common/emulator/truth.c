@@ -8,6 +8,22 @@
 #include "emu_internal.h"
 #include "mpcal/physics.h"
 
+/* A JSON string: labels and names come from the scenario file. */
+static void jstr(FILE *f, const char *s)
+{
+	fputc('"', f);
+	for (; *s; s++) {
+		const unsigned char c = (unsigned char)*s;
+		if (c == '"' || c == '\\')
+			fprintf(f, "\\%c", c);
+		else if (c < 0x20)
+			fprintf(f, "\\u%04x", c);
+		else
+			fputc(c, f);
+	}
+	fputc('"', f);
+}
+
 static void vec(FILE *f, const double *v, int n)
 {
 	fputc('[', f);
@@ -58,7 +74,9 @@ static void mean_temp(const struct adis_emu_scenario *sc, uint64_t t0, uint64_t 
 int emu_write_truth_json(FILE *f, const struct adis_emu_scenario *sc, const struct adis_emu *e)
 {
 	fprintf(f, "{\n  \"format\": \"mpcal-emulator-truth\",\n  \"version\": 1,\n");
-	fprintf(f, "  \"scenario\": \"%s\",\n", sc->name);
+	fprintf(f, "  \"scenario\": ");
+	jstr(f, sc->name);
+	fprintf(f, ",\n");
 	if (e) {
 		struct adis_emu_stats st;
 		adis_emu_get_stats(e, &st);
@@ -126,11 +144,10 @@ int emu_write_truth_json(FILE *f, const struct adis_emu_scenario *sc, const stru
 			eg_comp[r] += sc->gyro_g_comp_residual * gs;
 		}
 		emu_r_to_rpy(s->r0, rpy);
-		fprintf(
-		    f,
-		    "%s\n    {\"index\": %d, \"label\": \"%s\", \"t0_s\": %.9f, \"t1_s\": %.9f, ",
-		    first ? "" : ",", s->pose, s->label, (double)s->t0 * 1e-9,
-		    (double)s->t1 * 1e-9);
+		fprintf(f, "%s\n    {\"index\": %d, \"label\": ", first ? "" : ",", s->pose);
+		jstr(f, s->label);
+		fprintf(f, ", \"t0_s\": %.9f, \"t1_s\": %.9f, ", (double)s->t0 * 1e-9,
+		        (double)s->t1 * 1e-9);
 		fprintf(f, "\"rpy_deg\": ");
 		vec(f, rpy, 3);
 		fprintf(f, ", \"r_nb\": [");
@@ -166,12 +183,12 @@ int emu_write_truth_json(FILE *f, const struct adis_emu_scenario *sc, const stru
 		for (int k = 0; k < 3; k++)
 			wb[k] = rate *
 			        (s->r0[0][k] * ax[0] + s->r0[1][k] * ax[1] + s->r0[2][k] * ax[2]);
-		fprintf(
-		    f,
-		    "%s\n    {\"index\": %d, \"label\": \"%s\", \"t0_s\": %.9f, \"t1_s\": %.9f, "
-		    "\"ramp_s\": %.9f, \"rate_dps\": %.17g, \"axis_nav\": ",
-		    first ? "" : ",", s->plate, s->label, (double)t0 * 1e-9, (double)t1 * 1e-9,
-		    s->ramp_s, rate);
+		fprintf(f, "%s\n    {\"index\": %d, \"label\": ", first ? "" : ",", s->plate);
+		jstr(f, s->label);
+		fprintf(f,
+		        ", \"t0_s\": %.9f, \"t1_s\": %.9f, \"ramp_s\": %.9f, \"rate_dps\": %.17g, "
+		        "\"axis_nav\": ",
+		        (double)t0 * 1e-9, (double)t1 * 1e-9, s->ramp_s, rate);
 		vec(f, ax, 3);
 		fprintf(f, ", \"plate_rate_body_dps\": ");
 		vec(f, wb, 3);

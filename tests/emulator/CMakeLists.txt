@@ -31,3 +31,14 @@ if(TARGET adis-emu)
   set_tests_properties(emu_tool_bad_scenario PROPERTIES
     PASS_REGULAR_EXPRESSION "bad_keyword.scn:3: unknown keyword 'rset'")
 endif()
+
+# The truth file of a run is valid JSON (checked with the host's Python when present).
+find_package(Python3 COMPONENTS Interpreter QUIET)
+if(TARGET adis-emu AND Python3_Interpreter_FOUND)
+  set_tests_properties(emu_tool_run_static9000 PROPERTIES FIXTURES_SETUP emu_truth)
+  add_test(NAME emu_tool_truth_is_json
+    COMMAND ${Python3_EXECUTABLE} -c
+      "import json,sys; d=json.load(open(sys.argv[1])); assert d['format']=='mpcal-emulator-truth' and d['seed']==3 and len(d['poses'])==1, d.keys()"
+      ${CMAKE_CURRENT_BINARY_DIR}/static9000.truth.json)
+  set_tests_properties(emu_tool_truth_is_json PROPERTIES FIXTURES_REQUIRED emu_truth LABELS emulator)
+endif()

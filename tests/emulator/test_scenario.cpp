@@ -156,6 +156,8 @@ TEST(Scenario, ErrorsNameFileAndLine)
 	    {"mpcal-scenario 1\nsite 95 0\n", "<text>:2: site latitude must be in"},
 	    {"mpcal-scenario 1\ngravity 3.7\n", "<text>:2: gravity 3.7 m/s2 is not on Earth"},
 	    {"mpcal-scenario 1\nname x\n", "no fixture script"},
+	    {"mpcal-scenario 1\nrest 1 label=abcdefghijklmnopqrstuvwxyz0123456789\n",
+	     "<text>:2: label longer than 31 characters"},
 	    {"mpcal-scenario 1\ntemperature ambient_at 10 20\ntemperature ambient_at 5 21\n",
 	     "<text>:3: ambient_at times must increase"},
 	};
@@ -249,6 +251,15 @@ TEST(Scenario, TruthFile)
 	std::remove(p.c_str());
 	EXPECT_NE(adis_emu_scenario_write_truth(sc.get(), "/nonexistent/t.json", err, sizeof err),
 	          0);
+	// labels are escaped as JSON strings
+	auto q = parse("mpcal-scenario 1\nname we\\ird\nrest 1 label=a\"b\n");
+	ASSERT_EQ(adis_emu_scenario_write_truth(q.get(), p.c_str(), err, sizeof err), 0) << err;
+	std::ifstream h(p);
+	std::stringstream s3;
+	s3 << h.rdbuf();
+	EXPECT_NE(s3.str().find("\"label\": \"a\\\"b\""), std::string::npos) << s3.str();
+	EXPECT_NE(s3.str().find("\"scenario\": \"we\\\\ird\""), std::string::npos);
+	std::remove(p.c_str());
 }
 
 } // namespace
