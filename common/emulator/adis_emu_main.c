@@ -11,24 +11,28 @@
 
 static void usage(FILE *f)
 {
-	fprintf(f,
-	        "usage: adis-emu SCENARIO [options]\n"
-	        "Run an ADIS16350 emulator scenario at the physics level (no SPI) and write\n"
-	        "every internal sample and the ground truth.\n\n"
-	        "  -s, --seed N         random seed (default 1)\n"
-	        "  -o, --output FILE    sample CSV ('-' = stdout; default: none)\n"
-	        "  -t, --truth FILE     ground truth JSON\n"
-	        "      --smpl-prd V     SMPL_PRD at power-on (e.g. 0x07 for 204.8 SPS)\n"
-	        "      --sens-avg V     SENS_AVG at power-on (e.g. 0x0402)\n"
-	        "      --white-only     no bias instability and no random walk\n"
-	        "      --check          parse the scenario, print a summary, exit\n"
-	        "      --bench N        run the scenario N times without output and print the\n"
-	        "                       median emulated samples per CPU second\n"
-	        "  -h, --help           this text\n\n"
-	        "CSV columns: t_ns,index,pose,plate, the eleven output words 0x02..0x16 as read\n"
-	        "(hex, ND and EA included), decoded gyro (deg/s), accel (g), temperatures (C),\n"
-	        "supply (V), then the true specific force (g) and rate (deg/s).\n"
-	        "Exit status: 0 ok, 1 bad scenario or options, 2 I/O error.\n");
+	fprintf(
+	    f,
+	    "usage: adis-emu SCENARIO [options]\n"
+	    "Run an ADIS16350 emulator scenario at the physics level (no SPI) and write\n"
+	    "every internal sample and the ground truth.\n\n"
+	    "  -s, --seed N         random seed (default 1)\n"
+	    "  -o, --output FILE    sample CSV ('-' = stdout; default: none)\n"
+	    "  -t, --truth FILE     ground truth JSON\n"
+	    "      --smpl-prd V     SMPL_PRD at power-on (e.g. 0x07 for 204.8 SPS)\n"
+	    "      --sens-avg V     SENS_AVG at power-on (e.g. 0x0402)\n"
+	    "      --white-only     no bias instability and no random walk\n"
+	    "      --format F       full (default) or mpcal: t,ax,ay,az,gx,gy,gz,temp in\n"
+	    "                       s, g, deg/s, C (mean of the three sensors), for\n"
+	    "                       mpcal fit --columns t,ax,ay,az,gx,gy,gz,temp\n"
+	    "      --check          parse the scenario, print a summary, exit\n"
+	    "      --bench N        run the scenario N times without output and print the\n"
+	    "                       median emulated samples per CPU second\n"
+	    "  -h, --help           this text\n\n"
+	    "Full CSV columns: t_ns,index,pose,plate, the eleven output words 0x02..0x16 as read\n"
+	    "(hex, ND and EA included), decoded gyro (deg/s), accel (g), temperatures (C),\n"
+	    "supply (V), then the true specific force (g) and rate (deg/s).\n"
+	    "Exit status: 0 ok, 1 bad scenario or options, 2 I/O error.\n");
 }
 
 static int parse_u16(const char *s, uint16_t *out)
@@ -64,7 +68,7 @@ static double sext(uint16_t w, unsigned bits)
 
 int main(int argc, char **argv)
 {
-	enum { OPT_SMPL = 1000, OPT_SENS, OPT_WHITE, OPT_CHECK, OPT_BENCH };
+	enum { OPT_SMPL = 1000, OPT_SENS, OPT_WHITE, OPT_CHECK, OPT_BENCH, OPT_FORMAT };
 	static const struct option opts[] = {{"seed", required_argument, NULL, 's'},
 	                                     {"output", required_argument, NULL, 'o'},
 	                                     {"truth", required_argument, NULL, 't'},
@@ -73,11 +77,12 @@ int main(int argc, char **argv)
 	                                     {"white-only", no_argument, NULL, OPT_WHITE},
 	                                     {"check", no_argument, NULL, OPT_CHECK},
 	                                     {"bench", required_argument, NULL, OPT_BENCH},
+	                                     {"format", required_argument, NULL, OPT_FORMAT},
 	                                     {"help", no_argument, NULL, 'h'},
 	                                     {NULL, 0, NULL, 0}};
 	uint64_t seed = 1;
 	const char *out_path = NULL, *truth_path = NULL;
-	int have_smpl = 0, have_sens = 0, white = 0, check = 0, bench = 0;
+	int have_smpl = 0, have_sens = 0, white = 0, check = 0, bench = 0, short_fmt = 0;
 	uint16_t smpl = 0, sens = 0;
 	int c;
 	while ((c = getopt_long(argc, argv, "s:o:t:h", opts, NULL)) != -1) {
@@ -117,6 +122,16 @@ int main(int argc, char **argv)
 			break;
 		case OPT_CHECK:
 			check = 1;
+			break;
+		case OPT_FORMAT:
+			if (!strcmp(optarg, "full"))
+				short_fmt = 0;
+			else if (!strcmp(optarg, "mpcal"))
+				short_fmt = 1;
+			else {
+				fprintf(stderr, "adis-emu: --format is full or mpcal\n");
+				return 1;
+			}
 			break;
 		case OPT_BENCH:
 			bench = atoi(optarg);
@@ -206,7 +221,9 @@ int main(int argc, char **argv)
 	const double glsb = (range & ADIS_SENS_RANGE_300 || range == 0) ? ADIS_GYRO_DPS_PER_LSB_300
 	                    : (range & ADIS_SENS_RANGE_150) ? ADIS_GYRO_DPS_PER_LSB_300 / 2
 	                                                    : ADIS_GYRO_DPS_PER_LSB_300 / 4;
-	if (f && !rc)
+	if (f && !rc && short_fmt)
+		fprintf(f, "t,ax,ay,az,gx,gy,gz,temp\n");
+	else if (f && !rc)
 		fprintf(f,
 		        "t_ns,index,pose,plate,supply_out,xgyro_out,ygyro_out,zgyro_out,xaccl_out,"
 		        "yaccl_out,zaccl_out,xtemp_out,ytemp_out,ztemp_out,aux_adc,gx_dps,gy_dps,"
@@ -218,6 +235,25 @@ int main(int argc, char **argv)
 		n++;
 		if (!f)
 			continue;
+		if (short_fmt) {
+			fprintf(f, "%.9f", (double)s.t_ns * 1e-9);
+			for (int k = 0; k < 3; k++)
+				fprintf(f, ",%.6f",
+				        sext(s.out[ADIS_EMU_OUT_XACCL + k], 14) *
+				            ADIS_ACCEL_G_PER_LSB);
+			for (int k = 0; k < 3; k++)
+				fprintf(f, ",%.6f", sext(s.out[ADIS_EMU_OUT_XGYRO + k], 14) * glsb);
+			double tm = 0;
+			for (int k = 0; k < 3; k++)
+				tm += ADIS_TEMP_C_AT_ZERO +
+				      sext(s.out[ADIS_EMU_OUT_XTEMP + k], 12) * ADIS_TEMP_C_PER_LSB;
+			fprintf(f, ",%.4f\n", tm / 3);
+			if (ferror(f)) {
+				fprintf(stderr, "adis-emu: write error on %s\n", out_path);
+				rc = 2;
+			}
+			continue;
+		}
 		fprintf(f, "%llu,%llu,%d,%d", (unsigned long long)s.t_ns,
 		        (unsigned long long)s.index, s.pose, s.plate);
 		for (int i = 0; i < ADIS_EMU_OUT_COUNT; i++)
