@@ -66,7 +66,9 @@ int main(int argc, char **argv)
 		auto value = [](const json &tri, const std::string &name) -> double {
 			if (name.size() == 2 && (name[0] == 'b' || name[0] == 's')) {
 				const int i = name[1] - 'x';
-				return tri.at(name[0] == 'b' ? "bias" : "scale").at(i).get<double>();
+				return tri.at(name[0] == 'b' ? "bias" : "scale")
+				    .at(i)
+				    .get<double>();
 			}
 			if (name.rfind("theta_", 0) == 0)
 				return tri.at("misalignment").at(name.substr(6)).get<double>();
@@ -74,8 +76,8 @@ int main(int argc, char **argv)
 		};
 		int bad = 0;
 		double worst = 0;
-		std::printf("%-10s %14s %14s %11s %11s %8s\n", "parameter", "true", "fitted", "sigma",
-		            "sigma_jk", "|d|/s");
+		std::printf("%-10s %14s %14s %11s %11s %8s\n", "parameter", "true", "fitted",
+		            "sigma", "sigma_jk", "|d|/s");
 		for (size_t i = 0; i < order.size(); i++) {
 			const std::string name = order[i].get<std::string>();
 			const double tv = value(ta, name), cv = value(ca, name);
@@ -86,11 +88,12 @@ int main(int argc, char **argv)
 			const bool ok = std::isfinite(r) && r <= k;
 			worst = std::max(worst, std::isfinite(r) ? r : INFINITY);
 			bad += !ok;
-			std::printf("%-10s %14.6e %14.6e %11.3e %11.3e %8.2f %s\n", name.c_str(), tv, cv, s, sj,
-			            r, ok ? "ok" : "OUTSIDE");
+			std::printf("%-10s %14.6e %14.6e %11.3e %11.3e %8.2f %s\n", name.c_str(),
+			            tv, cv, s, sj, r, ok ? "ok" : "OUTSIDE");
 		}
 		const json &fit = ca.at("fit");
-		std::printf("poses %d, rms residual %.3e g, converged %s; worst |d|/sigma %.2f (bound %.1f)\n",
+		std::printf("poses %d, rms residual %.3e g, converged %s; worst |d|/sigma %.2f "
+		            "(bound %.1f)\n",
 		            fit.at("poses").get<int>(), fit.at("rms_residual").get<double>(),
 		            fit.at("converged").get<bool>() ? "yes" : "no", worst, k);
 		if (!fit.at("converged").get<bool>())

@@ -110,6 +110,16 @@ wait "$candump_pid"
 kill -TERM "$cuse_pid"
 wait "$cuse_pid"
 check "spidev server exits cleanly" [ $? -eq 0 ]
+# It configured the part through spidev ioctls and paced on gpio-sim edges,
+# never on its timer fallback, and its frames kept the datasheet's timing.
+check "adisd configured the sensor (register writes seen by the emulator)" \
+	grep -Eq 'emu_writes=[1-9]' /tmp/spidev_cuse.0.stats
+check "adisd's SPI frames met the datasheet timing (no emulator violations)" \
+	sh -c '! grep -Eq "emu_timing_violations=[1-9]" /tmp/spidev_cuse.*.stats'
+check "adisd paced on data-ready edges, not its timer" \
+	grep -Eq 'counters: edges [1-9][0-9]*, .*timer idle reads 0' /tmp/adisd.stderr
+check "every data-ready edge reached the line (harness: edges_lost=0)" \
+	sh -c '! grep -Eq "edges_lost=[1-9]" /tmp/spidev_cuse.*.stats'
 cp /tmp/candump/candump-*.log /out/candump.log
 cp /tmp/adisd.rec /tmp/adisd.stdout /tmp/adisd.stderr /tmp/spidev_cuse.* /tmp/truth.json /out/
 check "candump log written" [ -s /out/candump.log ]
