@@ -102,18 +102,21 @@ int run_capture(CaptureArgs &a)
 	auto elapsed = [&] {
 		timeval now{};
 		gettimeofday(&now, nullptr);
-		return static_cast<double>(now.tv_sec - start.tv_sec) + 1e-6 * (now.tv_usec - start.tv_usec);
+		return static_cast<double>(now.tv_sec - start.tv_sec) +
+		       1e-6 * (now.tv_usec - start.tv_usec);
 	};
 	while (!g_stop && !(a.duration > 0 && elapsed() >= a.duration)) {
 		pollfd p{fd, POLLIN, 0};
 		const int pr = ::poll(&p, 1, 200);
 		if (pr < 0 && errno != EINTR)
-			throw Error(kExitIoErr, "capture: poll: " + std::string(std::strerror(errno)));
+			throw Error(kExitIoErr,
+			            "capture: poll: " + std::string(std::strerror(errno)));
 		if (pr > 0) {
 			canfd_frame f{};
 			const ssize_t n = ::read(fd, &f, sizeof f);
 			if (n < 0 && errno != EINTR)
-				throw Error(kExitIoErr, "capture: read: " + std::string(std::strerror(errno)));
+				throw Error(kExitIoErr,
+				            "capture: read: " + std::string(std::strerror(errno)));
 			if (n == CAN_MTU || n == CANFD_MTU) {
 				timeval tv{};
 				gettimeofday(&tv, nullptr);
@@ -135,7 +138,8 @@ int run_capture(CaptureArgs &a)
 					if (!s.t.empty() && !(t > s.t.back()))
 						continue;
 					s.t.push_back(t);
-					s.acc.emplace_back(smp.accel[0] * 1e-6, smp.accel[1] * 1e-6, smp.accel[2] * 1e-6);
+					s.acc.emplace_back(smp.accel[0] * 1e-6, smp.accel[1] * 1e-6,
+					                   smp.accel[2] * 1e-6);
 				}
 			}
 		}
@@ -148,9 +152,11 @@ int run_capture(CaptureArgs &a)
 					finish_series(c, 0.0);
 					const Detection d = detect(c, DetectOptions{});
 					std::cerr << ", " << d.kept_static() << " poses so far";
-					for (auto it = d.intervals.rbegin(); it != d.intervals.rend(); ++it)
+					for (auto it = d.intervals.rbegin();
+					     it != d.intervals.rend(); ++it)
 						if (it->kept) {
-							std::cerr << " (last " << it->t0 << "-" << it->t1 << " s)";
+							std::cerr << " (last " << it->t0 << "-"
+							          << it->t1 << " s)";
 							break;
 						}
 				} catch (const Error &) {
@@ -176,8 +182,9 @@ int open_can_socket(const std::string &iface)
 {
 	const int fd = ::socket(PF_CAN, SOCK_RAW | SOCK_CLOEXEC, CAN_RAW);
 	if (fd < 0)
-		throw Error(kExitUnavailable, "capture: no SocketCAN on this machine: socket(PF_CAN): " +
-		                                  std::string(std::strerror(errno)));
+		throw Error(kExitUnavailable,
+		            "capture: no SocketCAN on this machine: socket(PF_CAN): " +
+		                std::string(std::strerror(errno)));
 	const int on = 1;
 	// FD frames too (adisd's FD mode); a kernel without FD support still gives classic.
 	(void)::setsockopt(fd, SOL_CAN_RAW, CAN_RAW_FD_FRAMES, &on, sizeof on);
@@ -200,17 +207,23 @@ int open_can_socket(const std::string &iface)
 void register_capture(CLI::App &app, CommandSet &cmds)
 {
 	auto a = std::make_shared<CaptureArgs>();
-	CLI::App *c = app.add_subcommand("capture", "Record adisd's CAN stream as a candump log, showing the poses found");
-	c->description("Listens on a SocketCAN interface (classic and FD frames), writes every frame\n"
-	               "to FILE in can-utils candump -l format, reassembles adisd's samples and every\n"
-	               "few seconds prints how many static poses the detector has found so far.\n"
-	               "Stops on Ctrl-C / SIGTERM or after --duration seconds.");
+	CLI::App *c = app.add_subcommand(
+	    "capture", "Record adisd's CAN stream as a candump log, showing the poses found");
+	c->description(
+	    "Listens on a SocketCAN interface (classic and FD frames), writes every frame\n"
+	    "to FILE in can-utils candump -l format, reassembles adisd's samples and every\n"
+	    "few seconds prints how many static poses the detector has found so far.\n"
+	    "Stops on Ctrl-C / SIGTERM or after --duration seconds.");
 	c->add_option("--can", a->iface, "SocketCAN interface, e.g. can0")->required();
 	c->add_option("-o,--output", a->output, "candump log to write")->required();
 	c->add_option("--duration", a->duration, "Stop after S seconds (0 = until interrupted)")
 	    ->check(CLI::NonNegativeNumber);
-	c->add_option("--can-node", a->node, "adisd node id")->capture_default_str()->check(CLI::Range(1, 63));
-	c->add_option("--report", a->report_s, "Seconds between progress lines")->capture_default_str()->check(CLI::PositiveNumber);
+	c->add_option("--can-node", a->node, "adisd node id")
+	    ->capture_default_str()
+	    ->check(CLI::Range(1, 63));
+	c->add_option("--report", a->report_s, "Seconds between progress lines")
+	    ->capture_default_str()
+	    ->check(CLI::PositiveNumber);
 	c->callback([a, &cmds] { cmds.run = [a] { return run_capture(*a); }; });
 }
 

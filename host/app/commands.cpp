@@ -596,7 +596,7 @@ void register_commands(CLI::App &app, CommandSet &cmds)
 	auto da = std::make_shared<DetectCmdArgs>();
 	CLI::App *det = app.add_subcommand(
 	    "detect", "List every still interval found, kept or rejected, with the reason");
-	det->add_option("input", da->input, "Session file")->required()->check(CLI::ExistingFile);
+	det->add_option("input", da->input, "Session file")->required();
 	add_input_options(det, da->ia);
 	add_gravity_options(det, da->ia);
 	add_detect_options(det, da->da);
@@ -612,7 +612,7 @@ void register_commands(CLI::App &app, CommandSet &cmds)
 	ap->add_option("calib", aa->calib, "Calibration JSON")
 	    ->required()
 	    ->check(CLI::ExistingFile);
-	ap->add_option("input", aa->input, "Session file")->required()->check(CLI::ExistingFile);
+	ap->add_option("input", aa->input, "Session file")->required();
 	ap->add_option("-o,--output", aa->output, "Output CSV ('-' = stdout)")->required();
 	add_input_options(ap, aa->ia);
 	ap->callback([aa, &cmds] { cmds.run = [aa] { return run_apply(*aa); }; });
@@ -623,7 +623,7 @@ void register_commands(CLI::App &app, CommandSet &cmds)
 	ck->add_option("calib", ca->calib, "Calibration JSON")
 	    ->required()
 	    ->check(CLI::ExistingFile);
-	ck->add_option("input", ca->input, "Session file")->required()->check(CLI::ExistingFile);
+	ck->add_option("input", ca->input, "Session file")->required();
 	add_input_options(ck, ca->ia);
 	add_gravity_options(ck, ca->ia);
 	add_detect_options(ck, ca->da);

@@ -48,7 +48,8 @@ int run_kf(KfArgs &a)
 		acc.push_back(s.acc[i] * to_mps2);
 	}
 	if (acc.empty())
-		throw InputError(a.input + ": no samples after --start " + std::to_string(a.start_s) + " s");
+		throw InputError(a.input + ": no samples after --start " +
+		                 std::to_string(a.start_s) + " s");
 	const double dt = 1.0 / s.rate_hz;
 	kf::KfConfig cfg = kf::datasheet_config(dt, a.bandwidth, a.tau);
 	if (std::isfinite(a.r))
@@ -74,8 +75,9 @@ int run_kf(KfArgs &a)
 	if (!*os)
 		throw Error(kExitIoErr, a.output + ": write failed");
 	if (a.output != "-")
-		std::cerr << "mpcal: kf over " << acc.size() << " samples (dt " << dt << " s, r " << cfg.r
-		          << " (m/s2)^2, q " << cfg.q << " (m/s2)^2) -> " << a.output << "\n";
+		std::cerr << "mpcal: kf over " << acc.size() << " samples (dt " << dt << " s, r "
+		          << cfg.r << " (m/s2)^2, q " << cfg.q << " (m/s2)^2) -> " << a.output
+		          << "\n";
 	return kExitOk;
 }
 
@@ -85,24 +87,34 @@ void register_kf(CLI::App &app, CommandSet &cmds)
 {
 	auto a = std::make_shared<KfArgs>();
 	CLI::App *c = app.add_subcommand(
-	    "kf", "Run the paper's static Kalman filter (eq. 13-15, double reference) on a session");
-	c->description("Filters the accelerometer samples of INPUT with the constant-acceleration\n"
-	               "model of eq. 13-15 and writes raw and filtered acceleration, velocity and\n"
-	               "position with the filter, and velocity and position without it (the paper's\n"
-	               "Figures 1-5) as CSV in m/s2, m/s and m. Noise from the data sheet unless --r/--q.");
-	c->add_option("input", a->input, "Session file (text, recording or candump log)")->required();
+	    "kf",
+	    "Run the paper's static Kalman filter (eq. 13-15, double reference) on a session");
+	c->description(
+	    "Filters the accelerometer samples of INPUT with the constant-acceleration\n"
+	    "model of eq. 13-15 and writes raw and filtered acceleration, velocity and\n"
+	    "position with the filter, and velocity and position without it (the paper's\n"
+	    "Figures 1-5) as CSV in m/s2, m/s and m. Noise from the data sheet unless --r/--q.");
+	c->add_option("input", a->input, "Session file (text, recording or candump log)")
+	    ->required();
 	c->add_option("-o,--output", a->output, "Output CSV ('-' = stdout)")->required();
-	c->add_option("--format", a->format, "auto, text, candump, recording")->capture_default_str();
+	c->add_option("--format", a->format, "auto, text, candump, recording")
+	    ->capture_default_str();
 	c->add_option("--columns", a->in.text.columns, "Text columns (see mpcal fit --help)");
 	c->add_option("--rate", a->in.text.rate_hz, "Sample rate for text without a time column");
-	c->add_option("--accel-unit", a->in.units.accel_unit, "g, m/s2 or counts")->capture_default_str();
+	c->add_option("--accel-unit", a->in.units.accel_unit, "g, m/s2 or counts")
+	    ->capture_default_str();
 	c->add_option("--accel-offset", a->in.units.accel_offset, "With counts: zero count");
-	c->add_option("--start", a->start_s, "Skip the first S seconds")->check(CLI::NonNegativeNumber);
-	c->add_option("--samples", a->samples, "Filter at most N samples (the paper: 9000 and 500)");
-	c->add_option("--bandwidth", a->bandwidth, "Noise bandwidth for r = density^2 * bandwidth, Hz")
+	c->add_option("--start", a->start_s, "Skip the first S seconds")
+	    ->check(CLI::NonNegativeNumber);
+	c->add_option("--samples", a->samples,
+	              "Filter at most N samples (the paper: 9000 and 500)");
+	c->add_option("--bandwidth", a->bandwidth,
+	              "Noise bandwidth for r = density^2 * bandwidth, Hz")
 	    ->capture_default_str()
 	    ->check(CLI::PositiveNumber);
-	c->add_option("--tau", a->tau, "Bias-instability time for q, s")->capture_default_str()->check(CLI::PositiveNumber);
+	c->add_option("--tau", a->tau, "Bias-instability time for q, s")
+	    ->capture_default_str()
+	    ->check(CLI::PositiveNumber);
 	c->add_option("--r", a->r, "Measurement noise variance per sample, (m/s2)^2");
 	c->add_option("--q", a->q, "Acceleration random-walk variance per step, (m/s2)^2");
 	c->callback([a, &cmds] { cmds.run = [a] { return run_kf(*a); }; });

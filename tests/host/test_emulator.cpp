@@ -41,7 +41,8 @@ TEST(Emulator, DetectorFindsThePapers39PosesInsideTheirTrueDwells)
 			adis_emu_truth tr;
 			adis_emu_scenario_truth_at(sc.get(), static_cast<uint64_t>(t * 1e9), &tr);
 			// (a "move" between equal orientations does not move: judge by the rate)
-			const double w = Eigen::Vector3d(tr.w_dps[0], tr.w_dps[1], tr.w_dps[2]).norm();
+			const double w =
+			    Eigen::Vector3d(tr.w_dps[0], tr.w_dps[1], tr.w_dps[2]).norm();
 			ASSERT_FALSE(tr.kind == ADIS_EMU_SEG_MOVE && w > 0.01)
 			    << "interval " << iv.t0 << "-" << iv.t1 << " s contains motion at " << t
 			    << " s";
