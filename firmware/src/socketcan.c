@@ -97,7 +97,7 @@ int adisd_socketcan_open(struct adisd_socketcan *s, const char *iface, bool want
 	memset(s, 0, sizeof(*s));
 	s->fd = -1;
 	if (strlen(iface) >= sizeof(s->iface)) {
-		snprintf(err, errlen, "CAN interface name \"%s\" is too long", iface);
+		snprintf(err, errlen, "CAN interface name \"%.32s...\" is too long", iface);
 		return -EINVAL;
 	}
 	snprintf(s->iface, sizeof(s->iface), "%s", iface);

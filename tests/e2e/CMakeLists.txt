@@ -8,5 +8,12 @@ mpcal_add_gtest(adisd_e2e_tests
   SOURCES test_e2e_paper39.cpp
   LIBS mpcal_formats
   LABELS e2e firmware)
-target_compile_definitions(adisd_e2e_tests PRIVATE ADISD_EXE="$<TARGET_FILE:adisd>")
+# Cross builds run the test under qemu-user; the adisd it starts needs the
+# same emulator in front (binfmt_misc is not registered on the CI machines).
+set(_adisd_runner "")
+if(CMAKE_CROSSCOMPILING AND CMAKE_CROSSCOMPILING_EMULATOR)
+  list(JOIN CMAKE_CROSSCOMPILING_EMULATOR " " _adisd_runner)
+endif()
+target_compile_definitions(adisd_e2e_tests PRIVATE ADISD_EXE="$<TARGET_FILE:adisd>"
+                                                   ADISD_RUNNER="${_adisd_runner}")
 add_dependencies(adisd_e2e_tests adisd)
