@@ -39,6 +39,11 @@ step() {
 	echo "vm-prepare: $*"
 }
 
+# A user (or a CI job) that does not want the VM tests says so.
+if [ -n "${MPCAL_VM_SKIP:-}" ]; then
+	echo "vm-prepare: SKIPPED: MPCAL_VM_SKIP is set: $MPCAL_VM_SKIP"
+	exit 77
+fi
 if [ -f "$cache/ready" ] && [ -f "$cache/vmlinux" ] && [ -f "$cache/base.cpio.gz" ]; then
 	echo "vm-prepare: cached ($(cat "$cache/ready"))"
 	exit 0
@@ -98,7 +103,7 @@ if [ ${#todo[@]} -gt 0 ]; then
 	# warning about downloading unsandboxed is expected.
 	if ! (cd "$debs" && apt-get download -q "${todo[@]}") >"$cache/download.log" 2>&1; then
 		cat "$cache/download.log" >&2
-		skip "apt-get download failed (Debian archive unreachable?), see $cache/download.log"
+		skip "apt-get download ${todo[*]} failed (Debian archive unreachable, or apt lists stale: apt-get update), see $cache/download.log"
 	fi
 fi
 deb() { ls "$debs/${1}_${ver}_"*.deb; }

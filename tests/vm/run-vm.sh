@@ -40,6 +40,10 @@ while [ $# -gt 0 ]; do
 done
 [ -n "$cache" ] && [ -n "$out" ] && [ -n "$script" ] || { echo "run-vm: --cache, --out and --script are required" >&2; exit 1; }
 
+if [ -n "${MPCAL_VM_SKIP:-}" ]; then
+	echo "run-vm: SKIPPED: MPCAL_VM_SKIP is set: $MPCAL_VM_SKIP"
+	exit 77
+fi
 if [ ! -f "$cache/ready" ]; then
 	if [ -f "$cache/skip-reason" ]; then
 		echo "run-vm: SKIPPED: VM preparation was skipped: $(cat "$cache/skip-reason")"
