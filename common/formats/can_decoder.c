@@ -234,6 +234,18 @@ static void finalize(struct mpcal_can_decoder *d, struct mpcal_can_decoder_slot 
 		s.flags |= MPCAL_SF_RAW_REBUILT;
 
 	uint32_t gap = 0;
+	if (d->have_emitted && sdiff(s.seq, d->next_seq) < 0) {
+		/* Renumbered behind what was already emitted (a reference that
+		 * disagreed with the counters): never emit out of order. */
+		sl->used = false;
+		d->stats.late++;
+		return;
+	}
+	if (d->restart_pending) {
+		s.flags |= MPCAL_SF_CAN_GAP; /* a discontinuity of unknown size */
+		d->stats.gaps++;
+		d->restart_pending = false;
+	}
 	if (d->have_emitted) {
 		int32_t dd = sdiff(s.seq, d->next_seq);
 		if (dd > 0) {
@@ -249,7 +261,8 @@ static void finalize(struct mpcal_can_decoder *d, struct mpcal_can_decoder_slot 
 
 	if (sl->have & MPCAL_CAN_DEC_HAVE_FD) {
 		ready_push(d, &s, gap); /* carries its own time */
-	} else if (d->anchored && d->have_time && !needs_period(d, &s) && d->hold_count == 0) {
+	} else if (d->anchored && d->have_time && !needs_period(d, &s) && d->hold_count == 0 &&
+	           !d->rej_valid) {
 		s.t_ns = time_of(d, &s);
 		ready_push(d, &s, gap);
 	} else {
@@ -319,15 +332,70 @@ static void shift_seqs(struct mpcal_can_decoder *d, uint32_t delta)
 	d->next_seq += delta;
 }
 
+/* Whether reference 2 follows reference 1 as the clock says: the samples
+ * between them match the elapsed time at period p (ns * 2^16). With a
+ * measured period the match must be within half a sample (or 0.1 %, for
+ * long gaps and clock drift); with only a nominal period within 1/16 (the
+ * 200 Hz grid against a native 204.8 Hz stream is 2.4 %). */
+static bool refs_consistent(uint32_t s1, uint64_t t1, uint32_t s2, uint64_t t2, uint64_t p_q16,
+                            bool measured)
+{
+	int32_t k = sdiff(s2, s1);
+	if (k <= 0 || t2 <= t1 || p_q16 == 0)
+		return false;
+	double expected = (double)(t2 - t1) * 65536.0 / (double)p_q16;
+	double diff = expected - (double)k;
+	if (diff < 0)
+		diff = -diff;
+	double tol = measured ? (double)k / 1000.0 : (double)k / 16.0;
+	double floor_tol = measured ? 0.5 : 2.0;
+	return diff <= (tol > floor_tol ? tol : floor_tol);
+}
+
 static void use_reference(struct mpcal_can_decoder *d, uint32_t rel, uint32_t seq, uint64_t t_ns)
 {
+	if (d->anchored && d->have_time) {
+		uint64_t p = d->period_ns_q16;
+		if (!d->have_period && !d->period_given && d->native_period_ns_q16)
+			p = d->native_period_ns_q16;
+		bool m = d->have_period || d->period_given;
+		if (!refs_consistent(d->ref_seq, d->ref_t_ns, seq, t_ns, p, m)) {
+			/* A reference that does not follow from the last one is either
+			 * damaged or the start of a new stream (daemon restart): take it
+			 * only when the next one confirms it. */
+			if (!(d->rej_valid &&
+			      refs_consistent(d->rej_seq, d->rej_t_ns, seq, t_ns, p, m))) {
+				d->rej_valid = true;
+				d->rej_seq = seq;
+				d->rej_t_ns = t_ns;
+				d->stats.bad_refs++;
+				return;
+			}
+			/* Confirmed: a new stream. Everything since the first of the
+			 * two was numbered on the old one; renumber it like a stream
+			 * joined mid-way, and mark the discontinuity. */
+			d->ref_seq = d->rej_seq;
+			d->ref_t_ns = d->rej_t_ns;
+			d->have_period = false;
+			d->anchored = false;
+			if (d->hold_count) {
+				d->hold_gap[d->hold_head] = 0;
+				d->hold[d->hold_head].flags |= MPCAL_SF_CAN_GAP;
+				d->stats.gaps++;
+			} else {
+				d->restart_pending = true;
+			}
+			d->stats.resyncs++;
+		}
+	}
+	d->rej_valid = false;
 	if (!d->anchored) {
 		/* Everything so far was numbered relative to the first counter. */
 		shift_seqs(d, seq - rel);
 		d->anchored = true;
 	} else if (rel != seq) {
-		/* More than 127 samples were lost and the counter extension guessed
-		 * the wrong lap: trust the reference. */
+		/* The counter extension guessed the wrong lap (more than 127 samples
+		 * lost, and the time agrees): trust the reference. */
 		d->stats.resyncs++;
 		uint32_t delta = seq - rel;
 		for (unsigned i = 0; i < MPCAL_CAN_DEC_WINDOW; i++)

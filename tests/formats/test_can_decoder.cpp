@@ -654,3 +654,52 @@ TEST(CanDecoder, NodeIdZeroLearnsTheNode)
 	// the other node, and TIMEREF, EPOCH and TEMP of sample 0 (before its ACCEL)
 	EXPECT_EQ(dec.stats().foreign, 4u);
 }
+
+TEST(CanDecoder, DamagedTimeReferenceIsRejected)
+{
+	mpcal_can_config cfg = default_cfg();
+	Stream st = make_stream(0, 1000, cfg);
+	for (size_t i = 0; i < st.frames.size(); i++)
+		if (st.frame_seq[i] == 400 && st.frames[i].id == 0x481)
+			st.frames[i].data[3] ^= 0x10; // seq bits 23:16 wrong
+		else if (st.frame_seq[i] == 600 && st.frames[i].id == 0x481)
+			st.frames[i].data[7] ^= 0x01; // time off by 16.8 ms
+	Dec dec(cfg);
+	for (auto &f : st.frames)
+		dec.push(f);
+	dec.flush();
+	ASSERT_EQ(dec.out.samples.size(), 1000u);
+	for (size_t i = 0; i < 1000; i++) {
+		ASSERT_EQ(dec.out.samples[i].seq, i);
+		ASSERT_EQ(dec.out.samples[i].t_ns, st.samples[i].t_ns) << i;
+	}
+	EXPECT_EQ(dec.stats().bad_refs, 2u);
+	EXPECT_EQ(dec.stats().gaps, 0u);
+	EXPECT_EQ(dec.stats().resyncs, 0u);
+}
+
+TEST(CanDecoder, DaemonRestartIsFollowed)
+{
+	// adisd restarts: the sequence starts again at 0, the board clock goes on.
+	mpcal_can_config cfg = default_cfg();
+	Stream a = make_stream(0, 1000, cfg, 1000000000ull);
+	Stream b = make_stream(0, 1000, cfg, 1000000000ull + 1000 * 5000000ull + 3000000000ull,
+	                       5000000ull, 2);
+	Dec dec(cfg);
+	for (auto &f : a.frames)
+		dec.push(f);
+	for (auto &f : b.frames)
+		dec.push(f);
+	dec.flush();
+	ASSERT_EQ(dec.out.samples.size(), 2000u);
+	for (size_t i = 0; i < 1000; i++) {
+		ASSERT_EQ(dec.out.samples[i].seq, a.samples[i].seq);
+		ASSERT_EQ(dec.out.samples[i].t_ns, a.samples[i].t_ns);
+		ASSERT_EQ(dec.out.samples[1000 + i].seq, b.samples[i].seq) << i;
+		ASSERT_EQ(dec.out.samples[1000 + i].t_ns, b.samples[i].t_ns) << i;
+	}
+	EXPECT_NE(dec.out.samples[1000].flags & MPCAL_SF_CAN_GAP, 0u) << "the restart is marked";
+	EXPECT_EQ(dec.out.samples[1001].flags & MPCAL_SF_CAN_GAP, 0u);
+	EXPECT_EQ(dec.stats().bad_refs, 1u);
+	EXPECT_EQ(dec.stats().resyncs, 1u);
+}

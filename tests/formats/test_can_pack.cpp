@@ -232,6 +232,7 @@ TEST(CanPack, TemperatureIsExactForEveryRawValue)
 	mpcal_can_decoder *d = new mpcal_can_decoder;
 	for (int32_t r = -2048; r <= 2047; r++) {
 		mpcal_sample s = plain(static_cast<uint32_t>(r + 2048));
+		s.t_ns = 5000000ull * s.seq;
 		s.raw[MPCAL_RAW_TEMP_X] = fmt_test::word12(r);
 		s.raw[MPCAL_RAW_TEMP_Y] = fmt_test::word12(-r - 1);
 		s.raw[MPCAL_RAW_TEMP_Z] = fmt_test::word12(r);

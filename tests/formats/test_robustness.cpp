@@ -138,7 +138,9 @@ TEST(Robustness, RandomFramesIntoTheReassembler)
 			std::swap(f, frames[i + 1]);
 		if (r >= 30 && r < 35)
 			f.data[rng.next() % 8] ^=
-			    static_cast<uint8_t>(1u << (rng.next() % 8)); // corrupted
+			    static_cast<uint8_t>(1u << (rng.next() % 8));     // corrupted
+		if ((f.id == 0x481 || f.id == 0x4C1) && rng.next() % 20 == 0) // bad reference
+			f.data[rng.next() % 8] ^= static_cast<uint8_t>(1u << (rng.next() % 8));
 		if (r >= 35 && r < 40)
 			f.len = static_cast<uint8_t>(rng.next() % 9); // wrong length
 		mpcal_can_decoder_push(d.get(), &f);

@@ -245,6 +245,7 @@ struct mpcal_can_decoder_stats {
 	uint64_t resyncs;    /* a time reference disagreed with the counter-derived sequence */
 	uint64_t no_time;    /* samples emitted without a time reference (MPCAL_SF_NO_TIME) */
 	uint64_t overflow;   /* ready samples dropped because the caller did not pop */
+	uint64_t bad_refs;   /* time references that disagreed with the previous one */
 };
 
 struct mpcal_can_decoder_slot {
@@ -286,7 +287,11 @@ struct mpcal_can_decoder {
 	uint32_t ref_seq;
 	uint64_t ref_t_ns;
 	uint64_t period_ns_q16; /* sample period, ns * 2^16 */
-	bool pend_valid;        /* TIMEREF waiting for its EPOCH page */
+	bool rej_valid;         /* a rejected reference, kept for confirmation */
+	bool restart_pending;   /* numbering moved back: flag the next sample */
+	uint32_t rej_seq;
+	uint64_t rej_t_ns;
+	bool pend_valid; /* TIMEREF waiting for its EPOCH page */
 	uint8_t pend_counter;
 	uint32_t pend_seq_lo24;
 	uint32_t pend_t_lo;
