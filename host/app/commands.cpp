@@ -522,9 +522,7 @@ void register_commands(CLI::App &app, CommandSet &cmds)
 	    "table like Table 1 of the paper (value, variance, sigma, jackknife sigma) with the "
 	    "fit\n"
 	    "statistics, and writes the calibration JSON file.");
-	fit->add_option("inputs", fa->inputs, "Session files")
-	    ->required()
-	    ->check(CLI::ExistingFile);
+	fit->add_option("inputs", fa->inputs, "Session files")->required();
 	fit->add_option("-o,--output", fa->output, "Calibration file to write (JSON)");
 	add_input_options(fit, fa->ia);
 	add_gravity_options(fit, fa->ia);
@@ -609,9 +607,7 @@ void register_commands(CLI::App &app, CommandSet &cmds)
 	    "Reads CALIB (mpcal-calibration version 1), checks that INPUT is declared in the\n"
 	    "file's input units and plausible for them, and writes the calibrated samples\n"
 	    "as CSV (t,ax,ay,az[,gx,gy,gz][,temp]) to OUTPUT ('-' for stdout).");
-	ap->add_option("calib", aa->calib, "Calibration JSON")
-	    ->required()
-	    ->check(CLI::ExistingFile);
+	ap->add_option("calib", aa->calib, "Calibration JSON")->required();
 	ap->add_option("input", aa->input, "Session file")->required();
 	ap->add_option("-o,--output", aa->output, "Output CSV ('-' = stdout)")->required();
 	add_input_options(ap, aa->ia);
@@ -620,9 +616,7 @@ void register_commands(CLI::App &app, CommandSet &cmds)
 	auto ca = std::make_shared<CheckArgs>();
 	CLI::App *ck = app.add_subcommand(
 	    "check", "Check a session's static norms against gravity after calibration");
-	ck->add_option("calib", ca->calib, "Calibration JSON")
-	    ->required()
-	    ->check(CLI::ExistingFile);
+	ck->add_option("calib", ca->calib, "Calibration JSON")->required();
 	ck->add_option("input", ca->input, "Session file")->required();
 	add_input_options(ck, ca->ia);
 	add_gravity_options(ck, ca->ia);
