@@ -7,7 +7,8 @@
  *   valgrind --tool=callgrind --callgrind-out-file=cg.%p bench_sample_path 20000
  *   valgrind --tool=callgrind --callgrind-out-file=cg.%p bench_sample_path 40000
  *   (Ir(40000) - Ir(20000)) / 20000 = instructions per sensor sample
- * Argument 2 "native" measures --rate native (no resampler). */
+ * Argument 2 "native" measures --rate native (no resampler); argument 3 "nokf"
+ * leaves the Kalman filter out (the [filter] enabled = no configuration). */
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -66,7 +67,7 @@ int main(int argc, char **argv)
 	kf_design_default(&des, (double)d.period_nominal_ns * 1e-9);
 	if (kf_params_from_design(&d.kf_par, &des) < 0 || kf_fixed_init(&d.kf, &d.kf_par) < 0)
 		return 1;
-	d.kf_on = true;
+	d.kf_on = !(argc > 3 && !strcmp(argv[3], "nokf"));
 	adisd_rs_init(&d.rs, ADISD_RS_CUBIC, d.period_nominal_ns);
 	mpcal_can_config_default(&d.cancfg);
 	d.opt.can_health_every = 200;

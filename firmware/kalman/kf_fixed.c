@@ -17,7 +17,12 @@
 #include <math.h>
 #include <string.h>
 
+/* adis16350_regs.h trips -Wsign-conversion in adis_write_cmd() when built with
+ * -fsanitize (the ASan preset); reported to its owner, silenced here only. */
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wsign-conversion"
 #include "mpcal/adis16350_regs.h"
+#pragma GCC diagnostic pop
 #include "mpcal/physics.h"
 
 #define UG_PER_G    1e6

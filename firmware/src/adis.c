@@ -6,7 +6,7 @@
 #include <stdio.h>
 #include <string.h>
 
-#include "mpcal/adis16350_regs.h"
+#include "adisd/regs.h"
 
 static const uint8_t sample_regs[ADIS_NCH] = {
     ADIS_REG_SUPPLY_OUT, ADIS_REG_XGYRO_OUT, ADIS_REG_YGYRO_OUT, ADIS_REG_ZGYRO_OUT,
@@ -241,8 +241,8 @@ enum adis_start_result adis_start(struct adis_dev *d, struct adis_startup_info *
 	 * fast clock; it does not, to keep start-up timing independent of it. */
 	uint16_t msc = ADIS_MSC_DRDY_ENABLE | ADIS_MSC_DRDY_ACTIVE_HIGH |
 	               (d->cfg.drdy_dio2 ? ADIS_MSC_DRDY_DIO2 : 0u);
-	uint16_t sens = (uint16_t)(((uint16_t)d->cfg.range << ADIS_SENS_RANGE_SHIFT) |
-	                           (d->cfg.filter_m & ADIS_SENS_FILTER_MASK));
+	uint16_t sens = (uint16_t)(((unsigned)d->cfg.range << ADIS_SENS_RANGE_SHIFT) |
+	                           ((unsigned)d->cfg.filter_m & ADIS_SENS_FILTER_MASK));
 	TRY(adis_write_reg(d, ADIS_REG_SMPL_PRD, d->cfg.smpl_prd, false));
 	TRY(adis_write_reg(d, ADIS_REG_SENS_AVG, sens, true)); /* upper byte first [DS Table 21] */
 	TRY(adis_write_reg(d, ADIS_REG_MSC_CTRL, msc, false));

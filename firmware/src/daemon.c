@@ -12,8 +12,8 @@
 #include <time.h>
 #include <unistd.h>
 
+#include "adisd/regs.h"
 #include "mpcal/adis16350_emu.h"
-#include "mpcal/adis16350_regs.h"
 #include "mpcal/spi_trace.h"
 
 volatile sig_atomic_t adisd_stop_requested;
