@@ -74,14 +74,17 @@ static void r_to_axis_angle(const double r[3][3], double axis[3], double *angle)
 		c = 1.0;
 	if (c < -1.0)
 		c = -1.0;
-	const double a = acos(c);
 	double x = r[2][1] - r[1][2], y = r[0][2] - r[2][0], z = r[1][0] - r[0][1];
 	double n = sqrt(x * x + y * y + z * z);
+	/* |antisymmetric part| = 2 sin(a): atan2 is accurate near 0 and near pi */
+	const double a = atan2(0.5 * n, c);
 	if (a > 3.0) {
-		/* near pi the antisymmetric part vanishes: use the symmetric part */
-		double xx = sqrt(fmax(0.0, (r[0][0] + 1.0) / 2.0));
-		double yy = sqrt(fmax(0.0, (r[1][1] + 1.0) / 2.0));
-		double zz = sqrt(fmax(0.0, (r[2][2] + 1.0) / 2.0));
+		/* near pi the antisymmetric part vanishes: use the symmetric part,
+		 * R_ii = c + (1 - c) u_i^2 and R_ij + R_ji = 2 (1 - c) u_i u_j */
+		const double v = 1.0 - c;
+		double xx = sqrt(fmax(0.0, (r[0][0] - c) / v));
+		double yy = sqrt(fmax(0.0, (r[1][1] - c) / v));
+		double zz = sqrt(fmax(0.0, (r[2][2] - c) / v));
 		if (xx >= yy && xx >= zz) {
 			yy = copysign(yy, r[0][1] + r[1][0]);
 			zz = copysign(zz, r[0][2] + r[2][0]);

@@ -263,3 +263,48 @@ TEST(Scenario, TruthFile)
 }
 
 } // namespace
+
+namespace
+{
+
+// The fixture's orientation is continuous: every move and plate segment ends
+// where the next segment starts, including moves of about 180 degrees (where
+// the rotation axis comes from the symmetric part of the rotation matrix).
+TEST(Scenario, FixtureIsContinuous)
+{
+	const char *files[] = {"paper39.scn", "six_position.scn", "rate_plate.scn"};
+	std::vector<ScenarioPtr> scs;
+	for (const char *f : files)
+		scs.push_back(load(f));
+	scs.push_back(parse("mpcal-scenario 1\nrest 1\npose 180 0 0 1 move=2\npose 0 0 0 1\n"
+	                    "pose 0 179.9 0 1\npose 90 -90 45 1\npose -90 90 -135 1\n"));
+	for (auto &sc : scs) {
+		const uint64_t end = adis_emu_scenario_duration_ns(sc.get());
+		const uint64_t dt = 1000000; // 1 ms
+		adis_emu_truth prev;
+		adis_emu_scenario_truth_at(sc.get(), 0, &prev);
+		const double we = MPCAL_EARTH_RATE_RADPS / MPCAL_DEG2RAD;
+		for (uint64_t t = dt; t <= end + dt; t += dt) {
+			adis_emu_truth cur;
+			adis_emu_scenario_truth_at(sc.get(), t, &cur);
+			// angle of prev^T cur
+			double tr = 0;
+			for (int i = 0; i < 3; i++)
+				for (int k = 0; k < 3; k++)
+					tr += prev.r_nb[k][i] * cur.r_nb[k][i];
+			const double ang = std::acos(std::max(-1.0, std::min(1.0, (tr - 1) / 2)));
+			const double w0 = std::sqrt(prev.w_dps[0] * prev.w_dps[0] +
+			                            prev.w_dps[1] * prev.w_dps[1] +
+			                            prev.w_dps[2] * prev.w_dps[2]);
+			const double w1 =
+			    std::sqrt(cur.w_dps[0] * cur.w_dps[0] + cur.w_dps[1] * cur.w_dps[1] +
+			              cur.w_dps[2] * cur.w_dps[2]);
+			const double bound =
+			    (std::max(w0, w1) + we) * MPCAL_DEG2RAD * 1e-3 * 1.01 + 1e-7;
+			ASSERT_LE(ang, bound) << sc->name << " at t = " << (double)t * 1e-9 << " s";
+			prev = cur;
+		}
+	}
+}
+
+} // namespace
