@@ -181,6 +181,20 @@ static bool is_space(char c)
 	return c == ' ' || c == '\t';
 }
 
+/* End of the blank-free token starting at b: the host reads long logs, and
+ * memchr is several times faster than a byte loop here. */
+static size_t token_end(const char *line, size_t b, size_t len)
+{
+	const char *sp = memchr(line + b, ' ', len - b);
+	const char *tab = memchr(line + b, '\t', len - b);
+	size_t e = len;
+	if (sp && (size_t)(sp - line) < e)
+		e = (size_t)(sp - line);
+	if (tab && (size_t)(tab - line) < e)
+		e = (size_t)(tab - line);
+	return e;
+}
+
 static int parse_frame(const char *s, size_t len, size_t col0, struct mpcal_can_frame *f,
                        struct mpcal_candump_error *err)
 {
@@ -312,7 +326,7 @@ int mpcal_candump_parse_line(const char *line, size_t len, struct mpcal_candump_
 	size_t digits = 0;
 	while (i < len && line[i] >= '0' && line[i] <= '9') {
 		unsigned d = (unsigned)(line[i] - '0');
-		if (sec > (UINT64_MAX - d) / 10u)
+		if (digits >= 19 && sec > (UINT64_MAX - d) / 10u)
 			return fail(err, i, "timestamp seconds overflow");
 		sec = sec * 10u + d;
 		i++;
@@ -366,8 +380,7 @@ int mpcal_candump_parse_line(const char *line, size_t len, struct mpcal_candump_
 	while (i < len && is_space(line[i]))
 		i++;
 	size_t fb = i;
-	while (i < len && !is_space(line[i]))
-		i++;
+	i = token_end(line, fb, len);
 	if (i == fb)
 		return fail(err, i, "missing CAN frame after the interface name");
 	if (parse_frame(&line[fb], i - fb, fb, &out->frame, err) < 0)

@@ -6,8 +6,9 @@
  *   valgrind --tool=callgrind --callgrind-out-file=/dev/null bench_formats MODE N
  *
  * MODE: none (sample generation only, the baseline) | pack | pack-fd |
- * candump (pack + format every frame) | record. The checksum printed at the end
- * keeps the compiler from removing the work. */
+ * candump (pack + format every frame) | record | decode (candump, then parse
+ * every line and reassemble: the host's candump input; subtract candump). The checksum printed at
+ * the end keeps the compiler from removing the work. */
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -35,7 +36,7 @@ static struct mpcal_sample make(uint32_t k)
 int main(int argc, char **argv)
 {
 	if (argc != 3) {
-		fprintf(stderr, "usage: %s none|pack|pack-fd|candump|record N\n", argv[0]);
+		fprintf(stderr, "usage: %s none|pack|pack-fd|candump|record|decode N\n", argv[0]);
 		return 2;
 	}
 	const char *mode = argv[1];
@@ -53,6 +54,9 @@ int main(int argc, char **argv)
 	h.output_rate_uhz = 200000000u;
 	mpcal_rec_writer_init(&w, recbuf, sizeof(recbuf), NULL, NULL);
 	mpcal_rec_writer_header(&w, &h);
+	static struct mpcal_can_decoder decoder;
+	struct mpcal_can_decoder *dec = &decoder;
+	mpcal_can_decoder_init(dec, &cfg, 0);
 	for (unsigned long k = 0; k < n; k++) {
 		struct mpcal_sample s = make((uint32_t)k);
 		if (strcmp(mode, "none") == 0) {
@@ -72,11 +76,21 @@ int main(int argc, char **argv)
 		size_t m = mpcal_can_pack_sample(&s, &cfg, f, MPCAL_CAN_MAX_FRAMES_PER_SAMPLE);
 		for (size_t i = 0; i < m; i++) {
 			sum += f[i].data[2];
-			if (strcmp(mode, "candump") == 0) {
+			if (strcmp(mode, "candump") == 0 || strcmp(mode, "decode") == 0) {
 				char line[MPCAL_CANDUMP_LINE_MAX];
 				int len = mpcal_candump_format_us(line, sizeof(line),
 				                                  s.t_ns / 1000u, "can0", &f[i]);
 				sum += (uint32_t)len;
+				if (strcmp(mode, "decode") == 0) {
+					struct mpcal_candump_record r;
+					struct mpcal_candump_error e;
+					if (mpcal_candump_parse_line(line, (size_t)len, &r, &e) ==
+					    1)
+						mpcal_can_decoder_push(dec, &r.frame);
+					struct mpcal_sample o;
+					while (mpcal_can_decoder_pop(dec, &o, NULL) == 1)
+						sum += o.seq;
+				}
 			}
 		}
 	}
