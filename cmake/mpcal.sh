@@ -53,7 +53,11 @@ ensure_packages() {
 
 configure_build() { # preset
 	cmake --preset "$1" >/dev/null
-	cmake --build --preset "$1" -j "$jobs"
+	mkdir -p "build/$1"
+	if ! cmake --build --preset "$1" -j "$jobs" >"build/$1/build.log" 2>&1; then
+		tail -n 40 "build/$1/build.log" >&2
+		die "build failed (preset $1); the whole log is build/$1/build.log"
+	fi
 }
 
 run_tests() { # preset [ctest args...]
@@ -96,25 +100,31 @@ cmd_cross() { # aarch64|armhf
 
 cmd_demo() {
 	ensure_packages "${pkgs_build[@]}"
-	log "configuring and building (preset default)"
+	log "configuring and building (preset default; compiler output in build/default/build.log)"
 	configure_build default
 	local bin=build/default out=out/demo scenario=common/scenarios/paper39.scn
+	# The scenarios' site: Rende (39.36 N, 200 m), the paper's university.
+	local site=(--latitude 39.36 --height 200)
+	rm -rf "$out"
 	mkdir -p "$out"
-	for tool in "$bin/firmware/adisd" "$bin/host/mpcal"; do
-		[ -x "$tool" ] || die "$tool was not built"
-	done
-	log "1/4 adisd acquires the paper's 39-position session from the emulated ADIS16350"
+	log "1/5 adisd acquires the paper's 39-position session from the emulated ADIS16350"
 	"$bin/firmware/adisd" --sensor "emu:$scenario" --seed 1 \
-		--can-log "$out/session.candump" --log "$out/session.adisrec" \
-		--emu-truth "$out/truth.json"
-	log "2/4 mpcal finds the static poses"
-	"$bin/host/mpcal" detect "$out/session.candump" | tail -n 15
-	log "3/4 mpcal fits the multi-position model (eq. 10-11)"
-	"$bin/host/mpcal" fit "$out/session.candump" --truth "$out/truth.json" -o "$out/calibration.json"
-	log "4/4 adisd applies the calibration to a second session; mpcal checks the static norms"
+		--can-log "$out/session.candump" --log "$out/session.adisrec" 2>"$out/adisd-session.log"
+	grep -E 'sensor up|counters:|SPI bus time|recording:' "$out/adisd-session.log" | sed 's/^<[0-9]>/   /'
+	"$bin/common/emulator/adis-emu" "$scenario" --seed 1 --truth "$out/truth.json" >/dev/null
+	log "2/5 mpcal finds the static poses"
+	"$bin/host/mpcal" detect "$out/session.candump" "${site[@]}" >"$out/detect.txt"
+	tail -n 4 "$out/detect.txt"
+	log "3/5 mpcal fits the multi-position model (eq. 10-11) to the CAN log"
+	"$bin/host/mpcal" fit "$out/session.candump" "${site[@]}" --compare \
+		--history "$out/fit-history.csv" -o "$out/calibration.json"
+	log "4/5 the emulated unit's true values (the paper's Table 1), from $out/truth.json"
+	sed -n '/"accelerometer"/,/"misalignment"/p' "$out/truth.json" | grep -E '"(bias|scale|misalignment)"' | sed 's/^ */   /'
+	log "5/5 adisd applies the calibration to a second session; mpcal checks its static norms"
 	"$bin/firmware/adisd" --sensor "emu:$scenario" --seed 2 --calib "$out/calibration.json" \
-		--can-log "$out/calibrated.candump"
-	"$bin/host/mpcal" check "$out/calibrated.candump"
+		--can-log "$out/calibrated.candump" 2>"$out/adisd-calibrated.log"
+	grep -E '<6>adisd: calibration' "$out/adisd-calibrated.log" | sed 's/^<[0-9]>/   /'
+	"$bin/host/mpcal" check "$out/calibration.json" "$out/calibrated.candump" "${site[@]}"
 	log "outputs written to $here/$out:"
 	ls -l "$out"
 }

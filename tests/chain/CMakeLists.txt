@@ -1,0 +1,9 @@
+# The whole chain as a user runs it: emulator -> adisd -> candump log -> mpcal fit
+# -> calibration file -> adisd applying it -> calibrated stream -> mpcal check.
+if(NOT (TARGET adisd AND TARGET mpcal AND TARGET adis-emu))
+  return()
+endif()
+mpcal_add_gtest(test_chain SOURCES test_chain.cpp LIBS nlohmann_json::nlohmann_json LABELS chain e2e)
+target_compile_definitions(test_chain PRIVATE
+  ADISD_EXE="$<TARGET_FILE:adisd>" MPCAL_EXE="$<TARGET_FILE:mpcal>" ADIS_EMU_EXE="$<TARGET_FILE:adis-emu>")
+add_dependencies(test_chain adisd mpcal adis-emu)

@@ -1,0 +1,130 @@
+// The full chain on the emulated ADIS16350, run as processes exactly as the
+// README's session describes: the fitted parameters must lie within the
+// uncertainty mpcal reports of the emulated unit's truth, and the stream adisd
+// calibrates with that file must have static norms equal to local gravity.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <sys/wait.h>
+#include <unistd.h>
+
+namespace
+{
+
+const std::string kScenario = std::string(MPCAL_SOURCE_DIR) + "/common/scenarios/paper39.scn";
+// The scenarios' site (Rende, the paper's university): local gravity differs from
+// the data sheet's g by 6e-4, which a fit against 1 g would push into the scale factors.
+const std::string kSite = " --latitude 39.36 --height 200";
+
+int run(const std::string &cmd)
+{
+	const int st = std::system(cmd.c_str());
+	return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+}
+
+nlohmann::json load(const std::string &path)
+{
+	std::ifstream in(path);
+	EXPECT_TRUE(in.good()) << path;
+	return nlohmann::json::parse(in);
+}
+
+class Chain : public ::testing::Test
+{
+      protected:
+	static void SetUpTestSuite()
+	{
+		dir_ = std::string(MPCAL_BINARY_DIR) + "/tests/chain/run_" + std::to_string(getpid());
+		ASSERT_EQ(run("mkdir -p '" + dir_ + "'"), 0);
+	}
+	static std::string path(const std::string &name)
+	{
+		return dir_ + "/" + name;
+	}
+	static std::string log(const std::string &name)
+	{
+		return " >'" + path(name) + ".out' 2>&1";
+	}
+	static std::string dir_;
+};
+std::string Chain::dir_;
+
+TEST_F(Chain, FitRecoversTheEmulatedUnitAndAdisdAppliesIt)
+{
+	// 1. acquisition: adisd on the emulator streams to a candump log
+	ASSERT_EQ(run(std::string(ADISD_EXE) + " --sensor emu:" + kScenario + " --seed 1 --can-log '" +
+	              path("session.candump") + "'" + log("adisd1")),
+	          0)
+	    << "see " << path("adisd1.out");
+	ASSERT_EQ(run(std::string(ADIS_EMU_EXE) + " " + kScenario + " --seed 1 --truth '" +
+	              path("truth.json") + "'" + log("truth")),
+	          0);
+
+	// 2. the fit, from the CAN log as a user would capture it
+	ASSERT_EQ(run(std::string(MPCAL_EXE) + " fit '" + path("session.candump") + "'" + kSite +
+	              " -o '" + path("calibration.json") + "'" + log("fit")),
+	          0)
+	    << "see " << path("fit.out");
+
+	const auto cal = load(path("calibration.json"));
+	const auto truth = load(path("truth.json"));
+	ASSERT_EQ(cal.at("format"), "mpcal-calibration");
+	ASSERT_EQ(cal.at("version"), 1);
+	const auto &acc = cal.at("accelerometer");
+	const auto &ta = truth.at("unit").at("accelerometer");
+	const double truth_values[9] = {
+	    ta.at("bias")[0], ta.at("bias")[1], ta.at("bias")[2],
+	    ta.at("scale")[0], ta.at("scale")[1], ta.at("scale")[2],
+	    ta.at("misalignment").at("yz"), ta.at("misalignment").at("zx"), ta.at("misalignment").at("zy")};
+	const double fitted[9] = {
+	    acc.at("bias")[0], acc.at("bias")[1], acc.at("bias")[2],
+	    acc.at("scale")[0], acc.at("scale")[1], acc.at("scale")[2],
+	    acc.at("misalignment").at("yz"), acc.at("misalignment").at("zx"), acc.at("misalignment").at("zy")};
+	ASSERT_TRUE(acc.at("fit").at("converged").get<bool>());
+	EXPECT_EQ(acc.at("fit").at("poses").get<int>(), 39);
+	for (int i = 0; i < 9; ++i) {
+		// The session has bias instability (0.7 mg, correlated within and between
+		// poses), so the honest figure is the larger of the formal and jackknife sigmas.
+		const double sigma = std::max(acc.at("sigma")[i].get<double>(),
+		                              acc.at("sigma_jackknife")[i].get<double>());
+		EXPECT_GT(sigma, 0.0);
+		EXPECT_LT(std::fabs(fitted[i] - truth_values[i]), 3.0 * sigma)
+		    << acc.at("parameter_order")[i] << ": fitted " << fitted[i] << ", true "
+		    << truth_values[i] << ", sigma " << sigma;
+	}
+
+	// 3. adisd applies the file to a new session (another noise seed)
+	ASSERT_EQ(run(std::string(ADISD_EXE) + " --sensor emu:" + kScenario + " --seed 2 --calib '" +
+	              path("calibration.json") + "' --can-log '" + path("calibrated.candump") + "'" +
+	              log("adisd2")),
+	          0)
+	    << "see " << path("adisd2.out");
+
+	// 4. its static norms equal local gravity within the noise
+	EXPECT_EQ(run(std::string(MPCAL_EXE) + " check '" + path("calibration.json") + "' '" +
+	              path("calibrated.candump") + "'" + kSite + log("check")),
+	          0)
+	    << "see " << path("check.out");
+}
+
+TEST_F(Chain, SixFacesAloneAreRefusedWithTheObservabilityError)
+{
+	const std::string six = std::string(MPCAL_SOURCE_DIR) + "/common/scenarios/six_position.scn";
+	ASSERT_EQ(run(std::string(ADISD_EXE) + " --sensor emu:" + six + " --can-log '" +
+	              path("six.candump") + "'" + log("adisd_six")),
+	          0);
+	// exit 3: the fit cannot be trusted; no calibration file is written
+	EXPECT_EQ(run(std::string(MPCAL_EXE) + " fit '" + path("six.candump") + "'" + kSite + " -o '" +
+	              path("six.json") + "'" + log("fit_six")),
+	          3);
+	EXPECT_NE(access(path("six.json").c_str(), F_OK), 0);
+	std::ifstream out(path("fit_six.out"));
+	const std::string text((std::istreambuf_iterator<char>(out)), std::istreambuf_iterator<char>());
+	EXPECT_NE(text.find("theta"), std::string::npos) << text;
+}
+
+} // namespace
