@@ -6,9 +6,12 @@
  * match, so up to 127 samples may be lost between two frames), keeps a window
  * of MPCAL_CAN_DEC_WINDOW samples open so frames reordered across samples
  * still land in the right one, and emits samples strictly in sequence order.
- * TIMEREF + EPOCH give the absolute sequence and the board time; until the
- * first pair arrives, completed samples are held (relative numbering) and
- * re-numbered and time-stamped when it comes.
+ * TIMEREF + EPOCH give the absolute sequence and the board time; completed
+ * samples are held (in order) while the time is not known yet: before the
+ * first pair (relative numbering, renumbered when it comes), for native
+ * samples until two references give the period, and after a reference that
+ * does not follow from the previous one until the next confirms either.
+ * README.md, "Transmit order and reassembly", states the rules.
  */
 #include <string.h>
 
@@ -136,8 +139,8 @@ static uint8_t expected_kinds(const struct mpcal_can_decoder_slot *sl)
 
 static bool rebuild_axis(int32_t *value, uint16_t *raw, int32_t units_per_lsb)
 {
-	/* A nominal-scale value is raw * units_per_lsb; the wire rounded it to
-	 * wire_upb, which is finer than one LSB, so rounding back is exact. */
+	/* A nominal-scale value is raw * units_per_lsb; the wire rounded it to a
+	 * step finer than one LSB, so rounding back to the LSB is exact. */
 	int64_t v = *value;
 	int64_t a = v < 0 ? -v : v;
 	int64_t r = (a + units_per_lsb / 2) / units_per_lsb;
