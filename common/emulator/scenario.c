@@ -257,7 +257,7 @@ void emu_fixture_eval(const struct adis_emu_segments *sg, uint64_t t, int *curso
                       double w[3], double a[3], int *seg_index)
 {
 	int i = *cursor;
-	if (sg->n == 0) {
+	if (!sg || sg->n == 0) {
 		memset(r, 0, 9 * sizeof(double));
 		r[0][0] = r[1][1] = r[2][2] = 1.0;
 		w[0] = w[1] = w[2] = 0;

@@ -859,3 +859,28 @@ TEST(Conformance, EmulatorSpiBus)
 }
 
 } // namespace
+
+namespace
+{
+
+// A scenario built in code from the defaults (no fixture script) still makes a
+// working device: static, z up; the scenario has no duration, so the fast path
+// and data-ready report the end at once.
+TEST(Conformance, ScenarioWithoutScript)
+{
+	adis_emu_scenario sc;
+	adis_emu_scenario_defaults(&sc);
+	EXPECT_EQ(adis_emu_scenario_duration_ns(&sc), 0u);
+	EmuPtr e(adis_emu_create(&sc, 1));
+	ASSERT_TRUE(e);
+	adis_emu_sample s;
+	EXPECT_EQ(adis_emu_next_sample(e.get(), &s), 0);
+	Master m(e.get());
+	m.wait_until(300000000ull);
+	EXPECT_NEAR(sext14(m.read(ADIS_REG_ZACCL_OUT)) * ADIS_ACCEL_G_PER_LSB, 0.97, 0.05);
+	m.write8(ADIS_REG_MSC_CTRL, ADIS_MSC_DRDY_ENABLE);
+	uint64_t edge;
+	EXPECT_EQ(adis_emu_drdy_next_edge(e.get(), m.t, &edge), -1);
+}
+
+} // namespace
