@@ -54,12 +54,14 @@ enum adis16350_reg {
 #define ADIS_SPI_ADDR_MASK 0x3Fu
 static inline uint16_t adis_read_cmd(uint8_t addr)
 {
-	return (uint16_t)((uint16_t)(addr & ADIS_SPI_ADDR_MASK) << ADIS_SPI_ADDR_SHIFT);
+	/* unsigned all the way: a uint16_t operand would promote to int */
+	return (uint16_t)(((unsigned)addr & ADIS_SPI_ADDR_MASK) << ADIS_SPI_ADDR_SHIFT);
 }
 static inline uint16_t adis_write_cmd(uint8_t byte_addr, uint8_t value)
 {
 	return (uint16_t)(ADIS_SPI_WRITE_BIT |
-	                  ((uint16_t)(byte_addr & ADIS_SPI_ADDR_MASK) << ADIS_SPI_ADDR_SHIFT) | value);
+	                  (((unsigned)byte_addr & ADIS_SPI_ADDR_MASK) << ADIS_SPI_ADDR_SHIFT) |
+	                  (unsigned)value);
 }
 
 /* --- Output word flags, all output registers 0x02..0x16 [DS p.14] */
