@@ -17,7 +17,7 @@ __int128 rne_shift(__int128 v, unsigned s)
 	if (s == 0)
 		return v;
 	const __int128 q = v >> s;
-	const __int128 rem = v - (q << s);
+	const __int128 rem = v - q * (static_cast<__int128>(1) << s); // no shift of a negative
 	const __int128 half = static_cast<__int128>(1) << (s - 1);
 	if (rem > half || (rem == half && (q & 1)))
 		return q + 1;
