@@ -23,7 +23,7 @@ as_root() {
 # Packages, by job. Everything comes from Debian 12's archive.
 pkgs_build=(build-essential cmake ninja-build pkgconf git
 	libeigen3-dev nlohmann-json3-dev libcli11-dev libinih-dev libgpiod-dev gpiod libgtest-dev
-	can-utils python3-can dpkg-dev file)
+	can-utils python3-can clang-format dpkg-dev file)
 pkgs_vm=(qemu-system-x86 busybox-static cpio xz-utils zstd kmod libfuse3-dev fuse3 bc flex bison libelf-dev libssl-dev)
 pkgs_cross_common=(qemu-user)
 pkgs_cross_aarch64=(gcc-aarch64-linux-gnu g++-aarch64-linux-gnu pkgconf:arm64

@@ -38,7 +38,8 @@ class Chain : public ::testing::Test
       protected:
 	static void SetUpTestSuite()
 	{
-		dir_ = std::string(MPCAL_BINARY_DIR) + "/tests/chain/run_" + std::to_string(getpid());
+		dir_ =
+		    std::string(MPCAL_BINARY_DIR) + "/tests/chain/run_" + std::to_string(getpid());
 		ASSERT_EQ(run("mkdir -p '" + dir_ + "'"), 0);
 	}
 	static std::string path(const std::string &name)
@@ -56,8 +57,8 @@ std::string Chain::dir_;
 TEST_F(Chain, FitRecoversTheEmulatedUnitAndAdisdAppliesIt)
 {
 	// 1. acquisition: adisd on the emulator streams to a candump log
-	ASSERT_EQ(run(std::string(ADISD_EXE) + " --sensor emu:" + kScenario + " --seed 1 --can-log '" +
-	              path("session.candump") + "'" + log("adisd1")),
+	ASSERT_EQ(run(std::string(ADISD_EXE) + " --sensor emu:" + kScenario +
+	              " --seed 1 --can-log '" + path("session.candump") + "'" + log("adisd1")),
 	          0)
 	    << "see " << path("adisd1.out");
 	ASSERT_EQ(run(std::string(ADIS_EMU_EXE) + " " + kScenario + " --seed 1 --truth '" +
@@ -76,14 +77,24 @@ TEST_F(Chain, FitRecoversTheEmulatedUnitAndAdisdAppliesIt)
 	ASSERT_EQ(cal.at("version"), 1);
 	const auto &acc = cal.at("accelerometer");
 	const auto &ta = truth.at("unit").at("accelerometer");
-	const double truth_values[9] = {
-	    ta.at("bias")[0], ta.at("bias")[1], ta.at("bias")[2],
-	    ta.at("scale")[0], ta.at("scale")[1], ta.at("scale")[2],
-	    ta.at("misalignment").at("yz"), ta.at("misalignment").at("zx"), ta.at("misalignment").at("zy")};
-	const double fitted[9] = {
-	    acc.at("bias")[0], acc.at("bias")[1], acc.at("bias")[2],
-	    acc.at("scale")[0], acc.at("scale")[1], acc.at("scale")[2],
-	    acc.at("misalignment").at("yz"), acc.at("misalignment").at("zx"), acc.at("misalignment").at("zy")};
+	const double truth_values[9] = {ta.at("bias")[0],
+	                                ta.at("bias")[1],
+	                                ta.at("bias")[2],
+	                                ta.at("scale")[0],
+	                                ta.at("scale")[1],
+	                                ta.at("scale")[2],
+	                                ta.at("misalignment").at("yz"),
+	                                ta.at("misalignment").at("zx"),
+	                                ta.at("misalignment").at("zy")};
+	const double fitted[9] = {acc.at("bias")[0],
+	                          acc.at("bias")[1],
+	                          acc.at("bias")[2],
+	                          acc.at("scale")[0],
+	                          acc.at("scale")[1],
+	                          acc.at("scale")[2],
+	                          acc.at("misalignment").at("yz"),
+	                          acc.at("misalignment").at("zx"),
+	                          acc.at("misalignment").at("zy")};
 	ASSERT_TRUE(acc.at("fit").at("converged").get<bool>());
 	EXPECT_EQ(acc.at("fit").at("poses").get<int>(), 39);
 	for (int i = 0; i < 9; ++i) {
@@ -98,9 +109,9 @@ TEST_F(Chain, FitRecoversTheEmulatedUnitAndAdisdAppliesIt)
 	}
 
 	// 3. adisd applies the file to a new session (another noise seed)
-	ASSERT_EQ(run(std::string(ADISD_EXE) + " --sensor emu:" + kScenario + " --seed 2 --calib '" +
-	              path("calibration.json") + "' --can-log '" + path("calibrated.candump") + "'" +
-	              log("adisd2")),
+	ASSERT_EQ(run(std::string(ADISD_EXE) + " --sensor emu:" + kScenario +
+	              " --seed 2 --calib '" + path("calibration.json") + "' --can-log '" +
+	              path("calibrated.candump") + "'" + log("adisd2")),
 	          0)
 	    << "see " << path("adisd2.out");
 
@@ -113,17 +124,19 @@ TEST_F(Chain, FitRecoversTheEmulatedUnitAndAdisdAppliesIt)
 
 TEST_F(Chain, SixFacesAloneAreRefusedWithTheObservabilityError)
 {
-	const std::string six = std::string(MPCAL_SOURCE_DIR) + "/common/scenarios/six_position.scn";
+	const std::string six =
+	    std::string(MPCAL_SOURCE_DIR) + "/common/scenarios/six_position.scn";
 	ASSERT_EQ(run(std::string(ADISD_EXE) + " --sensor emu:" + six + " --can-log '" +
 	              path("six.candump") + "'" + log("adisd_six")),
 	          0);
 	// exit 3: the fit cannot be trusted; no calibration file is written
-	EXPECT_EQ(run(std::string(MPCAL_EXE) + " fit '" + path("six.candump") + "'" + kSite + " -o '" +
-	              path("six.json") + "'" + log("fit_six")),
+	EXPECT_EQ(run(std::string(MPCAL_EXE) + " fit '" + path("six.candump") + "'" + kSite +
+	              " -o '" + path("six.json") + "'" + log("fit_six")),
 	          3);
 	EXPECT_NE(access(path("six.json").c_str(), F_OK), 0);
 	std::ifstream out(path("fit_six.out"));
-	const std::string text((std::istreambuf_iterator<char>(out)), std::istreambuf_iterator<char>());
+	const std::string text((std::istreambuf_iterator<char>(out)),
+	                       std::istreambuf_iterator<char>());
 	EXPECT_NE(text.find("theta"), std::string::npos) << text;
 }
 

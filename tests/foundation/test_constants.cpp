@@ -19,11 +19,14 @@ TEST(NormalGravity, MidLatitudeAndFreeAirGradient)
 {
 	// 45 deg: WGS 84 series form (TR8350.2 eq. 4-2 expanded to sin^4):
 	// 9.7803253359 (1 + 0.00527904 sin^2 + 0.00002327 sin^4) = 9.80619778 m/s2.
-	EXPECT_NEAR(mpcal_normal_gravity(45.0, 0.0), 9.7803253359 * (1 + 0.0052790414 * 0.5 + 0.0000232718 * 0.25), 2e-7);
+	EXPECT_NEAR(mpcal_normal_gravity(45.0, 0.0),
+	            9.7803253359 * (1 + 0.0052790414 * 0.5 + 0.0000232718 * 0.25), 2e-7);
 	// Free-air gradient about -3.086e-6 s^-2 near the surface.
-	const double grad = (mpcal_normal_gravity(39.3, 100.0) - mpcal_normal_gravity(39.3, 0.0)) / 100.0;
+	const double grad =
+	    (mpcal_normal_gravity(39.3, 100.0) - mpcal_normal_gravity(39.3, 0.0)) / 100.0;
 	EXPECT_NEAR(grad, -3.086e-6, 0.01e-6);
-	// Rende (the paper's site), 39.36 N, about 200 m: local g differs from standard g by ~1.3e-3 relative.
+	// Rende (the paper's site), 39.36 N, about 200 m: local g differs from standard g by
+	// ~1.3e-3 relative.
 	EXPECT_LT(mpcal_normal_gravity(39.36, 200.0), MPCAL_STANDARD_GRAVITY_MPS2);
 }
 

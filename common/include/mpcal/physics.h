@@ -11,14 +11,14 @@
 #define MPCAL_EARTH_RATE_RADPS 7.292115e-5
 
 /* WGS 84 ellipsoid (NIMA TR8350.2, Tables 3.1 and 3.3). */
-#define MPCAL_WGS84_A_M 6378137.0
-#define MPCAL_WGS84_F (1.0 / 298.257223563)
-#define MPCAL_WGS84_GAMMA_E 9.7803253359   /* normal gravity at the equator, m/s2 */
-#define MPCAL_WGS84_K 0.00193185265241     /* Somigliana constant */
-#define MPCAL_WGS84_E2 0.00669437999013    /* first eccentricity squared */
-#define MPCAL_WGS84_M 0.00344978650684     /* omega^2 a^2 b / GM */
+#define MPCAL_WGS84_A_M     6378137.0
+#define MPCAL_WGS84_F       (1.0 / 298.257223563)
+#define MPCAL_WGS84_GAMMA_E 9.7803253359     /* normal gravity at the equator, m/s2 */
+#define MPCAL_WGS84_K       0.00193185265241 /* Somigliana constant */
+#define MPCAL_WGS84_E2      0.00669437999013 /* first eccentricity squared */
+#define MPCAL_WGS84_M       0.00344978650684 /* omega^2 a^2 b / GM */
 
-#define MPCAL_PI 3.14159265358979323846
+#define MPCAL_PI      3.14159265358979323846
 #define MPCAL_DEG2RAD (MPCAL_PI / 180.0)
 
 /* Normal gravity at geodetic latitude and ellipsoidal height: Somigliana's closed
