@@ -480,6 +480,10 @@ static void produce_sample(struct adis_emu *e, uint64_t t)
 		lw[i] += gk * (sc->gyro_g_sens[i][0] * f_g[0] + sc->gyro_g_sens[i][1] * f_g[1] +
 		               sc->gyro_g_sens[i][2] * f_g[2]);
 
+	const double vcc = supply_at(e, t);
+	for (int i = 0; i < 3; i++)
+		lw[i] += ADIS_EMU_GYRO_SUPPLY_DPS_PER_V * (vcc - ADIS_EMU_SUPPLY_NOMINAL_V);
+
 	/* noise: white at the configured one-sided density over the sample Nyquist band,
 	 * Gauss-Markov bias instability, bias random walk */
 	const double ts = e->ts_nominal_s, fs = 1.0 / ts;
@@ -560,7 +564,6 @@ static void produce_sample(struct adis_emu *e, uint64_t t)
 			tv += sc->temp_noise_c * emu_rng_gauss(&e->rng);
 		tcode[k] = (int)lrint((tv - ADIS_TEMP_C_AT_ZERO) / ADIS_TEMP_C_PER_LSB);
 	}
-	double vcc = supply_at(e, t);
 	const double vcc_read =
 	    vcc + (sc->supply_noise_v > 0 ? sc->supply_noise_v * emu_rng_gauss(&e->rng) : 0.0);
 	e->sample_count++;

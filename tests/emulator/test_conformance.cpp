@@ -482,6 +482,18 @@ TEST(Conformance, SupplyFlagsAndReading)
 	EXPECT_EQ(d.m.read(ADIS_REG_STATUS), ADIS_STATUS_VCC_HIGH);
 }
 
+// [DS Table 1]: gyro supply sensitivity 0.25 deg/s/V (sign assumed positive).
+TEST(Conformance, GyroSupplySensitivity)
+{
+	Dev d("gyro density 0\nfault supply 1.0 2.0 4.0\n");
+	d.m.wait_until(500000000ull);
+	const int g5 = sext14(d.m.read(ADIS_REG_XGYRO_OUT));
+	d.m.wait_until(1500000000ull);
+	const int g4 = sext14(d.m.read(ADIS_REG_XGYRO_OUT));
+	EXPECT_NEAR((g4 - g5) * ADIS_GYRO_DPS_PER_LSB_300, -ADIS_EMU_GYRO_SUPPLY_DPS_PER_V,
+	            ADIS_GYRO_DPS_PER_LSB_300);
+}
+
 // [DS Table 37, p.20]: a magnitude alarm on an output sets ALARM1/2 (latched
 // until STATUS is read) and drives the alarm output.
 TEST(Conformance, MagnitudeAlarm)

@@ -37,13 +37,16 @@ extern "C" {
 #endif
 
 /* --- Numbers the data sheet gives that adis16350_regs.h does not carry (yet). */
-#define ADIS_EMU_ANALOG_BW_HZ   350.0 /* -3 dB bandwidth, gyro and accel [DS Table 1] */
-#define ADIS_EMU_SENS_MIN_M_150 2u    /* +-150 deg/s needs filter M >= 2 [DS Table 21] */
-#define ADIS_EMU_SENS_MIN_M_75  4u    /* +-75 deg/s needs filter M >= 4 [DS Table 21] */
-#define ADIS_EMU_SLP_WAKE_CS_FAST_NS                                                               \
-	10000u /* SLP_CNT write: CS rise <10 us after 16th edge, fast */
+#define ADIS_EMU_ANALOG_BW_HZ          350.0  /* -3 dB bandwidth, gyro and accel [DS Table 1] */
+#define ADIS_EMU_SENS_MIN_M_150        2u     /* +-150 deg/s needs filter M >= 2 [DS Table 21] */
+#define ADIS_EMU_SENS_MIN_M_75         4u     /* +-75 deg/s needs filter M >= 4 [DS Table 21] */
+#define ADIS_EMU_SLP_WAKE_CS_FAST_NS   10000u /* SLP_CNT: CS rise < 10 us after clock 16 */
 #define ADIS_EMU_SLP_WAKE_CS_NORMAL_NS 80000u /* ... < 80 us in normal mode [DS p.16] */
 #define ADIS_EMU_GYRO_RATED_DPS_300    300.0  /* rated range at SENS_AVG range 100 [DS Table 21] */
+#define ADIS_EMU_GYRO_SUPPLY_DPS_PER_V                                                             \
+	0.25                          /* gyro supply sensitivity [DS Table 1]; sign assumed        \
+	                               */
+#define ADIS_EMU_SUPPLY_NOMINAL_V 5.0 /* the data sheet's test condition VCC = 5 V */
 
 /* --- Scenario: everything a run needs except the seed. The struct is public so
  * that Monte Carlo code can load a scenario and then vary the unit's errors or
@@ -153,7 +156,9 @@ int adis_emu_scenario_pose_interval(const struct adis_emu_scenario *sc, int pose
 int adis_emu_scenario_plate_count(const struct adis_emu_scenario *sc);
 int adis_emu_scenario_plate_interval(const struct adis_emu_scenario *sc, int plate, uint64_t *t0_ns,
                                      uint64_t *t1_ns, double axis_nav[3], double *rate_dps);
-/* Eq. 10 forward model of the unit at temperature temp_c (deg C), no noise. */
+/* Eq. 10 forward model of the unit at temperature temp_c (deg C), no noise; the
+ * gyro model includes the g-sensitivity and the supply term at the scenario's
+ * supply voltage. */
 void adis_emu_accel_model(const struct adis_emu_scenario *sc, const double f_g[3], double temp_c,
                           double out_g[3]);
 void adis_emu_gyro_model(const struct adis_emu_scenario *sc, const double w_dps[3],
