@@ -31,3 +31,11 @@ endif()
 if(TARGET mpcal_kf_fixed)
   add_subdirectory(bench)
 endif()
+
+# The emulator's static9000 scenario, when the emulator library is in the tree.
+if(TARGET mpcal_emu AND TARGET mpcal_kf_reference AND TARGET mpcal_kf_fixed)
+  mpcal_add_gtest(test_kf_emulator
+    SOURCES test_kf_emulator.cpp
+    LIBS mpcal_kf_reference mpcal_kf_fixed mpcal_emu)
+  target_compile_options(test_kf_emulator PRIVATE -O2)
+endif()
