@@ -287,3 +287,57 @@ TEST(KfFixed, FloatTwinAgreesOnAStaticRun)
 	}
 	EXPECT_LT(max_da, 0.5 * kft::kLsbUg);
 }
+
+TEST(KfFixed, CovarianceBlockFreezesAtItsRangeLimit)
+{
+	// 13.6 days of growth are not run here: the block is set just below its
+	// 2^124 limit. It must freeze (still positive definite), say so, and leave
+	// the gain and the state exactly as in a twin filter that is far from it.
+	const struct kf_params p = params();
+	struct kf_fixed kf, twin;
+	ASSERT_EQ(kf_fixed_init(&kf, &p), 0);
+	ASSERT_EQ(kf_fixed_init(&twin, &p), 0);
+	kft::StaticSensor s(9);
+	for (int t = 0; t < 1000; t++) {
+		const auto z = s.next();
+		kf_fixed_update(&kf, z.data(), nullptr);
+		kf_fixed_update(&twin, z.data(), nullptr);
+	}
+	// Move the block close to its limit by adding positive multiples of e_p e_p^T
+	// and e_v e_v^T (positive semi-definite additions keep P positive definite):
+	// P_pp = 2^122 + ..., P_vv = 2^110 + ...; P_pp then reaches 2^124 in ~100 steps.
+	uint32_t sat = 0;
+	struct mpcal_i128 add_pp = {0, INT64_C(1) << 58}, add_vv = {0, INT64_C(1) << 46};
+	kf.ppp = mpcal_i128_add(kf.ppp, add_pp, &sat);
+	kf.pvv = mpcal_i128_add(kf.pvv, add_vv, &sat);
+	ASSERT_EQ(sat, 0u);
+	ASSERT_TRUE(kft::chol3_pd(kft::fixed_cov_si(kf, kDt)));
+	const struct mpcal_i128 frozen_before = kf.ppp;
+	int t = 0;
+	for (; t < 100000 && !(kf.flags & KF_FLAG_COV); t++) {
+		const auto z = s.next();
+		kf_fixed_update(&kf, z.data(), nullptr);
+		kf_fixed_update(&twin, z.data(), nullptr);
+		ASSERT_EQ(kf.a[2], twin.a[2]);
+	}
+	ASSERT_TRUE(kf.flags & KF_FLAG_COV) << "the limit was not reached";
+	EXPECT_GT(t, 10);
+	EXPECT_GT(mpcal_i128_to_double(kf.ppp), mpcal_i128_to_double(frozen_before));
+	const struct mpcal_i128 frozen = kf.ppp;
+	for (int i = 0; i < 1000; i++) {
+		const auto z = s.next();
+		kf_fixed_update(&kf, z.data(), nullptr);
+		kf_fixed_update(&twin, z.data(), nullptr);
+	}
+	EXPECT_EQ(kf.ppp.hi, frozen.hi); // frozen
+	EXPECT_EQ(kf.ppp.lo, frozen.lo);
+	EXPECT_TRUE(kft::chol3_pd(kft::fixed_cov_si(kf, kDt)));
+	for (int j = 0; j < 3; j++) {
+		EXPECT_EQ(kf_fixed_gain(&kf, j), kf_fixed_gain(&twin, j));
+		EXPECT_EQ(kf.a[j], twin.a[j]);
+		EXPECT_EQ(kf.v[j], twin.v[j]);
+		EXPECT_EQ(kf.p[j], twin.p[j]);
+	}
+	EXPECT_EQ(twin.flags, 0u);
+	EXPECT_EQ(kf.flags, static_cast<uint32_t>(KF_FLAG_COV));
+}
