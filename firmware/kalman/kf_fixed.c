@@ -103,21 +103,38 @@ int kf_params_from_design(struct kf_params *p, const struct kf_design *d)
 	return 0;
 }
 
-int kf_fixed_init(struct kf_fixed *kf, const struct kf_params *p)
+static int params_valid(const struct kf_params *p)
 {
-	memset(kf, 0, sizeof(*kf));
 	if (p->r < KF_R_MIN || p->q < 0 || p->p0_aa < 0 || p->p0_vv < 0 || p->p0_pp < 0 ||
 	    p->vel_limit <= 0 || p->pos_limit <= 0 || p->vel_limit > KF_STATE_LIMIT_MAX ||
 	    p->pos_limit > KF_STATE_LIMIT_MAX)
-		return -1;
+		return 0;
 	for (int i = 0; i < 3; i++)
 		if (p->si_mul[i] <= 0 || p->si_shift[i] > 62)
-			return -1;
+			return 0;
+	return 1;
+}
+
+int kf_fixed_init(struct kf_fixed *kf, const struct kf_params *p)
+{
+	memset(kf, 0, sizeof(*kf));
+	if (!params_valid(p))
+		return -1;
 	kf->par = *p;
 	kf->r_m = mpcal_fx_mant31(p->r, &kf->r_e);
 	kf->paa = p->p0_aa;
 	kf->pvv = mpcal_i128_from64(p->p0_vv);
 	kf->ppp = mpcal_i128_from64(p->p0_pp);
+	return 0;
+}
+
+int kf_fixed_set_params(struct kf_fixed *kf, const struct kf_params *p)
+{
+	if (!params_valid(p))
+		return -1;
+	kf->par = *p;
+	kf->r_m = mpcal_fx_mant31(p->r, &kf->r_e);
+	/* a state beyond new, tighter limits is clamped by the next update */
 	return 0;
 }
 

@@ -341,3 +341,28 @@ TEST(KfFixed, CovarianceBlockFreezesAtItsRangeLimit)
 	EXPECT_EQ(twin.flags, 0u);
 	EXPECT_EQ(kf.flags, static_cast<uint32_t>(KF_FLAG_COV));
 }
+
+TEST(KfFixed, SetParamsKeepsTheState)
+{
+	struct kf_params p = params();
+	struct kf_fixed kf, twin;
+	ASSERT_EQ(kf_fixed_init(&kf, &p), 0);
+	kft::StaticSensor s(10);
+	for (int t = 0; t < 3000; t++)
+		kf_fixed_update(&kf, s.next().data(), nullptr);
+	twin = kf;
+	// the measured interval of a sensor 35 ppm fast
+	const struct kf_params p2 = params(kDt * (1.0 - 35e-6));
+	ASSERT_EQ(kf_fixed_set_params(&kf, &p2), 0);
+	EXPECT_EQ(kf.a[2], twin.a[2]);
+	EXPECT_EQ(kf.p[2], twin.p[2]);
+	EXPECT_EQ(kf.paa, twin.paa);
+	EXPECT_EQ(kf.par.q, p2.q);
+	for (int t = 0; t < 10; t++)
+		kf_fixed_update(&kf, s.next().data(), nullptr);
+	EXPECT_EQ(kf.flags, 0u);
+	struct kf_params bad = p2;
+	bad.r = 0;
+	EXPECT_EQ(kf_fixed_set_params(&kf, &bad), -1);
+	EXPECT_EQ(kf.par.r, p2.r);
+}

@@ -32,8 +32,10 @@
  * (default and maximum KF_STATE_LIMIT_MAX = 2^62), the state stays clamped there and the
  * per-axis flag KF_FLAG_VEL(axis) / KF_FLAG_POS(axis) is set and stays set
  * (sticky) until kf_fixed_init() or kf_fixed_clear_flags(). Any saturation
- * inside the arithmetic sets KF_FLAG_ARITH and is counted in kf->sat_count;
- * nothing ever wraps around.
+ * in the covariance sets KF_FLAG_COV; KF_FLAG_ARITH is reserved for other
+ * intermediates (the current arithmetic has none that can saturate: every other
+ * sum is proven in range). Every event is counted in kf->sat_count; nothing ever
+ * wraps around.
  */
 #ifndef MPCAL_KF_FIXED_H
 #define MPCAL_KF_FIXED_H
@@ -67,7 +69,7 @@ extern "C" {
 #define KF_FLAG_VEL(axis) (1u << (3u + (unsigned)(axis))) /* velocity at its limit */
 #define KF_FLAG_POS(axis) (1u << (6u + (unsigned)(axis))) /* position at its limit */
 #define KF_FLAG_COV       (1u << 9)  /* a covariance entry hit its container limit */
-#define KF_FLAG_ARITH     (1u << 10) /* some other intermediate saturated */
+#define KF_FLAG_ARITH     (1u << 10) /* reserved: another intermediate saturated */
 
 /* Design values in physical units, converted once at start-up. */
 struct kf_design {
@@ -141,6 +143,12 @@ int kf_fixed_init(struct kf_fixed *kf, const struct kf_params *p);
  * mpcal_sample.accel). Prediction, then the measurement update. Bounded work,
  * no allocation, no floating point. `out` may be NULL. */
 void kf_fixed_update(struct kf_fixed *kf, const int32_t accel_in[3], struct kf_fixed_out *out);
+
+/* Change the model (e.g. dt refined to the measured sample interval, or new
+ * noise values) keeping state and covariance; p0 is not used. Returns 0, or
+ * -1 (and changes nothing) for invalid parameters. Use this rather than
+ * assigning kf->par: derived values are recomputed here. */
+int kf_fixed_set_params(struct kf_fixed *kf, const struct kf_params *p);
 
 void kf_fixed_clear_flags(struct kf_fixed *kf);
 
