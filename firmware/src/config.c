@@ -151,7 +151,12 @@ static int set_key(struct adisd_options *o, const char *sec, const char *key, co
 		return copy_str(o->sensor, sizeof(o->sensor), v);
 	}
 	if (KEY("sensor", "drdy")) {
-		*why = "CHIP:LINE or none expected";
+		*why = "CHIP:LINE, none or timer expected";
+		if (!strcmp(v, "none") || !strcmp(v, "timer")) {
+			/* no line: poll; "timer" also replaces the emulator's pin */
+			snprintf(o->drdy, sizeof(o->drdy), "%s", strcmp(v, "timer") ? "" : "timer");
+			return 0;
+		}
 		if (!strcmp(v, "none")) {
 			o->drdy[0] = '\0';
 			return 0;
@@ -408,7 +413,7 @@ int adisd_options_validate(const struct adisd_options *o, char *err, size_t errl
 		snprintf(err, errlen, "--replay-spi and --record-spi exclude each other");
 		return ADISD_EXIT_USAGE;
 	}
-	if (o->drdy[0]) {
+	if (o->drdy[0] && strcmp(o->drdy, "timer")) {
 		const char *colon = strrchr(o->drdy, ':');
 		uint32_t line;
 		if (!colon || colon == o->drdy || parse_u32(colon + 1, 0, 65535, &line)) {

@@ -321,9 +321,11 @@ int adisd_setup(struct adisd *d, const struct adisd_options *o)
 		}
 		d->emu_drdy.emu = d->emu;
 		d->emu_drdy.v = &d->vclk;
-		d->drdy.ops = &emu_drdy_ops;
-		d->drdy.ctx = &d->emu_drdy;
-		d->drdy.is_timer = false;
+		if (strcmp(o->drdy, "timer")) {
+			d->drdy.ops = &emu_drdy_ops;
+			d->drdy.ctx = &d->emu_drdy;
+			d->drdy.is_timer = false;
+		}
 	} else {
 		const char *dev = o->sensor + 7;
 		rc = adisd_spidev_open(&d->spidev, dev, o->adis.sclk_fast_hz, err, sizeof(err));
@@ -332,7 +334,7 @@ int adisd_setup(struct adisd *d, const struct adisd_options *o)
 			return ADISD_EXIT_UNAVAILABLE;
 		}
 		adisd_spidev_bus(&d->spidev, &d->base_bus);
-		if (o->drdy[0]) {
+		if (o->drdy[0] && strcmp(o->drdy, "timer")) {
 			char chip[64];
 			unsigned line;
 			if (parse_gpio(o->drdy, chip, sizeof(chip), &line) < 0) {
@@ -984,7 +986,13 @@ int adisd_run(struct adisd *d)
 		uint64_t missed = 0, steps = 1;
 		if (d->have_last_edge) {
 			int64_t gap = ev.t_ns - d->last_edge_ns;
-			int64_t nsteps = (gap + p / 2) / p;
+			/* Timer ticks are half a period apart, so a read can come
+			 * 1.5 periods after the previous one without a sample lost:
+			 * round from a quarter period there. */
+			const int64_t pn = d->period_nominal_ns; /* counting steps needs no
+			                                          * better than 1 %; the tracked
+			                                          * period could be fooled */
+			int64_t nsteps = (gap + (d->drdy.is_timer ? pn / 4 : pn / 2)) / pn;
 			if (nsteps < 1)
 				nsteps = 1;
 			steps = (uint64_t)nsteps;

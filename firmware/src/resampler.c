@@ -94,6 +94,14 @@ static void track(struct adisd_resampler *r, uint64_t k, int64_t t_ns)
 		r->period_q8 += err / ((int64_t)(1 << PLL_BETA_SHIFT) * (int64_t)steps);
 		r->st.last_err_q8 = err;
 	}
+	/* The sensor's oscillator is within a fraction of a percent of nominal:
+	 * an estimate outside +-5 % comes from bad stamps, not from the sensor. */
+	int64_t pmin = r->nominal_period_ns * Q8 / 100 * 95,
+	        pmax = r->nominal_period_ns * Q8 / 100 * 105;
+	if (r->period_q8 < pmin || r->period_q8 > pmax) {
+		r->st.phase_clamped++;
+		r->period_q8 = r->period_q8 < pmin ? pmin : pmax;
+	}
 	r->k_last = k;
 	r->n_track++;
 }
@@ -202,7 +210,9 @@ unsigned adisd_rs_push(struct adisd_resampler *r, uint64_t k, const struct mpcal
 		r->grid_started = true;
 	}
 	unsigned n_out = 0;
-	while (n_out < max_out) {
+	/* Each pass emits a grid point or jumps over missing ones; a handful of
+	 * passes covers any push (bounded work). */
+	for (unsigned pass = 0; n_out < max_out && pass < 2 * max_out + 2; pass++) {
 		/* Fractional index of the grid time relative to k_last, Q16. */
 		int64_t dt_q8 = (r->g_next_ns - r->t0_ns) * Q8 - r->phase_q8;
 		int64_t du_q16 = (dt_q8 * ONE_Q16) / r->period_q8;

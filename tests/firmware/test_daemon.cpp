@@ -150,6 +150,29 @@ INSTANTIATE_TEST_SUITE_P(
         FaultCase{"supply", "fault supply 1.0 1.5 4.5", ADISD_EV_SUPPLY, 100, false}),
     [](const ::testing::TestParamInfo<FaultCase> &i) { return std::string(i.param.name); });
 
+TEST(Daemon, TimerFallbackQualifiesReadsByNd)
+{
+	std::string src = emu("rest 5 label=static\n");
+	for (bool native : {true, false}) {
+		Result r = run([&](adisd_options &o) {
+			snprintf(o.sensor, sizeof(o.sensor), "%s", src.c_str());
+			snprintf(o.drdy, sizeof(o.drdy), "timer");
+			o.duration_ns = 2000000000LL;
+			o.rate_native = native;
+		});
+		ASSERT_EQ(r.rc, 0);
+		EXPECT_TRUE(r.d->drdy.is_timer);
+		EXPECT_EQ(r.samples.size(), native ? 410u : 400u);
+		EXPECT_EQ(ev(r, ADISD_EV_MISSED), 0u);
+		EXPECT_EQ(ev(r, ADISD_EV_STALE), 0u); // expected with a timer: not a fault
+		// every sensor sample read once, the other tick finds ND clear
+		EXPECT_NEAR((double)r.d->cnt.stale_timer, (double)r.d->cnt.samples_read, 3.0);
+		EXPECT_EQ(seq_gaps(r.samples), 0u);
+		if (!native)
+			expect_grid(r.samples, false);
+	}
+}
+
 TEST(Daemon, AlarmSamplesCarryEaAndStatus)
 {
 	std::string src = emu("fault alarm 1.0 1.5 2\nrest 4 label=static\n");
