@@ -372,3 +372,48 @@ TEST(KfFloatVsReference, Static9000SamplesAt200Hz)
 	EXPECT_LT(max_da, 0.5 * kft::kLsbSi);
 	EXPECT_LT(max_dka, 1e-2);
 }
+
+TEST(KfFloatVsReference, StepRampAndNoiseOnly)
+{
+	// The float32 twin on the same three inputs: its acceleration follows the
+	// reference within the 0.5 LSB bound; velocity and position are recorded
+	// (README, section 6), not bounded: float32 cannot hold them.
+	struct kf_design d;
+	kf_design_default(&d, kDt);
+	const struct kf_params par = default_params();
+	auto run = [&](const char *name, const std::function<std::array<int32_t, 3>()> &input) {
+		struct kf_float kf;
+		ASSERT_EQ(kf_float_init(&kf, &d), 0);
+		KfAxisReference ref(kft::ref_config(par, kDt), kDt);
+		double max_da = 0, max_dk = 0;
+		for (int t = 0; t < 20000; t++) {
+			const auto z = input();
+			const float zf[3] = {static_cast<float>(z[0]), static_cast<float>(z[1]),
+			                     static_cast<float>(z[2])};
+			kf_float_update(&kf, zf, nullptr);
+			ref.step(
+			    Eigen::Vector3d(z[0] * kft::kUg, z[1] * kft::kUg, z[2] * kft::kUg));
+			for (int i = 0; i < 3; i++)
+				max_da =
+				    std::max(max_da, std::fabs(kf.a[i] * kft::kUg - ref.x()(2, i)));
+			max_dk = std::max(max_dk, std::fabs(kf.k[2] - ref.K()(2)) / ref.K()(2));
+		}
+		std::printf("[float32 %s] max|da| %.3g LSB, K_a rel %.3g\n", name,
+		            max_da / kft::kLsbSi, max_dk);
+		EXPECT_LT(max_da, 0.5 * kft::kLsbSi) << name;
+		EXPECT_LT(max_dk, 1e-3) << name;
+	};
+	int t = 0;
+	run("step", [&] {
+		const int32_t x = t++ < 2000 ? 0 : 1000000;
+		return std::array<int32_t, 3>{x, -x / 2, 0};
+	});
+	t = 0;
+	run("ramp", [&] {
+		const double g = 0.1 * kDt * t++;
+		const auto lsb = static_cast<int32_t>(std::nearbyint(g / ADIS_ACCEL_G_PER_LSB));
+		return std::array<int32_t, 3>{lsb * 2522, -lsb * 2522, lsb * 1261 * 2};
+	});
+	kft::StaticSensor sensor(5, {0.0, 0.0, 0.0});
+	run("noise only", [&] { return sensor.next(); });
+}
