@@ -785,10 +785,13 @@ void adisd_process_sample(struct adisd *d, const struct adis_raw *raw, int64_t e
 		s.flags |= MPCAL_SF_KF_ON;
 		if (s.kf_sat || (ko.flags & (KF_FLAG_COV | KF_FLAG_ARITH)))
 			s.flags |= MPCAL_SF_KF_SAT;
-		if (d->kf.sat_count != d->kf_sat_prev) {
-			adisd_ev(&d->ev, ADISD_EV_KF_SAT, d->kf.sat_count - d->kf_sat_prev, 0,
-			         edge_ns);
+		/* Counted per sample with a state at its limit (the filter's own
+		 * arithmetic saturations included); logged once per episode. */
+		if (s.kf_sat || d->kf.sat_count != d->kf_sat_prev) {
+			adisd_ev(&d->ev, ADISD_EV_KF_SAT, 1, s.kf_sat, edge_ns);
 			d->kf_sat_prev = d->kf.sat_count;
+		} else {
+			adisd_ev_clear(&d->ev, ADISD_EV_KF_SAT, edge_ns);
 		}
 	}
 	if (d->opt.rate_native) {

@@ -14,3 +14,23 @@ mpcal_add_gtest(adisd_daemon_tests
   SOURCES test_daemon.cpp test_replay.cpp
   LIBS adisd_core
   LABELS firmware)
+
+# The executable's own command line: the shipped configuration checks clean,
+# a broken one is refused with exit 78, a bad option with 64.
+if(TARGET adisd)
+  mpcal_add_program_test(adisd_check_shipped_config
+    COMMAND adisd --check-config --config ${PROJECT_SOURCE_DIR}/firmware/packaging/adisd.conf
+    LABELS firmware)
+  file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/broken.conf "[sensor]\nsmpl_prd = 0x00\n")
+  mpcal_add_program_test(adisd_check_broken_config
+    COMMAND adisd --check-config --config ${CMAKE_CURRENT_BINARY_DIR}/broken.conf
+    LABELS firmware)
+  # the message names file, line, key and the allowed range
+  set_tests_properties(adisd_check_broken_config PROPERTIES
+    PASS_REGULAR_EXPRESSION "broken.conf:2: \\[sensor\\] smpl_prd = \"0x00\": a SMPL_PRD register value")
+  mpcal_add_program_test(adisd_bad_option
+    COMMAND adisd --rate 100 --sensor emu:paper39
+    LABELS firmware)
+  set_tests_properties(adisd_bad_option PROPERTIES
+    PASS_REGULAR_EXPRESSION "--rate \"100\": 200 or native expected")
+endif()
