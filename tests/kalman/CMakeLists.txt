@@ -26,6 +26,12 @@ if(TARGET mpcal_kf_reference AND TARGET mpcal_kf_fixed)
     TIMEOUT 600)
   target_include_directories(test_kf_long PRIVATE ${PROJECT_SOURCE_DIR}/firmware/kalman/include)
   target_compile_options(test_kf_long PRIVATE -O2)
+  # It checks precision over a day, not memory safety: in the sanitizer build it
+  # is not instrumented (10x faster); every other kalman test runs the same code
+  # instrumented.
+  if(MPCAL_SANITIZE)
+    target_compile_options(test_kf_long PRIVATE -fno-sanitize=address,undefined)
+  endif()
 endif()
 
 if(TARGET mpcal_kf_fixed)
