@@ -31,8 +31,12 @@
  * Range limits: v and p saturate at vel_limit / pos_limit of struct kf_params
  * (default and maximum KF_STATE_LIMIT_MAX = 2^62), the state stays clamped there and the
  * per-axis flag KF_FLAG_VEL(axis) / KF_FLAG_POS(axis) is set and stays set
- * (sticky) until kf_fixed_init() or kf_fixed_clear_flags(). Any saturation
- * in the covariance sets KF_FLAG_COV; KF_FLAG_ARITH is reserved for other
+ * (sticky) until kf_fixed_init() or kf_fixed_clear_flags(). The innovation is
+ * clamped to +-67 g and the acceleration state to +-134 g (KF_FLAG_ACC(axis)).
+ * The velocity/position block of P is frozen when it reaches 2^124 (13.6 days
+ * at 200 Hz; it stays positive definite; the gain and the state do not depend
+ * on it) and KF_FLAG_COV is set. Any other saturation in the covariance sets
+ * KF_FLAG_COV too; KF_FLAG_ARITH is reserved for other
  * intermediates (the current arithmetic has none that can saturate: every other
  * sum is proven in range). Every event is counted in kf->sat_count; nothing ever
  * wraps around.
