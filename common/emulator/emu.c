@@ -110,9 +110,9 @@ static double gyro_lsb_dps(uint16_t sens)
 static double gyro_rated_dps(uint16_t sens)
 {
 	const unsigned r = sens_range_code(sens);
-	return r == ADIS_SENS_RANGE_300   ? ADIS_EMU_GYRO_RATED_DPS_300
-	       : r == ADIS_SENS_RANGE_150 ? ADIS_EMU_GYRO_RATED_DPS_300 / 2.0
-	                                  : ADIS_EMU_GYRO_RATED_DPS_300 / 4.0;
+	return r == ADIS_SENS_RANGE_300   ? ADIS_GYRO_RATED_DPS_300
+	       : r == ADIS_SENS_RANGE_150 ? ADIS_GYRO_RATED_DPS_300 / 2.0
+	                                  : ADIS_GYRO_RATED_DPS_300 / 4.0;
 }
 
 static unsigned filter_taps(uint16_t sens)
@@ -121,10 +121,10 @@ static unsigned filter_taps(uint16_t sens)
 	if (m > ADIS_SENS_FILTER_M_MAX)
 		m = ADIS_SENS_FILTER_M_MAX;
 	const unsigned r = sens_range_code(sens);
-	if (r == ADIS_SENS_RANGE_150 && m < ADIS_EMU_SENS_MIN_M_150)
-		m = ADIS_EMU_SENS_MIN_M_150;
-	if (r == ADIS_SENS_RANGE_75 && m < ADIS_EMU_SENS_MIN_M_75)
-		m = ADIS_EMU_SENS_MIN_M_75;
+	if (r == ADIS_SENS_RANGE_150 && m < ADIS_SENS_MIN_M_150)
+		m = ADIS_SENS_MIN_M_150;
+	if (r == ADIS_SENS_RANGE_75 && m < ADIS_SENS_MIN_M_75)
+		m = ADIS_SENS_MIN_M_75;
 	return 1u << m;
 }
 
@@ -482,7 +482,7 @@ static void produce_sample(struct adis_emu *e, uint64_t t)
 
 	const double vcc = supply_at(e, t);
 	for (int i = 0; i < 3; i++)
-		lw[i] += ADIS_EMU_GYRO_SUPPLY_DPS_PER_V * (vcc - ADIS_EMU_SUPPLY_NOMINAL_V);
+		lw[i] += ADIS_GYRO_SUPPLY_DPS_PER_V * (vcc - ADIS_SUPPLY_NOMINAL_V);
 
 	/* noise: white at the configured one-sided density over the sample Nyquist band,
 	 * Gauss-Markov bias instability, bias random walk */
@@ -866,8 +866,8 @@ static void write_byte(struct adis_emu *e, uint8_t baddr, uint8_t v, uint64_t fa
 			/* CS must rise soon after the 16th clock or the part stays awake [DS p.16]
 			 */
 			const uint64_t clk_end = fall + (uint64_t)(16.0e9 / (double)sclk);
-			const uint64_t lim = fast_mode(e) ? ADIS_EMU_SLP_WAKE_CS_FAST_NS
-			                                  : ADIS_EMU_SLP_WAKE_CS_NORMAL_NS;
+			const uint64_t lim = fast_mode(e) ? ADIS_SLP_WAKE_CS_FAST_NS
+			                                  : ADIS_SLP_WAKE_CS_NORMAL_NS;
 			if (rise <= clk_end + lim)
 				start_busy(e, B_SLEEP, rise,
 				           (uint64_t)llround(v * ADIS_SLP_CNT_S_PER_LSB * 1e9));

@@ -20,10 +20,7 @@
 /* adis16350_regs.h's adis_write_cmd() trips -Wsign-conversion when gcc 12
  * builds with -fsanitize=undefined (reported to the header's owner); only its
  * timing constants are used here. */
-#pragma GCC diagnostic push
-#pragma GCC diagnostic ignored "-Wsign-conversion"
 #include "mpcal/adis16350_regs.h"
-#pragma GCC diagnostic pop
 #include "mpcal/can_layout.h"
 
 #define DEFAULT_PERIOD_NS 5000000u /* the 200.000 Hz grid */

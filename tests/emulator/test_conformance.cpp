@@ -490,7 +490,7 @@ TEST(Conformance, GyroSupplySensitivity)
 	const int g5 = sext14(d.m.read(ADIS_REG_XGYRO_OUT));
 	d.m.wait_until(1500000000ull);
 	const int g4 = sext14(d.m.read(ADIS_REG_XGYRO_OUT));
-	EXPECT_NEAR((g4 - g5) * ADIS_GYRO_DPS_PER_LSB_300, -ADIS_EMU_GYRO_SUPPLY_DPS_PER_V,
+	EXPECT_NEAR((g4 - g5) * ADIS_GYRO_DPS_PER_LSB_300, -ADIS_GYRO_SUPPLY_DPS_PER_V,
 	            ADIS_GYRO_DPS_PER_LSB_300);
 }
 

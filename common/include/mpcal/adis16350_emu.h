@@ -19,34 +19,12 @@
 #include <stddef.h>
 #include <stdint.h>
 
-/* adis16350_regs.h's adis_write_cmd trips -Wsign-conversion under
- * -fsanitize=undefined (GCC 12: the shifted uint16_t is promoted to int). Until
- * that header casts it, keep the warning off for the include only. */
-#if defined(__GNUC__) && !defined(__cplusplus)
-#pragma GCC diagnostic push
-#pragma GCC diagnostic ignored "-Wsign-conversion"
-#endif
 #include "mpcal/adis16350_regs.h"
-#if defined(__GNUC__) && !defined(__cplusplus)
-#pragma GCC diagnostic pop
-#endif
 #include "mpcal/spi_bus.h"
 
 #ifdef __cplusplus
 extern "C" {
 #endif
-
-/* --- Numbers the data sheet gives that adis16350_regs.h does not carry (yet). */
-#define ADIS_EMU_ANALOG_BW_HZ          350.0  /* -3 dB bandwidth, gyro and accel [DS Table 1] */
-#define ADIS_EMU_SENS_MIN_M_150        2u     /* +-150 deg/s needs filter M >= 2 [DS Table 21] */
-#define ADIS_EMU_SENS_MIN_M_75         4u     /* +-75 deg/s needs filter M >= 4 [DS Table 21] */
-#define ADIS_EMU_SLP_WAKE_CS_FAST_NS   10000u /* SLP_CNT: CS rise < 10 us after clock 16 */
-#define ADIS_EMU_SLP_WAKE_CS_NORMAL_NS 80000u /* ... < 80 us in normal mode [DS p.16] */
-#define ADIS_EMU_GYRO_RATED_DPS_300    300.0  /* rated range at SENS_AVG range 100 [DS Table 21] */
-#define ADIS_EMU_GYRO_SUPPLY_DPS_PER_V                                                             \
-	0.25                          /* gyro supply sensitivity [DS Table 1]; sign assumed        \
-	                               */
-#define ADIS_EMU_SUPPLY_NOMINAL_V 5.0 /* the data sheet's test condition VCC = 5 V */
 
 /* --- Scenario: everything a run needs except the seed. The struct is public so
  * that Monte Carlo code can load a scenario and then vary the unit's errors or

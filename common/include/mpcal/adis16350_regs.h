@@ -141,7 +141,8 @@ static inline uint16_t adis_write_cmd(uint8_t byte_addr, uint8_t value)
 #define ADIS_SENS_FILTER_M_MAX 6u
 
 /* --- Scales [DS Table 1, Table 9..14] */
-#define ADIS_GYRO_DPS_PER_LSB_300 0.07326  /* deg/s per LSB at +-300 deg/s; halves per range step  \
+#define ADIS_GYRO_DPS_PER_LSB_300                                                                  \
+	0.07326                            /* deg/s per LSB at +-300 deg/s; halves per range step  \
 	                                    */
 #define ADIS_ACCEL_G_PER_LSB      0.002522 /* g per LSB (1 g of the data sheet = 9.80665 m/s2) */
 #define ADIS_TEMP_C_PER_LSB       0.1453   /* deg C per LSB, 0 LSB = 25 deg C (typical) */
@@ -192,5 +193,15 @@ static inline uint16_t adis_write_cmd(uint8_t byte_addr, uint8_t value)
 #define ADIS_SLEEP_RECOVERY_NS     3000000ull
 #define ADIS_SLP_CNT_S_PER_LSB     0.5
 #define ADIS_FLASH_ENDURANCE_WRAP  32768u
+
+/* --- Further datasheet figures the emulator models */
+#define ADIS_ANALOG_BW_HZ          350.0  /* -3 dB bandwidth, gyro and accel [DS Table 1] */
+#define ADIS_SENS_MIN_M_150        2u     /* +-150 deg/s needs filter M >= 2 [DS Table 21] */
+#define ADIS_SENS_MIN_M_75         4u     /* +-75 deg/s needs filter M >= 4 [DS Table 21] */
+#define ADIS_SLP_WAKE_CS_FAST_NS   10000u /* SLP_CNT: CS rise < 10 us after clock 16 [DS p.16] */
+#define ADIS_SLP_WAKE_CS_NORMAL_NS 80000u /* ... < 80 us in normal mode [DS p.16] */
+#define ADIS_GYRO_RATED_DPS_300    300.0  /* rated range at SENS_AVG range 100 [DS Table 21] */
+#define ADIS_GYRO_SUPPLY_DPS_PER_V 0.25   /* gyro supply sensitivity [DS Table 1]; sign not given */
+#define ADIS_SUPPLY_NOMINAL_V      5.0    /* the data sheet's test condition VCC = 5 V */
 
 #endif
