@@ -12,3 +12,8 @@ foreach(part formats emulator spitrace)
     add_subdirectory(${part})
   endif()
 endforeach()
+
+# The board package carries the scenarios, so a user can rehearse a session with
+# `adisd --sensor emu:paper39` before the sensor is wired.
+install(DIRECTORY scenarios/ DESTINATION ${CMAKE_INSTALL_DATADIR}/mpcal/scenarios
+        COMPONENT firmware FILES_MATCHING PATTERN "*.scn")
