@@ -184,8 +184,8 @@ if(_vm_adisd_missing STREQUAL "")
     else()
       set(_h --min-health recoveries:1)
     endif()
-    vm_test(vm_adisd_fault_${f} TIMEOUT 200 COMMAND ${_sess} --name fault_${f}
-      --out ${MPCAL_VM_OUT}/adisd_fault_${f} --timeout 160
+    vm_test(vm_adisd_fault_${f} TIMEOUT 300 COMMAND ${_sess} --name fault_${f}
+      --out ${MPCAL_VM_OUT}/adisd_fault_${f} --timeout 240
       --scenario ${VM_FAULT_SCENARIO} --duration ${VM_FAULT_SECONDS} --fault ${f}
       -- --min-segment 0:${VM_MIN_SEG} --min-segment 2:${VM_MIN_SEG} ${_h})
   endforeach()

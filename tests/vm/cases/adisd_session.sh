@@ -47,6 +47,16 @@ adisd_pid=$!
 (sleep "$LIMIT" && kill -TERM "$adisd_pid" 2>/dev/null && touch /tmp/adisd.stopped) &
 watchdog_pid=$!
 
+# Every MONITOR guest seconds (default 5), name any process using more than
+# half the CPU: a spinning process makes the icount guest's clock crawl, so a
+# hang would otherwise end in qemu's timeout with nothing said. MONITOR=0 off.
+if [ "${MONITOR:-5}" != 0 ]; then
+	(while sleep "${MONITOR:-5}"; do
+		top -b -n 1 | awk 'NR > 4 && $7 + 0 > 50 { print "monitor: busy: " $0 }'
+	done) &
+	monitor_pid=$!
+fi
+
 marker() { cansend vcan0 "7FF#0$1" || echo "marker $1 not sent"; }
 case $FAULT in
 none) ;;
@@ -88,6 +98,7 @@ esac
 wait "$adisd_pid"
 rc=$?
 kill "$watchdog_pid" 2>/dev/null
+[ -n "${monitor_pid:-}" ] && kill "$monitor_pid" 2>/dev/null
 t_end=$(cut -d' ' -f1 /proc/uptime)
 echo "adisd ran from $t_start s to $t_end s of uptime, exit status $rc"
 check "adisd finished its --duration $DURATION by itself (within $LIMIT s)" [ ! -e /tmp/adisd.stopped ]
