@@ -208,10 +208,8 @@ void kf_fixed_update(struct kf_fixed *kf, const int32_t accel_in[3], struct kf_f
 	 * S >= r >= KF_R_MIN = 2^32. */
 	const unsigned sh = mpcal_fx_bitlen((uint64_t)s) - 32u;
 	const int64_t sn = mpcal_fx_rshift_round62(s, sh);
-	int64_t inv64 = (INT64_C(1) << 62) / sn; /* in [2^30, 2^31] */
-	if (((INT64_C(1) << 62) % sn) * 2 >= sn)
-		inv64++;
-	const int32_t inv = mpcal_fx_sat32(inv64, &csat);
+	const int32_t inv =
+	    mpcal_fx_sat32(mpcal_fx_recip62((uint64_t)sn), &csat); /* [2^30, 2^31] */
 
 	/* Every covariance and gain product is 32 x 32 -> 64 bits on 31-bit
 	 * mantissas (5e-10 relative each; README, "Precision budget"). */

@@ -247,3 +247,22 @@ TEST(FixedPoint, PortableAndNativePathsAgree)
 		ASSERT_EQ(s1, s2);
 	}
 }
+
+TEST(FixedPoint, Recip62IsExact)
+{
+	auto exact = [](uint64_t d) {
+		const uint64_t two62 = UINT64_C(1) << 62;
+		uint64_t q = two62 / d;
+		if (2 * (two62 - q * d) >= d)
+			q++;
+		return static_cast<int64_t>(q);
+	};
+	for (uint64_t d : {UINT64_C(1) << 31, (UINT64_C(1) << 31) + 1, UINT64_C(3) << 30,
+	                   (UINT64_C(1) << 32) - 1, UINT64_C(1) << 32, UINT64_C(0xAAAAAAAB)})
+		ASSERT_EQ(mpcal_fx_recip62(d), exact(d)) << d;
+	std::mt19937_64 rng(4);
+	for (int i = 0; i < 1000000; i++) {
+		const uint64_t d = (UINT64_C(1) << 31) + (rng() % ((UINT64_C(1) << 31) + 1));
+		ASSERT_EQ(mpcal_fx_recip62(d), exact(d)) << d;
+	}
+}

@@ -277,6 +277,42 @@ static inline int64_t mpcal_fx_div_round(int64_t num, int64_t den, uint32_t *sat
 	return q > (uint64_t)INT64_MAX ? INT64_MAX : (int64_t)q;
 }
 
+/* round(2^62 / d), halves up, for 2^31 <= d <= 2^32 (a normalised divisor):
+ * the reciprocal in [2^30, 2^31]. 64-bit targets divide; 32-bit ones (armhf,
+ * where a 64-bit division is a ~700-instruction libgcc call) refine a 32-bit
+ * division by one Newton step and correct the last units exactly, so both
+ * give the same result. */
+static inline int64_t mpcal_fx_recip62(uint64_t d)
+{
+	const uint64_t two62 = UINT64_C(1) << 62;
+#if UINTPTR_MAX > 0xffffffffu
+	uint64_t q = two62 / d;
+	uint64_t r = two62 - q * d;
+#else
+	if (d >= (UINT64_C(1) << 32))
+		return INT64_C(1) << 30;
+	/* 2^46 / (d >> 16): 2^-15 relative */
+	uint64_t q = (uint64_t)(0x80000000u / (uint32_t)(d >> 16)) << 15;
+	/* one Newton step on e = 2^62 - q d (|e| < 2^49), to ~2^-28 */
+	int64_t e = (int64_t)(two62 - q * d);
+	q = (uint64_t)((int64_t)q + (((int64_t)q * (e >> 20)) >> 42));
+	/* exact: at most a few units off; the loops are bounded regardless */
+	int64_t rs = (int64_t)(two62 - q * d);
+	for (int i = 0; i < 64 && rs < 0; i++) {
+		q--;
+		rs += (int64_t)d;
+	}
+	for (int i = 0; i < 64 && rs >= (int64_t)d; i++) {
+		q++;
+		rs -= (int64_t)d;
+	}
+	uint64_t r = (uint64_t)rs;
+#endif
+	if (2u * r >= d)
+		q++;
+	return (int64_t)q;
+}
+
 /* Number of significant bits of a value (0 for 0). */
 static inline unsigned mpcal_fx_bitlen(uint64_t v)
 {
