@@ -106,8 +106,14 @@ double correlation_time(const std::vector<Eigen::Vector3d> &x,
                         const std::vector<std::pair<size_t, size_t>> &ranges, size_t block)
 {
 	constexpr int kMaxLag = 64;
+	constexpr size_t kMaxBlocks = 48; // about 40k samples: tau to about 1 %
 	block = std::max<size_t>(block, 8 * kMaxLag);
-	std::vector<std::pair<size_t, double>> blocks; // start, variance
+	struct Block {
+		size_t s;
+		double v;
+		Eigen::Vector3d m;
+	};
+	std::vector<Block> blocks;
 	for (auto [a, b] : ranges)
 		for (size_t s = a; s + block <= b; s += block) {
 			Eigen::Vector3d m = Eigen::Vector3d::Zero();
@@ -117,37 +123,36 @@ double correlation_time(const std::vector<Eigen::Vector3d> &x,
 			double v = 0;
 			for (size_t i = s; i < s + block; ++i)
 				v += (x[i] - m).squaredNorm();
-			blocks.emplace_back(s, v);
+			blocks.push_back({s, v, m});
 		}
 	if (blocks.empty())
 		return 1.0;
 	std::vector<double> vs;
 	for (const auto &b : blocks)
-		vs.push_back(b.second);
+		vs.push_back(b.v);
 	std::nth_element(vs.begin(), vs.begin() + static_cast<std::ptrdiff_t>(vs.size() / 2),
 	                 vs.end());
 	const double vmed = vs[vs.size() / 2];
-	double c[kMaxLag + 1] = {0};
-	for (const auto &[s, v] : blocks) {
-		if (v > 1.5 * vmed)
-			continue;
-		Eigen::Vector3d m = Eigen::Vector3d::Zero();
-		for (size_t i = s; i < s + block; ++i)
-			m += x[i];
-		m /= static_cast<double>(block);
-		for (int k = 0; k <= kMaxLag; ++k) {
-			double acc = 0;
-			for (size_t i = s; i + static_cast<size_t>(k) < s + block; ++i)
-				acc += (x[i] - m).dot(x[i + static_cast<size_t>(k)] - m);
-			c[k] += acc;
-		}
-	}
-	if (!(c[0] > 0))
+	std::vector<Block> use;
+	// Spread the blocks used over the whole session, not just its start.
+	const size_t stride = std::max<size_t>(1, blocks.size() / kMaxBlocks);
+	for (size_t i = 0; i < blocks.size(); i += stride)
+		if (blocks[i].v <= 1.5 * vmed)
+			use.push_back(blocks[i]);
+	double c0 = 0;
+	for (const auto &b : use)
+		c0 += b.v;
+	if (!(c0 > 0))
 		return 1.0;
+	// Lags one at a time, stopping at Sokal's window: a few lags for white noise.
 	double tau = 1.0;
 	for (int k = 1; k <= kMaxLag; ++k) {
+		double ck = 0;
+		for (const auto &b : use)
+			for (size_t i = b.s; i + static_cast<size_t>(k) < b.s + block; ++i)
+				ck += (x[i] - b.m).dot(x[i + static_cast<size_t>(k)] - b.m);
 		// Demeaning a block of n biases each rho_k by about -1/n; undo it.
-		tau += 2.0 * (c[k] / c[0] + 1.0 / static_cast<double>(block));
+		tau += 2.0 * (ck / c0 + 1.0 / static_cast<double>(block));
 		if (k >= 5.0 * tau)
 			break;
 	}

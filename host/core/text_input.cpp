@@ -76,11 +76,51 @@ bool is_sep(char c)
 const double kPow10[] = {1e0,  1e1,  1e2,  1e3,  1e4,  1e5,  1e6,  1e7,  1e8,  1e9,  1e10, 1e11,
                          1e12, 1e13, 1e14, 1e15, 1e16, 1e17, 1e18, 1e19, 1e20, 1e21, 1e22};
 
+// Reads the run of decimal digits at p, up to 8 at a time (SWAR: one 64-bit load,
+// a digit test on all bytes, and the three-multiply conversion of fast_float).
+// Needs 8 readable bytes from p: the buffers carry 8 bytes of zero padding.
+inline int digit_run(const char *&p, uint64_t &mant)
+{
+	int total = 0;
+	for (;;) {
+		uint64_t w;
+		std::memcpy(&w, p, 8);
+		const uint64_t x = w ^ 0x3030303030303030ull; // '0'..'9' -> 0..9
+		// bit 7 of a byte set when that byte is not a digit (byte >= 10); bytes before
+		// the first non-digit are < 10 and cannot carry into their neighbours.
+		const uint64_t nd = ((x + 0x7676767676767676ull) | x) & 0x8080808080808080ull;
+		const int n = nd ? __builtin_ctzll(nd) / 8 : 8;
+		if (n == 0)
+			return total;
+		uint64_t v = x << (64 - 8 * n); // the n digits in the top bytes, zeros below
+		v = ((v & 0x0F0F0F0F0F0F0F0Full) * 2561) >> 8;
+		v = ((v & 0x00FF00FF00FF00FFull) * 6553601) >> 16;
+		v = ((v & 0x0000FFFF0000FFFFull) * 42949672960001ull) >> 32;
+		static const uint64_t pow10u[9] = {1,      10,      100,      1000,     10000,
+		                                   100000, 1000000, 10000000, 100000000};
+		if (total + n > 19) { // would overflow: let the slow path handle it
+			p += n;
+			total += n;
+			mant = UINT64_MAX;
+			if (n < 8)
+				return total;
+			continue;
+		}
+		mant = mant * pow10u[n] + v;
+		p += n;
+		total += n;
+		if (n < 8)
+			return total;
+	}
+}
+
 // Parses one number at p. Returns the end of the token or nullptr if it is not a
-// number. Decimal mantissas of at most 15 digits with |exp| <= 22 are converted
-// exactly by one IEEE multiplication or division (Clinger's fast path); anything
-// else goes to std::from_chars, which rounds correctly too.
-const char *parse_number(const char *p, const char *end, double &out)
+// number. A decimal mantissa below 2^53 with |exp| <= 22 is converted exactly by
+// one IEEE multiplication or division (Clinger's fast path); anything else goes to
+// std::from_chars, which rounds correctly too.
+// The character at end must be readable and not a digit (the line's '\n' or the
+// buffer's NUL sentinel): the digit loops rely on it instead of bounds checks.
+const char *parse_number_general(const char *p, const char *end, double &out)
 {
 	const char *start = p;
 	bool neg = false;
@@ -89,57 +129,37 @@ const char *parse_number(const char *p, const char *end, double &out)
 		++p;
 	}
 	uint64_t mant = 0;
-	int digits = 0, exp10 = 0;
-	bool any = false;
-	while (p < end && static_cast<unsigned>(*p - '0') < 10u) {
-		if (digits < 19) {
-			mant = mant * 10 + static_cast<unsigned>(*p - '0');
-			if (mant)
-				++digits;
-		} else {
-			++exp10;
-			digits = 99; // too many digits for the fast path
-		}
-		any = true;
-		++p;
-	}
+	unsigned d;
+	long digits = digit_run(p, mant);
+	int exp10 = 0;
 	if (p < end && *p == '.') {
 		++p;
-		while (p < end && static_cast<unsigned>(*p - '0') < 10u) {
-			if (digits < 19) {
-				mant = mant * 10 + static_cast<unsigned>(*p - '0');
-				if (mant)
-					++digits;
-				--exp10;
-			} else {
-				digits = 99;
-			}
-			any = true;
-			++p;
-		}
+		const int f = digit_run(p, mant);
+		exp10 = -f;
+		digits += f;
 	}
-	if (any && p < end && (*p == 'e' || *p == 'E')) {
+	if (digits > 0 && p < end && (*p == 'e' || *p == 'E')) {
 		const char *q = p + 1;
 		bool eneg = false;
 		if (q < end && (*q == '-' || *q == '+')) {
 			eneg = *q == '-';
 			++q;
 		}
-		int e = 0;
-		bool edig = false;
-		while (q < end && static_cast<unsigned>(*q - '0') < 10u) {
-			if (e < 100000)
-				e = e * 10 + (*q - '0');
-			edig = true;
+		int ev = 0;
+		const char *e0 = q;
+		while ((d = static_cast<unsigned>(*q - '0')) < 10u) {
+			if (ev < 100000)
+				ev = ev * 10 + static_cast<int>(d);
 			++q;
 		}
-		if (!edig)
+		if (q == e0)
 			return nullptr;
-		exp10 += eneg ? -e : e;
+		exp10 += eneg ? -ev : ev;
 		p = q;
 	}
-	if (any && (p == end || is_sep(*p) || *p == '\n') && digits <= 15 && exp10 >= -22 &&
-	    exp10 <= 22) {
+	// 19 digits cannot overflow 64 bits; below 2^53 the mantissa is exact.
+	if (digits > 0 && digits <= 19 && mant <= (uint64_t{1} << 53) && exp10 >= -22 &&
+	    exp10 <= 22 && (p == end || is_sep(*p) || *p == '\n')) {
 		double v = static_cast<double>(mant);
 		v = exp10 < 0 ? v / kPow10[-exp10] : v * kPow10[exp10];
 		out = neg ? -v : v;
@@ -157,6 +177,29 @@ const char *parse_number(const char *p, const char *end, double &out)
 	if (r.ec != std::errc() || (r.ptr < end && !is_sep(*r.ptr) && *r.ptr != '\n'))
 		return nullptr;
 	return r.ptr;
+}
+
+// The common case inline: [-]digits[.digits] of at most 15 digits, then a separator.
+inline const char *parse_number(const char *p, const char *end, double &out)
+{
+	const char *s = p;
+	const bool neg = *p == '-';
+	p += neg;
+	uint64_t mant = 0;
+	const int n1 = digit_run(p, mant);
+	int n2 = 0;
+	if (*p == '.') {
+		++p;
+		n2 = digit_run(p, mant);
+	}
+	const char c = *p;
+	if (n1 + n2 > 0 && n1 + n2 <= 15 &&
+	    (c == ',' || c == ' ' || c == '\n' || c == '\t' || c == '\r' || c == ';' || p == end)) {
+		const double v = static_cast<double>(mant) / kPow10[n2];
+		out = neg ? -v : v;
+		return p;
+	}
+	return parse_number_general(s, end, out);
 }
 
 struct Parser {
@@ -427,7 +470,9 @@ Series parse_text(const char *data, size_t len, const std::string &name,
 		P.layout = parse_columns(topt.columns);
 		P.have_layout = true;
 	}
-	const char *p = data, *end = data + len;
+	std::string copy(data, len);
+	copy.append(16, '\0'); // the parser's sentinel and SWAR padding
+	const char *p = copy.c_str(), *end = p + len;
 	while (p < end) {
 		const char *nl =
 		    static_cast<const char *>(std::memchr(p, '\n', static_cast<size_t>(end - p)));
@@ -473,7 +518,7 @@ Series read_text(const std::string &path, const TextInputOptions &topt, const Re
 	}
 	// A fixed 1 MiB window keeps the resident set small whatever the file size.
 	constexpr size_t kBuf = 1 << 20;
-	std::vector<char> buf(kBuf);
+	std::vector<char> buf(kBuf + 16); // + the NUL sentinel and padding parse_number relies on
 	size_t have = 0;
 	bool eof = false;
 	try {
@@ -490,6 +535,7 @@ Series read_text(const std::string &path, const TextInputOptions &topt, const Re
 					eof = true;
 				have += static_cast<size_t>(r);
 			}
+			std::memset(buf.data() + have, 0, 16);
 			const char *b = buf.data(), *end = buf.data() + have;
 			const char *p = b;
 			for (;;) {
