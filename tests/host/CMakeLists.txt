@@ -25,3 +25,7 @@ if(TARGET mpcal)
   target_compile_options(mpcal_host_cli PRIVATE ${MPCAL_HOST_DEBUG_OPT})
   add_dependencies(mpcal_host_cli mpcal)
 endif()
+
+# Benchmark, not a test (see host/README.md, Performance).
+add_executable(mpcal_bench_fit bench_fit.cpp)
+target_link_libraries(mpcal_bench_fit PRIVATE mpcal_core)
