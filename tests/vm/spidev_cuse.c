@@ -27,6 +27,7 @@
 #include <inttypes.h>
 #include <linux/spi/spidev.h>
 #include <poll.h>
+#include <sched.h>
 #include <signal.h>
 #include <stdarg.h>
 #include <stdbool.h>
@@ -573,7 +574,7 @@ static void usage(FILE *f)
 {
 	fprintf(f, "usage: spidev_cuse --scenario FILE [--seed N] [--devname spidev0.0]\n"
 	           "                   [--dio1 PULL_PATH] [--dio2 PULL_PATH] [--stats FILE]\n"
-	           "                   [--truth FILE] [--verbose]\n"
+	           "                   [--truth FILE] [--rt-priority N] [--verbose]\n"
 	           "Provides /dev/DEVNAME (CUSE) backed by the ADIS16350 emulator; DIOn drives\n"
 	           "the gpio-sim line whose sysfs 'pull' attribute is PULL_PATH.\n");
 }
@@ -599,6 +600,7 @@ int main(int argc, char **argv)
 	const char *scenario = NULL, *devname = "spidev0.0", *dio_path[2] = {NULL, NULL};
 	const char *stats_path = NULL, *truth_path = NULL;
 	uint64_t seed = 1;
+	int rt_prio = 0;
 	for (int i = 1; i < argc; i++) {
 		const char *a = argv[i];
 		const char *v = i + 1 < argc ? argv[i + 1] : NULL;
@@ -628,6 +630,8 @@ int main(int argc, char **argv)
 			stats_path = v;
 		else if (!strcmp(a, "--truth"))
 			truth_path = v;
+		else if (!strcmp(a, "--rt-priority"))
+			rt_prio = atoi(v);
 		else {
 			usage(stderr);
 			return 2;
@@ -636,6 +640,15 @@ int main(int argc, char **argv)
 	if (!scenario) {
 		usage(stderr);
 		return 2;
+	}
+	/* The server stands in for hardware: with a real-time priority no other
+	 * process of the guest delays a data-ready edge. */
+	if (rt_prio > 0) {
+		struct sched_param sp = {.sched_priority = rt_prio};
+		if (sched_setscheduler(0, SCHED_FIFO, &sp) < 0) {
+			logmsg("SCHED_FIFO %d: %s", rt_prio, strerror(errno));
+			return 1;
+		}
 	}
 	char err[256];
 	struct adis_emu_scenario *sc = NULL;

@@ -22,7 +22,9 @@ check "cuse loaded" modprobe cuse
 
 server=0
 start_server() {
-	spidev_cuse --scenario "/test/$SCENARIO" --seed "$SEED" \
+	# The server is the hardware: real-time priority, so no other guest
+	# process (the monitor's top, candump's writes) delays a data-ready edge.
+	spidev_cuse --rt-priority 50 --scenario "/test/$SCENARIO" --seed "$SEED" \
 		--dio1 "$GPIO_SIM_DIR/sim_gpio0/pull" --dio2 "$GPIO_SIM_DIR/sim_gpio1/pull" \
 		--stats "/tmp/spidev_cuse.$server.stats" --truth /tmp/truth.json \
 		2>>/tmp/spidev_cuse.log &

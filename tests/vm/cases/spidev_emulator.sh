@@ -6,7 +6,7 @@
 check "vcan0 up" setup_vcan
 check "gpio-sim chip live" setup_gpio_sim
 check "cuse loaded" modprobe cuse
-spidev_cuse --scenario /test/static-short.scn --seed 7 \
+spidev_cuse --rt-priority 50 --scenario /test/static-short.scn --seed 7 \
 	--dio1 "$GPIO_SIM_DIR/sim_gpio0/pull" --dio2 "$GPIO_SIM_DIR/sim_gpio1/pull" \
 	--stats /out/spidev_cuse.stats 2>/tmp/cuse.log &
 cuse_pid=$!
