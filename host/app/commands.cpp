@@ -9,6 +9,10 @@
 #include "core/report.hpp"
 #include "core/units.hpp"
 
+extern "C" {
+#include "mpcal/adis16350_regs.h"
+}
+
 #include <cmath>
 #include <iostream>
 #include <memory>
@@ -472,6 +476,7 @@ int run_apply(ApplyArgs &a)
 // ---- mpcal check
 
 struct CheckArgs {
+	double bias_stability = NAN;
 	std::string calib, input;
 	InputArgs ia;
 	DetectArgs da;
@@ -482,10 +487,14 @@ int run_check(CheckArgs &a)
 	const CalibrationFile c = read_calibration(a.calib);
 	if (!c.accelerometer)
 		throw InputError(a.calib + ": has no accelerometer calibration to check");
-	const InputOptions io = a.ia.resolved();
+	InputOptions io = a.ia.resolved();
+	io.keep_calibrated = true; // a stream adisd calibrated is checked as it is
 	Series s = read_input(a.input, io);
 	check_units(c, s);
-	apply_calibration(c, s);
+	if (s.accel_calibrated)
+		std::cout << a.input << ": already calibrated by adisd; checking it as recorded\n";
+	else
+		apply_calibration(c, s);
 	GravityOptions go = a.ia.gravity_options();
 	Gravity g =
 	    (go.gravity_mps2 || go.latitude_deg)
@@ -495,7 +504,11 @@ int run_check(CheckArgs &a)
 	const Detection d = detect(s, a.da.resolved());
 	std::cout << a.input << " calibrated with " << a.calib << ": static-pose norms against "
 	          << target << " " << unit_name(s.accel_unit) << " (" << g.source << ")\n";
-	const CheckResult r = check_session(c, s, d, target, std::cout);
+	const double bs =
+	    std::isfinite(a.bias_stability)
+	        ? a.bias_stability
+	        : ADIS_ACCEL_BIAS_STABILITY_G * (s.accel_unit == AccelUnit::G ? 1.0 : 9.80665);
+	const CheckResult r = check_session(c, s, d, target, bs, std::cout);
 	std::cout << "  " << r.poses << " poses: mean |f|-g " << r.mean_error << ", RMS "
 	          << r.rms_error << " " << unit_name(s.accel_unit) << "; expected from noise "
 	          << r.expected_rms << "; chi2/pose " << r.chi2_per_pose << " -> "
@@ -621,6 +634,10 @@ void register_commands(CLI::App &app, CommandSet &cmds)
 	add_input_options(ck, ca->ia);
 	add_gravity_options(ck, ca->ia);
 	add_detect_options(ck, ca->da);
+	ck->add_option(
+	    "--bias-stability", ca->bias_stability,
+	    "In-run bias stability per axis in the input unit, added to each pose's expected "
+	    "spread (default: the data sheet's 0.7 mg)");
 	ck->callback([ca, &cmds] { cmds.run = [ca] { return run_check(*ca); }; });
 
 	register_capture(app, cmds);

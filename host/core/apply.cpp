@@ -126,9 +126,24 @@ void write_series_csv(const std::string &path, const Series &s)
 	}
 }
 
-CheckResult check_session(const CalibrationFile &, const Series &cal, const Detection &d,
-                          double target, std::ostream &o)
+CheckResult check_session(const CalibrationFile &c, const Series &cal, const Detection &d,
+                          double target, double bias_stability, std::ostream &o)
 {
+	Mat9 C = Mat9::Zero();
+	if (c.accelerometer) {
+		Vec9 k = Vec9::Ones();
+		for (int j = 0; j < 9; ++j) {
+			const double s = c.accelerometer->sigma[j],
+			             sj = c.accelerometer->sigma_jackknife[j];
+			if (std::isfinite(sj) && s > 0 && sj > s)
+				k[j] = sj / s;
+		}
+		C = k.asDiagonal() * c.accelerometer->cov * k.asDiagonal();
+		for (int j = 0; j < 9; ++j)
+			for (int i = 0; i < 9; ++i)
+				if (!std::isfinite(C(i, j)))
+					C(i, j) = 0;
+	}
 	CheckResult R;
 	double se = 0, sq = 0, chi = 0, exp2 = 0;
 	size_t num = 0;
@@ -141,7 +156,15 @@ CheckResult check_session(const CalibrationFile &, const Series &cal, const Dete
 		++num;
 		const double n = iv.acc_mean.norm();
 		const Eigen::Vector3d u = iv.acc_mean / n;
-		const double sig = std::sqrt(u.dot(iv.acc_cov * u));
+		// The calibrated f depends on the parameters through f = M^-1 (l - b): its
+		// norm's sensitivity is J of eq. 11 evaluated on the raw pose, approximated on the
+		// calibrated one (M near identity).
+		Row9 J;
+		const Vec9 zero = Vec9::Zero();
+		norm_residual(zero, iv.acc_mean, target, &J);
+		const double var_cal = (J * C * J.transpose())(0, 0);
+		const double sig =
+		    std::sqrt(u.dot(iv.acc_cov * u) + var_cal + bias_stability * bias_stability);
 		const double e = n - target;
 		se += e;
 		sq += e * e;

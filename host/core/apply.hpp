@@ -29,7 +29,10 @@ struct CheckResult {
 	double chi2_per_pose = 0;
 	bool consistent = false;
 };
+// Each pose's expected spread combines its noise, the calibration's own uncertainty
+// (covariance scaled up to the jackknife sigma where that is larger) and the sensor's
+// in-run bias stability (per axis, input unit).
 CheckResult check_session(const CalibrationFile &c, const Series &calibrated, const Detection &d,
-                          double target, std::ostream &o);
+                          double target, double bias_stability, std::ostream &o);
 
 } // namespace mpcal

@@ -431,9 +431,11 @@ FitResult fit_norm_model(const std::vector<Observation> &obs, const FitOptions &
 		  << " at the required sigma " << opt.max_sigma
 		  << " g-equivalent; condition number " << O0.condition << ")";
 		m << "; the orientation that would most reduce the worst uncertainty ("
-		  << kParamNames[static_cast<size_t>(np.parameter)] << ") has the measurement direction ("
-		  << std::showpos << std::fixed << np.gravity_dir[0] << ", " << np.gravity_dir[1]
-		  << ", " << np.gravity_dir[2] << std::noshowpos << ") in sensor axes (accelerometer: the up direction; gyro: the plate axis)";
+		  << kParamNames[static_cast<size_t>(np.parameter)]
+		  << ") has the measurement direction (" << std::showpos << std::fixed
+		  << np.gravity_dir[0] << ", " << np.gravity_dir[1] << ", " << np.gravity_dir[2]
+		  << std::noshowpos
+		  << ") in sensor axes (accelerometer: the up direction; gyro: the plate axis)";
 		throw FitError(m.str());
 	}
 	if (eff < nf) // unreachable with a full-rank information matrix; kept as a guard

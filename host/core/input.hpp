@@ -18,6 +18,9 @@ struct InputOptions {
 	TextInputOptions text;
 	UnitOptions units;
 	unsigned can_node = 1; // adisd node id in a CAN log
+	// Recordings/CAN logs: keep values adisd calibrated (mpcal check of adisd's output)
+	// instead of going back to the nominal raw words.
+	bool keep_calibrated = false;
 };
 
 InputFormat parse_format(const std::string &s); // auto|text|candump|recording; UsageError

@@ -62,6 +62,8 @@ struct Collector {
 	bool first = true;
 	size_t calibrated_refused = 0, dropped = 0;
 	bool any_gyro = false, any_temp = false;
+	bool keep_calibrated = false;
+	size_t calibrated_kept = 0;
 
 	void add(const mpcal_sample &x)
 	{
@@ -69,7 +71,9 @@ struct Collector {
 		const bool raw_acc = (x.present & MPCAL_P_RAW(MPCAL_RAW_ACCEL_X)) &&
 		                     (x.present & MPCAL_P_RAW(MPCAL_RAW_ACCEL_Y)) &&
 		                     (x.present & MPCAL_P_RAW(MPCAL_RAW_ACCEL_Z));
-		if ((x.present & MPCAL_P_ACCEL) && !(x.flags & MPCAL_SF_ACCEL_CAL)) {
+		if ((x.present & MPCAL_P_ACCEL) &&
+		    (!(x.flags & MPCAL_SF_ACCEL_CAL) || keep_calibrated)) {
+			calibrated_kept += (x.flags & MPCAL_SF_ACCEL_CAL) != 0;
 			for (int k = 0; k < 3; ++k)
 				a[k] = x.accel[k] / static_cast<double>(MPCAL_ACCEL_UNITS_PER_G);
 		} else if (raw_acc && !(x.flags & MPCAL_SF_RAW_REBUILT)) {
@@ -148,6 +152,10 @@ struct Collector {
 		}
 		s.source = path;
 		s.format = format;
+		if (calibrated_kept && calibrated_kept != s.acc.size())
+			throw InputError(path +
+			                 ": the stream mixes calibrated and nominal samples");
+		s.accel_calibrated = calibrated_kept > 0;
 		s.accel_unit = AccelUnit::G;
 		s.gyro_unit = GyroUnit::DPS;
 		// Time must increase: a duplicate or reordered stamp is a broken file.
@@ -171,6 +179,7 @@ Series read_recording(const std::string &path, const InputOptions &o)
 	if (rc < 0)
 		throw InputError(path + ": " + r.message);
 	Collector c;
+	c.keep_calibrated = o.keep_calibrated;
 	mpcal_rec_item it;
 	size_t gaps = 0;
 	while ((rc = mpcal_rec_read(&r, &it)) == 1) {
@@ -199,6 +208,7 @@ Series read_candump(const std::string &path, const InputOptions &o)
 	auto dec = std::make_unique<mpcal_can_decoder>();
 	mpcal_can_decoder_init(dec.get(), &cfg, 0);
 	Collector c;
+	c.keep_calibrated = o.keep_calibrated;
 	mpcal_candump_record rec;
 	mpcal_candump_error err;
 	mpcal_sample smp;

@@ -36,6 +36,7 @@ struct Series {
 	std::string format;   // "text", "candump", "recording"
 	size_t gaps = 0;      // time steps longer than 1.5 nominal periods
 	size_t skipped_lines = 0;
+	bool accel_calibrated = false; // values already calibrated by adisd (keep_calibrated)
 
 	size_t size() const
 	{

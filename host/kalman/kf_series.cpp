@@ -6,9 +6,11 @@
 namespace mpcal::kf
 {
 
-KfSeries run_kf_series(const std::vector<Eigen::Vector3d> &accel, double dt, const KfConfig &cfg)
+KfSeries run_kf_series(const std::vector<Eigen::Vector3d> &accel, double dt, const KfConfig &cfg,
+                       KfForm form)
 {
-	KfReference kf(cfg, dt); // validates
+	KfReference full(cfg, dt); // validates
+	KfAxisReference block(cfg, dt);
 	KfSeries s;
 	s.dt = dt;
 	const size_t n = accel.size();
@@ -21,10 +23,17 @@ KfSeries run_kf_series(const std::vector<Eigen::Vector3d> &accel, double dt, con
 	Eigen::Vector3d v = Eigen::Vector3d::Zero(), p = Eigen::Vector3d::Zero(),
 	                a_prev = Eigen::Vector3d::Zero();
 	for (size_t i = 0; i < n; i++) {
-		kf.step(accel[i]);
-		s.kf_acc.push_back(kf.acc());
-		s.kf_vel.push_back(kf.vel());
-		s.kf_pos.push_back(kf.pos());
+		if (form == KfForm::Full9) {
+			full.step(accel[i]);
+			s.kf_acc.push_back(full.acc());
+			s.kf_vel.push_back(full.vel());
+			s.kf_pos.push_back(full.pos());
+		} else {
+			block.step(accel[i]);
+			s.kf_acc.push_back(block.x().row(2).transpose());
+			s.kf_vel.push_back(block.x().row(1).transpose());
+			s.kf_pos.push_back(block.x().row(0).transpose());
+		}
 		// eq. 13 applied to the raw data, same time convention as the filter
 		p += v * dt;
 		v += a_prev * dt;

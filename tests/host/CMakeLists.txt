@@ -29,3 +29,10 @@ endif()
 # Benchmark, not a test (see host/README.md, Performance).
 add_executable(mpcal_bench_fit bench_fit.cpp)
 target_link_libraries(mpcal_bench_fit PRIVATE mpcal_core)
+
+if(TARGET mpcal AND TARGET adisd)
+  mpcal_add_gtest(mpcal_host_chain SOURCES test_chain.cpp LABELS host long)
+  target_compile_definitions(mpcal_host_chain PRIVATE MPCAL_EXE="$<TARGET_FILE:mpcal>"
+                                                      ADISD_EXE="$<TARGET_FILE:adisd>")
+  add_dependencies(mpcal_host_chain mpcal adisd)
+endif()
