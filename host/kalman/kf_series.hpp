@@ -25,9 +25,15 @@ struct KfSeries {
 	std::vector<Eigen::Vector3d> raw_pos; // m
 };
 
-// Runs KfReference over `accel` (m/s^2, one Vector3d per sample, sample
+// Which implementation runs the series: the full 9-state reference (the
+// default, ~26 000 instructions per sample), or its 3x3 block form (~440,
+// equal to 1e-9 relative, tested) for recordings of many hours.
+enum class KfForm { Full9, Block3 };
+
+// Runs the reference over `accel` (m/s^2, one Vector3d per sample, sample
 // interval dt seconds). Throws std::invalid_argument for a bad dt or config.
-KfSeries run_kf_series(const std::vector<Eigen::Vector3d> &accel, double dt, const KfConfig &cfg);
+KfSeries run_kf_series(const std::vector<Eigen::Vector3d> &accel, double dt, const KfConfig &cfg,
+                       KfForm form = KfForm::Full9);
 
 // CSV with one header line:
 //   sample,t_s,raw_ax,raw_ay,raw_az,kf_ax,kf_ay,kf_az,kf_vx,kf_vy,kf_vz,

@@ -244,6 +244,16 @@ TEST(KfSeries, FigureSeriesAndCsv)
 	}
 	EXPECT_EQ(rows, 500u);
 	EXPECT_EQ(os.str().find("nan"), std::string::npos);
+	// the block form gives the same series
+	const auto b = mpcal::kf::run_kf_series(in, kDt, c, mpcal::kf::KfForm::Block3);
+	for (size_t t = 0; t < in.size(); t++)
+		for (int k = 0; k < 3; k++) {
+			EXPECT_NEAR(b.kf_acc[t](k), s.kf_acc[t](k),
+			            1e-9 * std::fabs(s.kf_acc[t](k)) + 1e-12);
+			EXPECT_NEAR(b.kf_pos[t](k), s.kf_pos[t](k),
+			            1e-9 * std::fabs(s.kf_pos[t](k)) + 1e-12);
+			EXPECT_EQ(b.raw_pos[t](k), s.raw_pos[t](k));
+		}
 }
 
 // --- fixed point against the reference -------------------------------------
