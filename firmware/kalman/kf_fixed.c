@@ -17,12 +17,7 @@
 #include <math.h>
 #include <string.h>
 
-/* adis16350_regs.h trips -Wsign-conversion in adis_write_cmd() when built with
- * -fsanitize (the ASan preset); reported to its owner, silenced here only. */
-#pragma GCC diagnostic push
-#pragma GCC diagnostic ignored "-Wsign-conversion"
 #include "mpcal/adis16350_regs.h"
-#pragma GCC diagnostic pop
 #include "mpcal/physics.h"
 
 #define UG_PER_G    1e6
@@ -32,7 +27,7 @@ void kf_design_default(struct kf_design *d, double dt_s)
 {
 	d->dt_s = dt_s;
 	d->noise_density_g_rthz = ADIS_ACCEL_NOISE_DENSITY_G_RTHZ;
-	d->noise_bandwidth_hz = 350.0; /* DS -3 dB bandwidth; matches 35 mg rms output noise */
+	d->noise_bandwidth_hz = ADIS_ANALOG_BW_HZ; /* matches the 35 mg rms output noise */
 	d->accel_rw_g2_per_s = ADIS_ACCEL_BIAS_STABILITY_G * ADIS_ACCEL_BIAS_STABILITY_G / 100.0;
 	d->sigma0_pos_m = 1e-3;
 	d->sigma0_vel_mps = 1e-3;
