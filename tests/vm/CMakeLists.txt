@@ -154,26 +154,32 @@ set(VM_FAULT_SCENARIO ${VM_DIR}/scenarios/static-short.scn)
 # Samples a fault test wants before and after the fault: 2 s worth at 200 Hz.
 set(VM_MIN_SEG 400)
 
-set(_vm_sessions adisd_stream adisd_fault_drdy adisd_fault_can adisd_fault_spidev)
+set(_vm_sessions adisd_stream adisd_stream_fit adisd_fault_drdy adisd_fault_can adisd_fault_spidev)
 if(_vm_adisd_missing STREQUAL "")
   set(_sess ${VM_DIR}/session.sh --cache ${MPCAL_VM_CACHE}
       --adisd $<TARGET_FILE:adisd> --cuse $<TARGET_FILE:vm_spidev_cuse>
       --check $<TARGET_FILE:vm_candump_check>)
-  # The fit needs the host tool and its JSON library (host builds only).
-  set(_fit "")
+  vm_test(vm_adisd_stream TIMEOUT 600 COMMAND ${_sess} --name stream
+    --out ${MPCAL_VM_OUT}/adisd_stream --timeout 540
+    --scenario ${VM_SESSION_SCENARIO} --duration ${VM_SESSION_SECONDS}
+    -- --max-gaps 0 --max-missing 0 --min-samples ${VM_SESSION_SAMPLES})
+  set_tests_properties(vm_adisd_stream PROPERTIES FIXTURES_SETUP mpcal_vm_stream)
+
+  # mpcal fit on the stream's candump log, against the emulator's truth. A
+  # test of its own, so a build without the host tool still runs the stream.
   if(TARGET mpcal AND TARGET nlohmann_json::nlohmann_json)
     add_executable(vm_fit_compare fit_compare.cpp)
     target_link_libraries(vm_fit_compare PRIVATE nlohmann_json::nlohmann_json)
     set_target_properties(vm_fit_compare PROPERTIES OUTPUT_NAME fit_compare)
-    set(_fit --mpcal $<TARGET_FILE:mpcal> --compare $<TARGET_FILE:vm_fit_compare>)
+    add_test(NAME vm_adisd_stream_fit COMMAND ${VM_DIR}/fit-check.sh $<TARGET_FILE:mpcal>
+      $<TARGET_FILE:vm_fit_compare> $<TARGET_FILE:vm_candump_check>
+      ${MPCAL_VM_OUT}/adisd_stream/share/candump.log
+      ${MPCAL_VM_OUT}/adisd_stream/share/truth.json ${MPCAL_VM_OUT}/adisd_stream_fit)
+    set_tests_properties(vm_adisd_stream_fit PROPERTIES
+      SKIP_RETURN_CODE 77 TIMEOUT 120 LABELS "vm" FIXTURES_REQUIRED mpcal_vm_stream)
   else()
-    message(STATUS "VM tests: no mpcal host tool in this build: vm_adisd_stream checks the "
-                   "stream but fits nothing")
+    vm_unavailable(vm_adisd_stream_fit "no mpcal host tool in this build (MPCAL_BUILD_HOST)")
   endif()
-  vm_test(vm_adisd_stream TIMEOUT 600 COMMAND ${_sess} --name stream
-    --out ${MPCAL_VM_OUT}/adisd_stream --timeout 540
-    --scenario ${VM_SESSION_SCENARIO} --duration ${VM_SESSION_SECONDS} ${_fit}
-    -- --max-gaps 0 --max-missing 0 --min-samples ${VM_SESSION_SAMPLES})
   foreach(f drdy can spidev)
     if(f STREQUAL "drdy")
       set(_h --min-health drdy_timeouts:1)

@@ -8,6 +8,15 @@
 # is the one the scenario states, as a user would give it for their lab.
 set -euo pipefail
 mpcal=$1 compare=$2 check=$3 log=$4 truth=$5 out=$6
+for f in "$mpcal" "$compare" "$check"; do
+	[ -x "$f" ] || { echo "fit-check: SKIPPED: $f is not built"; exit 77; }
+done
+for f in "$log" "$truth"; do
+	# ctest runs this only after vm_adisd_stream passed or was skipped.
+	[ -s "$f" ] || { echo "fit-check: SKIPPED: $f missing (vm_adisd_stream did not run)"; exit 77; }
+done
+rm -rf "$out"
+mkdir -p "$out"
 read -r lat height < <("$compare" --site "$truth")
 detect=(--min-dwell 0.6 --edge 0.15 --window 0.4)
 fit=(fit --latitude "$lat" --height "$height" "${detect[@]}" -o "$out/calib.json")

@@ -1,15 +1,15 @@
 #!/bin/bash
 # Host side of one adisd VM session: boots the VM with adisd, the CUSE
-# server and can-utils, then checks the candump log it brought back (and,
-# for the 39-position session, fits it with mpcal).
+# server and can-utils, then checks the candump log it brought back
+# (fit-check.sh fits the 39-position session's log, as its own test).
 #
 # usage: session.sh --name NAME --cache DIR --out DIR --adisd PATH --cuse PATH
 #          --check PATH --scenario FILE --duration S [--fault none|drdy|can|spidev]
-#          [--mpcal PATH --compare PATH] [--timeout S] [-- CHECK_ARGS...]
+#          [--timeout S] [-- CHECK_ARGS...]
 # CHECK_ARGS go to candump_check (bounds on gaps, samples, segments, health).
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
-name= cache= out= adisd= cuse= check= scenario= duration= fault=none mpcal= compare= timeout=300
+name= cache= out= adisd= cuse= check= scenario= duration= fault=none timeout=300
 while [ $# -gt 0 ]; do
 	case $1 in
 	--name) name=$2; shift 2 ;;
@@ -21,8 +21,6 @@ while [ $# -gt 0 ]; do
 	--scenario) scenario=$2; shift 2 ;;
 	--duration) duration=$2; shift 2 ;;
 	--fault) fault=$2; shift 2 ;;
-	--mpcal) mpcal=$2; shift 2 ;;
-	--compare) compare=$2; shift 2 ;;
 	--timeout) timeout=$2; shift 2 ;;
 	--) shift; break ;;
 	*) echo "session: unknown argument $1" >&2; exit 1 ;;
@@ -51,8 +49,4 @@ echo "session $name: checking $log"
 rc=${PIPESTATUS[0]}
 [ "$rc" -eq 0 ] || { echo "session $name: FAILED: candump log check"; exit 1; }
 
-if [ -n "$mpcal" ]; then
-	"$here/fit-check.sh" "$mpcal" "$compare" "$check" "$log" "$out/share/truth.json" "$out" ||
-		{ echo "session $name: FAILED: the fit does not recover the emulated unit"; exit 1; }
-fi
 echo "session $name: passed (VM $(cat "$out/boot-seconds") s)"
