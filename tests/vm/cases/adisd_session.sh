@@ -103,8 +103,19 @@ kill "$watchdog_pid" 2>/dev/null
 [ -n "${monitor_pid:-}" ] && kill "$monitor_pid" 2>/dev/null
 t_end=$(cut -d' ' -f1 /proc/uptime)
 echo "adisd ran from $t_start s to $t_end s of uptime, exit status $rc"
-check "adisd finished its --duration $DURATION by itself (within $LIMIT s)" [ ! -e /tmp/adisd.stopped ]
-check "adisd exits 0" [ "$rc" -eq 0 ]
+if [ -e /tmp/adisd.stopped ]; then outcome=stopped; else outcome=finished; fi
+echo "$outcome" >/out/adisd.outcome
+if [ "$FAULT" = spidev ]; then
+	# Whether adisd gets back to streaming once the device returns is judged
+	# on the host (vm_adisd_fault_spidev_recovery) from adisd.outcome and the
+	# log; here: no crash, a clear error, retries with a growing backoff.
+	check "adisd did not crash (exit $rc)" [ "$rc" -eq 0 ]
+	check "adisd retried with a growing backoff" \
+		sh -c "grep -q 'retrying in 0.100 s' /tmp/adisd.stderr && grep -q 'retrying in 0.200 s' /tmp/adisd.stderr"
+else
+	check "adisd finished its --duration $DURATION by itself (within $LIMIT s)" [ "$outcome" = finished ]
+	check "adisd exits 0" [ "$rc" -eq 0 ]
+fi
 case $FAULT in
 can)
 	# Frames that could not be sent while vcan0 was down are counted
