@@ -5,7 +5,7 @@ if(NOT TARGET adisd)
   return()
 endif()
 mpcal_add_gtest(adisd_e2e_tests
-  SOURCES test_e2e_paper39.cpp
+  SOURCES test_e2e_paper39.cpp test_e2e_signals.cpp
   LIBS mpcal_formats
   LABELS e2e firmware)
 # Cross builds run the test under qemu-user; the adisd it starts needs the
