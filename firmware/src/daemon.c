@@ -671,11 +671,13 @@ static void send_frames(struct adisd *d, const struct mpcal_can_frame *f, size_t
 				d->cnt.frames++;
 				continue;
 			}
+			/* events carry board time like all others (t is the log's clock) */
 			if (rc == -ENOBUFS) {
-				adisd_ev(&d->ev, ADISD_EV_CAN_DROP, 1, (int64_t)s, t);
+				adisd_ev(&d->ev, ADISD_EV_CAN_DROP, 1, (int64_t)s,
+				         adisd_now(&d->clk));
 				d->health.can_drops++;
 			} else {
-				adisd_ev(&d->ev, ADISD_EV_CAN_ERROR, 1, rc, t);
+				adisd_ev(&d->ev, ADISD_EV_CAN_ERROR, 1, rc, adisd_now(&d->clk));
 			}
 		}
 	}
@@ -729,7 +731,7 @@ static void emit(struct adisd *d, const struct mpcal_sample *o, int64_t edge_ns,
 	}
 	send_frames(d, fr, n, t);
 	if (d->rec_fp && mpcal_rec_writer_sample(&d->recw, o) == MPCAL_REC_E_FULL)
-		adisd_ev(&d->ev, ADISD_EV_REC_DROP, 1, 0, t);
+		adisd_ev(&d->ev, ADISD_EV_REC_DROP, 1, 0, adisd_now(&d->clk));
 	/* Latency from the data-ready edge to the last frame queued: on the
 	 * virtual clock the bus time is virtual and the CPU time is measured. */
 	int64_t lat;
