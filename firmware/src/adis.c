@@ -6,7 +6,7 @@
 #include <stdio.h>
 #include <string.h>
 
-#include "adisd/regs.h"
+#include "mpcal/adis16350_regs.h"
 
 static const uint8_t sample_regs[ADIS_NCH] = {
     ADIS_REG_SUPPLY_OUT, ADIS_REG_XGYRO_OUT, ADIS_REG_YGYRO_OUT, ADIS_REG_ZGYRO_OUT,

@@ -9,7 +9,7 @@
 #include <unistd.h>
 
 #include "adisd/json.h"
-#include "adisd/regs.h"
+#include "mpcal/adis16350_regs.h"
 #include "mpcal/fixed_point.h"
 #include "mpcal/physics.h"
 

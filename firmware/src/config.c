@@ -11,7 +11,7 @@
 #include <string.h>
 #include <strings.h>
 
-#include "adisd/regs.h"
+#include "mpcal/adis16350_regs.h"
 
 void adisd_options_defaults(struct adisd_options *o)
 {

@@ -12,8 +12,8 @@
 #include <time.h>
 #include <unistd.h>
 
-#include "adisd/regs.h"
 #include "mpcal/adis16350_emu.h"
+#include "mpcal/adis16350_regs.h"
 #include "mpcal/spi_trace.h"
 
 volatile sig_atomic_t adisd_stop_requested;
@@ -257,8 +257,7 @@ static int kf_setup(struct adisd *d, int64_t dt_ns, bool reset_state)
 	/* Same filter, true interval: the state is kept (it is normalised by
 	 * dt), only the model and the unit conversion change. */
 	d->kf_par = par;
-	d->kf.par = par;
-	return 0;
+	return kf_fixed_set_params(&d->kf, &d->kf_par);
 }
 
 /* --- set-up */

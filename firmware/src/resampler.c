@@ -3,7 +3,7 @@
 
 #include <string.h>
 
-#include "adisd/regs.h"
+#include "mpcal/adis16350_regs.h"
 
 #define Q8      256
 #define ONE_Q16 65536LL
