@@ -587,6 +587,14 @@ int adisd_start_sensor(struct adisd *d, bool reinit)
 		}
 		adisd_sleep_for(&d->clk, backoff);
 		backoff = backoff * 2 > d->opt.backoff_max_ns ? d->opt.backoff_max_ns : backoff * 2;
+		if (d->start_info.err && !strncmp(d->opt.sensor, "spidev:", 7) && !d->replay) {
+			/* The transport failed, not the sensor: the device node may have gone
+			 * and come back, which the old fd never sees. */
+			if (adisd_spidev_reopen(&d->spidev, d->opt.sensor + 7,
+			                        d->opt.adis.sclk_fast_hz, err, sizeof(err)) < 0 &&
+			    (attempt == 1 || (attempt & (attempt - 1)) == 0))
+				adisd_log(ADISD_LOG_ERR, "%s", err);
+		}
 	}
 }
 

@@ -70,6 +70,22 @@ int adisd_spidev_open(struct adisd_spidev *d, const char *path, uint32_t max_spe
 	return rc;
 }
 
+int adisd_spidev_reopen(struct adisd_spidev *d, const char *path, uint32_t max_speed_hz, char *err,
+                        size_t errlen)
+{
+	/* A device that went away (USB-SPI bridge unplugged, driver rebound) leaves
+	 * the old fd dead for good: only a fresh open can reach the new one. */
+	const uint64_t ioctls = d->ioctls;
+	if (d->fd >= 0)
+		close(d->fd);
+	d->fd = -1;
+	int rc = adisd_spidev_open(d, path, max_speed_hz, err, errlen);
+	if (rc < 0)
+		d->fd = -1;
+	d->ioctls = ioctls;
+	return rc;
+}
+
 static void fill(struct spi_ioc_transfer *x, const uint8_t *tx, uint8_t *rx,
                  const struct mpcal_spi_timing *t, uint16_t delay_us, int cs_change)
 {

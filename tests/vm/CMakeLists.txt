@@ -202,17 +202,14 @@ if(_vm_adisd_missing STREQUAL "")
       -- --min-segment 0:${VM_MIN_SEG} ${_after} ${_h})
   endforeach()
   # After the spidev device came back: adisd must reopen it, re-initialise
-  # the sensor and stream again (counted in the HEALTH frames). Known to fail
-  # today: adisd opens the device once (firmware/src/daemon.c) and its
-  # re-initialisations retry on the dead descriptor (ENOTCONN) forever.
-  # Disabled so it does not block CI until adisd reopens the device; remove
-  # DISABLED to check the fix.
+  # the sensor and stream again (counted in the HEALTH frames): a transport
+  # error makes adisd's start-up loop reopen the device node.
   set_tests_properties(vm_adisd_fault_spidev PROPERTIES FIXTURES_SETUP mpcal_vm_spidev)
   add_test(NAME vm_adisd_fault_spidev_recovery COMMAND sh -c
     "echo \"adisd outcome: $(cat \"$1/share/adisd.outcome\")\"; grep -qx finished \"$1/share/adisd.outcome\" && \"$2\" \"$1/share/candump.log\" --min-segment 2:${VM_MIN_SEG} --min-health recoveries:1"
     sh ${MPCAL_VM_OUT}/adisd_fault_spidev $<TARGET_FILE:vm_candump_check>)
   set_tests_properties(vm_adisd_fault_spidev_recovery PROPERTIES
-    SKIP_RETURN_CODE 77 TIMEOUT 60 LABELS "vm" FIXTURES_REQUIRED mpcal_vm_spidev DISABLED TRUE)
+    SKIP_RETURN_CODE 77 TIMEOUT 60 LABELS "vm" FIXTURES_REQUIRED mpcal_vm_spidev)
 else()
   foreach(t ${_vm_sessions})
     vm_unavailable(vm_${t} "adisd VM session not buildable: missing${_vm_adisd_missing}")

@@ -44,6 +44,10 @@ int adisd_spidev_init_fd(struct adisd_spidev *d, int fd, adisd_ioctl_fn fn, uint
 /* Opens path and configures it. */
 int adisd_spidev_open(struct adisd_spidev *d, const char *path, uint32_t max_speed_hz, char *err,
                       size_t errlen);
+/* Closes the fd and opens path again, keeping the counters; after a failed
+ * reopen fd is -1 and transfers fail until a later reopen succeeds. */
+int adisd_spidev_reopen(struct adisd_spidev *d, const char *path, uint32_t max_speed_hz, char *err,
+                        size_t errlen);
 void adisd_spidev_bus(struct adisd_spidev *d, struct mpcal_spi_bus *out);
 
 #ifdef __cplusplus
