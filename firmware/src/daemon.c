@@ -679,13 +679,14 @@ static void send_frames(struct adisd *d, const struct mpcal_can_frame *f, size_t
 				continue;
 			}
 			/* events carry board time like all others (t is the log's clock) */
-			if (rc == -ENOBUFS) {
+			if (rc == -ENOBUFS)
 				adisd_ev(&d->ev, ADISD_EV_CAN_DROP, 1, (int64_t)s,
 				         adisd_now(&d->clk));
-				d->health.can_drops++;
-			} else {
+			else
 				adisd_ev(&d->ev, ADISD_EV_CAN_ERROR, 1, rc, adisd_now(&d->clk));
-			}
+			/* Whatever the cause (full queue, interface down), the frame is
+			 * lost: the bus must learn of it from the health frames. */
+			d->health.can_drops++;
 		}
 	}
 }

@@ -185,9 +185,9 @@ if(_vm_adisd_missing STREQUAL "")
     if(f STREQUAL "drdy")
       set(_h --min-health drdy_timeouts:1)
     elseif(f STREQUAL "can")
-      # The HEALTH frames cannot tell of frames lost while the interface was
-      # down (they are lost with it); adisd's own counters are checked in the VM.
-      set(_h "")
+      # Frames lost while the interface was down reach the bus later, in the
+      # HEALTH frames' CAN_DROPS counter.
+      set(_h --min-health can_drops:1)
     else()
       set(_h --min-health recoveries:1)
     endif()

@@ -129,7 +129,7 @@ int mpcal_can_config_check(const struct mpcal_can_config *cfg);
 struct mpcal_can_health {
 	uint32_t missed_samples; /* sensor samples the daemon did not read */
 	uint32_t spi_errors;
-	uint32_t can_drops;  /* frames dropped on a full transmit queue (ENOBUFS) */
+	uint32_t can_drops;  /* frames not sent: full transmit queue (ENOBUFS), interface down */
 	uint32_t resyncs;    /* resampler/clock re-synchronisations */
 	uint32_t recoveries; /* sensor re-initialisations */
 	uint32_t drdy_timeouts;
