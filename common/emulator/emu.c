@@ -866,8 +866,8 @@ static void write_byte(struct adis_emu *e, uint8_t baddr, uint8_t v, uint64_t fa
 			/* CS must rise soon after the 16th clock or the part stays awake [DS p.16]
 			 */
 			const uint64_t clk_end = fall + (uint64_t)(16.0e9 / (double)sclk);
-			const uint64_t lim = fast_mode(e) ? ADIS_SLP_WAKE_CS_FAST_NS
-			                                  : ADIS_SLP_WAKE_CS_NORMAL_NS;
+			const uint64_t lim =
+			    fast_mode(e) ? ADIS_SLP_WAKE_CS_FAST_NS : ADIS_SLP_WAKE_CS_NORMAL_NS;
 			if (rise <= clk_end + lim)
 				start_busy(e, B_SLEEP, rise,
 				           (uint64_t)llround(v * ADIS_SLP_CNT_S_PER_LSB * 1e9));

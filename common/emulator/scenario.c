@@ -406,10 +406,9 @@ void adis_emu_gyro_model(const struct adis_emu_scenario *sc, const double w_dps[
 	triad_model(&sc->gyro, w_dps, temp_c, out_dps);
 	const double k = g_comp ? sc->gyro_g_comp_residual : 1.0;
 	for (int i = 0; i < 3; i++)
-		out_dps[i] +=
-		    ADIS_GYRO_SUPPLY_DPS_PER_V * (sc->supply_v - ADIS_SUPPLY_NOMINAL_V) +
-		    k * (sc->gyro_g_sens[i][0] * f_g[0] + sc->gyro_g_sens[i][1] * f_g[1] +
-		         sc->gyro_g_sens[i][2] * f_g[2]);
+		out_dps[i] += ADIS_GYRO_SUPPLY_DPS_PER_V * (sc->supply_v - ADIS_SUPPLY_NOMINAL_V) +
+		              k * (sc->gyro_g_sens[i][0] * f_g[0] + sc->gyro_g_sens[i][1] * f_g[1] +
+		                   sc->gyro_g_sens[i][2] * f_g[2]);
 }
 
 /* --- queries */

@@ -140,8 +140,8 @@ int emu_write_truth_json(FILE *f, const struct adis_emu_scenario *sc, const stru
 			double gs = 0;
 			for (int c = 0; c < 3; c++)
 				gs += sc->gyro_g_sens[r][c] * tr.f_g[c];
-			const double sup = ADIS_GYRO_SUPPLY_DPS_PER_V *
-			                   (sc->supply_v - ADIS_SUPPLY_NOMINAL_V);
+			const double sup =
+			    ADIS_GYRO_SUPPLY_DPS_PER_V * (sc->supply_v - ADIS_SUPPLY_NOMINAL_V);
 			eg[r] += gs + sup;
 			eg_comp[r] += sc->gyro_g_comp_residual * gs + sup;
 		}
