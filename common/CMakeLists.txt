@@ -7,11 +7,9 @@ if(MPCAL_LIBM)
   target_link_libraries(mpcal_common_headers INTERFACE ${MPCAL_LIBM})
 endif()
 
-foreach(part formats emulator spitrace)
-  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${part}/CMakeLists.txt)
-    add_subdirectory(${part})
-  endif()
-endforeach()
+add_subdirectory(formats)
+add_subdirectory(emulator)
+add_subdirectory(spitrace)
 
 # The board package carries the scenarios, so a user can rehearse a session with
 # `adisd --sensor emu:paper39` before the sensor is wired.

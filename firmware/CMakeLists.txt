@@ -1,10 +1,6 @@
 # adisd, the board firmware (C11). Owned by the firmware issue; the fixed-point
 # Kalman filter lives in kalman/.
-foreach(part kalman)
-  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${part}/CMakeLists.txt)
-    add_subdirectory(${part})
-  endif()
-endforeach()
+add_subdirectory(kalman)
 
 # adisd_core: all the daemon logic, as a static library so the tests link the
 # same code the executable runs.

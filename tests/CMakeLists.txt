@@ -4,7 +4,5 @@ set(MPCAL_TEST_SKIP_CODE 77)
 set(MPCAL_TEST_DATA_DIR ${CMAKE_CURRENT_SOURCE_DIR}/data)
 
 foreach(area foundation emulator formats firmware kalman host e2e chain vm)
-  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${area}/CMakeLists.txt)
-    add_subdirectory(${area})
-  endif()
+  add_subdirectory(${area})
 endforeach()

@@ -52,11 +52,6 @@ Series read_input(const std::string &path, const InputOptions &o)
 	switch (f) {
 	case InputFormat::Recording:
 	case InputFormat::Candump:
-		if (!have_binary_formats())
-			throw Error(kExitUnavailable,
-			            path +
-			                ": this mpcal was built without the formats library, so it "
-			                "reads only text sessions");
 		return f == InputFormat::Recording ? read_recording(path, o)
 		                                   : read_candump(path, o);
 	case InputFormat::Text:

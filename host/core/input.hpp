@@ -31,10 +31,7 @@ InputFormat sniff_format(const std::string &path);
 
 Series read_input(const std::string &path, const InputOptions &o);
 
-// Whether this build reads recordings and candump logs (the formats library).
-bool have_binary_formats();
-
-// Provided by input_formats.cpp when the formats library is built.
+// Provided by input_formats.cpp (the formats library).
 Series read_recording(const std::string &path, const InputOptions &o);
 Series read_candump(const std::string &path, const InputOptions &o);
 

@@ -18,11 +18,6 @@
 namespace mpcal
 {
 
-bool have_binary_formats()
-{
-	return true;
-}
-
 namespace
 {
 
