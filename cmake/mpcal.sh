@@ -24,7 +24,7 @@ as_root() {
 pkgs_build=(build-essential cmake ninja-build pkgconf git
 	libeigen3-dev nlohmann-json3-dev libcli11-dev libinih-dev libgpiod-dev gpiod libgtest-dev
 	can-utils python3-can clang-format dpkg-dev file)
-pkgs_vm=(qemu-system-x86 busybox-static cpio xz-utils zstd kmod libfuse3-dev fuse3 bc flex bison libelf-dev libssl-dev)
+pkgs_vm=(qemu-system-x86 busybox-static cpio kmod xz-utils zstd libfuse3-dev)
 pkgs_cross_common=(qemu-user)
 pkgs_cross_aarch64=(gcc-aarch64-linux-gnu g++-aarch64-linux-gnu pkgconf:arm64
 	libgpiod-dev:arm64 libinih-dev:arm64 libgtest-dev:arm64)
