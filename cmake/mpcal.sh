@@ -117,14 +117,19 @@ cmd_demo() {
 	tail -n 4 "$out/detect.txt"
 	log "3/5 mpcal fits the multi-position model (eq. 10-11) to the CAN log"
 	"$bin/host/mpcal" fit "$out/session.candump" "${site[@]}" --compare \
-		--history "$out/fit-history.csv" -o "$out/calibration.json"
-	log "4/5 the emulated unit's true values (the paper's Table 1), from $out/truth.json"
-	sed -n '/"accelerometer"/,/"misalignment"/p' "$out/truth.json" | grep -E '"(bias|scale|misalignment)"' | sed 's/^ */   /'
-	log "5/5 adisd applies the calibration to a second session; mpcal checks its static norms"
+		--history "$out/fit-history.csv" -o "$out/calibration.json" >"$out/fit.txt"
+	grep -E '^  fit:|^wrote' "$out/fit.txt"
+	log "4/5 adisd applies the calibration to a second session; mpcal checks its static norms"
 	"$bin/firmware/adisd" --sensor "emu:$scenario" --seed 2 --calib "$out/calibration.json" \
 		--can-log "$out/calibrated.candump" 2>"$out/adisd-calibrated.log"
 	grep -E '<6>adisd: calibration' "$out/adisd-calibrated.log" | sed 's/^<[0-9]>/   /'
-	"$bin/host/mpcal" check "$out/calibration.json" "$out/calibrated.candump" "${site[@]}"
+	"$bin/host/mpcal" check "$out/calibration.json" "$out/calibrated.candump" "${site[@]}" >"$out/check.txt"
+	tail -n 1 "$out/check.txt"
+	log "5/5 the calibration (full report in $out/fit.txt), and the emulated unit's true values"
+	sed -n '/^Accelerometer calibration/,/next orientation/p' "$out/fit.txt"
+	echo "  true values of the emulated unit (the paper's Table 1), from $out/truth.json:"
+	sed -n '/"accelerometer"/,/"misalignment"/p' "$out/truth.json" |
+		grep -E '"(bias|scale|misalignment)"' | sed 's/^ */    /'
 	log "outputs written to $here/$out:"
 	ls -l "$out"
 }
