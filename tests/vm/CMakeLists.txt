@@ -206,7 +206,7 @@ if(_vm_adisd_missing STREQUAL "")
   # error makes adisd's start-up loop reopen the device node.
   set_tests_properties(vm_adisd_fault_spidev PROPERTIES FIXTURES_SETUP mpcal_vm_spidev)
   add_test(NAME vm_adisd_fault_spidev_recovery COMMAND sh -c
-    "echo \"adisd outcome: $(cat \"$1/share/adisd.outcome\")\"; grep -qx finished \"$1/share/adisd.outcome\" && \"$2\" \"$1/share/candump.log\" --min-segment 2:${VM_MIN_SEG} --min-health recoveries:1"
+    "[ -f \"$1/share/adisd.outcome\" ] || { echo \"SKIPPED: vm_adisd_fault_spidev did not run\"; exit 77; }; echo \"adisd outcome: $(cat \"$1/share/adisd.outcome\")\"; grep -qx finished \"$1/share/adisd.outcome\" && \"$2\" \"$1/share/candump.log\" --min-segment 2:${VM_MIN_SEG} --min-health recoveries:1"
     sh ${MPCAL_VM_OUT}/adisd_fault_spidev $<TARGET_FILE:vm_candump_check>)
   set_tests_properties(vm_adisd_fault_spidev_recovery PROPERTIES
     SKIP_RETURN_CODE 77 TIMEOUT 60 LABELS "vm" FIXTURES_REQUIRED mpcal_vm_spidev)

@@ -27,6 +27,9 @@ while [ $# -gt 0 ]; do
 	esac
 done
 check_args=("$@")
+# Tests that judge this session afterwards (vm_adisd_fault_spidev_recovery) must
+# never see an earlier run's results when this one is skipped.
+rm -rf "$out"
 # adisd's wall-clock bound inside the VM: its --duration plus start-up and a
 # fault's recovery, well inside the VM's own timeout.
 limit=$((duration + 25))
