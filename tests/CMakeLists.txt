@@ -3,6 +3,6 @@
 set(MPCAL_TEST_SKIP_CODE 77)
 set(MPCAL_TEST_DATA_DIR ${CMAKE_CURRENT_SOURCE_DIR}/data)
 
-foreach(area foundation emulator formats firmware kalman host e2e chain vm)
+foreach(area foundation emulator formats firmware kalman host e2e chain vm bench)
   add_subdirectory(${area})
 endforeach()

@@ -10,9 +10,4 @@ if(TARGET mpcal_kf_reference)
   target_link_libraries(bench_kf_reference PRIVATE mpcal_kf_reference)
 endif()
 
-# The instruction-counting qemu-user plugin runs on the build machine: build
-# it in native builds only and point qemu of the cross build at it.
-if(NOT CMAKE_CROSSCOMPILING)
-  add_library(kf_qemu_insn MODULE qemu_insn_count.c)
-  set_target_properties(kf_qemu_insn PROPERTIES C_VISIBILITY_PRESET hidden)
-endif()
+# qemu-user instruction counts use the plugin of tests/bench (mpcal_qemu_insn).

@@ -1,7 +1,7 @@
 /* A minimal qemu-user TCG plugin that counts guest instructions, for the
  * aarch64/armhf benchmark figures (valgrind cannot run foreign binaries and
  * Debian's qemu-user ships no plugins). Built for the host; used as
- *   qemu-aarch64 -L /usr/aarch64-linux-gnu -plugin ./libkf_qemu_insn.so -d plugin PROG N
+ *   qemu-aarch64 -L /usr/aarch64-linux-gnu -plugin ./libmpcal_qemu_insn.so -d plugin PROG N
  * and prints "insns N" at exit. Written against the plugin API version 1
  * (QEMU 7.2, Debian 12); the few declarations it needs are repeated here
  * because Debian ships no qemu-plugin.h. The count is of executed guest
