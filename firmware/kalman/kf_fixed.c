@@ -129,6 +129,7 @@ int kf_fixed_set_params(struct kf_fixed *kf, const struct kf_params *p)
 		return -1;
 	kf->par = *p;
 	kf->r_m = mpcal_fx_mant31(p->r, &kf->r_e);
+	kf->steady = 0; /* new q or r: the column moves to another fixed point */
 	/* a state beyond new, tighter limits is clamped by the next update */
 	return 0;
 }
@@ -187,9 +188,12 @@ static unsigned prod_shift(int x)
 	return x < 1 ? 1u : (x > 62 ? 62u : (unsigned)x);
 }
 
-void kf_fixed_update(struct kf_fixed *kf, const int32_t accel_in[3], struct kf_fixed_out *out)
+/* The covariance step: gains from the predicted acceleration column, the
+ * column's measurement update, and the increments of the velocity/position
+ * block. Returns whether the column came out unchanged (its fixed point). */
+static int covariance_step(struct kf_fixed *kf, struct kf_fixed_step *st)
 {
-	uint32_t csat = 0; /* covariance */
+	uint32_t csat = 0;
 	const int64_t paa = kf->paa, pva = kf->pva, ppa = kf->ppa;
 
 	/* Prediction of the acceleration column (P- = Phi P Phi^T + Q with
@@ -212,12 +216,12 @@ void kf_fixed_update(struct kf_fixed *kf, const int32_t accel_in[3], struct kf_f
 	const int32_t mwa = mpcal_fx_mant31(wa, &ewa);
 	const int32_t mwv = mpcal_fx_mant31(wv, &ewv);
 	const int32_t mwp = mpcal_fx_mant31(wp, &ewp);
-	int xa, xv, xp, xr;
-	const int32_t ma = gain_mant(mwa, ewa, inv, sh, &xa);         /* K_a = w_a / S */
-	const int32_t mv = gain_mant(mwv, ewv, inv, sh, &xv);         /* K_v = w_v / S */
-	const int32_t mp = gain_mant(mwp, ewp, inv, sh, &xp);         /* K_p = w_p / S */
+	int xr;
+	st->ma = gain_mant(mwa, ewa, inv, sh, &st->xa);               /* K_a = w_a / S */
+	st->mv = gain_mant(mwv, ewv, inv, sh, &st->xv);               /* K_v = w_v / S */
+	st->mp = gain_mant(mwp, ewp, inv, sh, &st->xp);               /* K_p = w_p / S */
 	const int32_t mr = gain_mant(kf->r_m, kf->r_e, inv, sh, &xr); /* alpha = r / S */
-	if (xv < 0 || xp < 0)
+	if (st->xv < 0 || st->xp < 0)
 		csat++; /* a gain >= 2^31 (dt-normalised): clamped below */
 
 	/* Measurement update of the acceleration column: P+ = P- * r / S (the
@@ -228,32 +232,65 @@ void kf_fixed_update(struct kf_fixed *kf, const int32_t accel_in[3], struct kf_f
 	int64_t naa = (int64_t)((uint64_t)mpcal_fx_rshift_round62((int64_t)mwa * mr, sr) << ewa);
 	if (naa < 1)
 		naa = 1; /* keeps P_aa > 0 whatever the rounding */
+	const int64_t nva =
+	    (int64_t)((uint64_t)mpcal_fx_rshift_round62((int64_t)mwv * mr, sr) << ewv);
+	const int64_t npa =
+	    (int64_t)((uint64_t)mpcal_fx_rshift_round62((int64_t)mwp * mr, sr) << ewp);
 	kf->paa = naa;
-	kf->pva = (int64_t)((uint64_t)mpcal_fx_rshift_round62((int64_t)mwv * mr, sr) << ewv);
-	kf->ppa = (int64_t)((uint64_t)mpcal_fx_rshift_round62((int64_t)mwp * mr, sr) << ewp);
+	kf->pva = nva;
+	kf->ppa = npa;
+
+	/* Increments of the velocity/position block besides its own entries:
+	 * B+ = Phi B Phi^T (exact additions) + the column terms - K w^T; the
+	 * products are below 2^94, every sum is bounded. */
+	const unsigned bv = prod_shift(st->xv), bp = prod_shift(st->xp);
+	st->d_ppp = mpcal_i128_neg(mpcal_i128_rshift_round(mpcal_i128_mul64(st->mp, wp), bp));
+	st->d_ppv = mpcal_i128_add_bounded(
+	    mpcal_i128_from64(wp),
+	    mpcal_i128_neg(mpcal_i128_rshift_round(mpcal_i128_mul64(st->mp, wv), bp)));
+	st->d_pvv = mpcal_i128_add_bounded(
+	    mpcal_i128_add_bounded(mpcal_i128_from64(pva), mpcal_i128_from64(wv)),
+	    mpcal_i128_neg(mpcal_i128_rshift_round(mpcal_i128_mul64(st->mv, wv), bv)));
+
+	/* shifts of the state products K y: K_a y to Q24, K_v y to Q4, K_p y to
+	 * units of 2^8, from y in Q5 */
+	st->sa = prod_shift(st->xa - (KF_STATE_A_FRAC - KF_INNOV_FRAC));
+	st->sv = prod_shift(st->xv - (KF_ACC_FRAC - KF_INNOV_FRAC));
+	st->sp = prod_shift(st->xp + KF_INNOV_FRAC + KF_POS_UNIT_SHIFT);
+	st->csat = csat;
+	return naa == paa && nva == pva && npa == ppa;
+}
+
+void kf_fixed_update(struct kf_fixed *kf, const int32_t accel_in[3], struct kf_fixed_out *out)
+{
+	struct kf_fixed_step *st = &kf->step;
+	if (!kf->steady) {
+		kf->steady = covariance_step(kf, st);
+		kf->km[0] = st->mp;
+		kf->km[1] = st->mv;
+		kf->km[2] = st->ma;
+		kf->kx[0] = st->xp;
+		kf->kx[1] = st->xv;
+		kf->kx[2] = st->xa;
+	}
+	uint32_t csat = st->csat;
 
 	/* The growing velocity/position block: prediction (exact additions), then
 	 * B+ = B- - w w^T / S = B- - K w^T, one product per entry. The gain does not
 	 * depend on it; at its range limit it is frozen (still positive definite)
 	 * and KF_FLAG_COV says so. */
 	if (!(kf->flags & KF_FLAG_COV)) {
-		/* all three below 2^124 and the column below 2^63: no sum can overflow */
+		/* all three below 2^124 and the increments below 2^95: no sum can
+		 * overflow */
 		const struct mpcal_i128 ppp0 = kf->ppp, ppv0 = kf->ppv, pvv0 = kf->pvv;
 		struct mpcal_i128 ppp = mpcal_i128_add_bounded(ppp0, ppv0);
 		ppp = mpcal_i128_add_bounded(ppp, ppv0);
 		ppp = mpcal_i128_add_bounded(ppp, pvv0); /* P_pp + 2 P_pv + P_vv */
+		ppp = mpcal_i128_add_bounded(ppp, st->d_ppp);
 		struct mpcal_i128 ppv = mpcal_i128_add_bounded(ppv0, pvv0);
-		ppv = mpcal_i128_add_bounded(ppv, mpcal_i128_from64(wp)); /* + P_pa + P_va */
-		struct mpcal_i128 pvv = mpcal_i128_add_bounded(pvv0, mpcal_i128_from64(pva));
-		pvv = mpcal_i128_add_bounded(pvv, mpcal_i128_from64(wv)); /* P_vv + 2 P_va + P_aa */
-		const unsigned bv = prod_shift(xv), bp = prod_shift(xp);
-		/* the products are below 2^94: bounded too */
-		pvv = mpcal_i128_add_bounded(
-		    pvv, mpcal_i128_neg(mpcal_i128_rshift_round(mpcal_i128_mul64(mv, wv), bv)));
-		ppv = mpcal_i128_add_bounded(
-		    ppv, mpcal_i128_neg(mpcal_i128_rshift_round(mpcal_i128_mul64(mp, wv), bp)));
-		ppp = mpcal_i128_add_bounded(
-		    ppp, mpcal_i128_neg(mpcal_i128_rshift_round(mpcal_i128_mul64(mp, wp), bp)));
+		ppv = mpcal_i128_add_bounded(ppv, st->d_ppv); /* + P_pa + P_va - K_p w_v */
+		const struct mpcal_i128 pvv =
+		    mpcal_i128_add_bounded(pvv0, st->d_pvv); /* + 2 P_va + P_aa - K_v w_v */
 		if (!block_in_range(ppp) || !block_in_range(ppv) || !block_in_range(pvv)) {
 			csat++;
 		} else {
@@ -262,23 +299,13 @@ void kf_fixed_update(struct kf_fixed *kf, const int32_t accel_in[3], struct kf_f
 			kf->pvv = pvv;
 		}
 	}
-	kf->km[0] = mp;
-	kf->km[1] = mv;
-	kf->km[2] = ma;
-	kf->kx[0] = xp;
-	kf->kx[1] = xv;
-	kf->kx[2] = xa;
 	count(kf, csat, KF_FLAG_COV);
-
-	/* shifts of the state products K y: K_a y to Q24, K_v y to Q4, K_p y to
-	 * units of 2^8, from y in Q5 */
-	const unsigned sa = prod_shift(xa - (KF_STATE_A_FRAC - KF_INNOV_FRAC));
-	const unsigned sv = prod_shift(xv - (KF_ACC_FRAC - KF_INNOV_FRAC));
-	const unsigned sp = prod_shift(xp + KF_INNOV_FRAC + KF_POS_UNIT_SHIFT);
 
 	/* Per axis. With |v|, |p| <= their limits <= KF_STATE_LIMIT_MAX = 2^62 and
 	 * |a| <= 2^51, no sum below can overflow (the increments are < 2^50), so
 	 * each state is range-checked once, at its limit. */
+	const int32_t mp = st->mp, mv = st->mv, ma = st->ma;
+	const unsigned sp = st->sp, sv = st->sv, sa = st->sa;
 	const int64_t vlim = kf->par.vel_limit, plim = kf->par.pos_limit;
 	for (int i = 0; i < 3; i++) {
 		uint32_t zsat = 0, vsat = 0, psat = 0;
@@ -323,18 +350,11 @@ uint32_t kf_fixed_to_micro_si(const struct kf_fixed *kf, const struct kf_fixed_o
 	const struct kf_params *p = &kf->par;
 	for (int i = 0; i < 3; i++) {
 		uint32_t s0 = 0, s1 = 0, s2 = 0;
-		acc[i] = mpcal_fx_sat32(
-		    mpcal_fx_mul64x32(o->acc[i], p->si_mul[0], p->si_shift[0], &s0), &s0);
-		vel[i] = mpcal_fx_sat32(
-		    mpcal_fx_mul64x32(o->vel[i], p->si_mul[1], p->si_shift[1], &s1), &s1);
-		pos[i] = mpcal_fx_sat32(
-		    mpcal_fx_mul64x32(o->pos[i], p->si_mul[2], p->si_shift[2], &s2), &s2);
-		if (s0)
-			flags |= KF_FLAG_ACC(i);
-		if (s1)
-			flags |= KF_FLAG_VEL(i);
-		if (s2)
-			flags |= KF_FLAG_POS(i);
+		acc[i] = mpcal_fx_mul32x32_sat32(o->acc[i], p->si_mul[0], p->si_shift[0], &s0);
+		vel[i] = mpcal_fx_mul64x32_sat32(o->vel[i], p->si_mul[1], p->si_shift[1], &s1);
+		pos[i] = mpcal_fx_mul64x32_sat32(o->pos[i], p->si_mul[2], p->si_shift[2], &s2);
+		flags |= (s0 ? KF_FLAG_ACC(i) : 0u) | (s1 ? KF_FLAG_VEL(i) : 0u) |
+		         (s2 ? KF_FLAG_POS(i) : 0u);
 	}
 	return flags;
 }

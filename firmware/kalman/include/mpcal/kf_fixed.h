@@ -113,6 +113,21 @@ struct kf_params {
  * start-up only. */
 int kf_params_from_design(struct kf_params *p, const struct kf_design *d);
 
+/* What one covariance step hands to the state update, and, once the
+ * acceleration column has stopped changing, what every later step repeats.
+ * The column recursion does not depend on the data, and in integer arithmetic
+ * it reaches an exact fixed point (after about 97 000 steps with the default
+ * design at 200 Hz, 8 min): from then on the gains, the shifts, the column's
+ * own saturation count and the increments of the velocity/position block are
+ * the same at every step, and the update reuses them bit for bit. */
+struct kf_fixed_step {
+	int32_t mp, mv, ma;                    /* gain mantissas K_p, K_v, K_a */
+	int xp, xv, xa;                        /* and exponents: K = m * 2^-x */
+	unsigned sp, sv, sa;                   /* shifts of the state products K y */
+	uint32_t csat;                         /* saturations of the column arithmetic */
+	struct mpcal_i128 d_ppp, d_ppv, d_pvv; /* block increments besides P_pv, P_vv */
+};
+
 struct kf_fixed {
 	struct kf_params par;
 	int64_t a[3]; /* Q24 ug */
@@ -126,9 +141,11 @@ struct kf_fixed {
 	int kx[3];
 	int32_t r_m; /* r = r_m * 2^r_e */
 	unsigned r_e;
-	uint32_t flags;     /* sticky KF_FLAG_* */
-	uint32_t sat_count; /* sticky count of saturations (mpcal_fx_* convention) */
-	uint64_t n;         /* updates done */
+	uint32_t flags;            /* sticky KF_FLAG_* */
+	uint32_t sat_count;        /* sticky count of saturations (mpcal_fx_* convention) */
+	uint64_t n;                /* updates done */
+	struct kf_fixed_step step; /* of the last update */
+	int steady;                /* the column is at its fixed point: step is reused */
 };
 
 struct kf_fixed_out {
