@@ -366,3 +366,54 @@ TEST(KfFixed, SetParamsKeepsTheState)
 	EXPECT_EQ(kf_fixed_set_params(&kf, &bad), -1);
 	EXPECT_EQ(kf.par.r, p2.r);
 }
+
+TEST(KfFixed, ReusedSteadyStepIsBitExact)
+{
+	// Once the acceleration column reaches its fixed point the update reuses
+	// the last covariance step. A twin that is made to recompute it at every
+	// update must stay identical in every state, covariance entry and flag,
+	// through the latch, a parameter change (which drops it) and saturation.
+	struct kf_params p = params();
+	p.vel_limit = INT64_C(1) << 41; // reached within the run: flags and counts too
+	struct kf_fixed kf, full;
+	ASSERT_EQ(kf_fixed_init(&kf, &p), 0);
+	ASSERT_EQ(kf_fixed_init(&full, &p), 0);
+	kft::StaticSensor s(11);
+	long latched_at = -1, relatched_at = -1;
+	struct kf_params p2 = params(kDt * (1.0 - 35e-6));
+	p2.vel_limit = p.vel_limit;
+	for (long t = 0; t < 240000; t++) {
+		if (t == 120000) {
+			ASSERT_EQ(kf_fixed_set_params(&kf, &p2), 0);
+			ASSERT_EQ(kf_fixed_set_params(&full, &p2), 0);
+			ASSERT_FALSE(kf.steady);
+		}
+		const auto z = s.next();
+		struct kf_fixed_out o1, o2;
+		full.steady = 0;
+		kf_fixed_update(&kf, z.data(), &o1);
+		kf_fixed_update(&full, z.data(), &o2);
+		if (kf.steady && latched_at < 0)
+			latched_at = t;
+		if (t >= 120000 && kf.steady && relatched_at < 0)
+			relatched_at = t;
+		ASSERT_EQ(std::memcmp(kf.a, full.a, sizeof kf.a), 0) << t;
+		ASSERT_EQ(std::memcmp(kf.v, full.v, sizeof kf.v), 0) << t;
+		ASSERT_EQ(std::memcmp(kf.p, full.p, sizeof kf.p), 0) << t;
+		ASSERT_EQ(kf.paa, full.paa) << t;
+		ASSERT_EQ(kf.pva, full.pva) << t;
+		ASSERT_EQ(kf.ppa, full.ppa) << t;
+		ASSERT_TRUE(kf.pvv.hi == full.pvv.hi && kf.pvv.lo == full.pvv.lo) << t;
+		ASSERT_TRUE(kf.ppv.hi == full.ppv.hi && kf.ppv.lo == full.ppv.lo) << t;
+		ASSERT_TRUE(kf.ppp.hi == full.ppp.hi && kf.ppp.lo == full.ppp.lo) << t;
+		ASSERT_EQ(kf.flags, full.flags) << t;
+		ASSERT_EQ(kf.sat_count, full.sat_count) << t;
+		ASSERT_EQ(std::memcmp(kf.km, full.km, sizeof kf.km), 0) << t;
+		ASSERT_EQ(o1.flags, o2.flags) << t;
+	}
+	// the latch engages within the run, before and after the change
+	EXPECT_GT(latched_at, 50000);
+	EXPECT_LT(latched_at, 120000);
+	EXPECT_GT(relatched_at, 120000);
+	EXPECT_NE(kf.flags & KF_FLAG_VEL(2), 0u);
+}
