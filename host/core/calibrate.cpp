@@ -2,6 +2,10 @@
 
 #include "core/errors.hpp"
 
+extern "C" {
+#include "mpcal/physics.h"
+}
+
 #include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
@@ -29,6 +33,13 @@ std::string label_of(const Interval &iv, size_t number, const char *what)
 	o.precision(1);
 	o << what << " " << number << " (" << iv.t0 << "-" << iv.t1 << " s)";
 	return o.str();
+}
+
+std::string fmt_seconds(double t)
+{
+	char b[32];
+	std::snprintf(b, sizeof b, "%.1f", t);
+	return b;
 }
 
 double median(std::vector<double> v)
@@ -224,35 +235,80 @@ SixPositionResult six_position(const std::vector<Observation> &obs, double targe
 GyroCalResult calibrate_gyroscope(const std::vector<Detection> &dets, const GyroCalOptions &o)
 {
 	GyroCalResult R;
-	// Bias from the static poses: their spread includes the Earth-rate projection,
-	// which the plate fit cannot separate, so the spread (not the noise) sets sigma.
-	std::vector<Eigen::Vector3d> sm;
-	Eigen::Matrix3d cov_sum = Eigen::Matrix3d::Zero();
+	const double earth = o.unit == GyroUnit::DPS ? MPCAL_EARTH_RATE_RADPS * 180.0 / M_PI
+	                                             : MPCAL_EARTH_RATE_RADPS;
+	R.earth_rate_up = o.latitude_deg ? earth * std::sin(*o.latitude_deg * M_PI / 180.0) : 0.0;
+
+	// Static rests. A rest measures b + M w_e, the Earth rate in sensor axes. Its
+	// vertical component, Omega sin(latitude) along the up direction u that the
+	// accelerometer gives, is known; the horizontal one, Omega cos(latitude) towards
+	// north, points wherever the unknown heading puts it. With that part free, all a
+	// rest tells about the bias is its vertical component: one row
+	// u^T b = u^T l - Omega sin(latitude), weighted by u^T C u. (M u differs from u by
+	// the scale factors and angles, 1e-2 of an Earth rate that is itself below the
+	// noise of a rest.) Averaging whole rests instead would put the horizontal Earth
+	// rate, up to 0.0032 deg/s at 39 deg N, into the bias as a systematic error. A
+	// rest without accelerometer data (no up direction) gives the three rows b = l.
+	std::vector<Eigen::RowVector3d> rows;
+	std::vector<double> rhs;
+	Eigen::Vector3d plain = Eigen::Vector3d::Zero();
+	Eigen::Matrix3d plain_cov = Eigen::Matrix3d::Zero();
 	for (const auto &d : dets)
-		for (const auto &iv : d.intervals)
-			if (iv.kept && iv.kind == IntervalKind::Static) {
-				sm.push_back(iv.gyr_mean);
-				cov_sum += iv.gyr_cov;
+		for (const auto &iv : d.intervals) {
+			if (!iv.kept || iv.kind != IntervalKind::Static)
+				continue;
+			++R.static_poses;
+			const double an = iv.acc_mean.norm();
+			Eigen::Vector3d l = iv.gyr_mean;
+			if (an > 0 && std::isfinite(an)) {
+				const Eigen::Vector3d u = iv.acc_mean / an;
+				const double v = u.dot(iv.gyr_cov * u);
+				if (!(v > 0) || !std::isfinite(v))
+					throw InputError("gyro: a static pose at " +
+					                 fmt_seconds(iv.t0) +
+					                 " s has no gyro noise (constant output): "
+					                 "the gyro channel is stuck or missing");
+				const double sd = std::sqrt(v);
+				rows.push_back(u.transpose() / sd);
+				rhs.push_back((u.dot(l) - R.earth_rate_up) / sd);
+				l -= R.earth_rate_up * u;
+			} else {
+				const Eigen::LLT<Eigen::Matrix3d> llt(iv.gyr_cov);
+				if (llt.info() != Eigen::Success)
+					throw InputError("gyro: a static pose at " +
+					                 fmt_seconds(iv.t0) +
+					                 " s has a singular gyro covariance");
+				// Whitened rows W b = W l with W^T W = C^-1, W = L^-1.
+				const Eigen::Matrix3d W =
+				    llt.matrixL().solve(Eigen::Matrix3d::Identity());
+				const Eigen::Vector3d wl = W * l;
+				for (int k = 0; k < 3; ++k) {
+					rows.push_back(W.row(k));
+					rhs.push_back(wl[k]);
+				}
 			}
-	R.static_poses = sm.size();
-	if (!sm.empty()) {
-		Eigen::Vector3d m = Eigen::Vector3d::Zero();
-		for (const auto &v : sm)
-			m += v;
-		m /= static_cast<double>(sm.size());
-		const double n = static_cast<double>(sm.size());
-		Eigen::Matrix3d C = cov_sum / (n * n); // propagated noise of the average
-		if (sm.size() >= 5) {
-			Eigen::Matrix3d S = Eigen::Matrix3d::Zero();
-			for (const auto &v : sm)
-				S += (v - m) * (v - m).transpose();
-			S /= (n - 1.0) * n;
-			for (int k = 0; k < 3; ++k)
-				if (S(k, k) > C(k, k))
-					C = S; // the empirical spread is larger: use it
+			plain += l;
+			plain_cov += iv.gyr_cov;
 		}
-		R.static_bias = m;
-		R.static_bias_cov = C;
+	if (!rows.empty()) {
+		Eigen::Matrix3d info = Eigen::Matrix3d::Zero();
+		Eigen::Vector3d y = Eigen::Vector3d::Zero();
+		for (size_t i = 0; i < rows.size(); ++i) {
+			info += rows[i].transpose() * rows[i];
+			y += rows[i].transpose() * rhs[i];
+		}
+		const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(info);
+		R.static_bias_full = es.eigenvalues()[0] > 1e-6 * es.eigenvalues()[2];
+		if (R.static_bias_full) {
+			R.static_bias = info.ldlt().solve(y);
+			R.static_bias_cov = info.inverse();
+		} else {
+			// The rests' up directions lie in a plane or on a line: only for matching
+			// the plate rates, their plain mean (Earth rate's vertical part removed).
+			const double n = static_cast<double>(R.static_poses);
+			R.static_bias = plain / n;
+			R.static_bias_cov = plain_cov / (n * n);
+		}
 	}
 	size_t number = 0;
 	for (size_t d = 0; d < dets.size(); ++d)
@@ -261,7 +317,8 @@ GyroCalResult calibrate_gyroscope(const std::vector<Detection> &dets, const Gyro
 			if (!iv.kept || iv.kind != IntervalKind::Rotation)
 				continue;
 			++number;
-			const double meas = (iv.gyr_mean - R.static_bias).norm();
+			const Eigen::Vector3d w = iv.gyr_mean - R.static_bias;
+			const double meas = w.norm();
 			double best = NAN, err = INFINITY;
 			for (double r : o.plate_rates) {
 				const double e = std::fabs(meas / std::fabs(r) - 1.0);
@@ -283,7 +340,17 @@ GyroCalResult calibrate_gyroscope(const std::vector<Detection> &dets, const Gyro
 			Observation ob;
 			ob.mean = iv.gyr_mean;
 			ob.cov = iv.gyr_cov;
+			// The plate rate is relative to the Earth, so the sensor turns at the
+			// plate rate plus the Earth rate. To first order the norm grows by the
+			// Earth rate's component along the rotation; its vertical part is
+			// Omega sin(latitude) times the cosine between the rotation and the up
+			// direction (+-1 for a plate turning about the vertical: the sign is the
+			// sense). The horizontal part lies across a vertical plate axis and turns
+			// with the plate: it enters only squared (below 2e-7 deg/s at 40 deg/s).
 			ob.target = best;
+			const double an = iv.acc_mean.norm();
+			if (an > 0 && meas > 0)
+				ob.target += R.earth_rate_up * w.dot(iv.acc_mean) / (meas * an);
 			ob.t0 = iv.t0;
 			ob.t1 = iv.t1;
 			ob.label = lab;
@@ -305,13 +372,14 @@ GyroCalResult calibrate_gyroscope(const std::vector<Detection> &dets, const Gyro
 	for (const auto &ob : R.obs)
 		rates.push_back(ob.target);
 	fo.g_scale = median(rates);
-	if (R.static_poses > 0) {
-		// Whitened prior rows U (b - b0) with U^T U = C^-1.
-		const Eigen::Matrix3d info = R.static_bias_cov.inverse();
-		const Eigen::Matrix3d U = Eigen::LLT<Eigen::Matrix3d>(info).matrixU();
-		fo.prior_rows = Eigen::MatrixXd::Zero(3, 9);
-		fo.prior_rows.block<3, 3>(0, 0) = U;
-		fo.prior_rhs = U * R.static_bias;
+	// The rests enter the same least squares as whitened prior rows on the bias, so
+	// the reported covariance holds their information and its correlations.
+	fo.prior_rows = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(rows.size()), 9);
+	fo.prior_rhs = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(rows.size()));
+	for (size_t i = 0; i < rows.size(); ++i) {
+		const auto r = static_cast<Eigen::Index>(i);
+		fo.prior_rows.block<1, 3>(r, 0) = rows[i];
+		fo.prior_rhs[r] = rhs[i];
 	}
 	Vec9 start = Vec9::Zero();
 	start.head<3>() = R.static_bias;

@@ -8,6 +8,7 @@
 #include "core/fit.hpp"
 
 #include <array>
+#include <optional>
 #include <vector>
 
 namespace mpcal
@@ -62,15 +63,25 @@ struct GyroCalOptions {
 	std::vector<double> plate_rates; // known rates (gyro unit), matched by norm
 	double rate_tolerance = 0.05;    // relative mismatch allowed when matching
 	size_t min_segments = 6;
+	// Site latitude: the Earth rate's vertical component Omega sin(latitude) adds to
+	// the rate of a plate turning about the vertical (with the sign of its sense) and
+	// is what a static rest measures along the vertical. Without it the Earth rate is
+	// taken as zero, an error of up to 0.0042 deg/s in every segment and rest.
+	std::optional<double> latitude_deg;
+	GyroUnit unit = GyroUnit::DPS; // the gyro numbers' unit, for the Earth rate
 };
 
 struct GyroCalResult {
 	FitResult fit;
 	std::vector<Observation> obs;
 	std::vector<PoseRef> refs;
+	// The static rests' own estimate of the bias (least squares of their vertical
+	// components, see calibrate_gyroscope), for the report; the fit uses the rows.
 	Eigen::Vector3d static_bias = Eigen::Vector3d::Zero();
 	Eigen::Matrix3d static_bias_cov = Eigen::Matrix3d::Zero();
+	bool static_bias_full = false; // the rests' up directions determine all three axes
 	size_t static_poses = 0;
+	double earth_rate_up = 0.0; // Omega sin(latitude) in the gyro unit (0 without latitude)
 	std::vector<std::string> rejected; // segments whose rate matched no plate rate
 };
 

@@ -43,6 +43,17 @@ inline mpcal::Vec9 accel_truth(const adis_emu_scenario &sc)
 	return p;
 }
 
+inline mpcal::Vec9 gyro_truth(const adis_emu_scenario &sc)
+{
+	mpcal::Vec9 p;
+	for (int k = 0; k < 3; ++k) {
+		p[k] = sc.gyro.bias[k];
+		p[3 + k] = sc.gyro.scale[k];
+		p[6 + k] = sc.gyro.misalign[k];
+	}
+	return p;
+}
+
 inline mpcal::Series run(const adis_emu_scenario &sc, uint64_t seed)
 {
 	adis_emu *e = adis_emu_create(&sc, seed);

@@ -135,3 +135,105 @@ TEST(Emulator, MonteCarloOnThePapers39OrientationsReachesTheCramerRaoBound)
 	EXPECT_GE(all, 0.93);
 	EXPECT_LE(all, 0.97);
 }
+
+// The gyro the same way, on the shipped rotation-plate session (common/scenarios/
+// rate_plate.scn: plate about the vertical at +-100 deg/s on three faces and +-40
+// deg/s on four cube corners, static rests between), through the detector and
+// calibrate_gyroscope with the site's latitude for the Earth rate.
+TEST(Emulator, GyroMonteCarloOnTheRotationPlateReachesTheCramerRaoBound)
+{
+	auto sc = emu::load(kScn + "rate_plate.scn");
+	// The bound is for white noise: the bias instability and random walk go.
+	sc->gyro_noise.bias_instability = sc->accel_noise.bias_instability = 0;
+	sc->gyro_noise.random_walk = sc->accel_noise.random_walk = 0;
+	// Terms of the emulator that the fit's model (eq. 1 in the eq. 10 form) lacks must
+	// be off in the scenario; the Earth rate stays on (the fit models it).
+	for (int i = 0; i < 3; ++i) {
+		for (int j = 0; j < 3; ++j)
+			ASSERT_EQ(sc->gyro_g_sens[i][j], 0.0) << "rate_plate.scn: g-sensitivity";
+		ASSERT_EQ(sc->gyro.nonlinear[i], 0.0);
+		ASSERT_EQ(sc->gyro.bias_tempco[i], 0.0);
+		ASSERT_EQ(sc->gyro.scale_tempco[i], 0.0);
+	}
+	ASSERT_EQ(sc->supply_v, ADIS_SUPPLY_NOMINAL_V) << "supply sensitivity";
+	const Vec9 truth = emu::gyro_truth(*sc);
+	// The emulator's gyro noise: white of density D before the unity-DC-gain filter,
+	// then quantised at the +-300 deg/s LSB: per-sample variance D^2 fs/2 + LSB^2/12.
+	const double fs = 1.0 / (ADIS_TB_FAST_S * (ADIS_SMPL_PRD_200HZ + 1));
+	const double D = sc->gyro_noise.density;
+	const double lsb = ADIS_GYRO_DPS_PER_LSB_300;
+	const double per_n = D * D * fs / 2.0 + lsb * lsb / 12.0;
+	auto truth_at = [&](const Interval &iv) {
+		adis_emu_truth tr;
+		adis_emu_scenario_truth_at(sc.get(),
+		                           static_cast<uint64_t>(0.5 * (iv.t0 + iv.t1) * 1e9), &tr);
+		return tr;
+	};
+	GyroCalOptions go;
+	go.plate_rates = {100.0, 40.0};
+	go.latitude_deg = sc->latitude_deg;
+	go.fit.jackknife = false;
+	constexpr int kSeeds = 200;
+	Vec9 sq = Vec9::Zero(), covered = Vec9::Zero(), crb_sum = Vec9::Zero();
+	for (int seed = 1; seed <= kSeeds; ++seed) {
+		Series s = emu::run(*sc, static_cast<uint64_t>(seed));
+		finish_series(s, 0.0);
+		const Detection d = detect(s, DetectOptions{});
+		const GyroCalResult r = calibrate_gyroscope({d}, go);
+		ASSERT_TRUE(r.fit.converged) << "seed " << seed;
+		ASSERT_EQ(r.obs.size(), 14u) << "seed " << seed;
+		ASSERT_EQ(r.static_poses, 8u) << "seed " << seed;
+		// Cramer-Rao bound for exactly these segments and rests: the true rates
+		// (plate plus Earth), the model noise; each rest's information is its vertical
+		// component (the horizontal Earth rate's direction depends on the unknown
+		// heading), as in the fit.
+		FitOptions fo;
+		std::vector<Eigen::RowVector3d> rows;
+		for (const auto &iv : d.intervals) {
+			if (!iv.kept || iv.kind != IntervalKind::Static)
+				continue;
+			const adis_emu_truth tr = truth_at(iv);
+			const Eigen::Vector3d u =
+			    Eigen::Vector3d(tr.f_g[0], tr.f_g[1], tr.f_g[2]).normalized();
+			rows.push_back(u.transpose() /
+			               std::sqrt(per_n / static_cast<double>(iv.n)));
+		}
+		fo.prior_rows = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(rows.size()), 9);
+		fo.prior_rhs = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(rows.size()));
+		for (size_t i = 0; i < rows.size(); ++i)
+			fo.prior_rows.block<1, 3>(static_cast<Eigen::Index>(i), 0) = rows[i];
+		std::vector<Observation> ideal;
+		for (const auto &ref : r.refs) {
+			const Interval &iv = d.intervals[ref.interval];
+			const adis_emu_truth tr = truth_at(iv);
+			ASSERT_EQ(tr.kind, ADIS_EMU_SEG_PLATE) << "seed " << seed;
+			const Eigen::Vector3d w(tr.w_dps[0], tr.w_dps[1], tr.w_dps[2]);
+			Observation ob;
+			ob.mean = forward(truth, w);
+			ob.cov = Eigen::Matrix3d::Identity() * per_n / static_cast<double>(iv.n);
+			ob.target = w.norm();
+			ideal.push_back(ob);
+		}
+		const Mat9 crb = information_matrix(ideal, fo, truth).inverse();
+		crb_sum += crb.diagonal();
+		const Vec9 e = r.fit.p - truth;
+		sq += e.cwiseAbs2();
+		for (int k = 0; k < 9; ++k)
+			covered[k] += std::fabs(e[k]) <= 1.959964 * r.fit.sigma[k];
+	}
+	double all = 0;
+	for (int k = 0; k < 9; ++k) {
+		const double rms = std::sqrt(sq[k] / kSeeds),
+		             bound = std::sqrt(crb_sum[k] / kSeeds);
+		const double cov = covered[k] / kSeeds;
+		std::printf("  %-9s rms %.3e  CRB %.3e  ratio %.3f  coverage %.3f\n",
+		            kParamNames[k], rms, bound, rms / bound, cov);
+		EXPECT_LE(rms, 1.2 * bound) << kParamNames[k];
+		EXPECT_GE(cov, 0.90) << kParamNames[k];
+		all += cov;
+	}
+	all /= 9;
+	std::printf("  coverage over all parameters %.4f\n", all);
+	EXPECT_GE(all, 0.93);
+	EXPECT_LE(all, 0.97);
+}
