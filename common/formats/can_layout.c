@@ -69,10 +69,11 @@ uint8_t mpcal_can_status(const struct mpcal_sample *s)
 	return st;
 }
 
-int16_t mpcal_can_to_wire(int32_t v, int32_t units_per_bit, bool *sat)
+/* Round half away from zero, then clamp: INT16_MIN is kept free as the "not
+ * available" marker. Inlined into the packers, where units_per_bit is a
+ * constant and the division becomes a multiplication. */
+static inline int16_t to_wire(int32_t v, int32_t units_per_bit, bool *sat)
 {
-	/* Round half away from zero, then clamp: INT16_MIN is kept free as the
-	 * "not available" marker. */
 	int64_t a = v < 0 ? -(int64_t)v : (int64_t)v;
 	int64_t q = (a + units_per_bit / 2) / units_per_bit;
 	if (v < 0)
@@ -86,6 +87,11 @@ int16_t mpcal_can_to_wire(int32_t v, int32_t units_per_bit, bool *sat)
 		return -MPCAL_CAN_WIRE_MAX;
 	}
 	return (int16_t)q;
+}
+
+int16_t mpcal_can_to_wire(int32_t v, int32_t units_per_bit, bool *sat)
+{
+	return to_wire(v, units_per_bit, sat);
 }
 
 int16_t mpcal_can_temp_to_wire(uint16_t raw_word)
@@ -119,11 +125,11 @@ static void frame_init(struct mpcal_can_frame *f, uint32_t base, const struct mp
 	f->data[1] = status;
 }
 
-static void put_triplet(struct mpcal_can_frame *f, size_t off, const int32_t v[3], int32_t upb,
-                        bool present, bool *sat)
+static inline void put_triplet(struct mpcal_can_frame *f, size_t off, const int32_t v[3],
+                               int32_t upb, bool present, bool *sat)
 {
 	for (size_t i = 0; i < 3; i++) {
-		int16_t w = present ? mpcal_can_to_wire(v[i], upb, sat) : MPCAL_CAN_WIRE_NA;
+		int16_t w = present ? to_wire(v[i], upb, sat) : MPCAL_CAN_WIRE_NA;
 		mpcal_put_le16s(&f->data[off + 2 * i], w);
 	}
 }

@@ -63,6 +63,24 @@ static int to_mul_shift(double f, int32_t *mul, uint8_t *shift)
 	return 0;
 }
 
+/* factor f > 0 as round(f / 2^pre * 2^(64 + sh)) with a 62-bit mantissa in
+ * [2^61, 2^62]; pre makes f / 2^pre < 1/4 so that the mantissa needs sh >= 0 */
+static int to_mul_hi(double f, int64_t *mul, uint8_t *pre, uint8_t *shift)
+{
+	int e;
+	if (!isfinite(f) || f <= 0.0)
+		return -1;
+	(void)frexp(f, &e); /* f = m * 2^e, 0.5 <= m < 1 */
+	int k = e + 2 > 0 ? e + 2 : 0;
+	int sh = -2 - (e - k); /* f * 2^(64 + sh - k) = m * 2^62 */
+	if (k > 62 || sh < 0 || sh > 62)
+		return -1;
+	*mul = (int64_t)nearbyint(ldexp(f, 64 + sh - k));
+	*pre = (uint8_t)k;
+	*shift = (uint8_t)sh;
+	return 0;
+}
+
 int kf_params_from_design(struct kf_params *p, const struct kf_design *d)
 {
 	memset(p, 0, sizeof(*p));
@@ -91,9 +109,9 @@ int kf_params_from_design(struct kf_params *p, const struct kf_design *d)
 	const double f_vel = MPCAL_STANDARD_GRAVITY_MPS2 * d->dt_s / (double)(1 << KF_ACC_FRAC);
 	const double f_pos =
 	    MPCAL_STANDARD_GRAVITY_MPS2 * d->dt_s * d->dt_s * (double)(1 << KF_POS_UNIT_SHIFT);
-	if (to_mul_shift(f_acc, &p->si_mul[0], &p->si_shift[0]) ||
-	    to_mul_shift(f_vel, &p->si_mul[1], &p->si_shift[1]) ||
-	    to_mul_shift(f_pos, &p->si_mul[2], &p->si_shift[2]))
+	if (to_mul_shift(f_acc, &p->si_acc_mul, &p->si_acc_shift) ||
+	    to_mul_hi(f_vel, &p->si_mul[0], &p->si_pre[0], &p->si_shift[0]) ||
+	    to_mul_hi(f_pos, &p->si_mul[1], &p->si_pre[1], &p->si_shift[1]))
 		return -1;
 	return 0;
 }
@@ -104,8 +122,11 @@ static int params_valid(const struct kf_params *p)
 	    p->vel_limit <= 0 || p->pos_limit <= 0 || p->vel_limit > KF_STATE_LIMIT_MAX ||
 	    p->pos_limit > KF_STATE_LIMIT_MAX)
 		return 0;
-	for (int i = 0; i < 3; i++)
-		if (p->si_mul[i] <= 0 || p->si_shift[i] > 62)
+	if (p->si_acc_mul <= 0 || p->si_acc_shift > 62)
+		return 0;
+	for (int i = 0; i < 2; i++)
+		if (p->si_mul[i] <= 0 || p->si_mul[i] > (INT64_C(1) << 62) || p->si_pre[i] > 62 ||
+		    p->si_shift[i] > 62)
 			return 0;
 	return 1;
 }
@@ -343,6 +364,36 @@ void kf_fixed_update(struct kf_fixed *kf, const int32_t accel_in[3], struct kf_f
 	}
 }
 
+/* round(x * 2^pre * mul / 2^(64 + sh)) saturated to int32, ties up: the high
+ * word of the product, one rounding add and shift (see struct kf_params) */
+static inline int32_t hi_word_sat32(int64_t x, int64_t mul, unsigned pre, unsigned sh,
+                                    uint32_t *sat)
+{
+	const int64_t lim = INT64_C(1) << (62u - pre); /* |x| * 2^pre stays below 2^62 */
+	if (x >= lim || x <= -lim) {
+		/* beyond 2^31 by far: f >= 2^(pre - 3) */
+		mpcal_fx_note_sat(sat);
+		return x < 0 ? INT32_MIN : INT32_MAX;
+	}
+	int64_t hi, r;
+#ifdef MPCAL_FX_NATIVE_I128
+	const mpcal_fx_n128 p = (mpcal_fx_n128)(x * (INT64_C(1) << pre)) * mul; /* < 2^124 */
+	hi = (int64_t)(p >> 64);
+	const uint64_t lo = (uint64_t)p;
+#else
+	const struct mpcal_i128 p = mpcal_i128_mul64(x * (INT64_C(1) << pre), mul);
+	hi = p.hi;
+	const uint64_t lo = p.lo;
+#endif
+	/* |hi| < 2^60: the rounding add cannot overflow; the low word only
+	 * matters for sh = 0 */
+	if (sh == 0)
+		r = hi + (int64_t)(lo >> 63);
+	else
+		r = (hi + (INT64_C(1) << (sh - 1u))) >> sh;
+	return mpcal_fx_sat32(r, sat);
+}
+
 uint32_t kf_fixed_to_micro_si(const struct kf_fixed *kf, const struct kf_fixed_out *o,
                               int32_t acc[3], int32_t vel[3], int32_t pos[3])
 {
@@ -350,9 +401,9 @@ uint32_t kf_fixed_to_micro_si(const struct kf_fixed *kf, const struct kf_fixed_o
 	const struct kf_params *p = &kf->par;
 	for (int i = 0; i < 3; i++) {
 		uint32_t s0 = 0, s1 = 0, s2 = 0;
-		acc[i] = mpcal_fx_mul32x32_sat32(o->acc[i], p->si_mul[0], p->si_shift[0], &s0);
-		vel[i] = mpcal_fx_mul64x32_sat32(o->vel[i], p->si_mul[1], p->si_shift[1], &s1);
-		pos[i] = mpcal_fx_mul64x32_sat32(o->pos[i], p->si_mul[2], p->si_shift[2], &s2);
+		acc[i] = mpcal_fx_mul32x32_sat32(o->acc[i], p->si_acc_mul, p->si_acc_shift, &s0);
+		vel[i] = hi_word_sat32(o->vel[i], p->si_mul[0], p->si_pre[0], p->si_shift[0], &s1);
+		pos[i] = hi_word_sat32(o->pos[i], p->si_mul[1], p->si_pre[1], p->si_shift[1], &s2);
 		flags |= (s0 ? KF_FLAG_ACC(i) : 0u) | (s1 ? KF_FLAG_VEL(i) : 0u) |
 		         (s2 ? KF_FLAG_POS(i) : 0u);
 	}

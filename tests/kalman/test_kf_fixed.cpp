@@ -82,6 +82,9 @@ TEST(KfFixed, RejectsBadParameters)
 	q = p;
 	q.si_shift[1] = 63;
 	EXPECT_EQ(kf_fixed_init(&kf, &q), -1);
+	q = p;
+	q.si_mul[0] = 0;
+	EXPECT_EQ(kf_fixed_init(&kf, &q), -1);
 	EXPECT_EQ(kf_fixed_init(&kf, &p), 0);
 	struct kf_float kff;
 	bad = d;
@@ -261,6 +264,39 @@ TEST(KfFixed, MicroSiOutputs)
 	EXPECT_EQ(f, KF_FLAG_POS(0) | KF_FLAG_VEL(2));
 	EXPECT_EQ(x[0], INT32_MAX);
 	EXPECT_EQ(v[2], INT32_MIN);
+	// Against the exact product over the whole range, at 200 Hz and at a slow
+	// rate where the position factor exceeds 1/4 (pre-shifted): within half a
+	// unit plus the factor's 2^-53 representation error, saturated beyond.
+	for (double dt : {kDt, 0.078}) {
+		const struct kf_params q = params(dt);
+		ASSERT_EQ(kf_fixed_init(&kf, &q), 0);
+		const long double fv = 9.80665L * dt / 16, fp = 9.80665L * dt * dt * 256;
+		uint64_t rs = 12345;
+		for (int k = 0; k < 20000; k++) {
+			rs = rs * 6364136223846793005ULL + 1442695040888963407ULL;
+			const int64_t st = static_cast<int64_t>(rs) >> (rs % 40 + 1);
+			o.vel[0] = st;
+			o.pos[0] = -st;
+			const uint32_t fl = kf_fixed_to_micro_si(&kf, &o, a, v, x);
+			const long double ev = st * fv, ep = -st * fp;
+			if (std::fabs(static_cast<double>(ev)) < 2.1e9) {
+				ASSERT_NEAR(static_cast<double>(v[0] - ev), 0.0,
+				            0.5 + 1e-12 * std::fabs(double(ev)))
+				    << st;
+				ASSERT_EQ(fl & KF_FLAG_VEL(0), 0u);
+			} else if (std::fabs(static_cast<double>(ev)) > 2.2e9) {
+				ASSERT_EQ(v[0], ev > 0 ? INT32_MAX : INT32_MIN) << st;
+				ASSERT_NE(fl & KF_FLAG_VEL(0), 0u);
+			}
+			if (std::fabs(static_cast<double>(ep)) < 2.1e9) {
+				ASSERT_NEAR(static_cast<double>(x[0] - ep), 0.0,
+				            0.5 + 1e-12 * std::fabs(double(ep)))
+				    << st;
+			} else if (std::fabs(static_cast<double>(ep)) > 2.2e9) {
+				ASSERT_EQ(x[0], ep > 0 ? INT32_MAX : INT32_MIN) << st;
+			}
+		}
+	}
 }
 
 TEST(KfFixed, FloatTwinAgreesOnAStaticRun)

@@ -506,6 +506,18 @@ static inline struct mpcal_i128 mpcal_i128_mul64(int64_t a, int64_t b)
 
 static inline struct mpcal_i128 mpcal_i128_rshift_round(struct mpcal_i128 a, unsigned s)
 {
+	if (s < 64u) {
+		/* in words: no 128-bit shift (the Kalman products shift by <= 62) */
+		const uint64_t rem = a.lo & ((UINT64_C(1) << s) - 1u), half = UINT64_C(1) << (s - 1u);
+		struct mpcal_i128 q;
+		q.lo = (a.lo >> s) | ((uint64_t)a.hi << (64u - s));
+		q.hi = a.hi >> s;
+		if (rem > half || (rem == half && (q.lo & 1u))) {
+			q.lo++;
+			q.hi += q.lo == 0;
+		}
+		return q;
+	}
 	return mpcal_i128_from_native(mpcal_fx_n128_rshift_round(mpcal_i128_to_native(a), s));
 }
 #else

@@ -13,8 +13,8 @@
 
 static inline long kf_bench_n(int argc, char **argv)
 {
-	if (argc != 2) {
-		fprintf(stderr, "usage: %s N  (number of filter updates)\n", argv[0]);
+	if (argc < 2 || argc > 3) {
+		fprintf(stderr, "usage: %s N [steady]  (number of filter updates)\n", argv[0]);
 		exit(2);
 	}
 	char *end = NULL;

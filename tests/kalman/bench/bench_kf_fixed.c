@@ -1,5 +1,9 @@
 /* Benchmark: N updates of the fixed-point filter (three axes, shared
- * covariance). Run under callgrind; see firmware/kalman/README.md. */
+ * covariance). Run under callgrind; see firmware/kalman/README.md. With a
+ * second argument "steady" the filter is first run to the fixed point of its
+ * covariance recursion, so the N updates reuse the covariance step. */
+#include <string.h>
+
 #include "bench_common.h"
 #include "mpcal/kf_fixed.h"
 
@@ -18,6 +22,14 @@ int main(int argc, char **argv)
 	}
 	struct kf_fixed_out out;
 	int64_t sink = 0;
+	if (argc > 2 && !strcmp(argv[2], "steady")) {
+		for (long i = 0; i < 2000000 && !kf.steady; i++)
+			kf_fixed_update(&kf, in[i % KF_BENCH_BUF], NULL);
+		if (!kf.steady) {
+			fprintf(stderr, "bench_kf_fixed: no fixed point reached\n");
+			return 1;
+		}
+	}
 	for (long i = 0; i < n; i++) {
 		kf_fixed_update(&kf, in[i % KF_BENCH_BUF], &out);
 		sink += out.pos[2];

@@ -103,9 +103,15 @@ struct kf_params {
 	int64_t p0_pp;     /* Q12 (ug*dt^2)^2 */
 	int64_t vel_limit; /* |v| limit, Q4 ug*dt, 0 < limit <= KF_STATE_LIMIT_MAX */
 	int64_t pos_limit; /* |p| limit, units of 2^8 ug*dt^2, idem */
-	/* kf_fixed_to_micro_si(): output = round(state * si_mul / 2^si_shift) */
-	int32_t si_mul[3]; /* acc, vel, pos */
-	uint8_t si_shift[3];
+	/* kf_fixed_to_micro_si(): acc = round(a * si_acc_mul / 2^si_acc_shift) with a
+	 * 31-bit factor; vel and pos (j = 0, 1) = round(x * 2^si_pre[j] * si_mul[j] /
+	 * 2^(64 + si_shift[j])) with a 62-bit factor, so that the result is the
+	 * high word of one 64 x 64-bit product (ties round up; |x| >= 2^(62 -
+	 * si_pre) saturates). */
+	int32_t si_acc_mul;
+	uint8_t si_acc_shift;
+	uint8_t si_pre[2], si_shift[2];
+	int64_t si_mul[2];
 };
 
 /* Convert a design to parameters. Returns 0, or -1 if a value is not finite,
