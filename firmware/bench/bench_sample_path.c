@@ -7,8 +7,12 @@
  *   valgrind --tool=callgrind --callgrind-out-file=cg.%p bench_sample_path 20000
  *   valgrind --tool=callgrind --callgrind-out-file=cg.%p bench_sample_path 40000
  *   (Ir(40000) - Ir(20000)) / 20000 = instructions per sensor sample
- * Argument 2 "native" measures --rate native (no resampler); argument 3 "nokf"
- * leaves the Kalman filter out (the [filter] enabled = no configuration). */
+ * Argument 2 "native" measures --rate native (no resampler; "grid" for the
+ * default); argument 3 "nokf" leaves the Kalman filter out (the [filter]
+ * enabled = no configuration), "steady" first runs the filter to the fixed
+ * point of its covariance recursion (reached after about 8 min of samples), so
+ * that the measured samples cost what they cost from then on; "kf" measures
+ * the first samples after start-up, where the covariance is still moving. */
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -64,12 +68,26 @@ int main(int argc, char **argv)
 		return 1;
 	}
 	struct kf_design des;
-	kf_design_default(&des, (double)d.period_nominal_ns * 1e-9);
+	/* the daemon's filter interval: the grid's, or the sensor's at the native rate */
+	kf_design_default(&des, (double)(native ? d.period_nominal_ns : ADISD_GRID_NS) * 1e-9);
 	if (kf_params_from_design(&d.kf_par, &des) < 0 || kf_fixed_init(&d.kf, &d.kf_par) < 0)
 		return 1;
 	d.kf_on = !(argc > 3 && !strcmp(argv[3], "nokf"));
+	if (argc > 3 && !strcmp(argv[3], "steady")) {
+		const int32_t rest[3] = {0, 0, 1000000};
+		for (long k = 0; k < 2000000 && !d.kf.steady; k++)
+			kf_fixed_update(&d.kf, rest, NULL);
+		if (!d.kf.steady) {
+			fprintf(stderr, "the filter's covariance did not reach its fixed point\n");
+			return 1;
+		}
+	}
 	adisd_rs_init(&d.rs, ADISD_RS_CUBIC, d.period_nominal_ns);
 	mpcal_can_config_default(&d.cancfg);
+	if (getenv("BENCH_KF_FRAMES"))
+		d.cancfg.send_kf = true;
+	if (getenv("BENCH_FD"))
+		d.cancfg.mode = MPCAL_CAN_FDMODE;
 	d.opt.can_health_every = 200;
 
 	for (long k = 0; k < n; k++) {

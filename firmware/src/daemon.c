@@ -403,7 +403,8 @@ int adisd_setup(struct adisd *d, const struct adisd_options *o)
 		          d->calib.gyro.calibrated ? "; gyro calibrated too" : "");
 	}
 	d->kf_on = o->kf_enabled;
-	if (d->kf_on && kf_setup(d, d->period_nominal_ns, true) < 0) {
+	if (d->kf_on &&
+	    kf_setup(d, o->rate_native ? d->period_nominal_ns : ADISD_GRID_NS, true) < 0) {
 		adisd_log(ADISD_LOG_ERR, "the Kalman filter parameters do not fit its fixed-point "
 		                         "formats (see [filter])");
 		return ADISD_EXIT_CONFIG;
@@ -620,7 +621,7 @@ static int reinit(struct adisd *d, enum adisd_event why, int64_t value)
 	adisd_rs_restart(&d->rs);
 	if (d->kf_on)
 		kf_fixed_init(&d->kf, &d->kf_par);
-	d->kf_dt_refined = false;
+	d->period_measured = false;
 	int rc = adisd_start_sensor(d, true);
 	if (rc == 0) {
 		d->recovered_pending = true;
@@ -759,6 +760,32 @@ static void emit(struct adisd *d, const struct mpcal_sample *o, int64_t edge_ns,
 		adisd_stop_requested = 1;
 }
 
+/* The Kalman filter runs on the output stream: on the 200.000 Hz grid its
+ * sample interval is exactly 5 ms, with --rate native it is the sensor's
+ * (measured) period. Filtering after the resampler rather than before also
+ * means the resampler interpolates the calibrated values only. */
+static void filter_sample(struct adisd *d, struct mpcal_sample *s, int64_t edge_ns)
+{
+	if (!d->kf_on)
+		return;
+	struct kf_fixed_out ko;
+	kf_fixed_update(&d->kf, s->accel, &ko);
+	uint32_t f = kf_fixed_to_micro_si(&d->kf, &ko, s->kf_acc, s->kf_vel, s->kf_pos);
+	s->kf_sat = (uint16_t)((ko.flags | f) & 0x1FFu);
+	s->present |= MPCAL_P_KF_ALL;
+	s->flags |= MPCAL_SF_KF_ON;
+	if (s->kf_sat || (ko.flags & (KF_FLAG_COV | KF_FLAG_ARITH)))
+		s->flags |= MPCAL_SF_KF_SAT;
+	/* Counted per sample with a state at its limit (the filter's own
+	 * arithmetic saturations included); logged once per episode. */
+	if (s->kf_sat || d->kf.sat_count != d->kf_sat_prev) {
+		adisd_ev(&d->ev, ADISD_EV_KF_SAT, 1, s->kf_sat, edge_ns);
+		d->kf_sat_prev = d->kf.sat_count;
+	} else {
+		adisd_ev_clear(&d->ev, ADISD_EV_KF_SAT, edge_ns);
+	}
+}
+
 void adisd_process_sample(struct adisd *d, const struct adis_raw *raw, int64_t edge_ns,
                           uint64_t missed, int64_t host_read_end)
 {
@@ -786,27 +813,10 @@ void adisd_process_sample(struct adisd *d, const struct adis_raw *raw, int64_t e
 	adisd_calib_apply(&d->calib, &s, &sat);
 	if (sat)
 		adisd_ev(&d->ev, ADISD_EV_CAL_SAT, sat, 0, edge_ns);
-	if (d->kf_on) {
-		struct kf_fixed_out ko;
-		kf_fixed_update(&d->kf, s.accel, &ko);
-		uint32_t f = kf_fixed_to_micro_si(&d->kf, &ko, s.kf_acc, s.kf_vel, s.kf_pos);
-		s.kf_sat = (uint16_t)((ko.flags | f) & 0x1FFu);
-		s.present |= MPCAL_P_KF_ALL;
-		s.flags |= MPCAL_SF_KF_ON;
-		if (s.kf_sat || (ko.flags & (KF_FLAG_COV | KF_FLAG_ARITH)))
-			s.flags |= MPCAL_SF_KF_SAT;
-		/* Counted per sample with a state at its limit (the filter's own
-		 * arithmetic saturations included); logged once per episode. */
-		if (s.kf_sat || d->kf.sat_count != d->kf_sat_prev) {
-			adisd_ev(&d->ev, ADISD_EV_KF_SAT, 1, s.kf_sat, edge_ns);
-			d->kf_sat_prev = d->kf.sat_count;
-		} else {
-			adisd_ev_clear(&d->ev, ADISD_EV_KF_SAT, edge_ns);
-		}
-	}
 	if (d->opt.rate_native) {
 		adisd_rs_push(&d->rs, d->k, &s, NULL, 0); /* clock tracking only */
 		s.seq = (uint32_t)d->k;
+		filter_sample(d, &s, edge_ns);
 		emit(d, &s, edge_ns, host_read_end);
 	} else {
 		struct mpcal_sample out[4];
@@ -814,8 +824,10 @@ void adisd_process_sample(struct adisd *d, const struct adis_raw *raw, int64_t e
 		unsigned n = adisd_rs_push(&d->rs, d->k, &s, out, 4);
 		if (d->rs.st.skipped != skipped)
 			adisd_ev(&d->ev, ADISD_EV_RS_SKIP, d->rs.st.skipped - skipped, 0, edge_ns);
-		for (unsigned i = 0; i < n; i++)
+		for (unsigned i = 0; i < n; i++) {
+			filter_sample(d, &out[i], edge_ns);
 			emit(d, &out[i], edge_ns, host_read_end);
+		}
 		if (n)
 			adisd_ev_clear(&d->ev, ADISD_EV_RS_SKIP, edge_ns);
 	}
@@ -862,19 +874,19 @@ static void reload_calibration(struct adisd *d)
 
 static void between_samples(struct adisd *d)
 {
-	if (d->kf_on && !d->kf_dt_refined && d->rs.n_track >= 256u) {
-		/* The tracked sensor period replaces the nominal one (once per
-		 * start): the filter uses the true sample interval. */
+	if (!d->period_measured && d->rs.n_track >= 256u) {
+		/* Once per start. At the sensor rate (--rate native) the tracked
+		 * period replaces the nominal one as the filter's sample interval;
+		 * on the 200 Hz grid the filter's interval is exactly 5 ms anyway. */
 		int64_t p = period_ns(d);
-		if (kf_setup(d, p, false) == 0)
-			adisd_log(
-			    ADISD_LOG_INFO,
-			    "sensor period measured: %.3f us (nominal %.3f us, "
-			    "%+.1f ppm); Kalman filter dt updated",
-			    (double)d->rs.period_q8 / 256e3, (double)d->period_nominal_ns * 1e-3,
-			    ((double)d->rs.period_q8 / 256.0 / (double)d->period_nominal_ns - 1) *
-			        1e6);
-		d->kf_dt_refined = true;
+		bool kf_dt = d->kf_on && d->opt.rate_native && kf_setup(d, p, false) == 0;
+		adisd_log(ADISD_LOG_INFO,
+		          "sensor period measured: %.3f us (nominal %.3f us, %+.1f ppm)%s",
+		          (double)d->rs.period_q8 / 256e3, (double)d->period_nominal_ns * 1e-3,
+		          ((double)d->rs.period_q8 / 256.0 / (double)d->period_nominal_ns - 1) *
+		              1e6,
+		          kf_dt ? "; Kalman filter dt updated" : "");
+		d->period_measured = true;
 	}
 	if (adisd_reload_requested) {
 		adisd_reload_requested = 0;

@@ -65,6 +65,69 @@ TEST(Daemon, SteadyRunGivesDurationTimesRateOnTheGrid)
 	EXPECT_EQ(r.d->timing.bus_time.max, ADIS_SAMPLE_FRAMES * 40000);
 }
 
+// The filter runs on the output stream: on the grid with dt = 5 ms exactly,
+// with --rate native at the sensor rate with the measured period. Re-running
+// kf_fixed over the stream's own calibrated accelerations reproduces every
+// filtered value bit for bit.
+void expect_filter_on_stream(const std::vector<mpcal_sample> &s, int64_t dt_ns, size_t dt_change_at,
+                             int64_t dt2_ns)
+{
+	struct kf_design des;
+	struct kf_params par;
+	struct kf_fixed kf;
+	kf_design_default(&des, (double)dt_ns * 1e-9);
+	ASSERT_EQ(kf_params_from_design(&par, &des), 0);
+	ASSERT_EQ(kf_fixed_init(&kf, &par), 0);
+	for (size_t i = 0; i < s.size(); i++) {
+		if (i == dt_change_at) {
+			kf_design_default(&des, (double)dt2_ns * 1e-9);
+			ASSERT_EQ(kf_params_from_design(&par, &des), 0);
+			ASSERT_EQ(kf_fixed_set_params(&kf, &par), 0);
+		}
+		ASSERT_TRUE(s[i].present & MPCAL_P_KF_ALL) << i;
+		struct kf_fixed_out ko;
+		kf_fixed_update(&kf, s[i].accel, &ko);
+		int32_t a[3], v[3], x[3];
+		kf_fixed_to_micro_si(&kf, &ko, a, v, x);
+		for (int k = 0; k < 3; k++) {
+			ASSERT_EQ(s[i].kf_acc[k], a[k]) << "sample " << i << " axis " << k;
+			ASSERT_EQ(s[i].kf_vel[k], v[k]) << "sample " << i << " axis " << k;
+			ASSERT_EQ(s[i].kf_pos[k], x[k]) << "sample " << i << " axis " << k;
+		}
+	}
+}
+
+TEST(Daemon, KalmanFilterRunsOnTheGridWithItsExactInterval)
+{
+	std::string src = emu("rest 2 label=static\npose 30 20 0 3 move=1 label=tilted\n");
+	Result r = run([&](adisd_options &o) {
+		snprintf(o.sensor, sizeof(o.sensor), "%s", src.c_str());
+		o.duration_ns = 4000000000LL;
+	});
+	ASSERT_EQ(r.rc, 0);
+	ASSERT_EQ(r.samples.size(), 800u);
+	expect_filter_on_stream(r.samples, ADISD_GRID_NS, SIZE_MAX, 0);
+}
+
+TEST(Daemon, KalmanFilterAtTheNativeRateUsesTheMeasuredPeriod)
+{
+	std::string src = emu("rest 2 label=static\npose 30 20 0 3 move=1 label=tilted\n");
+	Result r = run([&](adisd_options &o) {
+		snprintf(o.sensor, sizeof(o.sensor), "%s", src.c_str());
+		o.duration_ns = 4000000000LL;
+		o.rate_native = true;
+	});
+	ASSERT_EQ(r.rc, 0);
+	ASSERT_GT(r.samples.size(), 800u);
+	// The period is measured after 256 samples and applied from the next
+	// sample's filter update on.
+	const int64_t nominal = adis_sample_period_ns(r.d->opt.adis.smpl_prd);
+	const int64_t measured = adisd_rs_period_ns(&r.d->rs);
+	EXPECT_NE(measured, nominal); // the scenario's clock is 35 ppm off
+	EXPECT_NEAR((double)measured / (double)nominal - 1.0, -35e-6, 2e-6); // a fast clock
+	expect_filter_on_stream(r.samples, nominal, 256, measured);
+}
+
 TEST(Daemon, NativeRateStreamsEverySensorSampleUntouched)
 {
 	std::string src = emu("rest 5 label=static\n");

@@ -105,7 +105,7 @@ struct adisd {
 	struct adisd_calib calib;
 	struct kf_fixed kf;
 	struct kf_params kf_par;
-	bool kf_on, kf_dt_refined;
+	bool kf_on, period_measured;
 	struct adisd_resampler rs;
 	/* outputs */
 	struct mpcal_can_config cancfg;
