@@ -249,11 +249,18 @@ GyroCalResult calibrate_gyroscope(const std::vector<Detection> &dets, const Gyro
 	// noise of a rest.) Averaging whole rests instead would put the horizontal Earth
 	// rate, up to 0.0032 deg/s at 39 deg N, into the bias as a systematic error. A
 	// rest without accelerometer data (no up direction) gives the three rows b = l.
+	// Only the rests of inputs that hold plate segments count: the bias of another
+	// recording (another power-up, another day) differs by the run-to-run repeatability,
+	// which the in-run noise model does not cover.
 	std::vector<Eigen::RowVector3d> rows;
 	std::vector<double> rhs;
 	Eigen::Vector3d plain = Eigen::Vector3d::Zero();
 	Eigen::Matrix3d plain_cov = Eigen::Matrix3d::Zero();
-	for (const auto &d : dets)
+	for (const auto &d : dets) {
+		if (d.kept_rotation() == 0) {
+			R.static_poses_other_inputs += d.kept_static();
+			continue;
+		}
 		for (const auto &iv : d.intervals) {
 			if (!iv.kept || iv.kind != IntervalKind::Static)
 				continue;
@@ -290,6 +297,7 @@ GyroCalResult calibrate_gyroscope(const std::vector<Detection> &dets, const Gyro
 			plain += l;
 			plain_cov += iv.gyr_cov;
 		}
+	}
 	if (!rows.empty()) {
 		Eigen::Matrix3d info = Eigen::Matrix3d::Zero();
 		Eigen::Vector3d y = Eigen::Vector3d::Zero();

@@ -79,8 +79,9 @@ struct GyroCalResult {
 	// components, see calibrate_gyroscope), for the report; the fit uses the rows.
 	Eigen::Vector3d static_bias = Eigen::Vector3d::Zero();
 	Eigen::Matrix3d static_bias_cov = Eigen::Matrix3d::Zero();
-	bool static_bias_full = false; // the rests' up directions determine all three axes
-	size_t static_poses = 0;
+	bool static_bias_full = false;        // the rests' up directions determine all three axes
+	size_t static_poses = 0;              // rests used: those of inputs with plate segments
+	size_t static_poses_other_inputs = 0; // rests of inputs without plate segments, unused
 	double earth_rate_up = 0.0; // Omega sin(latitude) in the gyro unit (0 without latitude)
 	std::vector<std::string> rejected; // segments whose rate matched no plate rate
 };

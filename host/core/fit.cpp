@@ -393,6 +393,10 @@ FitResult solve_norm_model(const std::vector<Observation> &obs, const FitOptions
 		R.studentized[i] = (h < 1.0 && std::isfinite(h)) ? z / std::sqrt(1.0 - h) : z;
 	}
 	R.rms_residual = n ? std::sqrt(ss / static_cast<double>(n)) : 0.0;
+	// The prior's rows are measurements too (the gyro's static rests): dof counts them,
+	// so chi2 must hold their squared residuals, or chi2/dof reads low.
+	if (opt.has_prior())
+		R.chi2 += (opt.prior_rows * p - opt.prior_rhs).squaredNorm();
 	R.dof = static_cast<int>(n) + static_cast<int>(opt.prior_rows.rows()) - pb.nf();
 	return R;
 }

@@ -75,7 +75,7 @@ struct FitResult {
 	bool converged = false;
 	int iterations = 0;
 	double rms_residual = 0; // unweighted, in the observation unit
-	double chi2 = 0;         // sum of squared normalised residuals
+	double chi2 = 0;         // sum of squared normalised residuals, prior rows included
 	int dof = 0;
 	Observability obs;
 	std::vector<double> residual, residual_sigma, studentized, robust_weight;
