@@ -391,6 +391,26 @@ GyroCalResult calibrate_gyroscope(const std::vector<Detection> &dets, const Gyro
 	}
 	Vec9 start = Vec9::Zero();
 	start.head<3>() = R.static_bias;
+	// The six-face trap of the plate: turning only about the sensor axes, the norm
+	// never sees two axes at once, so the angles stay free (rank 6 of 9).
+	if (all_axis_aligned(R.obs, 10.0)) {
+		const Observability O =
+		    analyse_observability(information_matrix(R.obs, fo, start), fo);
+		const NextPose np = suggest_next_pose(R.obs, fo, start);
+		std::ostringstream m;
+		m.precision(3);
+		m << "gyro: all " << R.obs.size()
+		  << " plate segments turn about a sensor axis (one axis within 10 deg of the "
+		     "plate axis in each): a norm-only fit cannot see the gyro non-orthogonality "
+		     "angles theta_yz, theta_zx, theta_zy there (information matrix rank "
+		  << O.rank
+		  << " of 9). Tilt the unit on the plate so that the plate axis lies between the "
+		     "sensor axes, e.g. along the cube corners (+-1,+-1,+-1)/sqrt(3), in both "
+		     "directions; the single most useful plate axis is ("
+		  << std::showpos << std::fixed << np.gravity_dir[0] << ", " << np.gravity_dir[1]
+		  << ", " << np.gravity_dir[2] << ") in sensor axes.";
+		throw FitError(m.str());
+	}
 	R.fit = fit_norm_model(R.obs, fo, start);
 	return R;
 }

@@ -136,6 +136,29 @@ TEST(Emulator, MonteCarloOnThePapers39OrientationsReachesTheCramerRaoBound)
 	EXPECT_LE(all, 0.97);
 }
 
+// The gyro's six-face trap: a plate turning only about the sensor axes leaves the
+// angles undetermined, and calibrate_gyroscope says so (with what to add).
+TEST(Emulator, GyroPlateAboutTheSensorAxesOnlyGivesTheObservabilityError)
+{
+	auto sc = emu::load(kData + "plate_faces.scn");
+	Series s = emu::run(*sc, 5);
+	finish_series(s, 0.0);
+	const Detection d = detect(s, DetectOptions{});
+	ASSERT_EQ(d.kept_rotation(), 6u);
+	GyroCalOptions go;
+	go.plate_rates = {100.0};
+	go.latitude_deg = sc->latitude_deg;
+	try {
+		calibrate_gyroscope({d}, go);
+		FAIL() << "plate segments about the sensor axes only must not give a calibration";
+	} catch (const FitError &e) {
+		const std::string m = e.what();
+		EXPECT_NE(m.find("turn about a sensor axis"), std::string::npos) << m;
+		EXPECT_NE(m.find("rank 6 of 9"), std::string::npos) << m;
+		EXPECT_NE(m.find("cube corners"), std::string::npos) << m;
+	}
+}
+
 // The gyro the same way, on the shipped rotation-plate session (common/scenarios/
 // rate_plate.scn: plate about the vertical at +-100 deg/s on three faces and +-40
 // deg/s on four cube corners, static rests between), through the detector and
