@@ -159,6 +159,35 @@ TEST(Emulator, GyroPlateAboutTheSensorAxesOnlyGivesTheObservabilityError)
 	}
 }
 
+// A rest whose gyro never moves (a stuck channel, zero variance) would get infinite
+// weight: it is bad input, named with its time.
+TEST(Emulator, GyroRestWithConstantOutputIsBadInput)
+{
+	auto sc = emu::load(kScn + "rate_plate.scn");
+	Series s = emu::run(*sc, 9);
+	finish_series(s, 0.0);
+	Detection d = detect(s, DetectOptions{});
+	ASSERT_EQ(d.kept_rotation(), 14u);
+	GyroCalOptions go;
+	go.plate_rates = {100.0, 40.0};
+	go.latitude_deg = sc->latitude_deg;
+	go.fit.jackknife = false;
+	EXPECT_NO_THROW(calibrate_gyroscope({d}, go));
+	for (auto &iv : d.intervals)
+		if (iv.kept && iv.kind == IntervalKind::Static && iv.t0 > 150) {
+			iv.gyr_cov.setZero();
+			break;
+		}
+	try {
+		calibrate_gyroscope({d}, go);
+		FAIL() << "a rest without gyro noise must be refused";
+	} catch (const InputError &e) {
+		const std::string m = e.what();
+		EXPECT_NE(m.find("no gyro noise"), std::string::npos) << m;
+		EXPECT_NE(m.find("static pose at 16"), std::string::npos) << m;
+	}
+}
+
 // The gyro the same way, on the shipped rotation-plate session (common/scenarios/
 // rate_plate.scn: plate about the vertical at +-100 deg/s on three faces and +-40
 // deg/s on four cube corners, static rests between), through the detector and
