@@ -53,20 +53,16 @@ const char *mpcal_can_strerror(int err)
 
 uint8_t mpcal_can_status(const struct mpcal_sample *s)
 {
-	uint8_t st = 0;
-	if (s->flags & MPCAL_SF_EA)
-		st |= MPCAL_CAN_ST_EA;
-	if (s->flags & MPCAL_SF_GAP)
-		st |= MPCAL_CAN_ST_GAP;
-	if (s->flags & MPCAL_SF_RESAMPLED)
-		st |= MPCAL_CAN_ST_RESAMPLED;
-	if (s->flags & MPCAL_SF_KF_SAT)
-		st |= MPCAL_CAN_ST_KF_SAT;
-	if (s->flags & MPCAL_SF_STALE)
-		st |= MPCAL_CAN_ST_STALE;
-	if (s->flags & MPCAL_SF_RECOVERED)
-		st |= MPCAL_CAN_ST_RECOVERED;
-	return st;
+	/* each status bit is one sample flag moved into place, without branches */
+	const uint32_t f = s->flags;
+#define MPCAL_ST_BIT(sf, st) ((f & (sf)) ? (st) : 0u)
+	return (uint8_t)(MPCAL_ST_BIT(MPCAL_SF_EA, MPCAL_CAN_ST_EA) |
+	                 MPCAL_ST_BIT(MPCAL_SF_GAP, MPCAL_CAN_ST_GAP) |
+	                 MPCAL_ST_BIT(MPCAL_SF_RESAMPLED, MPCAL_CAN_ST_RESAMPLED) |
+	                 MPCAL_ST_BIT(MPCAL_SF_KF_SAT, MPCAL_CAN_ST_KF_SAT) |
+	                 MPCAL_ST_BIT(MPCAL_SF_STALE, MPCAL_CAN_ST_STALE) |
+	                 MPCAL_ST_BIT(MPCAL_SF_RECOVERED, MPCAL_CAN_ST_RECOVERED));
+#undef MPCAL_ST_BIT
 }
 
 /* Round half away from zero, then clamp: INT16_MIN is kept free as the "not
@@ -150,24 +146,6 @@ static void put_temps(struct mpcal_can_frame *f, size_t off, const struct mpcal_
 	}
 }
 
-static size_t classic_frame_count(const struct mpcal_sample *s, const struct mpcal_can_config *cfg)
-{
-	size_t n = 2; /* ACCEL, GYRO */
-	if (s->seq % cfg->timeref_every == 0)
-		n += 2;
-	if (cfg->temp_every && s->seq % cfg->temp_every == 0 && temp_present(s))
-		n++;
-	if (cfg->send_kf) {
-		if (s->present & MPCAL_P_KF_ACC)
-			n++;
-		if (s->present & MPCAL_P_KF_VEL)
-			n++;
-		if (s->present & MPCAL_P_KF_POS)
-			n++;
-	}
-	return n;
-}
-
 static void pack_fd(const struct mpcal_sample *s, const struct mpcal_can_config *cfg,
                     struct mpcal_can_frame *f)
 {
@@ -240,6 +218,34 @@ size_t mpcal_can_pack_timeref(uint32_t seq, uint64_t t_ns, uint8_t status,
 	return 2;
 }
 
+/* A classic 8-byte frame: counter, status, three int16 values. */
+static inline void frame8(struct mpcal_can_frame *f, uint32_t id, uint32_t seq, uint8_t st,
+                          int16_t a, int16_t b, int16_t c)
+{
+	memset(f, 0, sizeof(*f));
+	f->id = id;
+	f->len = 8;
+	f->data[0] = (uint8_t)(seq & 0xFFu);
+	f->data[1] = st;
+	mpcal_put_le16s(&f->data[2], a);
+	mpcal_put_le16s(&f->data[4], b);
+	mpcal_put_le16s(&f->data[6], c);
+}
+
+/* ACCEL, GYRO, KF_*: a triplet in wire units; SAT and CAL in the status */
+static inline void triplet_frame(struct mpcal_can_frame *f, uint32_t id, uint32_t seq, uint8_t st,
+                                 const int32_t v[3], int32_t upb, bool present, uint8_t cal)
+{
+	bool sat = false;
+	int16_t w[3] = {MPCAL_CAN_WIRE_NA, MPCAL_CAN_WIRE_NA, MPCAL_CAN_WIRE_NA};
+	if (present) {
+		w[0] = to_wire(v[0], upb, &sat);
+		w[1] = to_wire(v[1], upb, &sat);
+		w[2] = to_wire(v[2], upb, &sat);
+	}
+	frame8(f, id, seq, (uint8_t)(st | (sat ? MPCAL_CAN_ST_SAT : 0u) | cal), w[0], w[1], w[2]);
+}
+
 size_t mpcal_can_pack_sample(const struct mpcal_sample *s, const struct mpcal_can_config *cfg,
                              struct mpcal_can_frame *out, size_t max)
 {
@@ -251,64 +257,43 @@ size_t mpcal_can_pack_sample(const struct mpcal_sample *s, const struct mpcal_ca
 		pack_fd(s, cfg, out);
 		return 1;
 	}
-	size_t need = classic_frame_count(s, cfg);
+	const bool timeref = s->seq % cfg->timeref_every == 0;
+	const bool temp = cfg->temp_every && s->seq % cfg->temp_every == 0 && temp_present(s);
+	const uint32_t kf = cfg->send_kf ? (s->present & MPCAL_P_KF_ALL) : 0u;
+	const size_t need = 2u + (timeref ? 2u : 0u) + (temp ? 1u : 0u) +
+	                    ((kf & MPCAL_P_KF_ACC) ? 1u : 0u) + ((kf & MPCAL_P_KF_VEL) ? 1u : 0u) +
+	                    ((kf & MPCAL_P_KF_POS) ? 1u : 0u);
 	if (max < need)
 		return 0;
 	const uint8_t st = mpcal_can_status(s);
+	const uint32_t node = cfg->node_id, seq = s->seq;
 	size_t n = 0;
-	if (s->seq % cfg->timeref_every == 0)
-		n += mpcal_can_pack_timeref(s->seq, s->t_ns, st, cfg, out, max);
-
-	bool sat = false;
-	struct mpcal_can_frame *f;
-	if (cfg->temp_every && s->seq % cfg->temp_every == 0 && temp_present(s)) {
-		f = &out[n++];
-		frame_init(f, MPCAL_CAN_ID_TEMP, cfg, 8, s->seq, st);
-		put_temps(f, 2, s);
-	}
-	if (cfg->send_kf) {
-		static const struct {
-			uint32_t id;
-			uint32_t present;
-			int32_t upb;
-			size_t field;
-		} kf[3] = {
-		    {MPCAL_CAN_ID_KF_ACC, MPCAL_P_KF_ACC, MPCAL_CAN_KF_ACC_UNITS_PER_BIT,
-		     offsetof(struct mpcal_sample, kf_acc)},
-		    {MPCAL_CAN_ID_KF_VEL, MPCAL_P_KF_VEL, MPCAL_CAN_KF_VEL_UNITS_PER_BIT,
-		     offsetof(struct mpcal_sample, kf_vel)},
-		    {MPCAL_CAN_ID_KF_POS, MPCAL_P_KF_POS, MPCAL_CAN_KF_POS_UNITS_PER_BIT,
-		     offsetof(struct mpcal_sample, kf_pos)},
-		};
-		for (size_t k = 0; k < 3; k++) {
-			if (!(s->present & kf[k].present))
-				continue;
-			int32_t v[3];
-			memcpy(v, (const uint8_t *)s + kf[k].field, sizeof(v));
-			sat = false;
-			f = &out[n++];
-			frame_init(f, kf[k].id, cfg, 8, s->seq, st);
-			put_triplet(f, 2, v, kf[k].upb, true, &sat);
-			if (sat)
-				f->data[1] |= MPCAL_CAN_ST_SAT;
+	if (timeref)
+		n += mpcal_can_pack_timeref(seq, s->t_ns, st, cfg, out, max);
+	if (temp) {
+		int16_t w[3];
+		for (unsigned i = 0; i < 3; i++) {
+			unsigned idx = (unsigned)MPCAL_RAW_TEMP_X + i;
+			w[i] = (s->present & MPCAL_P_RAW(idx)) ? mpcal_can_temp_to_wire(s->raw[idx])
+			                                       : MPCAL_CAN_WIRE_NA;
 		}
+		frame8(&out[n++], MPCAL_CAN_ID_TEMP + node, seq, st, w[0], w[1], w[2]);
 	}
-	sat = false;
-	f = &out[n++];
-	frame_init(f, MPCAL_CAN_ID_ACCEL, cfg, 8, s->seq, st);
-	put_triplet(f, 2, s->accel, MPCAL_CAN_ACCEL_UNITS_PER_BIT,
-	            (s->present & MPCAL_P_ACCEL) != 0, &sat);
-	f->data[1] = (uint8_t)(st | (sat ? MPCAL_CAN_ST_SAT : 0u) |
-	                       ((s->flags & MPCAL_SF_ACCEL_CAL) ? MPCAL_CAN_ST_CAL : 0u));
-
-	sat = false;
-	f = &out[n++];
-	frame_init(f, MPCAL_CAN_ID_GYRO, cfg, 8, s->seq, st);
-	put_triplet(f, 2, s->gyro, MPCAL_CAN_GYRO_UNITS_PER_BIT, (s->present & MPCAL_P_GYRO) != 0,
-	            &sat);
-	f->data[1] = (uint8_t)(st | (sat ? MPCAL_CAN_ST_SAT : 0u) |
-	                       ((s->flags & MPCAL_SF_GYRO_CAL) ? MPCAL_CAN_ST_CAL : 0u));
-
+	if (kf & MPCAL_P_KF_ACC)
+		triplet_frame(&out[n++], MPCAL_CAN_ID_KF_ACC + node, seq, st, s->kf_acc,
+		              MPCAL_CAN_KF_ACC_UNITS_PER_BIT, true, 0);
+	if (kf & MPCAL_P_KF_VEL)
+		triplet_frame(&out[n++], MPCAL_CAN_ID_KF_VEL + node, seq, st, s->kf_vel,
+		              MPCAL_CAN_KF_VEL_UNITS_PER_BIT, true, 0);
+	if (kf & MPCAL_P_KF_POS)
+		triplet_frame(&out[n++], MPCAL_CAN_ID_KF_POS + node, seq, st, s->kf_pos,
+		              MPCAL_CAN_KF_POS_UNITS_PER_BIT, true, 0);
+	triplet_frame(&out[n++], MPCAL_CAN_ID_ACCEL + node, seq, st, s->accel,
+	              MPCAL_CAN_ACCEL_UNITS_PER_BIT, (s->present & MPCAL_P_ACCEL) != 0,
+	              (s->flags & MPCAL_SF_ACCEL_CAL) ? MPCAL_CAN_ST_CAL : 0u);
+	triplet_frame(&out[n++], MPCAL_CAN_ID_GYRO + node, seq, st, s->gyro,
+	              MPCAL_CAN_GYRO_UNITS_PER_BIT, (s->present & MPCAL_P_GYRO) != 0,
+	              (s->flags & MPCAL_SF_GYRO_CAL) ? MPCAL_CAN_ST_CAL : 0u);
 	return n;
 }
 

@@ -8,8 +8,9 @@
  *   valgrind --tool=callgrind --callgrind-out-file=cg.%p bench_sample_path 40000
  *   (Ir(40000) - Ir(20000)) / 20000 = instructions per sensor sample
  * Argument 2 "native" measures --rate native (no resampler; "grid" for the
- * default); argument 3 "nokf" leaves the Kalman filter out (the [filter]
- * enabled = no configuration), "steady" first runs the filter to the fixed
+ * default; "stages" only decode + calibration + filter + packing, the four
+ * functions the loop calls for them, at the native rate); argument 3 "nokf" leaves the Kalman
+ * filter out (the [filter] enabled = no configuration), "steady" first runs the filter to the fixed
  * point of its covariance recursion (reached after about 8 min of samples), so
  * that the measured samples cost what they cost from then on; "kf" measures
  * the first samples after start-up, where the covariance is still moving. */
@@ -37,7 +38,7 @@ static struct adis_raw table[TABLE];
 int main(int argc, char **argv)
 {
 	long n = argc > 1 ? atol(argv[1]) : 100000;
-	int native = argc > 2 && !strcmp(argv[2], "native");
+	int native = argc > 2 && (!strcmp(argv[2], "native") || !strcmp(argv[2], "stages"));
 	char err[300];
 	struct adis_emu_scenario *sc;
 	if (adis_emu_scenario_load(ADISD_BENCH_SCENARIO, &sc, err, sizeof(err)) < 0) {
@@ -90,12 +91,29 @@ int main(int argc, char **argv)
 		d.cancfg.mode = MPCAL_CAN_FDMODE;
 	d.opt.can_health_every = 200;
 
+	const int stages = argc > 2 && !strcmp(argv[2], "stages");
+	struct mpcal_can_frame fr[MPCAL_CAN_MAX_FRAMES_PER_SAMPLE];
+	size_t frames = 0;
 	for (long k = 0; k < n; k++) {
 		int64_t t = 1000000000LL + k * d.period_nominal_ns;
 		d.vclk.t_ns = t + 440000;
 		d.k = (uint64_t)k;
-		adisd_process_sample(&d, &table[k % TABLE], t, 0, 0);
+		if (stages) {
+			/* decode + calibration + filter + packing, the daemon's own
+			 * functions, without resampler, statistics and sinks */
+			struct mpcal_sample s;
+			adisd_decode_sample(&d, &table[k % TABLE], t, 0, &s);
+			s.seq = (uint32_t)k;
+			adisd_filter_sample(&d, &s, t);
+			frames += mpcal_can_pack_sample(&s, &d.cancfg, fr,
+			                                MPCAL_CAN_MAX_FRAMES_PER_SAMPLE);
+			d.cnt.samples_out++;
+		} else {
+			adisd_process_sample(&d, &table[k % TABLE], t, 0, 0);
+		}
 	}
+	if (stages)
+		printf("%zu frames packed\n", frames);
 	printf("%ld sensor samples, %llu output samples, kf n %llu, state a[0] %lld\n", n,
 	       (unsigned long long)d.cnt.samples_out, (unsigned long long)d.kf.n,
 	       (long long)d.kf.a[0]);

@@ -313,28 +313,43 @@ int adisd_calib_load(const char *path, int32_t gyro_units_per_lsb, struct adisd_
 	return adisd_calib_parse(buf, n, path, gyro_units_per_lsb, c, err, errlen);
 }
 
+/* |d| < 2^30 (14-bit count times at most 73260 units, bias below 300 deg/s or
+ * 5 g by the load limits) and |Minv| < 2^31 in Q30, so a row sum stays below
+ * 2^62.6: the cheap rounding shift by 30 cannot overflow (it needs v + 2^29 <
+ * 2^63). The temperature terms keep the general one. */
 static void apply_triad(const struct adisd_calib_triad *t, const uint16_t *raw3,
                         const uint16_t *temp3, bool temp_ok, int32_t out[3], uint32_t *sat)
 {
 	int64_t d[3];
-	int32_t dt_q4[3] = {0, 0, 0};
-	bool tc = t->temp && temp_ok;
-	for (int j = 0; j < 3; j++) {
+	for (int j = 0; j < 3; j++)
 		d[j] = (int64_t)mpcal_raw14(raw3[j]) * t->units_per_lsb - t->bias_units[j];
-		if (tc) {
-			dt_q4[j] = mpcal_raw12s(temp3[j]) * 16 - t->t0_q4;
-			d[j] -= mpcal_fx_rshift_round((int64_t)t->kb_q12[j] * dt_q4[j], 16);
-		}
+	if (!(t->temp && temp_ok)) {
+		out[0] = mpcal_fx_sat32(
+		    mpcal_fx_rshift_round62((int64_t)t->minv_q30[0][0] * d[0], 30), sat);
+		out[1] = mpcal_fx_sat32(
+		    mpcal_fx_rshift_round62(
+		        (int64_t)t->minv_q30[1][0] * d[0] + (int64_t)t->minv_q30[1][1] * d[1], 30),
+		    sat);
+		out[2] =
+		    mpcal_fx_sat32(mpcal_fx_rshift_round62((int64_t)t->minv_q30[2][0] * d[0] +
+		                                               (int64_t)t->minv_q30[2][1] * d[1] +
+		                                               (int64_t)t->minv_q30[2][2] * d[2],
+		                                           30),
+		                   sat);
+		return;
+	}
+	int32_t dt_q4[3];
+	for (int j = 0; j < 3; j++) {
+		dt_q4[j] = mpcal_raw12s(temp3[j]) * 16 - t->t0_q4;
+		d[j] -= mpcal_fx_rshift_round((int64_t)t->kb_q12[j] * dt_q4[j], 16);
 	}
 	for (int i = 0; i < 3; i++) {
 		int64_t acc = 0;
 		for (int j = 0; j <= i; j++)
 			acc += (int64_t)t->minv_q30[i][j] * d[j];
 		int64_t f = mpcal_fx_rshift_round(acc, 30);
-		if (tc) {
-			int64_t fk = mpcal_fx_clamp64(f, INT32_MIN, INT32_MAX, sat) * t->ks_q36[i];
-			f -= mpcal_fx_rshift_round(mpcal_fx_rshift_round(fk, 20) * dt_q4[i], 20);
-		}
+		int64_t fk = mpcal_fx_clamp64(f, INT32_MIN, INT32_MAX, sat) * t->ks_q36[i];
+		f -= mpcal_fx_rshift_round(mpcal_fx_rshift_round(fk, 20) * dt_q4[i], 20);
 		out[i] = mpcal_fx_sat32(f, sat);
 	}
 }

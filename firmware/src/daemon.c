@@ -764,7 +764,7 @@ static void emit(struct adisd *d, const struct mpcal_sample *o, int64_t edge_ns,
  * sample interval is exactly 5 ms, with --rate native it is the sensor's
  * (measured) period. Filtering after the resampler rather than before also
  * means the resampler interpolates the calibrated values only. */
-static void filter_sample(struct adisd *d, struct mpcal_sample *s, int64_t edge_ns)
+void adisd_filter_sample(struct adisd *d, struct mpcal_sample *s, int64_t edge_ns)
 {
 	if (!d->kf_on)
 		return;
@@ -786,19 +786,18 @@ static void filter_sample(struct adisd *d, struct mpcal_sample *s, int64_t edge_
 	}
 }
 
-void adisd_process_sample(struct adisd *d, const struct adis_raw *raw, int64_t edge_ns,
-                          uint64_t missed, int64_t host_read_end)
+void adisd_decode_sample(struct adisd *d, const struct adis_raw *raw, int64_t edge_ns,
+                         uint64_t missed, struct mpcal_sample *s)
 {
-	struct mpcal_sample s;
-	memset(&s, 0, sizeof(s));
-	s.t_ns = (uint64_t)edge_ns;
+	memset(s, 0, sizeof(*s));
+	s->t_ns = (uint64_t)edge_ns;
 	for (unsigned i = 0; i < ADIS_NCH; i++)
-		s.raw[i] = raw->word[i]; /* ADIS_CH_* is register order, as MPCAL_RAW_* */
-	s.present = MPCAL_P_RAW_ALL & ~MPCAL_P_RAW(MPCAL_RAW_AUX_ADC);
+		s->raw[i] = raw->word[i]; /* ADIS_CH_* is register order, as MPCAL_RAW_* */
+	s->present = MPCAL_P_RAW_ALL & ~MPCAL_P_RAW(MPCAL_RAW_AUX_ADC);
 	if (raw->ea) {
-		s.flags |= MPCAL_SF_EA;
-		s.status = raw->status;
-		s.present |= MPCAL_P_STATUS;
+		s->flags |= MPCAL_SF_EA;
+		s->status = raw->status;
+		s->present |= MPCAL_P_STATUS;
 		adisd_ev(&d->ev, ADISD_EV_EA, 1, raw->status, edge_ns);
 		decode_status(d, raw->status, edge_ns);
 	} else {
@@ -808,15 +807,22 @@ void adisd_process_sample(struct adisd *d, const struct adis_raw *raw, int64_t e
 		adisd_ev_clear(&d->ev, ADISD_EV_SUPPLY, edge_ns);
 	}
 	if (missed)
-		s.flags |= MPCAL_SF_GAP;
+		s->flags |= MPCAL_SF_GAP;
 	uint32_t sat = 0;
-	adisd_calib_apply(&d->calib, &s, &sat);
+	adisd_calib_apply(&d->calib, s, &sat);
 	if (sat)
 		adisd_ev(&d->ev, ADISD_EV_CAL_SAT, sat, 0, edge_ns);
+}
+
+void adisd_process_sample(struct adisd *d, const struct adis_raw *raw, int64_t edge_ns,
+                          uint64_t missed, int64_t host_read_end)
+{
+	struct mpcal_sample s;
+	adisd_decode_sample(d, raw, edge_ns, missed, &s);
 	if (d->opt.rate_native) {
 		adisd_rs_push(&d->rs, d->k, &s, NULL, 0); /* clock tracking only */
 		s.seq = (uint32_t)d->k;
-		filter_sample(d, &s, edge_ns);
+		adisd_filter_sample(d, &s, edge_ns);
 		emit(d, &s, edge_ns, host_read_end);
 	} else {
 		struct mpcal_sample out[4];
@@ -825,7 +831,7 @@ void adisd_process_sample(struct adisd *d, const struct adis_raw *raw, int64_t e
 		if (d->rs.st.skipped != skipped)
 			adisd_ev(&d->ev, ADISD_EV_RS_SKIP, d->rs.st.skipped - skipped, 0, edge_ns);
 		for (unsigned i = 0; i < n; i++) {
-			filter_sample(d, &out[i], edge_ns);
+			adisd_filter_sample(d, &out[i], edge_ns);
 			emit(d, &out[i], edge_ns, host_read_end);
 		}
 		if (n)

@@ -102,7 +102,7 @@ void adisd_ev(struct adisd_events *e, enum adisd_event ev, uint64_t n, int64_t v
 	e->episode[ev] += n;
 }
 
-void adisd_ev_clear(struct adisd_events *e, enum adisd_event ev, int64_t t_ns)
+void adisd_ev_end_episode(struct adisd_events *e, enum adisd_event ev, int64_t t_ns)
 {
 	if (e->episode[ev] == 0)
 		return;

@@ -134,46 +134,35 @@ static inline int32_t sx14(uint16_t w)
 	return (int32_t)((uint32_t)w << 18) >> 18;
 }
 
-static inline int64_t mac4(const int32_t w[4], int32_t a, int32_t b, int32_t c, int32_t d)
-{
-	return (int64_t)w[0] * a + (int64_t)w[1] * b + (int64_t)w[2] * c + (int64_t)w[3] * d;
-}
-
-static void interp3(const int32_t w[4], const int32_t *a, const int32_t *b, const int32_t *c,
-                    const int32_t *d, int32_t *o, bool *sat)
-{
-	for (int i = 0; i < 3; i++)
-		o[i] = sat32(rshift30(mac4(w, a[i], b[i], c[i], d[i])), sat);
-}
-
 /* The output sample at mu between y[1] and y[2]. The gyro and accelerometer
  * words are interpolated like the scaled values (rounded to whole LSB, with the
  * ND/EA bits of the nearer sample); supply and temperature words, which change
  * by less than an LSB per sample, are the nearer sample's words as read. */
-static void combine(const struct mpcal_sample *const y[4], const int64_t w64[4], int nearest,
-                    struct mpcal_sample *o)
+static void combine(const struct mpcal_sample *const y[4], const int32_t *const v[4],
+                    const int64_t w64[4], int nearest, struct mpcal_sample *o)
 {
 	const struct mpcal_sample *n = y[nearest];
-	const int32_t w[4] = {(int32_t)w64[0], (int32_t)w64[1], (int32_t)w64[2], (int32_t)w64[3]};
+	const int32_t w0 = (int32_t)w64[0], w1 = (int32_t)w64[1], w2 = (int32_t)w64[2],
+	              w3 = (int32_t)w64[3];
 	bool sat = false;
+	int32_t r[12];
+	for (int c = 0; c < 12; c++)
+		r[c] = sat32(rshift30((int64_t)w0 * v[0][c] + (int64_t)w1 * v[1][c] +
+		                      (int64_t)w2 * v[2][c] + (int64_t)w3 * v[3][c]),
+		             &sat);
 	*o = *n;
-	for (unsigned ch = MPCAL_RAW_GYRO_X; ch <= MPCAL_RAW_ACCEL_Z; ch++) {
-		int64_t v = rshift30(mac4(w, sx14(y[0]->raw[ch]), sx14(y[1]->raw[ch]),
-		                          sx14(y[2]->raw[ch]), sx14(y[3]->raw[ch])));
-		if (v < -8192 || v > 8191) {
+	for (unsigned c = 0; c < 6; c++) {
+		int32_t x = r[c];
+		if (x < -8192 || x > 8191) {
 			sat = true;
-			v = v < -8192 ? -8192 : 8191;
+			x = x < -8192 ? -8192 : 8191;
 		}
-		o->raw[ch] = (uint16_t)(((uint32_t)(int32_t)v & ADIS_OUT_MASK14) |
+		const unsigned ch = MPCAL_RAW_GYRO_X + c;
+		o->raw[ch] = (uint16_t)(((uint32_t)x & ADIS_OUT_MASK14) |
 		                        (n->raw[ch] & (ADIS_OUT_ND | ADIS_OUT_EA)));
 	}
-	interp3(w, y[0]->accel, y[1]->accel, y[2]->accel, y[3]->accel, o->accel, &sat);
-	interp3(w, y[0]->gyro, y[1]->gyro, y[2]->gyro, y[3]->gyro, o->gyro, &sat);
-	if (n->present & MPCAL_P_KF_ALL) {
-		interp3(w, y[0]->kf_acc, y[1]->kf_acc, y[2]->kf_acc, y[3]->kf_acc, o->kf_acc, &sat);
-		interp3(w, y[0]->kf_vel, y[1]->kf_vel, y[2]->kf_vel, y[3]->kf_vel, o->kf_vel, &sat);
-		interp3(w, y[0]->kf_pos, y[1]->kf_pos, y[2]->kf_pos, y[3]->kf_pos, o->kf_pos, &sat);
-	}
+	memcpy(o->accel, &r[6], sizeof o->accel);
+	memcpy(o->gyro, &r[9], sizeof o->gyro);
 	/* The two samples that bracket the grid time decide flags and STATUS. */
 	const struct mpcal_sample *a = y[1], *b = y[2];
 	o->flags = (a->flags | b->flags) & MPCAL_SF_FIRMWARE_MASK;
@@ -197,6 +186,11 @@ unsigned adisd_rs_push(struct adisd_resampler *r, uint64_t k, const struct mpcal
 	track(r, k, (int64_t)s->t_ns);
 	unsigned slot = (unsigned)(k & (ADISD_RS_HIST - 1u));
 	r->hist[slot] = *s;
+	int32_t *hv = r->hist_v[slot];
+	for (unsigned c = 0; c < 6; c++)
+		hv[c] = sx14(s->raw[MPCAL_RAW_GYRO_X + c]);
+	memcpy(&hv[6], s->accel, sizeof s->accel);
+	memcpy(&hv[9], s->gyro, sizeof s->gyro);
 	r->hist_k[slot] = k;
 	r->hist_valid[slot] = true;
 
@@ -223,6 +217,7 @@ unsigned adisd_rs_push(struct adisd_resampler *r, uint64_t k, const struct mpcal
 		int32_t mu = (int32_t)(du_q16 - fl * ONE_Q16);
 		int64_t i0 = (int64_t)k + fl;
 		const struct mpcal_sample *y[4];
+		const int32_t *yv[4];
 		bool ok = true;
 		for (int i = 0; i < 4; i++) {
 			int64_t idx = i0 - 1 + i;
@@ -235,11 +230,12 @@ unsigned adisd_rs_push(struct adisd_resampler *r, uint64_t k, const struct mpcal
 				break;
 			}
 			y[i] = &r->hist[sl];
+			yv[i] = r->hist_v[sl];
 		}
 		if (ok) {
 			int64_t w[4];
 			adisd_rs_weights(r->kind, mu, w);
-			combine(y, w, mu < ONE_Q16 / 2 ? 1 : 2, &out[n_out]);
+			combine(y, yv, w, mu < ONE_Q16 / 2 ? 1 : 2, &out[n_out]);
 			out[n_out].t_ns = (uint64_t)r->g_next_ns;
 			out[n_out].seq = r->seq_next;
 			if (r->pending_gap)

@@ -151,8 +151,14 @@ int adisd_run(struct adisd *d);
 /* Flushes and closes every output and the sensor. */
 void adisd_teardown(struct adisd *d);
 void adisd_print_stats(const struct adisd *d, FILE *fp);
+/* The stages of adisd_process_sample, exposed for the benchmark: the sample
+ * from the register words (EA/STATUS decoded, events counted) with the
+ * calibration applied; the Kalman filter on one output sample. */
+void adisd_decode_sample(struct adisd *d, const struct adis_raw *raw, int64_t edge_ns,
+                         uint64_t missed, struct mpcal_sample *s);
+void adisd_filter_sample(struct adisd *d, struct mpcal_sample *s, int64_t edge_ns);
 /* One good sensor sample through the whole pipeline: decode, calibration,
- * Kalman filter, resampler, CAN packing, sinks, recording (the loop calls it;
+ * resampler, Kalman filter, CAN packing, sinks, recording (the loop calls it;
  * exposed for the instruction-count benchmark). */
 void adisd_process_sample(struct adisd *d, const struct adis_raw *raw, int64_t edge_ns,
                           uint64_t missed, int64_t host_read_end);

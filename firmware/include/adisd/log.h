@@ -76,8 +76,15 @@ struct adisd_events {
 
 /* O(1), no I/O: count n events; the first of an episode queues a log line. */
 void adisd_ev(struct adisd_events *e, enum adisd_event ev, uint64_t n, int64_t value, int64_t t_ns);
-/* The condition is gone: queue the episode summary if there was one. */
-void adisd_ev_clear(struct adisd_events *e, enum adisd_event ev, int64_t t_ns);
+/* The condition is gone: queue the episode summary if there was one. Called
+ * for several conditions on every sample, so the common case (no episode) is
+ * one inline test. */
+void adisd_ev_end_episode(struct adisd_events *e, enum adisd_event ev, int64_t t_ns);
+static inline void adisd_ev_clear(struct adisd_events *e, enum adisd_event ev, int64_t t_ns)
+{
+	if (e->episode[ev])
+		adisd_ev_end_episode(e, ev, t_ns);
+}
 /* Writes the queued lines (outside the time-critical part). */
 void adisd_ev_drain(struct adisd_events *e);
 

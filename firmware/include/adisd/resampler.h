@@ -49,8 +49,10 @@ struct adisd_resampler {
 	int64_t phase_q8;  /* estimated time of sample k_last, relative to t0 */
 	int64_t period_q8; /* estimated sensor period */
 	uint32_t n_track;  /* updates since start (acquisition schedule) */
-	/* history */
+	/* history: the samples, and the values interpolated (the six inertial
+	 * words sign-extended, accel, gyro) as one int32 row each */
 	struct mpcal_sample hist[ADISD_RS_HIST];
+	int32_t hist_v[ADISD_RS_HIST][12];
 	uint64_t hist_k[ADISD_RS_HIST];
 	bool hist_valid[ADISD_RS_HIST];
 	/* output grid */
