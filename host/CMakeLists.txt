@@ -19,6 +19,8 @@ target_sources(mpcal_core PRIVATE core/input_formats.cpp)
 target_link_libraries(mpcal_core PUBLIC mpcal_formats)
 target_include_directories(mpcal_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(mpcal_core PUBLIC mpcal_common_headers Eigen3::Eigen nlohmann_json::nlohmann_json)
+# The text reader parses the two halves of a large file in two threads.
+target_link_libraries(mpcal_core PUBLIC Threads::Threads)
 # Eigen without optimisation is some 50x slower: the Monte Carlo tests would not fit
 # the CI budget in the Debug (ASan) build. -O1 keeps debugging usable.
 set(MPCAL_HOST_DEBUG_OPT "$<$<CONFIG:Debug>:-O1>" CACHE INTERNAL "")
@@ -29,4 +31,10 @@ target_link_libraries(mpcal PRIVATE mpcal_core CLI11::CLI11)
 target_compile_options(mpcal PRIVATE ${MPCAL_HOST_DEBUG_OPT})
 # mpcal capture uses SocketCAN and the formats library; mpcal kf the double reference filter.
 target_link_libraries(mpcal PRIVATE mpcal_kf_reference)
+# Resolving libstdc++'s symbols at every start costs about 0.5 ms of a 15 ms fit (the
+# loader's share, host/README.md Performance); linked in, the run-time linker has only
+# libc and libm left. Not with the sanitizers, whose runtimes want the shared library.
+if(NOT MPCAL_SANITIZE AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  target_link_options(mpcal PRIVATE -static-libstdc++ -static-libgcc)
+endif()
 install(TARGETS mpcal RUNTIME DESTINATION bin COMPONENT host)

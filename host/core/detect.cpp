@@ -114,16 +114,25 @@ double correlation_time(const std::vector<Eigen::Vector3d> &x,
 		Eigen::Vector3d m;
 	};
 	std::vector<Block> blocks;
+	const double inv_block = 1.0 / static_cast<double>(block);
 	for (auto [a, b] : ranges)
 		for (size_t s = a; s + block <= b; s += block) {
-			Eigen::Vector3d m = Eigen::Vector3d::Zero();
-			for (size_t i = s; i < s + block; ++i)
-				m += x[i];
-			m /= static_cast<double>(block);
-			double v = 0;
-			for (size_t i = s; i < s + block; ++i)
-				v += (x[i] - m).squaredNorm();
-			blocks.push_back({s, v, m});
+			// One pass on values relative to the block's first sample (noise scale).
+			const double *X = x[s].data();
+			const double x0 = X[0], x1 = X[1], x2 = X[2];
+			double s0 = 0, s1 = 0, s2 = 0, q = 0;
+			for (size_t i = 0; i < block; ++i) {
+				const double d0 = X[3 * i] - x0, d1 = X[3 * i + 1] - x1,
+				             d2 = X[3 * i + 2] - x2;
+				s0 += d0;
+				s1 += d1;
+				s2 += d2;
+				q += d0 * d0 + d1 * d1 + d2 * d2;
+			}
+			const double v = q - (s0 * s0 + s1 * s1 + s2 * s2) * inv_block;
+			blocks.push_back({s, v,
+			                  Eigen::Vector3d(x0 + s0 * inv_block, x1 + s1 * inv_block,
+			                                  x2 + s2 * inv_block)});
 		}
 	if (blocks.empty())
 		return 1.0;
@@ -161,45 +170,97 @@ double correlation_time(const std::vector<Eigen::Vector3d> &x,
 
 } // namespace
 
+namespace
+{
+
+// Sums of x - c and of its outer products over a range: one pass gives the mean and
+// covariance of the range and, added up, of any union of ranges. c, a sample of the
+// interval, keeps the sums at noise scale so nothing cancels.
+struct Moments {
+	size_t n = 0;
+	Eigen::Vector3d s = Eigen::Vector3d::Zero();
+	Eigen::Matrix3d q = Eigen::Matrix3d::Zero();
+
+	Moments &operator+=(const Moments &o)
+	{
+		n += o.n;
+		s += o.s;
+		q += o.q;
+		return *this;
+	}
+	friend Moments operator+(Moments a, const Moments &b)
+	{
+		return a += b;
+	}
+};
+
+Moments moments(const std::vector<Eigen::Vector3d> &x, size_t a, size_t b, const Eigen::Vector3d &c)
+{
+	double sx = 0, sy = 0, sz = 0, xx = 0, yy = 0, zz = 0, xy = 0, xz = 0, yz = 0;
+	const double cx = c[0], cy = c[1], cz = c[2];
+	for (size_t i = a; i < b; ++i) {
+		const double dx = x[i][0] - cx, dy = x[i][1] - cy, dz = x[i][2] - cz;
+		sx += dx;
+		sy += dy;
+		sz += dz;
+		xx += dx * dx;
+		yy += dy * dy;
+		zz += dz * dz;
+		xy += dx * dy;
+		xz += dx * dz;
+		yz += dy * dz;
+	}
+	Moments m;
+	m.n = b - a;
+	m.s << sx, sy, sz;
+	m.q << xx, xy, xz, xy, yy, yz, xz, yz, zz;
+	return m;
+}
+
+// Mean, and per-sample covariance (n - 1 normalised).
+void mean_cov(const Moments &m, const Eigen::Vector3d &c, Eigen::Vector3d &mean, Eigen::Matrix3d &S)
+{
+	const double n = static_cast<double>(m.n);
+	mean = c + m.s / n;
+	S = (m.q - m.s * m.s.transpose() / n) / (n - 1);
+}
+
+void set_acc(Interval &iv, const Moments &m, const Eigen::Vector3d &c, double tau)
+{
+	Eigen::Matrix3d S;
+	mean_cov(m, c, iv.acc_mean, S);
+	iv.acc_std = S.diagonal().cwiseMax(0.0).cwiseSqrt();
+	iv.acc_cov = S * (tau / static_cast<double>(m.n));
+}
+
+void set_gyr(Interval &iv, const Moments &m, const Eigen::Vector3d &c, double tau)
+{
+	Eigen::Matrix3d S;
+	mean_cov(m, c, iv.gyr_mean, S);
+	iv.gyr_cov = S * (tau / static_cast<double>(m.n));
+}
+
+double sum(const std::vector<double> &x, size_t a, size_t b)
+{
+	double t = 0;
+	for (size_t i = a; i < b; ++i)
+		t += x[i];
+	return t;
+}
+
+} // namespace
+
 void interval_stats(const Series &s, Interval &iv, double acc_tau, double gyr_tau)
 {
 	const size_t a = iv.i0, b = iv.i1, n = b - a;
 	iv.n = n;
 	iv.t0 = s.t[a];
 	iv.t1 = s.t[b - 1];
-	Eigen::Vector3d m = Eigen::Vector3d::Zero();
-	for (size_t i = a; i < b; ++i)
-		m += s.acc[i];
-	m /= static_cast<double>(n);
-	Eigen::Matrix3d S = Eigen::Matrix3d::Zero();
-	for (size_t i = a; i < b; ++i) {
-		const Eigen::Vector3d d = s.acc[i] - m;
-		S += d * d.transpose();
-	}
-	S /= static_cast<double>(n - 1);
-	iv.acc_mean = m;
-	iv.acc_std = S.diagonal().cwiseSqrt();
-	iv.acc_cov = S * (acc_tau / static_cast<double>(n));
-	if (s.has_gyro()) {
-		Eigen::Vector3d g = Eigen::Vector3d::Zero();
-		for (size_t i = a; i < b; ++i)
-			g += s.gyr[i];
-		g /= static_cast<double>(n);
-		Eigen::Matrix3d G = Eigen::Matrix3d::Zero();
-		for (size_t i = a; i < b; ++i) {
-			const Eigen::Vector3d d = s.gyr[i] - g;
-			G += d * d.transpose();
-		}
-		G /= static_cast<double>(n - 1);
-		iv.gyr_mean = g;
-		iv.gyr_cov = G * (gyr_tau / static_cast<double>(n));
-	}
-	if (s.has_temp()) {
-		double t = 0;
-		for (size_t i = a; i < b; ++i)
-			t += s.temp[i];
-		iv.temp_mean = t / static_cast<double>(n);
-	}
+	set_acc(iv, moments(s.acc, a, b, s.acc[a]), s.acc[a], acc_tau);
+	if (s.has_gyro())
+		set_gyr(iv, moments(s.gyr, a, b, s.gyr[a]), s.gyr[a], gyr_tau);
+	if (s.has_temp())
+		iv.temp_mean = sum(s.temp, a, b) / static_cast<double>(n);
 }
 
 Detection detect(const Series &s, const DetectOptions &o)
@@ -344,19 +405,36 @@ Detection detect(const Series &s, const DetectOptions &o)
 			iv.n = iv.i1 - iv.i0;
 			continue;
 		}
-		interval_stats(s, iv, D.accel_tau, D.gyro_tau);
-		if (s.has_gyro() && iv.gyr_mean.norm() > rot_thr)
-			iv.kind = IntervalKind::Rotation;
+		// The interval's statistics and those of its first and last thirds, in one pass.
 		// Slow motion or settling passes a variance test; a shift of the mean between
 		// the first and last third does not.
-		const size_t third = (iv.i1 - iv.i0) / 3;
+		const size_t a = iv.i0, b = iv.i1, third = (b - a) / 3;
+		iv.n = b - a;
+		iv.t0 = s.t[a];
+		iv.t1 = s.t[b - 1];
 		Interval A, B;
-		A.i0 = iv.i0;
-		A.i1 = iv.i0 + third;
-		B.i0 = iv.i1 - third;
-		B.i1 = iv.i1;
-		interval_stats(s, A, D.accel_tau, D.gyro_tau);
-		interval_stats(s, B, D.accel_tau, D.gyro_tau);
+		{
+			const Eigen::Vector3d c = s.acc[a];
+			const Moments ma = moments(s.acc, a, a + third, c),
+			              mb = moments(s.acc, b - third, b, c);
+			set_acc(iv, ma + moments(s.acc, a + third, b - third, c) + mb, c,
+			        D.accel_tau);
+			set_acc(A, ma, c, D.accel_tau);
+			set_acc(B, mb, c, D.accel_tau);
+		}
+		if (s.has_gyro()) {
+			const Eigen::Vector3d c = s.gyr[a];
+			const Moments ma = moments(s.gyr, a, a + third, c),
+			              mb = moments(s.gyr, b - third, b, c);
+			set_gyr(iv, ma + moments(s.gyr, a + third, b - third, c) + mb, c,
+			        D.gyro_tau);
+			set_gyr(A, ma, c, D.gyro_tau);
+			set_gyr(B, mb, c, D.gyro_tau);
+		}
+		if (s.has_temp())
+			iv.temp_mean = sum(s.temp, a, b) / static_cast<double>(b - a);
+		if (s.has_gyro() && iv.gyr_mean.norm() > rot_thr)
+			iv.kind = IntervalKind::Rotation;
 		for (int k = 0; k < 3 && iv.kept; ++k) {
 			const double d = B.acc_mean[k] - A.acc_mean[k];
 			const double se = std::sqrt(A.acc_cov(k, k) + B.acc_cov(k, k));

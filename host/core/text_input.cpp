@@ -3,14 +3,24 @@
 #include "core/errors.hpp"
 
 #include <algorithm>
+#include <atomic>
 #include <cerrno>
 #include <charconv>
 #include <cmath>
 #include <cstring>
+#include <exception>
 #include <fcntl.h>
+#include <memory>
+#include <optional>
 #include <sstream>
+#include <sys/mman.h>
 #include <sys/stat.h>
+#include <system_error>
+#include <thread>
 #include <unistd.h>
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 namespace mpcal
 {
@@ -114,6 +124,50 @@ inline int digit_run(const char *&p, uint64_t &mant)
 	}
 }
 
+// The value of the n <= 8 decimal digits at q, all known to be digits (8 bytes readable).
+inline uint64_t digits_value(const char *q, int n)
+{
+	if (n == 0)
+		return 0;
+	uint64_t w;
+	std::memcpy(&w, q, 8);
+	uint64_t v = (w ^ 0x3030303030303030ull) << (64 - 8 * n);
+	v = ((v & 0x0F0F0F0F0F0F0F0Full) * 2561) >> 8;
+	v = ((v & 0x00FF00FF00FF00FFull) * 6553601) >> 16;
+	return ((v & 0x0000FFFF0000FFFFull) * 42949672960001ull) >> 32;
+}
+
+const uint64_t kPow10u[9] = {1, 10, 100, 1000, 10000, 100000, 1000000, 10000000, 100000000};
+
+#if defined(__SSE2__)
+// Classes of the 64 bytes at p, one bit per byte (bit i: p[i]).
+struct ByteClasses {
+	uint64_t digit = 0, minus = 0, dot = 0, sep = 0, nl = 0;
+	ByteClasses(const char *p, int sepc)
+	{
+		const __m128i zero = _mm_set1_epi8('0'), nine = _mm_set1_epi8(9),
+		              m = _mm_set1_epi8('-'), d = _mm_set1_epi8('.'),
+		              s = _mm_set1_epi8(static_cast<char>(sepc)), n = _mm_set1_epi8('\n');
+		for (int k = 0; k < 4; ++k) {
+			const __m128i x =
+			    _mm_loadu_si128(reinterpret_cast<const __m128i *>(p + 16 * k));
+			const __m128i y = _mm_sub_epi8(x, zero);
+			const int sh = 16 * k;
+			auto bits = [&](__m128i c) {
+				return static_cast<uint64_t>(
+				           static_cast<unsigned>(_mm_movemask_epi8(c)))
+				       << sh;
+			};
+			digit |= bits(_mm_cmpeq_epi8(_mm_min_epu8(y, nine), y));
+			minus |= bits(_mm_cmpeq_epi8(x, m));
+			dot |= bits(_mm_cmpeq_epi8(x, d));
+			sep |= bits(_mm_cmpeq_epi8(x, s));
+			nl |= bits(_mm_cmpeq_epi8(x, n));
+		}
+	}
+};
+#endif
+
 // Parses one number at p. Returns the end of the token or nullptr if it is not a
 // number. A decimal mantissa below 2^53 with |exp| <= 22 is converted exactly by
 // one IEEE multiplication or division (Clinger's fast path); anything else goes to
@@ -202,6 +256,37 @@ inline const char *parse_number(const char *p, const char *end, double &out)
 	return parse_number_general(s, end, out);
 }
 
+// A malformed line, with its line number counted from the start of the range parsed:
+// the second half of a file is parsed before the first half's line count is known,
+// so the message is put together once the offset is (LineError::text).
+struct LineError {
+	enum Kind { Message, TimeOrder, TooLong } kind;
+	size_t line;
+	std::string msg;
+	double t = 0, prev_t = 0;
+	size_t prev_line = 0;
+
+	std::string text(const std::string &source, size_t base) const
+	{
+		std::ostringstream o;
+		if (kind == TooLong) {
+			o << source << ": line " << base + line
+			  << " is longer than 1 MiB: not a text session";
+			return o.str();
+		}
+		o << source << ":" << base + line << ": ";
+		if (kind == Message) {
+			o << msg;
+			return o.str();
+		}
+		o.precision(12);
+		o << "time " << t << " s does not increase (line " << base + prev_line << " had "
+		  << prev_t << " s); if the time column is unreliable, drop it with '_' in "
+		  << "--columns and give --rate";
+		return o.str();
+	}
+};
+
 struct Parser {
 	const TextInputOptions &opt;
 	const ResolvedUnits &units;
@@ -212,12 +297,12 @@ struct Parser {
 	bool first_data = true;
 	double prev_t = -INFINITY;
 	size_t prev_t_line = 0;
+	size_t first_t_line = 0; // line of the first sample kept (the halves' seam check)
+	int sepc = 0;            // the SIMD path's separator: 0 not yet known, -1 none
 
 	[[noreturn]] void fail(const std::string &msg) const
 	{
-		std::ostringstream o;
-		o << s.source << ":" << line_no << ": " << msg;
-		throw InputError(o.str());
+		throw LineError{LineError::Message, line_no, msg};
 	}
 
 	void bad_line(const std::string &msg)
@@ -322,18 +407,20 @@ struct Parser {
 			    (n < static_cast<int>(layout.cols.size()) ? " (truncated line?)" : ""));
 			return;
 		}
+		store(v);
+	}
+
+	// A data line of the declared number of fields, already converted.
+	void store(const double *v)
+	{
 		const int *ix = layout.idx;
 		if (ix[0] >= 0) {
 			const double t = v[ix[0]] * opt.time_scale;
-			if (!(t > prev_t)) {
-				std::ostringstream o;
-				o.precision(12);
-				o << "time " << t << " s does not increase (line " << prev_t_line
-				  << " had " << prev_t
-				  << " s); if the time column is unreliable, drop it with '_' in "
-				  << "--columns and give --rate";
-				fail(o.str());
-			}
+			if (!(t > prev_t))
+				throw LineError{LineError::TimeOrder, line_no, {}, t, prev_t,
+				                prev_t_line};
+			if (s.t.empty())
+				first_t_line = line_no;
 			prev_t = t;
 			prev_t_line = line_no;
 			s.t.push_back(t);
@@ -350,6 +437,140 @@ struct Parser {
 		}
 		if (ix[7] >= 0)
 			s.temp.push_back(v[ix[7]]);
+	}
+
+	// The common line, in one pass with no search for its end: the declared number of
+	// plain decimals ([-]digits[.digits], at most 15 digits, so exactly as parse_number's
+	// inline path converts them) separated by one ',', ';', ' ' or '\t' (',' and ';' may
+	// be followed by spaces), ending in "\n" or "\r\n". Returns the start of the next
+	// line, or nullptr for anything else, which line() then handles: the same values for
+	// such lines, and the exact error for all others. Needs the layout (no header
+	// detection left) and the NUL sentinel after the buffer.
+	const char *fast_line(const char *p)
+	{
+		double v[16];
+		const size_t nf = layout.cols.size();
+		for (size_t k = 0;;) {
+			const bool neg = *p == '-';
+			p += neg;
+			uint64_t mant = 0;
+			const int n1 = digit_run(p, mant);
+			int n2 = 0;
+			if (*p == '.') {
+				++p;
+				n2 = digit_run(p, mant);
+			}
+			if (n1 + n2 == 0 || n1 + n2 > 15)
+				return nullptr;
+			const double x = static_cast<double>(mant) / kPow10[n2];
+			v[k] = neg ? -x : x;
+			const char c = *p++;
+			if (++k == nf) {
+				if (c == '\n')
+					break;
+				if (c == '\r' && *p == '\n') {
+					++p;
+					break;
+				}
+				return nullptr;
+			}
+			if (c == ',' || c == ';') {
+				while (*p == ' ')
+					++p;
+			} else if (c != ' ' && c != '\t') {
+				return nullptr;
+			}
+		}
+		++line_no;
+		store(v);
+		return p;
+	}
+
+#if defined(__SSE2__)
+	// The same lines as fast_line, found with byte-class masks over the line's first 64
+	// bytes: field bounds come from the separator mask at once instead of a chain of
+	// digit scans, so the fields convert independently (most of the parse's time was
+	// that chain's latency). Only a single separator character, the file's own
+	// (sepc); lines of 64 bytes or more go to fast_line. Needs 80 readable bytes.
+	const char *simd_line(const char *p)
+	{
+		const ByteClasses c(p, sepc);
+		if (!c.nl)
+			return nullptr;
+		const int e = __builtin_ctzll(c.nl);
+		const int le = e > 0 && p[e - 1] == '\r' ? e - 1 : e; // end of the last field
+		if (le == 0)
+			return nullptr;
+		const uint64_t L = (uint64_t{1} << le) - 1;
+		const uint64_t S = c.sep & L, M = c.minus & L, P = c.dot & L;
+		const size_t nf = layout.cols.size();
+		// Every byte a digit, the separator, a dot, or a minus first in its field.
+		if (((c.digit | S | M | P) & L) != L ||
+		    static_cast<size_t>(__builtin_popcountll(S)) != nf - 1 || (M & ~((S << 1) | 1)))
+			return nullptr;
+		double v[16];
+		uint64_t ends = S | (uint64_t{1} << le);
+		int fs = 0;
+		for (size_t k = 0; k < nf; ++k) {
+			const int fe = __builtin_ctzll(ends);
+			ends &= ends - 1;
+			const bool neg = p[fs] == '-';
+			const int q = fs + neg;
+			const uint64_t dots =
+			    P & ((uint64_t{1} << fe) - 1) & ~((uint64_t{1} << q) - 1);
+			int n1 = fe - q, n2 = 0, dp = fe;
+			if (dots) {
+				if (dots & (dots - 1))
+					return nullptr;
+				dp = __builtin_ctzll(dots);
+				n1 = dp - q;
+				n2 = fe - dp - 1;
+			}
+			if (n1 + n2 == 0 || n1 + n2 > 15 || n1 > 8 || n2 > 8)
+				return nullptr;
+			const uint64_t mant =
+			    digits_value(p + q, n1) * kPow10u[n2] + digits_value(p + dp + 1, n2);
+			const double x = static_cast<double>(mant) / kPow10[n2];
+			v[k] = neg ? -x : x;
+			fs = fe + 1;
+		}
+		++line_no;
+		store(v);
+		return p + e + 1;
+	}
+#endif
+
+	// The separator of the first data line, if a single one of ",; \t": the SIMD path
+	// looks for it.
+	void learn_separator(const char *p)
+	{
+		sepc = -1;
+		for (int i = 0; i < 64 && p[i] && p[i] != '\n'; ++i) {
+			const char ch = p[i];
+			if ((ch >= '0' && ch <= '9') || ch == '.' || ch == '-')
+				continue;
+			if (ch == ',' || ch == ';' || ch == ' ' || ch == '\t')
+				sepc = ch;
+			return;
+		}
+	}
+
+	// Tries the fast paths on the line at p; nullptr when line() must handle it.
+	const char *fast(const char *p)
+	{
+#if defined(__SSE2__)
+		if (sepc == 0)
+			learn_separator(p);
+		if (sepc > 0)
+			if (const char *q = simd_line(p))
+				return q;
+#endif
+		return fast_line(p);
+	}
+
+	bool fast_ready() const
+	{
+		return have_layout && !first_data;
 	}
 
 	void line(const char *b, const char *e)
@@ -411,6 +632,42 @@ ColumnLayout parse_columns(const std::string &spec)
 	return L;
 }
 
+namespace
+{
+
+// The median time step: element (n - 1) / 2 of the n - 1 steps in sorted order. A
+// sampled session has a handful of distinct steps, so the median of 1001 evenly spaced
+// ones is almost always it: verified by counting, in one pass with no copy of the
+// steps; only otherwise the full selection over a copy.
+double median_step(const std::vector<double> &t)
+{
+	const size_t m = t.size() - 1, k = m / 2;
+	auto step = [&](size_t i) { return t[i + 1] - t[i]; };
+	if (m > 4096) {
+		std::vector<double> probe(1001);
+		for (size_t j = 0; j < probe.size(); ++j)
+			probe[j] = step(j * (m - 1) / (probe.size() - 1));
+		std::nth_element(probe.begin(), probe.begin() + 500, probe.end());
+		const double c = probe[500];
+		size_t below = 0, at = 0;
+		for (size_t i = 0; i < m; ++i) {
+			const double d = step(i);
+			below += d < c;
+			at += d == c;
+		}
+		if (below <= k && k < below + at)
+			return c;
+	}
+	std::vector<double> dt(m);
+	for (size_t i = 0; i < m; ++i)
+		dt[i] = step(i);
+	auto mid = dt.begin() + static_cast<std::ptrdiff_t>(k);
+	std::nth_element(dt.begin(), mid, dt.end());
+	return *mid;
+}
+
+} // namespace
+
 void finish_series(Series &s, double rate_option)
 {
 	const size_t n = s.acc.size();
@@ -420,17 +677,11 @@ void finish_series(Series &s, double rate_option)
 		throw InputError(s.source + ": only " + std::to_string(n) +
 		                 " samples; a calibration session has thousands");
 	if (!s.t.empty()) {
-		std::vector<double> dt(n - 1);
-		for (size_t i = 1; i < n; ++i)
-			dt[i - 1] = s.t[i] - s.t[i - 1];
-		auto mid = dt.begin() + static_cast<std::ptrdiff_t>(dt.size() / 2);
-		std::nth_element(dt.begin(), mid, dt.end());
-		const double med = *mid;
+		const double med = median_step(s.t);
 		s.rate_hz = 1.0 / med;
 		s.gaps = 0;
 		for (size_t i = 1; i < n; ++i)
-			if (s.t[i] - s.t[i - 1] > 1.5 * med)
-				++s.gaps;
+			s.gaps += s.t[i] - s.t[i - 1] > 1.5 * med;
 		if (rate_option > 0.0 && std::fabs(rate_option - s.rate_hz) > 0.01 * rate_option) {
 			std::ostringstream o;
 			o << s.source << ": --rate " << rate_option
@@ -455,8 +706,10 @@ void finish_series(Series &s, double rate_option)
 	}
 }
 
-Series parse_text(const char *data, size_t len, const std::string &name,
-                  const TextInputOptions &topt, const ResolvedUnits &units)
+namespace
+{
+
+Series empty_series(const std::string &name, const ResolvedUnits &units)
 {
 	Series s;
 	s.source = name;
@@ -465,6 +718,206 @@ Series parse_text(const char *data, size_t len, const std::string &name,
 	s.gyro_unit = units.gyro;
 	s.accel_counts = units.accel_counts;
 	s.gyro_counts = units.gyro_counts;
+	return s;
+}
+
+void reserve_for(Series &s, const ColumnLayout *layout, uint64_t bytes)
+{
+	// About 30 bytes per line is a safe underestimate of line length: this
+	// over-reserves modestly (untouched pages cost nothing) and avoids regrowth copies.
+	const size_t est = static_cast<size_t>(bytes / 30) + 16;
+	s.acc.reserve(est);
+	s.t.reserve(est);
+	if (layout && layout->has(Column::GX))
+		s.gyr.reserve(est);
+	if (layout && layout->has(Column::TEMP))
+		s.temp.reserve(est);
+}
+
+constexpr size_t kWindow = 1 << 20; // the longest line accepted
+constexpr size_t kChunk = 64 << 10; // one read: the buffer pages touched stay few and hot
+constexpr size_t kPad = 80;         // NUL sentinel and the fast paths' overreads
+
+// Feeds the lines of fd to P through a window: from the current position to EOF with
+// read(2) (pipes too), or [off, stop) with pread(2) when positional. after_line() runs
+// after every line; cancel, checked once per chunk, stops early.
+template <class AfterLine>
+void parse_fd(Parser &P, int fd, const std::string &path, uint64_t off, uint64_t stop,
+              bool positional, const std::atomic<bool> *cancel, AfterLine &&after_line)
+{
+	// Not value-initialised: pages of the window a short file never reaches are never
+	// faulted in.
+	std::unique_ptr<char[]> buf(new char[kWindow + kPad]);
+	char *const b = buf.get();
+	size_t have = 0;
+	bool eof = false;
+	for (;;) {
+		if (cancel && cancel->load(std::memory_order_relaxed))
+			return;
+		if (!eof) {
+			size_t want = kWindow - have < kChunk ? kWindow - have : kChunk;
+			if (positional && stop - off < want)
+				want = static_cast<size_t>(stop - off);
+			const ssize_t r = want == 0 ? 0
+			                  : positional
+			                      ? ::pread(fd, b + have, want, static_cast<off_t>(off))
+			                      : ::read(fd, b + have, want);
+			if (r < 0) {
+				if (errno == EINTR)
+					continue;
+				throw Error(kExitIoErr, path + ": read: " + std::strerror(errno));
+			}
+			if (r == 0)
+				eof = true;
+			have += static_cast<size_t>(r);
+			off += static_cast<uint64_t>(r);
+		}
+		std::memset(b + have, 0, kPad);
+		const char *end = b + have;
+		const char *p = b;
+		for (;;) {
+			if (P.fast_ready())
+				if (const char *q = P.fast(p)) {
+					after_line();
+					p = q;
+					continue;
+				}
+			const char *nl = static_cast<const char *>(
+			    std::memchr(p, '\n', static_cast<size_t>(end - p)));
+			if (!nl)
+				break;
+			P.line(p, nl);
+			after_line();
+			p = nl + 1;
+		}
+		if (eof && p < end) { // last line without newline
+			P.line(p, end);
+			after_line();
+			p = end;
+		}
+		const size_t rest = static_cast<size_t>(end - p);
+		if (rest == kWindow)
+			throw LineError{LineError::TooLong, P.line_no + 1, {}};
+		if (eof)
+			return;
+		std::memmove(b, p, rest);
+		have = rest;
+	}
+}
+
+// The second half of a file starts after the first newline at or after byte
+// size / 2 - 1; 0 when there is none within 4 KiB (one half is then all there is).
+// The same 4 KiB give the typical line length (0 if unknown).
+struct Split {
+	uint64_t at = 0;
+	double line_len = 0;
+};
+
+Split split_point(int fd, uint64_t size)
+{
+	Split sp;
+	if (size < 2)
+		return sp;
+	char b[4096];
+	const uint64_t off = size / 2 - 1;
+	ssize_t r;
+	do
+		r = ::pread(fd, b, sizeof b, static_cast<off_t>(off));
+	while (r < 0 && errno == EINTR);
+	if (r <= 0)
+		return sp;
+	const char *nl = static_cast<const char *>(std::memchr(b, '\n', static_cast<size_t>(r)));
+	if (!nl)
+		return sp;
+	const uint64_t at = off + static_cast<uint64_t>(nl - b) + 1;
+	if (at >= size)
+		return sp;
+	sp.at = at;
+	const long lines = std::count(nl, static_cast<const char *>(b + r), '\n');
+	if (lines > 4)
+		sp.line_len = static_cast<double>(b + r - nl) / static_cast<double>(lines);
+	return sp;
+}
+
+// Faults in the whole pages of elements [i0, i1) of the storage at data (capacity
+// elements) with one call: cheaper than a page fault per page, and done by a thread
+// that has the time. Only touches memory the allocation owns, and never changes a
+// page already there, so another thread may be writing the same storage. Best effort:
+// without MADV_POPULATE_WRITE (Linux < 5.14) the pages fault in as they are written.
+void populate(const void *data, size_t elem, size_t capacity, size_t i0, size_t i1)
+{
+#if defined(__linux__)
+#ifndef MADV_POPULATE_WRITE
+#define MADV_POPULATE_WRITE 23
+#endif
+	static const uintptr_t page = static_cast<uintptr_t>(::sysconf(_SC_PAGESIZE));
+	i1 = std::min(i1, capacity);
+	if (!data || i0 >= i1)
+		return;
+	const uintptr_t base = reinterpret_cast<uintptr_t>(data);
+	const uintptr_t a = (base + i0 * elem + page - 1) & ~(page - 1);
+	const uintptr_t b = (base + i1 * elem) & ~(page - 1);
+	if (a < b)
+		::madvise(reinterpret_cast<void *>(a), b - a, MADV_POPULATE_WRITE);
+#else
+	(void)data, (void)elem, (void)capacity, (void)i0, (void)i1;
+#endif
+}
+
+template <class T> void populate(const std::vector<T> &v, size_t i0, size_t i1)
+{
+	populate(v.data(), sizeof(T), v.capacity(), i0, i1);
+}
+
+// Where a series' columns live, captured before another thread starts filling them.
+struct Storage {
+	struct Col {
+		const void *data;
+		size_t elem, capacity;
+	};
+	Col col[4];
+	template <class T> static Col of(const std::vector<T> &v)
+	{
+		return {v.data(), sizeof(T), v.capacity()};
+	}
+	explicit Storage(const Series &s) : col{of(s.t), of(s.acc), of(s.gyr), of(s.temp)}
+	{
+	}
+	void populate(size_t i0, size_t i1) const
+	{
+		for (const auto &c : col)
+			if (c.capacity)
+				mpcal::populate(c.data, c.elem, c.capacity, i0, i1);
+	}
+};
+
+// The file descriptor and the thread parsing the second half: on any exit, the thread
+// is told to stop and joined before the descriptor it reads is closed.
+struct Reader {
+	int fd;
+	std::thread worker;
+	std::atomic<bool> cancel{false};
+	~Reader()
+	{
+		if (worker.joinable()) {
+			cancel = true;
+			worker.join();
+		}
+		::close(fd);
+	}
+};
+
+template <class T> void append(std::vector<T> &to, const std::vector<T> &from)
+{
+	to.insert(to.end(), from.begin(), from.end());
+}
+
+} // namespace
+
+Series parse_text(const char *data, size_t len, const std::string &name,
+                  const TextInputOptions &topt, const ResolvedUnits &units)
+{
+	Series s = empty_series(name, units);
 	Parser P{topt, units, s, {}, false};
 	if (!topt.columns.empty()) {
 		P.layout = parse_columns(topt.columns);
@@ -473,12 +926,16 @@ Series parse_text(const char *data, size_t len, const std::string &name,
 	std::string copy(data, len);
 	copy.append(16, '\0'); // the parser's sentinel and SWAR padding
 	const char *p = copy.c_str(), *end = p + len;
-	while (p < end) {
-		const char *nl =
-		    static_cast<const char *>(std::memchr(p, '\n', static_cast<size_t>(end - p)));
-		const char *e = nl ? nl : end;
-		P.line(p, e);
-		p = nl ? nl + 1 : end;
+	try {
+		while (p < end) {
+			const char *nl = static_cast<const char *>(
+			    std::memchr(p, '\n', static_cast<size_t>(end - p)));
+			const char *e = nl ? nl : end;
+			P.line(p, e);
+			p = nl ? nl + 1 : end;
+		}
+	} catch (const LineError &e) {
+		throw InputError(e.text(name, 0));
 	}
 	finish_series(s, topt.rate_hz);
 	return s;
@@ -486,84 +943,112 @@ Series parse_text(const char *data, size_t len, const std::string &name,
 
 Series read_text(const std::string &path, const TextInputOptions &topt, const ResolvedUnits &units)
 {
+	// The second half's parser and results outlive the Reader, whose destructor stops
+	// and joins the thread that writes them.
+	Series B = empty_series(path, units);
+	Parser PB{topt, units, B, {}, true};
+	PB.first_data = false;
+	std::optional<LineError> b_line_error;
+	std::exception_ptr b_error;
 	const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
 	if (fd < 0)
 		throw Error(kExitNoInput, path + ": " + std::strerror(errno));
+	Reader R{fd, {}};
 	struct stat st {
 	};
-	if (::fstat(fd, &st) == 0 && S_ISDIR(st.st_mode)) {
-		::close(fd);
+	const bool have_stat = ::fstat(fd, &st) == 0;
+	if (have_stat && S_ISDIR(st.st_mode))
 		throw Error(kExitNoInput, path + ": is a directory");
-	}
-	Series s;
-	s.source = path;
-	s.format = "text";
-	s.accel_unit = units.accel;
-	s.gyro_unit = units.gyro;
-	s.accel_counts = units.accel_counts;
-	s.gyro_counts = units.gyro_counts;
+	Series s = empty_series(path, units);
 	Parser P{topt, units, s, {}, false};
 	if (!topt.columns.empty()) {
 		P.layout = parse_columns(topt.columns);
 		P.have_layout = true;
 	}
-	// Reserve from the file size: about 30 bytes per line is a safe underestimate of
-	// line length, so this over-reserves modestly and avoids regrowth copies.
-	if (st.st_size > 0) {
-		const size_t est = static_cast<size_t>(st.st_size) / 30 + 16;
-		s.acc.reserve(est);
-		s.t.reserve(est);
-		if (P.have_layout && P.layout.has(Column::GX))
-			s.gyr.reserve(est);
-	}
-	// A fixed 1 MiB window keeps the resident set small whatever the file size.
-	constexpr size_t kBuf = 1 << 20;
-	std::vector<char> buf(kBuf + 16); // + the NUL sentinel and padding parse_number relies on
-	size_t have = 0;
-	bool eof = false;
-	try {
-		while (!eof || have > 0) {
-			if (!eof) {
-				ssize_t r = ::read(fd, buf.data() + have, kBuf - have);
-				if (r < 0) {
-					if (errno == EINTR)
-						continue;
-					throw Error(kExitIoErr,
-					            path + ": read: " + std::strerror(errno));
+	const uint64_t size = have_stat && S_ISREG(st.st_mode) && st.st_size > 0
+	                          ? static_cast<uint64_t>(st.st_size)
+	                          : 0;
+	if (size > 0)
+		reserve_for(s, P.have_layout ? &P.layout : nullptr, size);
+
+	// A regular file large enough is parsed in two halves at once, the second by a
+	// thread into its own columns, appended afterwards (2 cores: the parse is most of a
+	// fit's time). Its line numbers count from its start; they get the first half's line
+	// count added, and the time order across the seam is checked, once both are done.
+	// The thread starts as soon as the layout is known (after --columns, the header or
+	// the first data line), so it never needs to see the first half.
+	const Split sp = size >= topt.parallel_min_bytes ? split_point(fd, size) : Split{};
+	const uint64_t split = sp.at;
+	bool spawned = false;
+	auto spawn = [&] {
+		if (spawned || P.first_data || !P.have_layout)
+			return;
+		spawned = true; // tried once: on failure the main thread reads on
+		PB.layout = P.layout;
+		reserve_for(s, &P.layout, size);
+		reserve_for(B, &PB.layout, size - split);
+		// The page faults of the columns were a sixth of the time: the second thread
+		// faults in, in bulk, its own columns and the part of the first half's where
+		// its samples will be appended (a 2 % margin on the estimate from the typical
+		// line length); the main thread its own part.
+		const size_t na = sp.line_len > 0 ? static_cast<size_t>(split / sp.line_len) : 0;
+		const size_t nb =
+		    sp.line_len > 0 ? static_cast<size_t>((size - split) / sp.line_len) : 0;
+		const Storage dest(s), own(B);
+		try {
+			R.worker = std::thread([&, na, nb, dest, own] {
+				try {
+					own.populate(0, nb + nb / 50);
+					dest.populate(na - na / 50, na + nb + nb / 50);
+					parse_fd(PB, fd, path, split, size, true, &R.cancel, [] {});
+				} catch (const LineError &e) {
+					b_line_error = e;
+				} catch (...) {
+					b_error = std::current_exception();
 				}
-				if (r == 0)
-					eof = true;
-				have += static_cast<size_t>(r);
-			}
-			std::memset(buf.data() + have, 0, 16);
-			const char *b = buf.data(), *end = buf.data() + have;
-			const char *p = b;
-			for (;;) {
-				const char *nl = static_cast<const char *>(
-				    std::memchr(p, '\n', static_cast<size_t>(end - p)));
-				if (!nl)
-					break;
-				P.line(p, nl);
-				p = nl + 1;
-			}
-			if (eof && p < end) { // last line without newline
-				P.line(p, end);
-				p = end;
-			}
-			const size_t rest = static_cast<size_t>(end - p);
-			if (rest == kBuf)
-				throw InputError(path + ": line " + std::to_string(P.line_no + 1) +
-				                 " is longer than 1 MiB: not a text session");
-			std::memmove(buf.data(), p, rest);
-			have = rest;
-			if (eof && have == 0)
-				break;
+			});
+		} catch (const std::system_error &) {
+			spawned = false;
+			return;
 		}
-	} catch (...) {
-		::close(fd);
-		throw;
+		populate(s.t, s.t.size(), na);
+		populate(s.acc, s.acc.size(), na);
+	};
+	try {
+		if (split) {
+			parse_fd(P, fd, path, 0, split, true, nullptr, spawn);
+			if (!R.worker.joinable()) // layout still unknown, or no thread
+				parse_fd(P, fd, path, split, size, true, nullptr, [] {});
+		} else {
+			parse_fd(P, fd, path, 0, 0, false, nullptr, [] {});
+		}
+		if (R.worker.joinable()) {
+			R.worker.join();
+			if (P.layout.has(Column::T) && !B.t.empty() && !(B.t.front() > P.prev_t))
+				throw LineError{LineError::TimeOrder,
+				                P.line_no + PB.first_t_line,
+				                {},
+				                B.t.front(),
+				                P.prev_t,
+				                P.prev_t_line};
+			if (b_line_error) {
+				LineError e = *b_line_error;
+				e.line += P.line_no;
+				e.prev_line += P.line_no;
+				throw e;
+			}
+			if (b_error)
+				std::rethrow_exception(b_error);
+			append(s.t, B.t);
+			append(s.acc, B.acc);
+			append(s.gyr, B.gyr);
+			append(s.temp, B.temp);
+			s.skipped_lines += B.skipped_lines;
+			P.line_no += PB.line_no;
+		}
+	} catch (const LineError &e) {
+		throw InputError(e.text(path, 0));
 	}
-	::close(fd);
 	finish_series(s, topt.rate_hz);
 	return s;
 }
