@@ -70,8 +70,9 @@ uint8_t mpcal_can_status(const struct mpcal_sample *s)
  * constant and the division becomes a multiplication. */
 static inline int16_t to_wire(int32_t v, int32_t units_per_bit, bool *sat)
 {
-	int64_t a = v < 0 ? -(int64_t)v : (int64_t)v;
-	int64_t q = (a + units_per_bit / 2) / units_per_bit;
+	/* |v| <= 2^31 and the half-unit add fit in 32 unsigned bits */
+	const uint32_t a = v < 0 ? 0u - (uint32_t)v : (uint32_t)v;
+	int64_t q = (int64_t)((a + (uint32_t)units_per_bit / 2u) / (uint32_t)units_per_bit);
 	if (v < 0)
 		q = -q;
 	if (q > MPCAL_CAN_WIRE_MAX) {

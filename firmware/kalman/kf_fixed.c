@@ -394,18 +394,33 @@ static inline int32_t hi_word_sat32(int64_t x, int64_t mul, unsigned pre, unsign
 	return mpcal_fx_sat32(r, sat);
 }
 
-uint32_t kf_fixed_to_micro_si(const struct kf_fixed *kf, const struct kf_fixed_out *o,
-                              int32_t acc[3], int32_t vel[3], int32_t pos[3])
+static inline uint32_t micro_si(const struct kf_params *p, const int32_t acc_q4[3],
+                                const int64_t v[3], const int64_t x[3], int32_t acc[3],
+                                int32_t vel[3], int32_t pos[3])
 {
 	uint32_t flags = 0;
-	const struct kf_params *p = &kf->par;
 	for (int i = 0; i < 3; i++) {
 		uint32_t s0 = 0, s1 = 0, s2 = 0;
-		acc[i] = mpcal_fx_mul32x32_sat32(o->acc[i], p->si_acc_mul, p->si_acc_shift, &s0);
-		vel[i] = hi_word_sat32(o->vel[i], p->si_mul[0], p->si_pre[0], p->si_shift[0], &s1);
-		pos[i] = hi_word_sat32(o->pos[i], p->si_mul[1], p->si_pre[1], p->si_shift[1], &s2);
+		acc[i] = mpcal_fx_mul32x32_sat32(acc_q4[i], p->si_acc_mul, p->si_acc_shift, &s0);
+		vel[i] = hi_word_sat32(v[i], p->si_mul[0], p->si_pre[0], p->si_shift[0], &s1);
+		pos[i] = hi_word_sat32(x[i], p->si_mul[1], p->si_pre[1], p->si_shift[1], &s2);
 		flags |= (s0 ? KF_FLAG_ACC(i) : 0u) | (s1 ? KF_FLAG_VEL(i) : 0u) |
 		         (s2 ? KF_FLAG_POS(i) : 0u);
 	}
 	return flags;
+}
+
+uint32_t kf_fixed_to_micro_si(const struct kf_fixed *kf, const struct kf_fixed_out *o,
+                              int32_t acc[3], int32_t vel[3], int32_t pos[3])
+{
+	return micro_si(&kf->par, o->acc, o->vel, o->pos, acc, vel, pos);
+}
+
+uint32_t kf_fixed_state_micro_si(const struct kf_fixed *kf, int32_t acc[3], int32_t vel[3],
+                                 int32_t pos[3])
+{
+	int32_t a_q4[3];
+	for (int i = 0; i < 3; i++)
+		a_q4[i] = (int32_t)mpcal_fx_rshift_round62(kf->a[i], KF_STATE_A_FRAC - KF_ACC_FRAC);
+	return micro_si(&kf->par, a_q4, kf->v, kf->p, acc, vel, pos);
 }

@@ -768,13 +768,13 @@ void adisd_filter_sample(struct adisd *d, struct mpcal_sample *s, int64_t edge_n
 {
 	if (!d->kf_on)
 		return;
-	struct kf_fixed_out ko;
-	kf_fixed_update(&d->kf, s->accel, &ko);
-	uint32_t f = kf_fixed_to_micro_si(&d->kf, &ko, s->kf_acc, s->kf_vel, s->kf_pos);
-	s->kf_sat = (uint16_t)((ko.flags | f) & 0x1FFu);
+	kf_fixed_update(&d->kf, s->accel, NULL);
+	const uint32_t kf_flags = d->kf.flags;
+	uint32_t f = kf_fixed_state_micro_si(&d->kf, s->kf_acc, s->kf_vel, s->kf_pos);
+	s->kf_sat = (uint16_t)((kf_flags | f) & 0x1FFu);
 	s->present |= MPCAL_P_KF_ALL;
 	s->flags |= MPCAL_SF_KF_ON;
-	if (s->kf_sat || (ko.flags & (KF_FLAG_COV | KF_FLAG_ARITH)))
+	if (s->kf_sat || (kf_flags & (KF_FLAG_COV | KF_FLAG_ARITH)))
 		s->flags |= MPCAL_SF_KF_SAT;
 	/* Counted per sample with a state at its limit (the filter's own
 	 * arithmetic saturations included); logged once per episode. */

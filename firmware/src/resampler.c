@@ -145,24 +145,26 @@ static void combine(const struct mpcal_sample *const y[4], const int32_t *const 
 	const int32_t w0 = (int32_t)w64[0], w1 = (int32_t)w64[1], w2 = (int32_t)w64[2],
 	              w3 = (int32_t)w64[3];
 	bool sat = false;
-	int32_t r[12];
+	int64_t r[12];
 	for (int c = 0; c < 12; c++)
-		r[c] = sat32(rshift30((int64_t)w0 * v[0][c] + (int64_t)w1 * v[1][c] +
-		                      (int64_t)w2 * v[2][c] + (int64_t)w3 * v[3][c]),
-		             &sat);
+		r[c] = rshift30((int64_t)w0 * v[0][c] + (int64_t)w1 * v[1][c] +
+		                (int64_t)w2 * v[2][c] + (int64_t)w3 * v[3][c]);
 	*o = *n;
 	for (unsigned c = 0; c < 6; c++) {
-		int32_t x = r[c];
+		/* 14-bit words: the sum is small, only the word range can be left */
+		int64_t x = r[c];
 		if (x < -8192 || x > 8191) {
 			sat = true;
 			x = x < -8192 ? -8192 : 8191;
 		}
 		const unsigned ch = MPCAL_RAW_GYRO_X + c;
-		o->raw[ch] = (uint16_t)(((uint32_t)x & ADIS_OUT_MASK14) |
+		o->raw[ch] = (uint16_t)(((uint32_t)(int32_t)x & ADIS_OUT_MASK14) |
 		                        (n->raw[ch] & (ADIS_OUT_ND | ADIS_OUT_EA)));
 	}
-	memcpy(o->accel, &r[6], sizeof o->accel);
-	memcpy(o->gyro, &r[9], sizeof o->gyro);
+	for (unsigned c = 0; c < 3; c++) {
+		o->accel[c] = sat32(r[6 + c], &sat);
+		o->gyro[c] = sat32(r[9 + c], &sat);
+	}
 	/* The two samples that bracket the grid time decide flags and STATUS. */
 	const struct mpcal_sample *a = y[1], *b = y[2];
 	o->flags = (a->flags | b->flags) & MPCAL_SF_FIRMWARE_MASK;
@@ -184,6 +186,8 @@ unsigned adisd_rs_push(struct adisd_resampler *r, uint64_t k, const struct mpcal
 	if (r->started && k <= r->k_last)
 		return 0; /* not newer: nothing to learn */
 	track(r, k, (int64_t)s->t_ns);
+	if (max_out == 0)
+		return 0; /* clock tracking only (--rate native): no grid, no history */
 	unsigned slot = (unsigned)(k & (ADISD_RS_HIST - 1u));
 	r->hist[slot] = *s;
 	int32_t *hv = r->hist_v[slot];

@@ -68,7 +68,8 @@ void adisd_rs_init(struct adisd_resampler *r, enum adisd_rs_kind kind, int64_t n
  * numbering tied to the grid, so the outage shows as a sequence gap. */
 void adisd_rs_restart(struct adisd_resampler *r);
 /* Push sensor sample k (indices may jump: missed samples) stamped by its
- * data-ready edge s->t_ns. Writes up to max_out grid samples to out; returns
+ * data-ready edge s->t_ns. Writes up to max_out grid samples to out (max_out =
+ * 0: only the clock is tracked, nothing is kept for a grid); returns
  * how many. */
 unsigned adisd_rs_push(struct adisd_resampler *r, uint64_t k, const struct mpcal_sample *s,
                        struct mpcal_sample *out, unsigned max_out);

@@ -188,6 +188,10 @@ int64_t kf_fixed_gain(const struct kf_fixed *kf, int j);
  * returned (0 if all fit). Integer only; cost about 9 multiplications. */
 uint32_t kf_fixed_to_micro_si(const struct kf_fixed *kf, const struct kf_fixed_out *o,
                               int32_t acc[3], int32_t vel[3], int32_t pos[3]);
+/* The same for the filter's current state, without a struct kf_fixed_out (the
+ * sample loop's form: kf_fixed_update(kf, in, NULL), then this). */
+uint32_t kf_fixed_state_micro_si(const struct kf_fixed *kf, int32_t acc[3], int32_t vel[3],
+                                 int32_t pos[3]);
 
 #ifdef __cplusplus
 }
