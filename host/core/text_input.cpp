@@ -148,7 +148,7 @@ struct ByteClasses {
 		const __m128i zero = _mm_set1_epi8('0'), nine = _mm_set1_epi8(9),
 		              m = _mm_set1_epi8('-'), d = _mm_set1_epi8('.'),
 		              s = _mm_set1_epi8(static_cast<char>(sepc)), n = _mm_set1_epi8('\n');
-		for (int k = 0; k < 4; ++k) {
+		for (int k = 0; k < 4 && !nl; ++k) { // up to the block with the line's end
 			const __m128i x =
 			    _mm_loadu_si128(reinterpret_cast<const __m128i *>(p + 16 * k));
 			const __m128i y = _mm_sub_epi8(x, zero);
@@ -462,7 +462,8 @@ struct Parser {
 			}
 			if (n1 + n2 == 0 || n1 + n2 > 15)
 				return nullptr;
-			const double x = static_cast<double>(mant) / kPow10[n2];
+			const double x =
+			    static_cast<double>(static_cast<int64_t>(mant)) / kPow10[n2];
 			v[k] = neg ? -x : x;
 			const char c = *p++;
 			if (++k == nf) {
@@ -502,22 +503,26 @@ struct Parser {
 		if (le == 0)
 			return nullptr;
 		const uint64_t L = (uint64_t{1} << le) - 1;
-		const uint64_t S = c.sep & L, M = c.minus & L, P = c.dot & L;
+		const uint64_t S = c.sep & L, M = c.minus & L;
+		uint64_t P = c.dot & L;
 		const size_t nf = layout.cols.size();
 		// Every byte a digit, the separator, a dot, or a minus first in its field.
-		if (((c.digit | S | M | P) & L) != L ||
-		    static_cast<size_t>(__builtin_popcountll(S)) != nf - 1 || (M & ~((S << 1) | 1)))
+		if (((c.digit | S | M | P) & L) != L || (M & ~((S << 1) | 1)))
 			return nullptr;
 		double v[16];
-		uint64_t ends = S | (uint64_t{1} << le);
+		uint64_t ends = S | (uint64_t{1} << le); // the end of every field
 		int fs = 0;
 		for (size_t k = 0; k < nf; ++k) {
+			if (!ends) // fewer fields than declared
+				return nullptr;
 			const int fe = __builtin_ctzll(ends);
 			ends &= ends - 1;
 			const bool neg = p[fs] == '-';
 			const int q = fs + neg;
+			const uint64_t before = (uint64_t{1} << fe) - 1;
 			const uint64_t dots =
-			    P & ((uint64_t{1} << fe) - 1) & ~((uint64_t{1} << q) - 1);
+			    P & before; // this field's (the earlier ones are cleared)
+			P &= ~before;
 			int n1 = fe - q, n2 = 0, dp = fe;
 			if (dots) {
 				if (dots & (dots - 1))
@@ -530,10 +535,14 @@ struct Parser {
 				return nullptr;
 			const uint64_t mant =
 			    digits_value(p + q, n1) * kPow10u[n2] + digits_value(p + dp + 1, n2);
-			const double x = static_cast<double>(mant) / kPow10[n2];
+			// Below 10^15: the signed conversion is exact and needs no unsigned fix-up.
+			const double x =
+			    static_cast<double>(static_cast<int64_t>(mant)) / kPow10[n2];
 			v[k] = neg ? -x : x;
 			fs = fe + 1;
 		}
+		if (ends) // more fields than declared
+			return nullptr;
 		++line_no;
 		store(v);
 		return p + e + 1;
