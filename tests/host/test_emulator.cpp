@@ -8,6 +8,10 @@
 #include "core/text_input.hpp"
 #include "emu_session.hpp"
 
+extern "C" {
+#include "mpcal/physics.h"
+}
+
 #include <Eigen/Dense>
 #include <gtest/gtest.h>
 
@@ -188,10 +192,82 @@ TEST(Emulator, GyroRestWithConstantOutputIsBadInput)
 	}
 }
 
-// The gyro the same way, on the shipped rotation-plate session (common/scenarios/
-// rate_plate.scn: plate about the vertical at +-100 deg/s on three faces and +-40
-// deg/s on four cube corners, static rests between), through the detector and
-// calibrate_gyroscope with the site's latitude for the Earth rate.
+// The shipped rotation-plate session (common/scenarios/rate_plate.scn: plate about
+// the vertical at +-100 deg/s on three faces and +-40 deg/s on four cube corners,
+// static rests between) fits all nine gyro parameters, within the formal sigma of
+// the truth (white noise here; the real part's bias instability only widens it).
+TEST(Emulator, ShippedRotationPlateSessionDeterminesTheGyro)
+{
+	auto sc = emu::load(kScn + "rate_plate.scn");
+	sc->gyro_noise.bias_instability = sc->accel_noise.bias_instability = 0;
+	const Vec9 truth = emu::gyro_truth(*sc);
+	Series s = emu::run(*sc, 4);
+	finish_series(s, 0.0);
+	const Detection d = detect(s, DetectOptions{});
+	GyroCalOptions go;
+	go.plate_rates = {100.0, 40.0};
+	go.latitude_deg = sc->latitude_deg;
+	const GyroCalResult r = calibrate_gyroscope({d}, go);
+	ASSERT_TRUE(r.fit.converged);
+	EXPECT_EQ(r.obs.size(), 14u);
+	EXPECT_EQ(r.static_poses, 8u);
+	EXPECT_TRUE(r.static_bias_full) << "rests in seven orientations";
+	EXPECT_TRUE(r.fit.obs.ok);
+	EXPECT_EQ(r.fit.obs.rank, 9);
+	for (int k = 0; k < 9; ++k)
+		EXPECT_LE(std::fabs(r.fit.p[k] - truth[k]), 4.5 * r.fit.sigma[k]) << kParamNames[k];
+}
+
+// The Earth-rate model of the gyro fit, without noise: the detected intervals of a
+// session get the exact mean gyro output of eq. 1 over their samples (true rates:
+// plate plus Earth). With the latitude the fit returns the truth to a small fraction
+// of its sigma; without it, the Earth rate's vertical component shows.
+TEST(Emulator, GyroFitModelsTheEarthRate)
+{
+	auto sc = emu::load(kScn + "rate_plate.scn");
+	sc->gyro_noise.bias_instability = sc->accel_noise.bias_instability = 0;
+	const Vec9 truth = emu::gyro_truth(*sc);
+	Series s = emu::run(*sc, 6);
+	finish_series(s, 0.0);
+	Detection d = detect(s, DetectOptions{});
+	for (auto &iv : d.intervals) {
+		if (!iv.kept)
+			continue;
+		Eigen::Vector3d m = Eigen::Vector3d::Zero();
+		for (size_t i = iv.i0; i < iv.i1; ++i) {
+			adis_emu_truth tr;
+			adis_emu_scenario_truth_at(sc.get(),
+			                           static_cast<uint64_t>(s.t[i] * 1e9 + 0.5), &tr);
+			m += forward(truth, Eigen::Vector3d(tr.w_dps[0], tr.w_dps[1], tr.w_dps[2]));
+		}
+		iv.gyr_mean = m / static_cast<double>(iv.i1 - iv.i0);
+	}
+	GyroCalOptions go;
+	go.plate_rates = {100.0, 40.0};
+	go.fit.jackknife = false;
+	const GyroCalResult without = calibrate_gyroscope({d}, go);
+	go.latitude_deg = sc->latitude_deg;
+	const GyroCalResult with = calibrate_gyroscope({d}, go);
+	EXPECT_NEAR(with.earth_rate_up,
+	            MPCAL_EARTH_RATE_RADPS / MPCAL_DEG2RAD * std::sin(39.36 * MPCAL_DEG2RAD),
+	            1e-12);
+	double worst_with = 0, worst_without = 0;
+	for (int k = 0; k < 9; ++k) {
+		const double a = std::fabs(with.fit.p[k] - truth[k]) / with.fit.sigma[k];
+		const double b = std::fabs(without.fit.p[k] - truth[k]) / without.fit.sigma[k];
+		std::printf("  %-9s error/sigma with latitude %.4f, without %.4f\n", kParamNames[k],
+		            a, b);
+		worst_with = std::max(worst_with, a);
+		worst_without = std::max(worst_without, b);
+	}
+	EXPECT_LT(worst_with, 0.1);
+	EXPECT_GT(worst_without, 0.5);
+}
+
+// The gyro Monte Carlo on the shipped rate_plate.scn itself (200 sessions take about
+// 7 s), through the detector and calibrate_gyroscope with the site's latitude for the
+// Earth rate. Without the latitude it fails: the Earth rate's vertical component,
+// about one sigma of bz here (the 120 s warm-up rest), biases the fit.
 TEST(Emulator, GyroMonteCarloOnTheRotationPlateReachesTheCramerRaoBound)
 {
 	auto sc = emu::load(kScn + "rate_plate.scn");
