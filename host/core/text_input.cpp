@@ -297,7 +297,7 @@ struct Parser {
 	bool first_data = true;
 	double prev_t = -INFINITY;
 	size_t prev_t_line = 0;
-	size_t first_t_line = 0; // line of the first sample kept (the halves' seam check)
+	size_t first_t_line = 0; // line of the first sample kept (for the seam check), 0: none
 	int sepc = 0;            // the SIMD path's separator: 0 not yet known, -1 none
 
 	[[noreturn]] void fail(const std::string &msg) const
@@ -419,7 +419,7 @@ struct Parser {
 			if (!(t > prev_t))
 				throw LineError{LineError::TimeOrder, line_no, {}, t, prev_t,
 				                prev_t_line};
-			if (s.t.empty())
+			if (first_t_line == 0)
 				first_t_line = line_no;
 			prev_t = t;
 			prev_t_line = line_no;
@@ -814,38 +814,35 @@ void parse_fd(Parser &P, int fd, const std::string &path, uint64_t off, uint64_t
 	}
 }
 
-// The second half of a file starts after the first newline at or after byte
-// size / 2 - 1; 0 when there is none within 4 KiB (one half is then all there is).
-// The same 4 KiB give the typical line length (0 if unknown).
-struct Split {
-	uint64_t at = 0;
+// Chunk c of k starts after the first newline at or after byte size * c / k - 1 (none
+// within 4 KiB: the chunk joins the one before). The same 4 KiB give the typical line
+// length (0 if unknown).
+struct Boundary {
+	uint64_t at = 0; // 0: none
 	double line_len = 0;
 };
 
-Split split_point(int fd, uint64_t size)
+Boundary boundary(int fd, uint64_t off, uint64_t size)
 {
-	Split sp;
-	if (size < 2)
-		return sp;
+	Boundary bd;
 	char b[4096];
-	const uint64_t off = size / 2 - 1;
 	ssize_t r;
 	do
 		r = ::pread(fd, b, sizeof b, static_cast<off_t>(off));
 	while (r < 0 && errno == EINTR);
 	if (r <= 0)
-		return sp;
+		return bd;
 	const char *nl = static_cast<const char *>(std::memchr(b, '\n', static_cast<size_t>(r)));
 	if (!nl)
-		return sp;
+		return bd;
 	const uint64_t at = off + static_cast<uint64_t>(nl - b) + 1;
 	if (at >= size)
-		return sp;
-	sp.at = at;
+		return bd;
+	bd.at = at;
 	const long lines = std::count(nl, static_cast<const char *>(b + r), '\n');
 	if (lines > 4)
-		sp.line_len = static_cast<double>(b + r - nl) / static_cast<double>(lines);
-	return sp;
+		bd.line_len = static_cast<double>(b + r - nl) / static_cast<double>(lines);
+	return bd;
 }
 
 // Faults in the whole pages of elements [i0, i1) of the storage at data (capacity
@@ -916,9 +913,14 @@ struct Reader {
 	}
 };
 
-template <class T> void append(std::vector<T> &to, const std::vector<T> &from)
+// Appends from[start, start + count), if from has those columns.
+template <class T>
+void append(std::vector<T> &to, const std::vector<T> &from, size_t start, size_t count)
 {
-	to.insert(to.end(), from.begin(), from.end());
+	if (from.empty())
+		return;
+	const auto b = from.begin() + static_cast<std::ptrdiff_t>(start);
+	to.insert(to.end(), b, b + static_cast<std::ptrdiff_t>(count));
 }
 
 } // namespace
@@ -952,13 +954,28 @@ Series parse_text(const char *data, size_t len, const std::string &name,
 
 Series read_text(const std::string &path, const TextInputOptions &topt, const ResolvedUnits &units)
 {
-	// The second half's parser and results outlive the Reader, whose destructor stops
-	// and joins the thread that writes them.
+	// A regular file large enough is cut into chunks at newlines. The main thread parses
+	// them from the front into the series, a second thread from the back, each chunk
+	// into its own columns, until they meet; its chunks are appended afterwards (2
+	// cores: the parse is most of a fit's time; taking chunks as they come keeps a
+	// thread that gets less of its core, on a shared machine, from holding the other
+	// up). A chunk's line numbers count from its start: they get the lines before it
+	// added, and the time order across each seam is checked, in file order once both
+	// are done, so errors and their line numbers are exactly the one-pass parser's.
+	// The second thread starts once the layout is known (after --columns, the header or
+	// the first data line), so it needs nothing from the chunks before its own.
+	// What the second thread made of one chunk: its samples in that thread's columns
+	// (chunk after chunk, back to front), line count, and error if any.
+	struct Piece {
+		size_t start = 0, count = 0, lines = 0, skipped = 0;
+		size_t first_t_line = 0, last_t_line = 0; // relative to the chunk's start
+		std::optional<LineError> line_error;
+		std::exception_ptr error;
+	};
+	// These outlive the Reader, whose destructor stops and joins the thread that writes
+	// them.
 	Series B = empty_series(path, units);
-	Parser PB{topt, units, B, {}, true};
-	PB.first_data = false;
-	std::optional<LineError> b_line_error;
-	std::exception_ptr b_error;
+	std::vector<Piece> pieces;
 	const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
 	if (fd < 0)
 		throw Error(kExitNoInput, path + ": " + std::strerror(errno));
@@ -980,80 +997,136 @@ Series read_text(const std::string &path, const TextInputOptions &topt, const Re
 	if (size > 0)
 		reserve_for(s, P.have_layout ? &P.layout : nullptr, size);
 
-	// A regular file large enough is parsed in two halves at once, the second by a
-	// thread into its own columns, appended afterwards (2 cores: the parse is most of a
-	// fit's time). Its line numbers count from its start; they get the first half's line
-	// count added, and the time order across the seam is checked, once both are done.
-	// The thread starts as soon as the layout is known (after --columns, the header or
-	// the first data line), so it never needs to see the first half.
-	const Split sp = size >= topt.parallel_min_bytes ? split_point(fd, size) : Split{};
-	const uint64_t split = sp.at;
+	std::vector<uint64_t> bounds = {0};
+	double line_len = 0;
+	if (size >= topt.parallel_min_bytes && size >= 2 && topt.parallel_chunks >= 2) {
+		const uint64_t k = topt.parallel_chunks;
+		for (uint64_t c = 1; c < k; ++c) {
+			const Boundary bd = boundary(fd, size * c / k - (size * c / k > 0), size);
+			if (bd.at > bounds.back())
+				bounds.push_back(bd.at);
+			if (c == k / 2)
+				line_len = bd.line_len;
+		}
+	}
+	bounds.push_back(size);
+	const size_t nchunks = bounds.size() - 1;
+	// Chunks [lo, hi) are unclaimed: the main thread takes lo, the other thread hi - 1.
+	std::atomic<uint64_t> claims{(uint64_t{1} << 32) | nchunks};
+	auto claim = [&claims](bool front) -> long {
+		uint64_t c = claims.load();
+		for (;;) {
+			const uint64_t lo = c >> 32, hi = c & 0xffffffffu;
+			if (lo >= hi)
+				return -1;
+			const uint64_t next = front ? ((lo + 1) << 32) | hi : (lo << 32) | (hi - 1);
+			if (claims.compare_exchange_weak(c, next))
+				return static_cast<long>(front ? lo : hi - 1);
+		}
+	};
 	bool spawned = false;
 	auto spawn = [&] {
-		if (spawned || P.first_data || !P.have_layout)
+		if (spawned || nchunks < 2 || P.first_data || !P.have_layout)
 			return;
-		spawned = true; // tried once: on failure the main thread reads on
-		PB.layout = P.layout;
+		spawned = true; // tried once: without a thread the main thread reads on
 		reserve_for(s, &P.layout, size);
-		reserve_for(B, &PB.layout, size - split);
-		// The page faults of the columns were a sixth of the time: the second thread
-		// faults in, in bulk, its own columns and the part of the first half's where
-		// its samples will be appended (a 2 % margin on the estimate from the typical
-		// line length); the main thread its own part.
-		const size_t na = sp.line_len > 0 ? static_cast<size_t>(split / sp.line_len) : 0;
-		const size_t nb =
-		    sp.line_len > 0 ? static_cast<size_t>((size - split) / sp.line_len) : 0;
+		reserve_for(B, &P.layout, size / 2 + size / 8);
+		pieces.resize(nchunks);
+		// The columns' page faults were a sixth of the time: the pages the other thread's
+		// samples will be appended to, and its own columns, are faulted in in bulk (2 %
+		// margin on the estimate from the typical line length) by that thread.
+		const size_t n = line_len > 0 ? static_cast<size_t>(size / line_len) : 0;
 		const Storage dest(s), own(B);
+		const ColumnLayout layout = P.layout;
 		try {
-			R.worker = std::thread([&, na, nb, dest, own] {
-				try {
-					own.populate(0, nb + nb / 50);
-					dest.populate(na - na / 50, na + nb + nb / 50);
-					parse_fd(PB, fd, path, split, size, true, &R.cancel, [] {});
-				} catch (const LineError &e) {
-					b_line_error = e;
-				} catch (...) {
-					b_error = std::current_exception();
+			R.worker = std::thread([&, n, dest, own, layout] {
+				own.populate(0, n / 2 + n / 50);
+				dest.populate(n / 2, n + n / 50);
+				for (long c; !R.cancel.load(std::memory_order_relaxed) &&
+				             (c = claim(false)) >= 0;) {
+					Piece &pc = pieces[static_cast<size_t>(c)];
+					Parser Pc{topt, units, B, layout, true};
+					Pc.first_data = false;
+					pc.start = B.size();
+					const size_t skipped = B.skipped_lines;
+					try {
+						parse_fd(Pc, fd, path,
+						         bounds[static_cast<size_t>(c)],
+						         bounds[static_cast<size_t>(c) + 1], true,
+						         &R.cancel, [] {});
+					} catch (const LineError &e) {
+						pc.line_error = e;
+					} catch (...) {
+						pc.error = std::current_exception();
+					}
+					pc.count = B.size() - pc.start;
+					pc.lines = Pc.line_no;
+					pc.skipped = B.skipped_lines - skipped;
+					pc.first_t_line = Pc.first_t_line;
+					pc.last_t_line = Pc.prev_t_line;
 				}
 			});
 		} catch (const std::system_error &) {
-			spawned = false;
 			return;
 		}
-		populate(s.t, s.t.size(), na);
-		populate(s.acc, s.acc.size(), na);
+		Storage(s).populate(s.t.size(), n / 2);
 	};
+	// On every way out, the thread is stopped and joined before what it uses (the bounds,
+	// the claims, the series' storage) goes.
+	struct Joiner {
+		Reader &r;
+		~Joiner()
+		{
+			if (r.worker.joinable()) {
+				r.cancel = true;
+				r.worker.join();
+			}
+		}
+	} joiner{R};
 	try {
-		if (split) {
-			parse_fd(P, fd, path, 0, split, true, nullptr, spawn);
-			if (!R.worker.joinable()) // layout still unknown, or no thread
-				parse_fd(P, fd, path, split, size, true, nullptr, [] {});
+		if (nchunks >= 2) {
+			parse_fd(P, fd, path, 0, bounds[1], true, nullptr, spawn);
+			for (long c; (c = claim(true)) >= 0;)
+				parse_fd(P, fd, path, bounds[static_cast<size_t>(c)],
+				         bounds[static_cast<size_t>(c) + 1], true, nullptr, [] {});
 		} else {
 			parse_fd(P, fd, path, 0, 0, false, nullptr, [] {});
 		}
 		if (R.worker.joinable()) {
 			R.worker.join();
-			if (P.layout.has(Column::T) && !B.t.empty() && !(B.t.front() > P.prev_t))
-				throw LineError{LineError::TimeOrder,
-				                P.line_no + PB.first_t_line,
-				                {},
-				                B.t.front(),
-				                P.prev_t,
-				                P.prev_t_line};
-			if (b_line_error) {
-				LineError e = *b_line_error;
-				e.line += P.line_no;
-				e.prev_line += P.line_no;
-				throw e;
+			// The other thread's chunks, in file order, after the main thread's.
+			const size_t first = static_cast<size_t>(claims.load() >> 32);
+			size_t base = P.line_no; // lines before the chunk
+			const bool timed = P.layout.has(Column::T);
+			for (size_t c = first; c < nchunks; ++c) {
+				const Piece &pc = pieces[c];
+				if (timed && pc.count && !(B.t[pc.start] > P.prev_t))
+					throw LineError{LineError::TimeOrder,
+					                base + pc.first_t_line,
+					                {},
+					                B.t[pc.start],
+					                P.prev_t,
+					                P.prev_t_line};
+				if (pc.line_error) {
+					LineError e = *pc.line_error;
+					e.line += base;
+					e.prev_line += base;
+					throw e;
+				}
+				if (pc.error)
+					std::rethrow_exception(pc.error);
+				append(s.t, B.t, pc.start, pc.count);
+				append(s.acc, B.acc, pc.start, pc.count);
+				append(s.gyr, B.gyr, pc.start, pc.count);
+				append(s.temp, B.temp, pc.start, pc.count);
+				s.skipped_lines += pc.skipped;
+				if (timed && pc.count) {
+					P.prev_t = B.t[pc.start + pc.count - 1];
+					P.prev_t_line = base + pc.last_t_line;
+				}
+				base += pc.lines;
 			}
-			if (b_error)
-				std::rethrow_exception(b_error);
-			append(s.t, B.t);
-			append(s.acc, B.acc);
-			append(s.gyr, B.gyr);
-			append(s.temp, B.temp);
-			s.skipped_lines += B.skipped_lines;
-			P.line_no += PB.line_no;
+			P.line_no = base;
 		}
 	} catch (const LineError &e) {
 		throw InputError(e.text(path, 0));

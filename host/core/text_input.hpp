@@ -30,14 +30,16 @@ struct TextInputOptions {
 	double rate_hz = 0.0;    // --rate; required when there is no time column
 	double time_scale = 1.0; // seconds per time-column unit (--time-unit)
 	bool skip_bad_lines = false;
-	// A regular file of at least this size is parsed in two halves by two threads.
+	// A regular file of at least this size is cut at newlines into this many chunks,
+	// parsed by two threads (read_text).
 	uint64_t parallel_min_bytes = 1 << 20;
+	unsigned parallel_chunks = 8;
 };
 
-// Reads a whole text session. Fast path: chunked read(2)/pread(2), two threads on the
-// two newline-aligned halves of a regular file (the second half starts after the first
-// newline at or after byte size / 2 - 1), hand-rolled decimal parser with exact
-// (Clinger) fast path and std::from_chars fallback; no iostreams.
+// Reads a whole text session. Fast path: windowed read(2)/pread(2), two threads on the
+// newline-aligned chunks of a regular file (chunk c of k starts after the first newline
+// at or after byte size * c / k - 1), SIMD line scan, hand-rolled decimal parser with
+// exact (Clinger) fast path and std::from_chars fallback; no iostreams.
 // Throws InputError with the line number for malformed content, Error(kExitNoInput)
 // when the file cannot be opened.
 Series read_text(const std::string &path, const TextInputOptions &topt, const ResolvedUnits &units);

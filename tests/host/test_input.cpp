@@ -9,6 +9,7 @@
 #include <cstring>
 #include <gtest/gtest.h>
 #include <random>
+#include <unistd.h>
 
 using namespace mpcal;
 
@@ -43,9 +44,15 @@ std::string error_of(const std::string &text, TextInputOptions t = {}, UnitOptio
 }
 
 // The file reader, made to split even a small file into two halves parsed at once.
+// Named after the process: test runs of several build trees share the temp folder.
+std::string temp_path(const char *name)
+{
+	return testing::TempDir() + "/" + std::to_string(::getpid()) + "_" + name;
+}
+
 std::string write_temp(const std::string &text, const char *name)
 {
-	const std::string path = testing::TempDir() + "/" + name;
+	const std::string path = temp_path(name);
 	FILE *f = std::fopen(path.c_str(), "wb");
 	EXPECT_TRUE(f != nullptr);
 	std::fwrite(text.data(), 1, text.size(), f);
@@ -58,23 +65,26 @@ struct Outcome {
 	Series s;
 };
 
-Outcome read_split(const std::string &text, TextInputOptions t = {}, UnitOptions u = {})
+Outcome read_split(const std::string &text, TextInputOptions t = {}, UnitOptions u = {},
+                   unsigned chunks = 2)
 {
 	const std::string path = write_temp(text, "mpcal_split.csv");
 	t.parallel_min_bytes = 0;
+	t.parallel_chunks = chunks;
 	Outcome o;
 	try {
 		o.s = read_text(path, t, resolve_units(u));
 	} catch (const InputError &e) {
 		o.error = e.what();
 	}
+	std::remove(path.c_str());
 	return o;
 }
 
 // The memory parser (one pass, general path only) under the file's name: the reference.
 Outcome parse_ref(const std::string &text, TextInputOptions t = {}, UnitOptions u = {})
 {
-	const std::string path = testing::TempDir() + "/mpcal_split.csv";
+	const std::string path = temp_path("mpcal_split.csv");
 	Outcome o;
 	try {
 		o.s = parse_text(text.data(), text.size(), path, t, resolve_units(u));
@@ -90,24 +100,30 @@ template <class T> bool same_bits(const std::vector<T> &a, const std::vector<T> 
 	       (a.empty() || std::memcmp(a.data(), b.data(), a.size() * sizeof(T)) == 0);
 }
 
-// The split file reader gives exactly what the one-pass memory parser gives: the same
-// error message (line numbers included), or the same samples bit for bit.
+// The chunked file reader gives exactly what the one-pass memory parser gives: the same
+// error message (line numbers included), or the same samples bit for bit; in 2 chunks
+// (the seam tests below place errors at its one seam), 3 and 16 (which thread takes
+// which chunk then varies from run to run).
 void expect_same(const std::string &text, TextInputOptions t = {}, UnitOptions u = {})
 {
-	const Outcome a = read_split(text, t, u), b = parse_ref(text, t, u);
-	EXPECT_EQ(a.error, b.error);
-	if (!a.error.empty() || !b.error.empty())
-		return;
-	EXPECT_EQ(a.s.size(), b.s.size());
-	EXPECT_TRUE(same_bits(a.s.t, b.s.t));
-	EXPECT_TRUE(same_bits(a.s.acc, b.s.acc));
-	EXPECT_TRUE(same_bits(a.s.gyr, b.s.gyr));
-	EXPECT_TRUE(same_bits(a.s.temp, b.s.temp));
-	EXPECT_EQ(a.s.skipped_lines, b.s.skipped_lines);
-	EXPECT_EQ(a.s.gaps, b.s.gaps);
+	const Outcome b = parse_ref(text, t, u);
+	for (unsigned chunks : {2u, 3u, 16u}) {
+		const Outcome a = read_split(text, t, u, chunks);
+		EXPECT_EQ(a.error, b.error) << chunks << " chunks";
+		if (!a.error.empty() || !b.error.empty())
+			continue;
+		EXPECT_EQ(a.s.size(), b.s.size());
+		EXPECT_TRUE(same_bits(a.s.t, b.s.t));
+		EXPECT_TRUE(same_bits(a.s.acc, b.s.acc));
+		EXPECT_TRUE(same_bits(a.s.gyr, b.s.gyr));
+		EXPECT_TRUE(same_bits(a.s.temp, b.s.temp));
+		EXPECT_EQ(a.s.skipped_lines, b.s.skipped_lines);
+		EXPECT_EQ(a.s.gaps, b.s.gaps);
+	}
 }
 
-// Where the reader splits a file: after the first newline at or after byte size/2 - 1.
+// Where the reader splits a file in 2 chunks: after the first newline at or after byte
+// size/2 - 1.
 size_t split_of(const std::string &text)
 {
 	return text.find('\n', text.size() / 2 - 1) + 1;
@@ -346,7 +362,7 @@ TEST(Input, FileReaderMatchesTheMemoryParserAcrossBufferBoundaries)
 		text += b;
 	}
 	text.pop_back();
-	const std::string path = testing::TempDir() + "/mpcal_big.txt";
+	const std::string path = temp_path("mpcal_big.txt");
 	FILE *f = std::fopen(path.c_str(), "w");
 	std::fwrite(text.data(), 1, text.size(), f);
 	std::fclose(f);
@@ -357,6 +373,7 @@ TEST(Input, FileReaderMatchesTheMemoryParserAcrossBufferBoundaries)
 	for (size_t i = 0; i < a.size(); ++i)
 		ASSERT_EQ(a.acc[i], m.acc[i]) << i;
 	EXPECT_EQ(sniff_format(path), InputFormat::Text);
+	std::remove(path.c_str());
 }
 
 TEST(Units, GravityInTheInputUnit)
@@ -504,6 +521,7 @@ TEST(SplitReader, LayoutsAndLineEndingsGiveTheSameSamples)
 	one.parallel_min_bytes = UINT64_MAX;
 	const std::string path = write_temp(plain, "mpcal_one.csv");
 	EXPECT_TRUE(same_bits(read_text(path, one, resolve_units({})).acc, parse_ref(plain).s.acc));
+	std::remove(path.c_str());
 }
 
 TEST(SplitReader, FastPathsRoundExactlyLikeStrtod)
@@ -558,7 +576,7 @@ TEST(SplitReader, FastPathsRoundExactlyLikeStrtod)
 		for (size_t i = 0; i < nums.size(); ++i)
 			text += std::to_string(i) + sep + nums[i] + sep + "0" + sep +
 			        nums[nums.size() - 1 - i] + "\n";
-		const Outcome o = read_split(text);
+		const Outcome o = read_split(text, {}, {}, 8);
 		ASSERT_EQ(o.error, "");
 		ASSERT_EQ(o.s.size(), nums.size());
 		for (size_t i = 0; i < nums.size(); ++i) {
