@@ -13,13 +13,56 @@ extern "C" {
 #include "mpcal/adis16350_regs.h"
 }
 
+#include <chrono>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 #include <iostream>
 #include <memory>
 #include <sstream>
 
 namespace mpcal
 {
+
+namespace
+{
+
+struct Timing {
+	const bool on = std::getenv("MPCAL_TIMING") != nullptr;
+	std::vector<std::pair<const char *, std::chrono::steady_clock::time_point>> marks;
+};
+
+Timing &timing()
+{
+	static Timing t;
+	return t;
+}
+
+} // namespace
+
+void timing_mark(const char *phase)
+{
+	Timing &t = timing();
+	if (t.on)
+		t.marks.emplace_back(phase, std::chrono::steady_clock::now());
+}
+
+void timing_report()
+{
+	const Timing &t = timing();
+	if (!t.on || t.marks.size() < 2)
+		return;
+	std::fprintf(stderr, "mpcal timing (ms):");
+	for (size_t i = 1; i < t.marks.size(); ++i)
+		std::fprintf(stderr, " %s %.3f", t.marks[i].first,
+		             std::chrono::duration<double, std::milli>(t.marks[i].second -
+		                                                       t.marks[i - 1].second)
+		                 .count());
+	std::fprintf(stderr, " total %.3f\n",
+	             std::chrono::duration<double, std::milli>(t.marks.back().second -
+	                                                       t.marks.front().second)
+	                 .count());
+}
 
 std::string app_description()
 {
@@ -233,7 +276,9 @@ Loaded load_and_detect(const std::vector<std::string> &inputs, InputArgs &ia, co
 	L.gravity = resolve_gravity(ia.gravity_options());
 	for (const auto &p : inputs) {
 		L.series.push_back(read_input(p, io));
+		timing_mark("read");
 		L.dets.push_back(detect(L.series.back(), dopt));
+		timing_mark("detect");
 	}
 	for (size_t i = 1; i < L.series.size(); ++i)
 		if (L.series[i].accel_unit != L.series[0].accel_unit)
@@ -352,6 +397,7 @@ int run_fit(FitArgs &a)
 	}
 
 	AccelCalResult acc = calibrate_accelerometer(L.dets, L.target, unit.c_str(), ao);
+	timing_mark("fit");
 	std::ostringstream what;
 	what.precision(7);
 	what << L.gravity.source;
@@ -436,6 +482,7 @@ int run_fit(FitArgs &a)
 	}
 	write_calibration(a.output, cf);
 	o << "\nwrote " << a.output << "\n";
+	timing_mark("output");
 	return rc;
 }
 

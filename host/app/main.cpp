@@ -9,6 +9,7 @@
 
 int main(int argc, char **argv)
 {
+	mpcal::timing_mark("start");
 	CLI::App app{mpcal::app_description(), "mpcal"};
 	mpcal::CommandSet cmds;
 	mpcal::register_commands(app, cmds);
@@ -24,8 +25,12 @@ int main(int argc, char **argv)
 		app.exit(e);
 		return mpcal::kExitUsage;
 	}
+	mpcal::timing_mark("options");
 	try {
-		return cmds.run();
+		const int rc = cmds.run();
+		mpcal::timing_mark("release");
+		mpcal::timing_report();
+		return rc;
 	} catch (const mpcal::Error &e) {
 		std::cerr << "mpcal: " << e.what() << "\n";
 		return e.code();
