@@ -4,6 +4,7 @@
 #   cmake/mpcal.sh test            install what is missing, build, run every test (ctest)
 #   cmake/mpcal.sh asan            the same tests in the AddressSanitizer/UBSan build
 #   cmake/mpcal.sh cross ARCH      firmware cross build for aarch64|armhf, tests under qemu-user, .deb
+#   cmake/mpcal.sh gpiod2          adisd against libgpiod 2.x (bookworm-backports), VM data-ready test
 # Run as root, or as a user who may use sudo: missing Debian packages are installed with apt-get.
 set -euo pipefail
 
@@ -98,6 +99,53 @@ cmd_cross() { # aarch64|armhf
 	ls build/"$arch"/packages/*.deb
 }
 
+# Debian 12 has libgpiod 1.6; Debian 13 and Raspberry Pi OS trixie have 2.x, which
+# bookworm-backports carries. The 2.x packages are fetched with a private apt state
+# (nothing is installed on this machine), adisd is built against them (the v2
+# backend, firmware/src/gpiod_v2.c), and that adisd runs the kernel VM's data-ready
+# session: real gpio-sim edge events through the v2 API, a line that stops, recovery.
+cmd_gpiod2() {
+	ensure_packages "${pkgs_build[@]}" "${pkgs_vm[@]}"
+	local dir=$here/build/gpiod2
+	local apt=$dir/apt root=$dir/root
+	local mirror
+	mirror=$(sed -n 's/^URIs: *\(http[^ ]*debian\)$/\1/p' /etc/apt/sources.list.d/*.sources 2>/dev/null | head -n 1)
+	mirror=${mirror:-http://deb.debian.org/debian}
+	mkdir -p "$apt/lists/partial" "$apt/cache/archives/partial" "$dir/debs"
+	echo "deb [signed-by=/usr/share/keyrings/debian-archive-keyring.gpg] $mirror bookworm-backports main" \
+		>"$apt/sources.list"
+	local o=(-o "Dir::Etc::SourceList=$apt/sources.list" -o Dir::Etc::SourceParts=/nonexistent
+		-o "Dir::State::Lists=$apt/lists" -o "Dir::Cache=$apt/cache" -o Debug::NoLocking=1
+		-o Acquire::Languages=none -o APT::Get::List-Cleanup=0 -o APT::Sandbox::User=root)
+	log "fetching libgpiod 2.x from bookworm-backports ($mirror; private apt state in $apt)"
+	apt-get "${o[@]}" update -qq || die "cannot read bookworm-backports from $mirror"
+	rm -f "$dir"/debs/*.deb
+	(cd "$dir/debs" && apt-get "${o[@]}" download libgpiod-dev/bookworm-backports libgpiod3/bookworm-backports) ||
+		die "cannot download libgpiod-dev and libgpiod3 from bookworm-backports"
+	rm -rf "$root"
+	local d
+	for d in "$dir"/debs/*.deb; do dpkg-deb -x "$d" "$root"; done
+	local pcdir
+	pcdir=$(dirname "$(find "$root" -name libgpiod.pc | head -n 1)")
+	[ -f "$pcdir/libgpiod.pc" ] || die "no libgpiod.pc in the backports packages"
+	sed -i "s|^prefix=.*|prefix=$root/usr|" "$pcdir/libgpiod.pc"
+	log "configuring adisd against $(PKG_CONFIG_PATH=$pcdir pkg-config --modversion libgpiod)"
+	PKG_CONFIG_PATH=$pcdir cmake -S "$here" -B "$dir/build" -G Ninja -DCMAKE_BUILD_TYPE=Release \
+		-DMPCAL_BUILD_HOST=OFF -DMPCAL_VM_CACHE="$here/build/default/vm-cache" >"$dir/configure.log"
+	grep -q 'using the v2 API' "$dir/configure.log" || { cat "$dir/configure.log" >&2; die "the build did not pick libgpiod 2.x"; }
+	cmake --build "$dir/build" -j "$jobs" >"$dir/build.log" 2>&1 || { tail -n 40 "$dir/build.log" >&2; die "build failed; log: $dir/build.log"; }
+	local deps # not piped into grep -q: pipefail would see ldd's SIGPIPE
+	deps=$(ldd "$dir/build/firmware/adisd")
+	grep -q "libgpiod.so.3 => $root" <<<"$deps" || die "adisd is not linked against the backports libgpiod.so.3"
+	log "adisd (libgpiod 2.x) in the kernel VM: data-ready edges, a line that stops, recovery"
+	local out rc=0
+	out=$(ctest --test-dir "$dir/build" -R '^vm_(prepare|adisd_fault_drdy)$' --output-on-failure "$@" 2>&1) || rc=$?
+	printf '%s\n' "$out"
+	[ "$rc" -eq 0 ] || die "the libgpiod 2.x VM test failed"
+	# a skipped VM test proves nothing about the v2 backend
+	! grep -q 'Skipped\|Not Run' <<<"$out" || die "the libgpiod 2.x VM test did not run (skipped)"
+}
+
 cmd_demo() {
 	ensure_packages "${pkgs_build[@]}"
 	log "configuring and building (preset default; compiler output in build/default/build.log)"
@@ -139,5 +187,6 @@ demo) shift; cmd_demo "$@" ;;
 test) shift; cmd_test "$@" ;;
 asan) shift; cmd_asan "$@" ;;
 cross) shift; cmd_cross "$@" ;;
+gpiod2) shift; cmd_gpiod2 "$@" ;;
 *) sed -n '2,8p' "$0" >&2; exit 64 ;;
 esac
