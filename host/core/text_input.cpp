@@ -913,14 +913,18 @@ struct Reader {
 	}
 };
 
-// Appends from[start, start + count), if from has those columns.
+// Appends from[start, start + count), if from has those columns. One memcpy: Eigen's
+// fixed-size vectors are plain arrays but not trivially copyable to the type system,
+// so insert() would copy them one by one.
 template <class T>
 void append(std::vector<T> &to, const std::vector<T> &from, size_t start, size_t count)
 {
-	if (from.empty())
+	if (from.empty() || count == 0)
 		return;
-	const auto b = from.begin() + static_cast<std::ptrdiff_t>(start);
-	to.insert(to.end(), b, b + static_cast<std::ptrdiff_t>(count));
+	const size_t n = to.size();
+	to.resize(n + count);
+	std::memcpy(static_cast<void *>(to.data() + n),
+	            static_cast<const void *>(from.data() + start), count * sizeof(T));
 }
 
 } // namespace
@@ -1036,15 +1040,21 @@ Series read_text(const std::string &path, const TextInputOptions &topt, const Re
 		// samples will be appended to, and its own columns, are faulted in in bulk (2 %
 		// margin on the estimate from the typical line length) by that thread.
 		const size_t n = line_len > 0 ? static_cast<size_t>(size / line_len) : 0;
-		const Storage dest(s), own(B);
+		const Storage dest(s);
 		const ColumnLayout layout = P.layout;
 		try {
-			R.worker = std::thread([&, n, dest, own, layout] {
-				own.populate(0, n / 2 + n / 50);
-				dest.populate(n / 2, n + n / 50);
+			R.worker = std::thread([&, dest, layout] {
 				for (long c; !R.cancel.load(std::memory_order_relaxed) &&
 				             (c = claim(false)) >= 0;) {
 					Piece &pc = pieces[static_cast<size_t>(c)];
+					const double bytes =
+					    static_cast<double>(bounds[static_cast<size_t>(c) + 1] -
+					                        bounds[static_cast<size_t>(c)]);
+					const size_t lines =
+					    line_len > 0 ? static_cast<size_t>(bytes / line_len)
+					                 : 0;
+					Storage(B).populate(B.size(),
+					                    B.size() + lines + lines / 50);
 					Parser Pc{topt, units, B, layout, true};
 					Pc.first_data = false;
 					pc.start = B.size();
@@ -1064,6 +1074,15 @@ Series read_text(const std::string &path, const TextInputOptions &topt, const Re
 					pc.skipped = B.skipped_lines - skipped;
 					pc.first_t_line = Pc.first_t_line;
 					pc.last_t_line = Pc.prev_t_line;
+				}
+				// All chunks are taken: while the main thread finishes its last,
+				// fault in where this thread's samples will be appended (their
+				// start estimated from the bytes before its first chunk).
+				if (line_len > 0) {
+					const size_t at = static_cast<size_t>(
+					    static_cast<double>(bounds[claims.load() >> 32]) /
+					    line_len);
+					dest.populate(at - at / 50, at + B.size() + at / 50);
 				}
 			});
 		} catch (const std::system_error &) {
