@@ -508,7 +508,8 @@ static inline struct mpcal_i128 mpcal_i128_rshift_round(struct mpcal_i128 a, uns
 {
 	if (s < 64u) {
 		/* in words: no 128-bit shift (the Kalman products shift by <= 62) */
-		const uint64_t rem = a.lo & ((UINT64_C(1) << s) - 1u), half = UINT64_C(1) << (s - 1u);
+		const uint64_t rem = a.lo & ((UINT64_C(1) << s) - 1u), half = UINT64_C(1)
+		                                                              << (s - 1u);
 		struct mpcal_i128 q;
 		q.lo = (a.lo >> s) | ((uint64_t)a.hi << (64u - s));
 		q.hi = a.hi >> s;
