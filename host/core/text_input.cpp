@@ -1003,7 +1003,8 @@ Series read_text(const std::string &path, const TextInputOptions &topt, const Re
 
 	std::vector<uint64_t> bounds = {0};
 	double line_len = 0;
-	if (size >= topt.parallel_min_bytes && size >= 2 && topt.parallel_chunks >= 2) {
+	if (topt.threads >= 2 && size >= topt.parallel_min_bytes && size >= 2 &&
+	    topt.parallel_chunks >= 2) {
 		const uint64_t k = topt.parallel_chunks;
 		for (uint64_t c = 1; c < k; ++c) {
 			const Boundary bd = boundary(fd, size * c / k - (size * c / k > 0), size);
@@ -1011,6 +1012,15 @@ Series read_text(const std::string &path, const TextInputOptions &topt, const Re
 				bounds.push_back(bd.at);
 			if (c == k / 2)
 				line_len = bd.line_len;
+		}
+	} else if (size >= (1u << 20)) {
+		// One thread: the columns' pages (a sixth of the time as page faults) are faulted
+		// in in bulk up front, for the sample count estimated from the typical line
+		// length in the middle of the file, plus 2 %.
+		line_len = boundary(fd, size / 2 - 1, size).line_len;
+		if (line_len > 0) {
+			const size_t n = static_cast<size_t>(static_cast<double>(size) / line_len);
+			Storage(s).populate(0, n + n / 50);
 		}
 	}
 	bounds.push_back(size);

@@ -30,8 +30,10 @@ struct TextInputOptions {
 	double rate_hz = 0.0;    // --rate; required when there is no time column
 	double time_scale = 1.0; // seconds per time-column unit (--time-unit)
 	bool skip_bad_lines = false;
-	// A regular file of at least this size is cut at newlines into this many chunks,
-	// parsed by two threads (read_text).
+	// threads 2: a regular file of at least parallel_min_bytes is cut at newlines into
+	// parallel_chunks chunks, parsed by two threads (read_text). Off by default: on the
+	// 2-vCPU benchmark machines it gains nothing (host/README.md, Performance).
+	unsigned threads = 1;
 	uint64_t parallel_min_bytes = 1 << 20;
 	unsigned parallel_chunks = 8;
 };

@@ -69,6 +69,7 @@ Outcome read_split(const std::string &text, TextInputOptions t = {}, UnitOptions
                    unsigned chunks = 2)
 {
 	const std::string path = write_temp(text, "mpcal_split.csv");
+	t.threads = 2;
 	t.parallel_min_bytes = 0;
 	t.parallel_chunks = chunks;
 	Outcome o;
