@@ -131,6 +131,16 @@ static int params_valid(const struct kf_params *p)
 	return 1;
 }
 
+static void si_setup(struct kf_fixed *kf)
+{
+	for (int j = 0; j < 2; j++) {
+		const unsigned sh = kf->par.si_shift[j];
+		kf->si_lim[j] = INT64_C(1) << (62u - kf->par.si_pre[j]);
+		kf->si_rnd_lo[j] = sh == 0 ? UINT64_C(1) << 63 : 0u;
+		kf->si_rnd_hi[j] = sh == 0 ? 0 : INT64_C(1) << (sh - 1u);
+	}
+}
+
 int kf_fixed_init(struct kf_fixed *kf, const struct kf_params *p)
 {
 	memset(kf, 0, sizeof(*kf));
@@ -141,6 +151,7 @@ int kf_fixed_init(struct kf_fixed *kf, const struct kf_params *p)
 	kf->paa = p->p0_aa;
 	kf->pvv = mpcal_i128_from64(p->p0_vv);
 	kf->ppp = mpcal_i128_from64(p->p0_pp);
+	si_setup(kf);
 	return 0;
 }
 
@@ -151,6 +162,7 @@ int kf_fixed_set_params(struct kf_fixed *kf, const struct kf_params *p)
 	kf->par = *p;
 	kf->r_m = mpcal_fx_mant31(p->r, &kf->r_e);
 	kf->steady = 0; /* new q or r: the column moves to another fixed point */
+	si_setup(kf);
 	/* a state beyond new, tighter limits is clamped by the next update */
 	return 0;
 }
@@ -365,45 +377,44 @@ void kf_fixed_update(struct kf_fixed *kf, const int32_t accel_in[3], struct kf_f
 }
 
 /* round(x * 2^pre * mul / 2^(64 + sh)) saturated to int32, ties up: the high
- * word of the product, one rounding add and shift (see struct kf_params) */
-static inline int32_t hi_word_sat32(int64_t x, int64_t mul, unsigned pre, unsigned sh,
-                                    uint32_t *sat)
+ * word of the product plus the rounding constant, shifted (see struct
+ * kf_params; lim and the constant from si_setup) */
+static inline int32_t hi_word_sat32(const struct kf_fixed *kf, int j, int64_t x, uint32_t *sat)
 {
-	const int64_t lim = INT64_C(1) << (62u - pre); /* |x| * 2^pre stays below 2^62 */
-	if (x >= lim || x <= -lim) {
+	if (x >= kf->si_lim[j] || x <= -kf->si_lim[j]) {
 		/* beyond 2^31 by far: f >= 2^(pre - 3) */
 		mpcal_fx_note_sat(sat);
 		return x < 0 ? INT32_MIN : INT32_MAX;
 	}
-	int64_t hi, r;
+	const int64_t xs = x * (INT64_C(1) << kf->par.si_pre[j]); /* |xs| < 2^62 */
+	int64_t hi;
 #ifdef MPCAL_FX_NATIVE_I128
-	const mpcal_fx_n128 p = (mpcal_fx_n128)(x * (INT64_C(1) << pre)) * mul; /* < 2^124 */
+	const mpcal_fx_n128 p =
+	    (mpcal_fx_n128)xs * kf->par.si_mul[j] +
+	    (mpcal_fx_n128)(((mpcal_fx_u128)(uint64_t)kf->si_rnd_hi[j] << 64) | kf->si_rnd_lo[j]);
 	hi = (int64_t)(p >> 64);
-	const uint64_t lo = (uint64_t)p;
 #else
-	const struct mpcal_i128 p = mpcal_i128_mul64(x * (INT64_C(1) << pre), mul);
+	struct mpcal_i128 p = mpcal_i128_mul64(xs, kf->par.si_mul[j]);
+	struct mpcal_i128 rnd;
+	rnd.lo = kf->si_rnd_lo[j];
+	rnd.hi = kf->si_rnd_hi[j];
+	p = mpcal_i128_add_bounded(p, rnd); /* |p| < 2^124 */
 	hi = p.hi;
-	const uint64_t lo = p.lo;
 #endif
-	/* |hi| < 2^60: the rounding add cannot overflow; the low word only
-	 * matters for sh = 0 */
-	if (sh == 0)
-		r = hi + (int64_t)(lo >> 63);
-	else
-		r = (hi + (INT64_C(1) << (sh - 1u))) >> sh;
-	return mpcal_fx_sat32(r, sat);
+	return mpcal_fx_sat32(hi >> kf->par.si_shift[j], sat); /* |hi| < 2^61 */
 }
 
-static inline uint32_t micro_si(const struct kf_params *p, const int32_t acc_q4[3],
+static inline uint32_t micro_si(const struct kf_fixed *kf, const int32_t acc_q4[3],
                                 const int64_t v[3], const int64_t x[3], int32_t acc[3],
                                 int32_t vel[3], int32_t pos[3])
 {
 	uint32_t flags = 0;
 	for (int i = 0; i < 3; i++) {
 		uint32_t s0 = 0, s1 = 0, s2 = 0;
-		acc[i] = mpcal_fx_mul32x32_sat32(acc_q4[i], p->si_acc_mul, p->si_acc_shift, &s0);
-		vel[i] = hi_word_sat32(v[i], p->si_mul[0], p->si_pre[0], p->si_shift[0], &s1);
-		pos[i] = hi_word_sat32(x[i], p->si_mul[1], p->si_pre[1], p->si_shift[1], &s2);
+		acc[i] = mpcal_fx_mul32x32_sat32(acc_q4[i], kf->par.si_acc_mul,
+		                                 kf->par.si_acc_shift, &s0);
+		vel[i] = hi_word_sat32(kf, 0, v[i], &s1);
+		pos[i] = hi_word_sat32(kf, 1, x[i], &s2);
 		flags |= (s0 ? KF_FLAG_ACC(i) : 0u) | (s1 ? KF_FLAG_VEL(i) : 0u) |
 		         (s2 ? KF_FLAG_POS(i) : 0u);
 	}
@@ -413,7 +424,7 @@ static inline uint32_t micro_si(const struct kf_params *p, const int32_t acc_q4[
 uint32_t kf_fixed_to_micro_si(const struct kf_fixed *kf, const struct kf_fixed_out *o,
                               int32_t acc[3], int32_t vel[3], int32_t pos[3])
 {
-	return micro_si(&kf->par, o->acc, o->vel, o->pos, acc, vel, pos);
+	return micro_si(kf, o->acc, o->vel, o->pos, acc, vel, pos);
 }
 
 uint32_t kf_fixed_state_micro_si(const struct kf_fixed *kf, int32_t acc[3], int32_t vel[3],
@@ -422,5 +433,5 @@ uint32_t kf_fixed_state_micro_si(const struct kf_fixed *kf, int32_t acc[3], int3
 	int32_t a_q4[3];
 	for (int i = 0; i < 3; i++)
 		a_q4[i] = (int32_t)mpcal_fx_rshift_round62(kf->a[i], KF_STATE_A_FRAC - KF_ACC_FRAC);
-	return micro_si(&kf->par, a_q4, kf->v, kf->p, acc, vel, pos);
+	return micro_si(kf, a_q4, kf->v, kf->p, acc, vel, pos);
 }

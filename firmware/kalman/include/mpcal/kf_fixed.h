@@ -152,6 +152,11 @@ struct kf_fixed {
 	uint64_t n;                /* updates done */
 	struct kf_fixed_step step; /* of the last update */
 	int steady;                /* the column is at its fixed point: step is reused */
+	/* derived from par.si_* for kf_fixed_to_micro_si (vel, pos): the |x| limit
+	 * 2^(62 - pre) and the rounding constant 2^(63 + shift) of the product */
+	int64_t si_lim[2];
+	uint64_t si_rnd_lo[2];
+	int64_t si_rnd_hi[2];
 };
 
 struct kf_fixed_out {
