@@ -124,17 +124,38 @@ inline int digit_run(const char *&p, uint64_t &mant)
 	}
 }
 
-// The value of the n <= 8 decimal digits at q, all known to be digits (8 bytes readable).
-inline uint64_t digits_value(const char *q, int n)
+// The value of the 1 <= n <= 8 decimal digit characters in the low bytes of w (the
+// bytes above them are ignored).
+inline uint64_t digits_word_value(uint64_t w, int n)
 {
-	if (n == 0)
-		return 0;
-	uint64_t w;
-	std::memcpy(&w, q, 8);
 	uint64_t v = (w ^ 0x3030303030303030ull) << (64 - 8 * n);
 	v = ((v & 0x0F0F0F0F0F0F0F0Full) * 2561) >> 8;
 	v = ((v & 0x00FF00FF00FF00FFull) * 6553601) >> 16;
 	return ((v & 0x0000FFFF0000FFFFull) * 42949672960001ull) >> 32;
+}
+
+inline uint64_t load8(const char *q)
+{
+	uint64_t w;
+	std::memcpy(&w, q, 8);
+	return w;
+}
+
+// The value of the n <= 8 decimal digits at q, all known to be digits (8 bytes readable).
+inline uint64_t digits_value(const char *q, int n)
+{
+	return n == 0 ? 0 : digits_word_value(load8(q), n);
+}
+
+// The mantissa of "I.F" at q: n1 integer digits, the dot, n2 >= 1 fraction digits, with
+// n1 + n2 <= 7 (all in one 8-byte word): the dot is squeezed out and the n1 + n2 digits
+// converted at once.
+inline uint64_t dotted_value(const char *q, int n1, int n2)
+{
+	const uint64_t w = load8(q);
+	const uint64_t lo = w & ((uint64_t{1} << (8 * n1)) - 1); // n1 <= 6
+	const uint64_t hi = w >> (8 * (n1 + 1));
+	return digits_word_value((hi << (8 * n1)) | lo, n1 + n2);
 }
 
 const uint64_t kPow10u[9] = {1, 10, 100, 1000, 10000, 100000, 1000000, 10000000, 100000000};
@@ -533,8 +554,11 @@ struct Parser {
 			}
 			if (n1 + n2 == 0 || n1 + n2 > 15 || n1 > 8 || n2 > 8)
 				return nullptr;
-			const uint64_t mant =
-			    digits_value(p + q, n1) * kPow10u[n2] + digits_value(p + dp + 1, n2);
+			const uint64_t mant = n2 == 0 ? digits_value(p + q, n1)
+			                      : n1 + n2 <= 7
+			                          ? dotted_value(p + q, n1, n2)
+			                          : digits_value(p + q, n1) * kPow10u[n2] +
+			                                digits_value(p + dp + 1, n2);
 			// Below 10^15: the signed conversion is exact and needs no unsigned fix-up.
 			const double x =
 			    static_cast<double>(static_cast<int64_t>(mant)) / kPow10[n2];
