@@ -668,11 +668,12 @@ ColumnLayout parse_columns(const std::string &spec)
 namespace
 {
 
-// The median time step: element (n - 1) / 2 of the n - 1 steps in sorted order. A
-// sampled session has a handful of distinct steps, so the median of 1001 evenly spaced
-// ones is almost always it: verified by counting, in one pass with no copy of the
-// steps; only otherwise the full selection over a copy.
-double median_step(const std::vector<double> &t)
+// The median time step: element (n - 1) / 2 of the n - 1 steps in sorted order, and
+// the number of steps longer than 1.5 times it. A sampled session has a handful of
+// distinct steps, so the median of 1001 evenly spaced ones is almost always it:
+// verified by counting, in one pass with no copy of the steps that counts the long
+// steps too; only otherwise the full selection over a copy, and a second pass.
+double median_step(const std::vector<double> &t, size_t &gaps)
 {
 	const size_t m = t.size() - 1, k = m / 2;
 	auto step = [&](size_t i) { return t[i + 1] - t[i]; };
@@ -681,22 +682,29 @@ double median_step(const std::vector<double> &t)
 		for (size_t j = 0; j < probe.size(); ++j)
 			probe[j] = step(j * (m - 1) / (probe.size() - 1));
 		std::nth_element(probe.begin(), probe.begin() + 500, probe.end());
-		const double c = probe[500];
-		size_t below = 0, at = 0;
+		const double c = probe[500], long_step = 1.5 * c;
+		size_t below = 0, at = 0, longer = 0;
 		for (size_t i = 0; i < m; ++i) {
 			const double d = step(i);
 			below += d < c;
 			at += d == c;
+			longer += d > long_step;
 		}
-		if (below <= k && k < below + at)
+		if (below <= k && k < below + at) {
+			gaps = longer;
 			return c;
+		}
 	}
 	std::vector<double> dt(m);
 	for (size_t i = 0; i < m; ++i)
 		dt[i] = step(i);
 	auto mid = dt.begin() + static_cast<std::ptrdiff_t>(k);
 	std::nth_element(dt.begin(), mid, dt.end());
-	return *mid;
+	const double med = *mid;
+	gaps = 0;
+	for (size_t i = 0; i < m; ++i)
+		gaps += step(i) > 1.5 * med;
+	return med;
 }
 
 } // namespace
@@ -710,11 +718,8 @@ void finish_series(Series &s, double rate_option)
 		throw InputError(s.source + ": only " + std::to_string(n) +
 		                 " samples; a calibration session has thousands");
 	if (!s.t.empty()) {
-		const double med = median_step(s.t);
+		const double med = median_step(s.t, s.gaps);
 		s.rate_hz = 1.0 / med;
-		s.gaps = 0;
-		for (size_t i = 1; i < n; ++i)
-			s.gaps += s.t[i] - s.t[i - 1] > 1.5 * med;
 		if (rate_option > 0.0 && std::fabs(rate_option - s.rate_hz) > 0.01 * rate_option) {
 			std::ostringstream o;
 			o << s.source << ": --rate " << rate_option

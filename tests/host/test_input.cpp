@@ -273,6 +273,28 @@ TEST(TextInput, TimeUnitAndRate)
 	          std::string::npos);
 }
 
+TEST(TextInput, RateAndGapsFromTheMedianStep)
+{
+	// Long sessions take the counting path of the median, short ones the full selection;
+	// both give the rate from the median step and count the steps over 1.5 of it.
+	for (int n : {300, 9000}) {
+		std::string text;
+		char b[96];
+		double t = 0;
+		int gaps = 0;
+		for (int i = 0; i < n; ++i) {
+			// A jittered 200 Hz clock, a 3-sample hole every 997 samples, and a few
+			// steps just under the gap threshold (1.5 periods) that are not gaps.
+			t += i % 997 == 996 ? (++gaps, 0.02) : i % 89 == 0 ? 0.0074 : 0.005;
+			std::snprintf(b, sizeof b, "%.4f,0.01,-0.02,1\n", t);
+			text += b;
+		}
+		const Series s = parse(text);
+		EXPECT_NEAR(s.rate_hz, 200.0, 1e-6) << n;
+		EXPECT_EQ(s.gaps, static_cast<size_t>(gaps)) << n;
+	}
+}
+
 TEST(BadInput, NaNFieldIsAnErrorWithTheLineNumber)
 {
 	// header = line 1, samples 0..9 = lines 2..11, the NaN = line 12
