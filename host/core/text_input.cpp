@@ -537,12 +537,11 @@ struct Parser {
 			if (!ends) // fewer fields than declared
 				return nullptr;
 			const int fe = __builtin_ctzll(ends);
+			const uint64_t before = (ends & (0 - ends)) - 1; // the bits below fe
 			ends &= ends - 1;
 			const bool neg = p[fs] == '-';
 			const int q = fs + neg;
-			const uint64_t before = (uint64_t{1} << fe) - 1;
-			const uint64_t dots =
-			    P & before; // this field's (the earlier ones are cleared)
+			const uint64_t dots = P & before; // this field's (earlier ones are cleared)
 			P &= ~before;
 			int n1 = fe - q, n2 = 0, dp = fe;
 			if (dots) {
@@ -552,7 +551,8 @@ struct Parser {
 				n1 = dp - q;
 				n2 = fe - dp - 1;
 			}
-			if (n1 + n2 == 0 || n1 + n2 > 15 || n1 > 8 || n2 > 8)
+			// 1 to 15 digits, at most 8 on each side of the dot.
+			if (static_cast<unsigned>(n1 + n2 - 1) >= 15u || ((n1 > 8) | (n2 > 8)))
 				return nullptr;
 			const uint64_t mant = n2 == 0 ? digits_value(p + q, n1)
 			                      : n1 + n2 <= 7
