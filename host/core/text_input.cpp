@@ -278,8 +278,8 @@ inline const char *parse_number(const char *p, const char *end, double &out)
 }
 
 // A malformed line, with its line number counted from the start of the range parsed:
-// the second half of a file is parsed before the first half's line count is known,
-// so the message is put together once the offset is (LineError::text).
+// with --threads 2 a chunk is parsed before the line count of the chunks before it is
+// known, so the message is put together once the offset is (LineError::text).
 struct LineError {
 	enum Kind { Message, TimeOrder, TooLong } kind;
 	size_t line;
@@ -926,8 +926,8 @@ struct Storage {
 	}
 };
 
-// The file descriptor and the thread parsing the second half: on any exit, the thread
-// is told to stop and joined before the descriptor it reads is closed.
+// The file descriptor and the second thread (--threads 2): on any exit, the thread is
+// told to stop and joined before the descriptor it reads is closed.
 struct Reader {
 	int fd;
 	std::thread worker;
@@ -987,16 +987,17 @@ Series parse_text(const char *data, size_t len, const std::string &name,
 
 Series read_text(const std::string &path, const TextInputOptions &topt, const ResolvedUnits &units)
 {
-	// A regular file large enough is cut into chunks at newlines. The main thread parses
-	// them from the front into the series, a second thread from the back, each chunk
-	// into its own columns, until they meet; its chunks are appended afterwards (2
-	// cores: the parse is most of a fit's time; taking chunks as they come keeps a
-	// thread that gets less of its core, on a shared machine, from holding the other
-	// up). A chunk's line numbers count from its start: they get the lines before it
-	// added, and the time order across each seam is checked, in file order once both
-	// are done, so errors and their line numbers are exactly the one-pass parser's.
-	// The second thread starts once the layout is known (after --columns, the header or
-	// the first data line), so it needs nothing from the chunks before its own.
+	// With --threads 2, a regular file large enough is cut into chunks at newlines. The
+	// main thread parses them from the front into the series, a second thread from the
+	// back into its own columns, until they meet; the second thread's chunks are
+	// appended afterwards. Taking chunks as they come keeps a thread that gets less of
+	// its core, on a shared machine, from holding the other up. A chunk's line numbers
+	// count from its start: they get the lines before it added, and the time order
+	// across each seam is checked, in file order once both are done, so errors and their
+	// line numbers are exactly the one-pass parser's. The second thread starts once the
+	// layout is known (after --columns, the header or the first data line), so it needs
+	// nothing from the chunks before its own.
+	//
 	// What the second thread made of one chunk: its samples in that thread's columns
 	// (chunk after chunk, back to front), line count, and error if any.
 	struct Piece {
