@@ -5,6 +5,7 @@
 #include <cerrno>
 #include <cstring>
 #include <fstream>
+#include <sys/stat.h>
 
 namespace mpcal
 {
@@ -24,6 +25,14 @@ InputFormat parse_format(const std::string &s)
 
 InputFormat sniff_format(const std::string &path)
 {
+	// Sniffing reads the start of the input: from a pipe that would be gone for the
+	// reader, which opens it again (the first 8 KiB of a text session were silently lost).
+	struct stat st {
+	};
+	if (::stat(path.c_str(), &st) == 0 && !S_ISREG(st.st_mode) && !S_ISDIR(st.st_mode))
+		throw UsageError(path +
+		                 ": not a regular file (a pipe?), so its format cannot be sniffed "
+		                 "without consuming it: give --format text, candump or recording");
 	std::ifstream in(path, std::ios::binary);
 	if (!in)
 		throw Error(kExitNoInput, path + ": " + std::strerror(errno));

@@ -26,7 +26,8 @@ struct InputOptions {
 InputFormat parse_format(const std::string &s); // auto|text|candump|recording; UsageError
 
 // Sniffs the first bytes: "MPCALREC" magic, a candump line "(sec.usec) iface id#...",
-// otherwise text.
+// otherwise text. Throws UsageError for a pipe or other non-regular file, whose start
+// sniffing would consume: those need an explicit format.
 InputFormat sniff_format(const std::string &path);
 
 Series read_input(const std::string &path, const InputOptions &o);

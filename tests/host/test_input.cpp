@@ -9,6 +9,8 @@
 #include <cstring>
 #include <gtest/gtest.h>
 #include <random>
+#include <sys/stat.h>
+#include <thread>
 #include <unistd.h>
 
 using namespace mpcal;
@@ -396,6 +398,41 @@ TEST(Input, FileReaderMatchesTheMemoryParserAcrossBufferBoundaries)
 	for (size_t i = 0; i < a.size(); ++i)
 		ASSERT_EQ(a.acc[i], m.acc[i]) << i;
 	EXPECT_EQ(sniff_format(path), InputFormat::Text);
+	std::remove(path.c_str());
+}
+
+TEST(Input, PipeNeedsAnExplicitFormatAndLosesNothing)
+{
+	// Sniffing would consume the start of a pipe: the reader opening it again lost the
+	// first 8 KiB. Now a pipe needs --format, and then every sample arrives.
+	const std::string path = temp_path("mpcal_fifo");
+	std::remove(path.c_str());
+	ASSERT_EQ(::mkfifo(path.c_str(), 0600), 0);
+	std::string text = "t,ax,ay,az\n";
+	char b[96];
+	for (int i = 0; i < 5000; ++i) {
+		std::snprintf(b, sizeof b, "%.6f,0.010000,-0.020000,1.000000\n", i / 200.0);
+		text += b;
+	}
+	InputOptions o;
+	try {
+		read_input(path, o);
+		ADD_FAILURE() << "sniffed a pipe";
+	} catch (const UsageError &e) {
+		EXPECT_NE(std::string(e.what()).find("--format"), std::string::npos) << e.what();
+	}
+	std::thread writer([&] {
+		FILE *f = std::fopen(path.c_str(), "wb");
+		if (f) {
+			std::fwrite(text.data(), 1, text.size(), f);
+			std::fclose(f);
+		}
+	});
+	o.format = InputFormat::Text;
+	const Series s = read_input(path, o);
+	writer.join();
+	EXPECT_EQ(s.size(), 5000u);
+	EXPECT_DOUBLE_EQ(s.t[0], 0.0);
 	std::remove(path.c_str());
 }
 
