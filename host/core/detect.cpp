@@ -153,13 +153,33 @@ double correlation_time(const std::vector<Eigen::Vector3d> &x,
 		c0 += b.v;
 	if (!(c0 > 0))
 		return 1.0;
-	// Lags one at a time, stopping at Sokal's window: a few lags for white noise.
+	// Lags one at a time, stopping at Sokal's window: a few lags for white noise. The
+	// first kFirst lags (white noise stops at 6) are summed block by block on the
+	// demeaned block, each lag's sum in the same order as the lag-by-lag loop, so the
+	// sums are the same to the bit, without demeaning every product's two samples.
+	constexpr int kFirst = 6;
+	double cfirst[kFirst] = {};
+	std::vector<Eigen::Vector3d> d(block);
+	for (const auto &b : use) {
+		for (size_t i = 0; i < block; ++i)
+			d[i] = x[b.s + i] - b.m;
+		for (int j = 0; j < kFirst; ++j) {
+			const size_t k = static_cast<size_t>(j + 1);
+			double ck = cfirst[j];
+			for (size_t i = 0; i + k < block; ++i)
+				ck += d[i].dot(d[i + k]);
+			cfirst[j] = ck;
+		}
+	}
 	double tau = 1.0;
 	for (int k = 1; k <= kMaxLag; ++k) {
 		double ck = 0;
-		for (const auto &b : use)
-			for (size_t i = b.s; i + static_cast<size_t>(k) < b.s + block; ++i)
-				ck += (x[i] - b.m).dot(x[i + static_cast<size_t>(k)] - b.m);
+		if (k <= kFirst)
+			ck = cfirst[k - 1];
+		else
+			for (const auto &b : use)
+				for (size_t i = b.s; i + static_cast<size_t>(k) < b.s + block; ++i)
+					ck += (x[i] - b.m).dot(x[i + static_cast<size_t>(k)] - b.m);
 		// Demeaning a block of n biases each rho_k by about -1/n; undo it.
 		tau += 2.0 * (ck / c0 + 1.0 / static_cast<double>(block));
 		if (k >= 5.0 * tau)
