@@ -65,12 +65,20 @@ struct Problem {
 
 	Normal normal(const Vec9 &p) const
 	{
+		return normal_without(p, obs.size());
+	}
+
+	// The normal equations without observation `skip` (none if skip >= size).
+	Normal normal_without(const Vec9 &p, size_t skip) const
+	{
 		Normal N;
 		N.A.setZero();
 		N.g.setZero();
 		double c = 0;
 		Row9 J;
 		for (size_t i = 0; i < obs.size(); ++i) {
+			if (i == skip)
+				continue;
 			const double w = omega[i] / (sigma[i] * sigma[i]);
 			const double r = norm_residual(p, obs[i].mean, obs[i].target, &J);
 			N.A.noalias() += (w * J.transpose()) * J;
@@ -206,27 +214,28 @@ size_t distinct_orientations(const std::vector<Observation> &obs, double tol_deg
 NextPose suggest_next_pose(const std::vector<Observation> &obs, const FitOptions &opt,
                            const Vec9 &p)
 {
-	std::vector<int> fr;
-	for (int j = 0; j < 9; ++j)
-		if (!opt.fixed[j])
-			fr.push_back(j);
-	const int nf = static_cast<int>(fr.size());
 	const Vec9 u = g_equiv_units(opt);
+	Vec9 free_mask;
+	for (int j = 0; j < 9; ++j)
+		free_mask[j] = opt.fixed[j] ? 0.0 : 1.0;
 	const Mat9 F = information_matrix(obs, opt, p);
-	// A weak prior (sigma 1 in g-equivalent units, i.e. 100 %) keeps P finite when
-	// the poses leave some direction undetermined, so the search still ranks.
-	Eigen::MatrixXd Fq(nf, nf);
-	for (int a = 0; a < nf; ++a)
-		for (int b = 0; b < nf; ++b)
-			Fq(a, b) = F(fr[static_cast<size_t>(a)], fr[static_cast<size_t>(b)]) *
-			           u[fr[static_cast<size_t>(a)]] * u[fr[static_cast<size_t>(b)]];
-	Fq += Eigen::MatrixXd::Identity(nf, nf);
-	const Eigen::MatrixXd P = Fq.ldlt().solve(Eigen::MatrixXd::Identity(nf, nf));
-	int worst = 0;
-	for (int a = 1; a < nf; ++a)
-		if (P(a, a) > P(worst, worst))
+	// In g-equivalent units; a weak prior (sigma 1, i.e. 100 %) keeps P finite when
+	// the poses leave some direction undetermined, so the search still ranks. A
+	// fixed parameter keeps only its prior: decoupled, it never enters a gain.
+	Mat9 Fq = Mat9::Identity();
+	for (int a = 0; a < 9; ++a)
+		for (int b = 0; b < 9; ++b)
+			if (!opt.fixed[a] && !opt.fixed[b])
+				Fq(a, b) += F(a, b) * u[a] * u[b];
+	const Mat9 P = Fq.ldlt().solve(Mat9::Identity());
+	int worst = -1;
+	for (int a = 0; a < 9; ++a)
+		if (!opt.fixed[a] && (worst < 0 || P(a, a) > P(worst, worst)))
 			worst = a;
+	if (worst < 0)
+		worst = 0;
 	std::vector<double> s;
+	s.reserve(obs.size());
 	double target = 0;
 	for (const auto &o : obs) {
 		const Eigen::Vector3d w = residual_sensitivity(p, o.mean);
@@ -240,22 +249,22 @@ NextPose suggest_next_pose(const std::vector<Observation> &obs, const FitOptions
 		                 s.end());
 		sig = s[s.size() / 2];
 	}
-	// Fibonacci lattice: near-uniform directions on the sphere.
+	// Fibonacci lattice: near-uniform directions on the sphere. Fixed-size
+	// arithmetic only: 2000 candidates without an allocation.
 	const int N = 2000;
 	const double ga = M_PI * (3.0 - std::sqrt(5.0));
+	const Vec9 scale = u.cwiseProduct(free_mask);
 	double best_gain = -1;
 	Eigen::Vector3d best_dir(0, 0, 1);
 	Row9 g;
-	Eigen::VectorXd jq(nf);
 	for (int i = 0; i < N; ++i) {
 		const double z = 1.0 - (2.0 * i + 1.0) / N;
 		const double r = std::sqrt(1.0 - z * z);
 		const Eigen::Vector3d c(r * std::cos(ga * i), r * std::sin(ga * i), z);
 		const Eigen::Vector3d l = forward(p, target * c);
 		norm_residual(p, l, target, &g);
-		for (int a = 0; a < nf; ++a)
-			jq[a] = g[fr[static_cast<size_t>(a)]] * u[fr[static_cast<size_t>(a)]];
-		const Eigen::VectorXd Pj = P * jq;
+		const Vec9 jq = g.transpose().cwiseProduct(scale);
+		const Vec9 Pj = P * jq;
 		const double gain = Pj[worst] * Pj[worst] / (sig * sig + jq.dot(Pj));
 		if (gain > best_gain) {
 			best_gain = gain;
@@ -264,7 +273,7 @@ NextPose suggest_next_pose(const std::vector<Observation> &obs, const FitOptions
 	}
 	NextPose np;
 	np.gravity_dir = best_dir;
-	np.parameter = fr[static_cast<size_t>(worst)];
+	np.parameter = worst;
 	const double uu = u[np.parameter];
 	np.sigma_before = std::sqrt(P(worst, worst)) * uu;
 	np.sigma_after = std::sqrt(std::max(P(worst, worst) - best_gain, 0.0)) * uu;
@@ -417,6 +426,54 @@ std::string join_names(const std::vector<int> &ix)
 
 } // namespace
 
+namespace
+{
+
+// Leave-one-out solutions for the jackknife. Removing one of n poses moves the
+// solution by a fraction of a sigma, so each refit starts from the full solution
+// p with the full fit's pose weights and takes two Gauss-Newton steps: the first
+// from p itself, where the normal equations without pose i are the full ones
+// minus its row (a rank-one downdate, no pass over the poses), the second from
+// there with the pose sigmas re-derived at that point, as the full solver's last
+// round does. Against refits with the full solver the jackknife sigmas agree to
+// a few 1e-6 of themselves (test_model.cpp: within 1e-5; the jackknife's own
+// statistical spread is about 10 %), in a third of the time.
+void jackknife_estimates(const std::vector<Observation> &obs, const FitOptions &opt, const Vec9 &p,
+                         std::vector<Vec9> &out)
+{
+	const size_t n = obs.size();
+	Problem pb(obs, opt);
+	pb.update_sigma(p);
+	for (size_t i = 0; i < n; ++i)
+		pb.omega[i] = pb.robust_weight(
+		    norm_residual(p, obs[i].mean, obs[i].target, nullptr) / pb.sigma[i]);
+	std::vector<Row9> J(n);
+	std::vector<double> r(n), w(n);
+	for (size_t i = 0; i < n; ++i) {
+		r[i] = norm_residual(p, obs[i].mean, obs[i].target, &J[i]);
+		w[i] = pb.omega[i] / (pb.sigma[i] * pb.sigma[i]);
+	}
+	const Normal full = pb.normal(p);
+	Problem pq = pb; // the same weights, its sigmas re-derived per subset
+	for (size_t i = 0; i < n; ++i) {
+		Mat9 A = full.A;
+		Vec9 g = full.g;
+		// fixed parameters: their rows and columns of A stay the identity
+		const Row9 Ji = J[i].cwiseProduct(pb.freeMask.transpose());
+		A.noalias() -= (w[i] * Ji.transpose()) * Ji;
+		g -= Ji.transpose() * (w[i] * r[i]);
+		Vec9 q = p + A.ldlt().solve(-g).cwiseProduct(pb.freeMask);
+		// second step: the normal equations at q without pose i, with the pose
+		// sigmas re-derived there (as the full solver's last round does)
+		pq.update_sigma(q);
+		const Normal N2 = pq.normal_without(q, i);
+		q += N2.A.ldlt().solve(-N2.g).cwiseProduct(pb.freeMask);
+		out.push_back(q);
+	}
+}
+
+} // namespace
+
 FitResult fit_norm_model(const std::vector<Observation> &obs, const FitOptions &opt,
                          const Vec9 &start)
 {
@@ -478,15 +535,18 @@ FitResult fit_norm_model(const std::vector<Observation> &obs, const FitOptions &
 		const size_t n = obs.size();
 		std::vector<Vec9> ps;
 		ps.reserve(n);
-		std::vector<Observation> sub;
-		sub.reserve(n - 1);
-		FitOptions jo = opt;
-		for (size_t i = 0; i < n; ++i) {
-			sub.clear();
-			for (size_t k = 0; k < n; ++k)
-				if (k != i)
-					sub.push_back(obs[k]);
-			ps.push_back(solve_norm_model(sub, jo, R.p, false).p);
+		if (opt.jackknife_full_refits) {
+			std::vector<Observation> sub;
+			sub.reserve(n - 1);
+			for (size_t i = 0; i < n; ++i) {
+				sub.clear();
+				for (size_t k = 0; k < n; ++k)
+					if (k != i)
+						sub.push_back(obs[k]);
+				ps.push_back(solve_norm_model(sub, opt, R.p, false).p);
+			}
+		} else {
+			jackknife_estimates(obs, opt, R.p, ps);
 		}
 		Vec9 mean = Vec9::Zero();
 		for (const auto &q : ps)

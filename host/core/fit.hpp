@@ -30,6 +30,9 @@ struct FitOptions {
 	int max_iterations = 50;
 	bool levenberg = true; // false: plain Gauss-Newton
 	bool jackknife = true;
+	// Jackknife refits with the full solver instead of the two Gauss-Newton steps
+	// from the full solution (for the test that compares the two).
+	bool jackknife_full_refits = false;
 	double outlier_sigma = 4.0; // |studentised residual| above this names a pose
 	double max_sigma = 5e-3;    // worst acceptable sigma, g-equivalent (bias/g, scale, rad)
 	double max_condition = 1e10;

@@ -144,6 +144,40 @@ TEST(Fit, JackknifeSigmaIsCloseToTheFormalSigmaOnWhiteNoise)
 	}
 }
 
+TEST(Fit, FastJackknifeEqualsRefitsWithTheFullSolver)
+{
+	// The jackknife's two Gauss-Newton steps from the full solution against
+	// refitting every leave-one-out subset to convergence: the accelerometer on the
+	// paper's 39 poses, one with a fixed parameter, and the gyro form with a prior.
+	std::mt19937_64 rng(17);
+	for (int c = 0; c < 3; ++c) {
+		const Vec9 truth = c == 2 ? synth::gyro_truth() : synth::table1();
+		auto obs = synth::pose_means(truth, synth::paper39(), c == 2 ? 60.0 : 1.0,
+		                             c == 2 ? 2e-3 : 6e-4, &rng);
+		FitOptions fast;
+		if (c == 1)
+			fast.fixed[6] = true;
+		if (c == 2) {
+			fast.g_scale = 60.0;
+			fast.prior_rows = Eigen::MatrixXd::Zero(3, 9);
+			fast.prior_rows.block<3, 3>(0, 0) = Eigen::Matrix3d::Identity() / 1e-3;
+			fast.prior_rhs = fast.prior_rows * truth;
+		}
+		FitOptions full = fast;
+		full.jackknife_full_refits = true;
+		const FitResult a = fit_norm_model(obs, fast), b = fit_norm_model(obs, full);
+		for (int k = 0; k < 9; ++k) {
+			if (c == 1 && k == 6) {
+				EXPECT_EQ(a.sigma_jackknife[k], 0.0);
+				continue;
+			}
+			EXPECT_NEAR(a.sigma_jackknife[k], b.sigma_jackknife[k],
+			            1e-5 * b.sigma_jackknife[k])
+			    << "case " << c << " " << kParamNames[k];
+		}
+	}
+}
+
 TEST(Fit, OutlierPoseIsNamedAndRobustLossResistsIt)
 {
 	std::mt19937_64 rng(9);
