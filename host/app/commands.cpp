@@ -454,6 +454,9 @@ int run_fit(FitArgs &a)
 		GyroCalOptions go;
 		go.fit = ao.fit;
 		go.plate_rates = a.plate_rates;
+		// the Earth rate's vertical component is in every segment and rest
+		go.latitude_deg = a.ia.gravity_options().latitude_deg;
+		go.unit = L.series[0].gyro_unit;
 		if (L.series[0].gyro_unit == GyroUnit::RADPS)
 			for (auto &r : go.plate_rates)
 				r *= M_PI / 180.0; // --plate-rate is always deg/s
@@ -469,6 +472,18 @@ int run_fit(FitArgs &a)
 		o << "\n  gyro bias prior from " << gr.static_poses << " static poses: ("
 		  << gr.static_bias[0] << ", " << gr.static_bias[1] << ", " << gr.static_bias[2]
 		  << ") " << gu << "\n";
+		if (gr.static_poses_other_inputs)
+			o << "  gyro: " << gr.static_poses_other_inputs
+			  << " static poses of inputs without plate segments not used for the gyro "
+			     "bias\n";
+		if (go.latitude_deg)
+			o << "  Earth rate, vertical component: " << gr.earth_rate_up << " " << gu
+			  << " (latitude " << *go.latitude_deg
+			  << " deg), in every segment and rest\n";
+		else
+			o << "  Earth rate not modelled (no --latitude): up to 0.0042 deg/s in "
+			     "every "
+			     "segment and rest\n";
 		print_fit(o,
 		          "Gyroscope calibration, eq. 1 in the eq. 10 form, eq. 12 (" +
 		              std::to_string(gr.obs.size()) + " plate segments)",
