@@ -151,21 +151,26 @@ cmd_demo() {
 	log "configuring and building (preset default; compiler output in build/default/build.log)"
 	configure_build default
 	local bin=build/default out=out/demo scenario=common/scenarios/paper39.scn
+	local plate=common/scenarios/rate_plate.scn
 	# The scenarios' site: Rende (39.36 N, 200 m), the paper's university.
 	local site=(--latitude 39.36 --height 200)
 	rm -rf "$out"
 	mkdir -p "$out"
-	log "1/5 adisd acquires the paper's 39-position session from the emulated ADIS16350"
+	log "1/5 adisd acquires the paper's 39-position session and a rotation-plate session from the emulated ADIS16350"
 	"$bin/firmware/adisd" --sensor "emu:$scenario" --seed 1 \
 		--can-log "$out/session.candump" --log "$out/session.adisrec" 2>"$out/adisd-session.log"
 	grep -E 'sensor up|counters:|SPI bus time|recording:' "$out/adisd-session.log" | sed 's/^<[0-9]>/   /'
+	"$bin/firmware/adisd" --sensor "emu:$plate" --seed 1 \
+		--can-log "$out/plate.candump" 2>"$out/adisd-plate.log"
+	grep -E 'counters:' "$out/adisd-plate.log" | sed 's/^<[0-9]>/   /'
 	"$bin/common/emulator/adis-emu" "$scenario" --seed 1 --truth "$out/truth.json" >/dev/null
 	log "2/5 mpcal finds the static poses"
 	"$bin/host/mpcal" detect "$out/session.candump" "${site[@]}" >"$out/detect.txt"
 	tail -n 4 "$out/detect.txt"
-	log "3/5 mpcal fits the multi-position model (eq. 10-11) to the CAN log"
-	"$bin/host/mpcal" fit "$out/session.candump" "${site[@]}" --compare \
-		--history "$out/fit-history.csv" -o "$out/calibration.json" >"$out/fit.txt"
+	log "3/5 mpcal fits the multi-position model (eq. 10-11) to the CAN logs, the gyros on the plate (eq. 12)"
+	"$bin/host/mpcal" fit "$out/session.candump" "$out/plate.candump" "${site[@]}" --compare \
+		--gyro --plate-rate 100,40 --history "$out/fit-history.csv" \
+		-o "$out/calibration.json" >"$out/fit.txt"
 	grep -E '^  fit:|^wrote' "$out/fit.txt"
 	log "4/5 adisd applies the calibration to a second session; mpcal checks its static norms"
 	"$bin/firmware/adisd" --sensor "emu:$scenario" --seed 2 --calib "$out/calibration.json" \
@@ -175,9 +180,17 @@ cmd_demo() {
 	tail -n 1 "$out/check.txt"
 	log "5/5 the calibration (full report in $out/fit.txt), and the emulated unit's true values"
 	sed -n '/^Accelerometer calibration/,/next orientation/p' "$out/fit.txt"
-	echo "  true values of the emulated unit (the paper's Table 1), from $out/truth.json:"
-	sed -n '/"accelerometer"/,/"misalignment"/p' "$out/truth.json" |
-		grep -E '"(bias|scale|misalignment)"' | sed 's/^ */    /'
+	sed -n '/^Gyroscope calibration/,/next orientation/p' "$out/fit.txt"
+	echo "  true values of the emulated unit (the paper's Table 1 for the accelerometer), from $out/truth.json:"
+	python3 - "$out/truth.json" <<'PY'
+import json, sys
+u = json.load(open(sys.argv[1]))["unit"]
+for name in ("accelerometer", "gyroscope"):
+    t = u[name]
+    m = t["misalignment"]
+    print(f"    {name}: bias {t['bias']} {t['unit']}, scale {t['scale']}, "
+          f"theta_yz {m['yz']}, theta_zx {m['zx']}, theta_zy {m['zy']} rad")
+PY
 	log "outputs written to $here/$out:"
 	ls -l "$out"
 }

@@ -91,9 +91,14 @@ static int parse_triad(const struct adisd_json *j, int32_t obj, const char *wher
 		snprintf(err, errlen, "%s: an object is required", where);
 		return -1;
 	}
+	/* mpcal writes "eq10" for the accelerometer and "eq1" for the gyroscope: the
+	 * paper's gyro model (eq. 1) in the same bias, scale and angle form, applied
+	 * the same way; "eq10" is accepted for the gyroscope too */
+	const bool gyro = !strcmp(where, "gyroscope");
 	int32_t model = adisd_json_get(j, obj, "model");
-	if (!adisd_json_str_eq(j, model, "eq10")) {
-		snprintf(err, errlen, "%s.model: \"eq10\" is the only model adisd applies", where);
+	if (!adisd_json_str_eq(j, model, "eq10") && !(gyro && adisd_json_str_eq(j, model, "eq1"))) {
+		snprintf(err, errlen, "%s.model: adisd applies only \"%s\"", where,
+		         gyro ? "eq1\" or \"eq10" : "eq10");
 		return -1;
 	}
 	int32_t in = adisd_json_get(j, obj, "input_unit");

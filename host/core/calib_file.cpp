@@ -96,8 +96,12 @@ TriadCalibration triad_from(const json &j, const std::string &name, const std::s
 	TriadCalibration t;
 	const std::string P = which + ".";
 	const json &m = req(j, "model", name, P);
-	if (!m.is_string() || m.get<std::string>() != expect_model)
-		bad(name, P + "model must be \"" + std::string(expect_model) + "\"");
+	// the gyroscope's eq. 1 has the eq. 10 form: adisd takes either name for it
+	const bool gyro_alias =
+	    std::string(expect_model) == "eq1" && m.is_string() && m.get<std::string>() == "eq10";
+	if (!m.is_string() || (m.get<std::string>() != expect_model && !gyro_alias))
+		bad(name, P + "model must be \"" + std::string(expect_model) + "\"" +
+		              (std::string(expect_model) == "eq1" ? " (or \"eq10\")" : ""));
 	t.model = m.get<std::string>();
 	const json &iu = req(j, "input_unit", name, P), &ou = req(j, "output_unit", name, P);
 	if (!iu.is_string() || !ou.is_string())

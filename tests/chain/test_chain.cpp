@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
+#include <iterator>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <sys/wait.h>
@@ -120,6 +121,73 @@ TEST_F(Chain, FitRecoversTheEmulatedUnitAndAdisdAppliesIt)
 	              path("calibrated.candump") + "'" + kSite + log("check")),
 	          0)
 	    << "see " << path("check.out");
+}
+
+TEST_F(Chain, GyroOnTheRotationPlateFitsAndAdisdAppliesIt)
+{
+	// The gyro half: the pose session and the rotation-plate session (tilted mounts,
+	// common/scenarios/rate_plate.scn) as CAN logs, the fit with --gyro, and adisd
+	// taking the file with its "eq1" gyroscope.
+	const std::string plate =
+	    std::string(MPCAL_SOURCE_DIR) + "/common/scenarios/rate_plate.scn";
+	ASSERT_EQ(run(std::string(ADISD_EXE) + " --sensor emu:" + kScenario +
+	              " --seed 3 --can-log '" + path("poses3.candump") + "'" + log("adisd_poses3")),
+	          0);
+	ASSERT_EQ(run(std::string(ADISD_EXE) + " --sensor emu:" + plate + " --seed 3 --can-log '" +
+	              path("plate3.candump") + "'" + log("adisd_plate3")),
+	          0);
+	ASSERT_EQ(run(std::string(ADIS_EMU_EXE) + " " + plate + " --seed 3 --truth '" +
+	              path("plate_truth.json") + "'" + log("plate_truth")),
+	          0);
+	ASSERT_EQ(run(std::string(MPCAL_EXE) + " fit '" + path("poses3.candump") + "' '" +
+	              path("plate3.candump") + "'" + kSite + " --gyro --plate-rate 100,40 -o '" +
+	              path("gyro_cal.json") + "'" + log("fit_gyro")),
+	          0)
+	    << "see " << path("fit_gyro.out");
+	const auto cal = load(path("gyro_cal.json"));
+	ASSERT_TRUE(cal.contains("gyroscope")) << "see " << path("fit_gyro.out");
+	const auto &g = cal.at("gyroscope");
+	const auto plate_truth = load(path("plate_truth.json"));
+	const auto &tg = plate_truth.at("unit").at("gyroscope");
+	EXPECT_EQ(g.at("input_unit"), "deg/s");
+	ASSERT_TRUE(g.at("fit").at("converged").get<bool>());
+	EXPECT_EQ(g.at("fit").at("poses").get<int>(), 14); // the plate segments
+	const double truth_values[9] = {tg.at("bias")[0],
+	                                tg.at("bias")[1],
+	                                tg.at("bias")[2],
+	                                tg.at("scale")[0],
+	                                tg.at("scale")[1],
+	                                tg.at("scale")[2],
+	                                tg.at("misalignment").at("yz"),
+	                                tg.at("misalignment").at("zx"),
+	                                tg.at("misalignment").at("zy")};
+	const double fitted[9] = {g.at("bias")[0],
+	                          g.at("bias")[1],
+	                          g.at("bias")[2],
+	                          g.at("scale")[0],
+	                          g.at("scale")[1],
+	                          g.at("scale")[2],
+	                          g.at("misalignment").at("yz"),
+	                          g.at("misalignment").at("zx"),
+	                          g.at("misalignment").at("zy")};
+	for (int i = 0; i < 9; ++i) {
+		// bias instability is on in the session: the larger of the two sigmas
+		const double sigma = std::max(g.at("sigma")[i].get<double>(),
+		                              g.at("sigma_jackknife")[i].get<double>());
+		EXPECT_LT(std::fabs(fitted[i] - truth_values[i]), 3.0 * sigma)
+		    << g.at("parameter_order")[i] << ": fitted " << fitted[i] << ", true "
+		    << truth_values[i] << ", sigma " << sigma;
+	}
+	// adisd loads it (accelerometer and gyroscope) and streams calibrated values
+	ASSERT_EQ(run(std::string(ADISD_EXE) + " --sensor emu:" + plate +
+	              " --seed 4 --duration 20 --calib '" + path("gyro_cal.json") +
+	              "' --can-log '" + path("plate4.candump") + "'" + log("adisd_plate4")),
+	          0)
+	    << "see " << path("adisd_plate4.out");
+	std::ifstream lg(path("adisd_plate4.out"));
+	const std::string text((std::istreambuf_iterator<char>(lg)),
+	                       std::istreambuf_iterator<char>());
+	EXPECT_NE(text.find("gyro calibrated too"), std::string::npos) << text;
 }
 
 TEST_F(Chain, SixFacesAloneAreRefusedWithTheObservabilityError)

@@ -155,6 +155,32 @@ TEST(Calib, GyroInRadiansPerSecondIsConverted)
 	EXPECT_NEAR(smp.gyro[0], -0.01 * 180 / M_PI * 1e6, 1.0);
 }
 
+TEST(Calib, GyroModelIsEq1AsMpcalWritesIt)
+{
+	// mpcal names the gyro's model "eq1" (eq. 1 in the eq. 10 form); adisd takes it
+	// and "eq10" for the gyroscope, and only "eq10" for the accelerometer.
+	auto gyro = [](const char *model) {
+		return std::string(",\n \"gyroscope\": {\"model\": \"") + model +
+		       "\", \"input_unit\": \"deg/s\", \"output_unit\": \"deg/s\","
+		       " \"bias\": [0.5, 0, 0], \"scale\": [0, 0, 0], \"misalignment\": {\"yz\": "
+		       "0, \"zx\": 0, \"zy\": 0}}";
+	};
+	for (const char *m : {"eq1", "eq10"}) {
+		adisd_calib c;
+		std::string err;
+		ASSERT_EQ(parse(calib_json("", "g", "", gyro(m)), &c, &err), 0) << m << ": " << err;
+		EXPECT_TRUE(c.gyro.calibrated) << m;
+	}
+	adisd_calib c;
+	std::string err;
+	EXPECT_LT(parse(calib_json("", "g", "", gyro("eq2")), &c, &err), 0);
+	EXPECT_NE(err.find("gyroscope.model"), std::string::npos) << err;
+	std::string acc_eq1 = calib_json();
+	acc_eq1.replace(acc_eq1.find("\"eq10\""), 6, "\"eq1\"");
+	EXPECT_LT(parse(acc_eq1, &c, &err), 0);
+	EXPECT_NE(err.find("accelerometer.model"), std::string::npos) << err;
+}
+
 struct Bad {
 	const char *name;
 	std::string text;
