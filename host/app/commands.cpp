@@ -345,7 +345,7 @@ struct FitArgs {
 	int max_iter = 50;
 	size_t min_poses = 12;
 	bool gauss_newton = false, no_jackknife = false, compare = false, gyro = false,
-	     quiet = false;
+	     gyro_only = false, quiet = false;
 	std::vector<double> plate_rates;
 };
 
@@ -402,14 +402,38 @@ int run_fit(FitArgs &a)
 		return kExitOk;
 	}
 
-	AccelCalResult acc = calibrate_accelerometer(L.dets, L.target, unit.c_str(), ao);
+	if (a.gyro_only) {
+		a.gyro = true;
+		if (a.compare || !a.history.empty())
+			throw UsageError(
+			    "--gyro-only fits no accelerometer: --compare and --history are "
+			    "for the accelerometer fit (--gyro-history is the gyro's)");
+	}
+	AccelCalResult acc;
+	if (!a.gyro_only) {
+		try {
+			acc = calibrate_accelerometer(L.dets, L.target, unit.c_str(), ao);
+		} catch (const FitError &e) {
+			if (!a.gyro)
+				throw;
+			// a plate session alone rarely has the poses the accelerometer needs
+			throw FitError(
+			    std::string(e.what()) +
+			    "; to calibrate only the gyro from a rotation-plate session, use "
+			    "--gyro-only");
+		}
+	}
 	timing_mark("fit");
 	std::ostringstream what;
 	what.precision(7);
 	what << L.gravity.source;
-	print_fit(
-	    o, "Accelerometer calibration, eq. 10 (" + std::to_string(acc.obs.size()) + " poses)",
-	    acc.fit, acc.obs, unit, L.target, what.str());
+	if (!a.gyro_only)
+		print_fit(o,
+		          "Accelerometer calibration, eq. 10 (" + std::to_string(acc.obs.size()) +
+		              " poses)",
+		          acc.fit, acc.obs, unit, L.target, what.str());
+	else
+		o << "\n(--gyro-only: no accelerometer fit; the file holds the gyroscope only)\n";
 	if (a.compare) {
 		try {
 			print_six_position(o, six_position(acc.obs, L.target), unit);
@@ -441,11 +465,12 @@ int run_fit(FitArgs &a)
 	}
 	if (std::isfinite(tmin))
 		cf.sensor["temperature_c"] = {{"min", tmin}, {"max", tmax}};
-	cf.accelerometer =
-	    triad_from_fit(acc.fit, "eq10", unit.c_str(), acc.obs.size(), L.gravity.mps2);
+	if (!a.gyro_only)
+		cf.accelerometer =
+		    triad_from_fit(acc.fit, "eq10", unit.c_str(), acc.obs.size(), L.gravity.mps2);
 
 	int rc = kExitOk;
-	if (!acc.fit.converged) {
+	if (!a.gyro_only && !acc.fit.converged) {
 		std::cerr << "mpcal: the accelerometer fit did not converge in "
 		          << acc.fit.iterations << " iterations: not writing " << a.output << "\n";
 		return kExitUntrusted;
@@ -660,6 +685,10 @@ void register_commands(CLI::App &app, CommandSet &cmds)
 	fit->add_flag("--gyro", fa->gyro,
 	              "Also fit the gyro: rotation-plate segments at a known rate, bias from the "
 	              "static poses")
+	    ->group(Gy);
+	fit->add_flag("--gyro-only", fa->gyro_only,
+	              "Fit only the gyro (a rotation-plate session without enough poses for the "
+	              "accelerometer); the file then holds the gyroscope alone")
 	    ->group(Gy);
 	fit->add_option(
 	       "--plate-rate", fa->plate_rates,

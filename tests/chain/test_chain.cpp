@@ -188,6 +188,40 @@ TEST_F(Chain, GyroOnTheRotationPlateFitsAndAdisdAppliesIt)
 	const std::string text((std::istreambuf_iterator<char>(lg)),
 	                       std::istreambuf_iterator<char>());
 	EXPECT_NE(text.find("gyro calibrated too"), std::string::npos) << text;
+
+	// The plate session alone has too few poses for the accelerometer: --gyro says so
+	// and names --gyro-only, which writes the gyroscope alone, the same gyro fit
+	// (the rests of inputs without plate segments are not used for the gyro anyway);
+	// adisd takes that file.
+	EXPECT_EQ(run(std::string(MPCAL_EXE) + " fit '" + path("plate3.candump") + "'" + kSite +
+	              " --gyro --plate-rate 100,40 -o '" + path("plate_only.json") + "'" +
+	              log("fit_plate_gyro")),
+	          3);
+	std::ifstream fl(path("fit_plate_gyro.out"));
+	const std::string ftext((std::istreambuf_iterator<char>(fl)),
+	                        std::istreambuf_iterator<char>());
+	EXPECT_NE(ftext.find("--gyro-only"), std::string::npos) << ftext;
+	ASSERT_EQ(run(std::string(MPCAL_EXE) + " fit '" + path("plate3.candump") + "'" + kSite +
+	              " --gyro-only --plate-rate 100,40 -o '" + path("plate_only.json") + "'" +
+	              log("fit_plate_only")),
+	          0)
+	    << "see " << path("fit_plate_only.out");
+	const auto only = load(path("plate_only.json"));
+	EXPECT_FALSE(only.contains("accelerometer"));
+	ASSERT_TRUE(only.contains("gyroscope"));
+	const auto &go = only.at("gyroscope");
+	for (int k = 0; k < 3; ++k) {
+		EXPECT_NEAR(go.at("bias")[k].get<double>(), fitted[k], 1e-9);
+		EXPECT_NEAR(go.at("scale")[k].get<double>(), fitted[3 + k], 1e-9);
+	}
+	EXPECT_NEAR(go.at("misalignment").at("yz").get<double>(), fitted[6], 1e-9);
+	EXPECT_NEAR(go.at("misalignment").at("zx").get<double>(), fitted[7], 1e-9);
+	EXPECT_NEAR(go.at("misalignment").at("zy").get<double>(), fitted[8], 1e-9);
+	EXPECT_EQ(run(std::string(ADISD_EXE) + " --sensor emu:" + plate +
+	              " --seed 4 --duration 2 --calib '" + path("plate_only.json") +
+	              "' --can-log '" + path("plate5.candump") + "'" + log("adisd_plate5")),
+	          0)
+	    << "see " << path("adisd_plate5.out");
 }
 
 TEST_F(Chain, SixFacesAloneAreRefusedWithTheObservabilityError)
