@@ -129,14 +129,21 @@ cmd_gpiod2() {
 	pcdir=$(dirname "$(find "$root" -name libgpiod.pc | head -n 1)")
 	[ -f "$pcdir/libgpiod.pc" ] || die "no libgpiod.pc in the backports packages"
 	sed -i "s|^prefix=.*|prefix=$root/usr|" "$pcdir/libgpiod.pc"
+	# Link the 2.x library statically: the VM mounts a tmpfs on /tmp, where a clone may
+	# live, so a RUNPATH into this tree would not resolve there (a board links the
+	# distribution's libgpiod3 as usual).
+	rm -f "$pcdir"/../libgpiod.so*
 	log "configuring adisd against $(PKG_CONFIG_PATH=$pcdir pkg-config --modversion libgpiod)"
 	PKG_CONFIG_PATH=$pcdir cmake -S "$here" -B "$dir/build" -G Ninja -DCMAKE_BUILD_TYPE=Release \
 		-DMPCAL_BUILD_HOST=OFF -DMPCAL_VM_CACHE="$here/build/default/vm-cache" >"$dir/configure.log"
 	grep -q 'using the v2 API' "$dir/configure.log" || { cat "$dir/configure.log" >&2; die "the build did not pick libgpiod 2.x"; }
 	cmake --build "$dir/build" -j "$jobs" >"$dir/build.log" 2>&1 || { tail -n 40 "$dir/build.log" >&2; die "build failed; log: $dir/build.log"; }
-	local deps # not piped into grep -q: pipefail would see ldd's SIGPIPE
+	local deps syms # not piped into grep -q: pipefail would see the producer's SIGPIPE
 	deps=$(ldd "$dir/build/firmware/adisd")
-	grep -q "libgpiod.so.3 => $root" <<<"$deps" || die "adisd is not linked against the backports libgpiod.so.3"
+	! grep -q 'libgpiod' <<<"$deps" || die "adisd links a shared libgpiod, not the 2.x archive"
+	syms=$(nm "$dir/build/firmware/adisd")
+	grep -q ' gpiod_line_request_wait_edge_events$' <<<"$syms" ||
+		die "adisd does not contain libgpiod 2.x (no gpiod_line_request_wait_edge_events)"
 	log "adisd (libgpiod 2.x) in the kernel VM: data-ready edges, a line that stops, recovery"
 	local out rc=0
 	out=$(ctest --test-dir "$dir/build" -R '^vm_(prepare|adisd_fault_drdy)$' --output-on-failure "$@" 2>&1) || rc=$?
