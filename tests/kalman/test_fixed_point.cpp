@@ -153,42 +153,33 @@ TEST(FixedPoint, Mul64x32IsExact)
 
 TEST(FixedPoint, ProductsSaturatedToInt32AreExact)
 {
-	// The Kalman output conversion: round(a * b / 2^s) straight to int32.
+	// The Kalman acceleration output: round(a * b / 2^s) straight to int32.
 	uint32_t sat = 0;
-	EXPECT_EQ(mpcal_fx_mul64x32_sat32(5, 1, 1, &sat), 2);   // 2.5 -> 2
-	EXPECT_EQ(mpcal_fx_mul64x32_sat32(-7, 1, 1, &sat), -4); // -3.5 -> -4
+	EXPECT_EQ(mpcal_fx_mul32x32_sat32(5, 1, 1, &sat), 2);   // 2.5 -> 2
+	EXPECT_EQ(mpcal_fx_mul32x32_sat32(-7, 1, 1, &sat), -4); // -3.5 -> -4
 	EXPECT_EQ(mpcal_fx_mul32x32_sat32(-5, 1, 1, &sat), -2);
 	EXPECT_EQ(sat, 0u);
-	EXPECT_EQ(mpcal_fx_mul64x32_sat32(INT64_MAX, INT32_MAX, 63, &sat), INT32_MAX); // just fits
-	EXPECT_EQ(sat, 0u);
-	EXPECT_EQ(mpcal_fx_mul64x32_sat32(INT64_MAX, INT32_MAX, 62, &sat), INT32_MAX);
-	EXPECT_EQ(sat, 1u);
-	EXPECT_EQ(mpcal_fx_mul64x32_sat32(INT64_C(1) << 31, 1, 0, &sat), INT32_MAX);
-	EXPECT_EQ(mpcal_fx_mul64x32_sat32(-(INT64_C(1) << 31), 1, 0, &sat), INT32_MIN);
-	EXPECT_EQ(mpcal_fx_mul64x32_sat32(-(INT64_C(1) << 31) - 1, 1, 0, &sat), INT32_MIN);
-	EXPECT_EQ(sat, 3u); // the exact INT32_MIN is not a saturation
+	EXPECT_EQ(mpcal_fx_mul32x32_sat32(INT32_MAX, 2, 1, &sat), INT32_MAX); // just fits
+	EXPECT_EQ(mpcal_fx_mul32x32_sat32(INT32_MIN, 1, 0, &sat), INT32_MIN);
+	EXPECT_EQ(sat, 0u); // the exact INT32_MIN is not a saturation
+	EXPECT_EQ(mpcal_fx_mul32x32_sat32(INT32_MAX, 4, 1, &sat), INT32_MAX);
+	EXPECT_EQ(mpcal_fx_mul32x32_sat32(INT32_MIN, 4, 1, &sat), INT32_MIN);
+	EXPECT_EQ(sat, 2u);
 	EXPECT_EQ(mpcal_fx_mul32x32_sat32(INT32_MIN, INT32_MIN, 0, &sat), INT32_MAX);
-	EXPECT_EQ(sat, 4u);
+	EXPECT_EQ(sat, 3u);
 	std::mt19937_64 rng(5);
 	for (int i = 0; i < 300000; i++) {
-		const auto a = static_cast<int64_t>(rng()) >> (rng() % 64);
-		const auto a32 = static_cast<int32_t>(a >> 32);
+		const auto a32 =
+		    static_cast<int32_t>(static_cast<int64_t>(rng()) >> (32 + rng() % 32));
 		const auto b =
 		    static_cast<int32_t>(static_cast<int64_t>(rng()) >> (32 + rng() % 32));
-		const unsigned s = static_cast<unsigned>(rng() % 64);
+		const unsigned s = static_cast<unsigned>(rng() % 63);
 		uint32_t s1 = 0, s2 = 0;
-		// the composition it replaces, saturation counted once
-		const int32_t want = mpcal_fx_sat32(mpcal_fx_mul64x32(a, b, s, &s2), &s2);
-		ASSERT_EQ(mpcal_fx_mul64x32_sat32(a, b, s, &s1), want)
-		    << a << " * " << b << " >> " << s;
-		ASSERT_EQ(s1, s2 ? 1u : 0u);
-		if (s <= 62) {
-			s1 = s2 = 0;
-			ASSERT_EQ(mpcal_fx_mul32x32_sat32(a32, b, s, &s1),
-			          mpcal_fx_sat32(mpcal_fx_mul32(a32, b, s), &s2))
-			    << a32 << " * " << b << " >> " << s;
-			ASSERT_EQ(s1, s2);
-		}
+		// the composition it replaces
+		ASSERT_EQ(mpcal_fx_mul32x32_sat32(a32, b, s, &s1),
+		          mpcal_fx_sat32(mpcal_fx_mul32(a32, b, s), &s2))
+		    << a32 << " * " << b << " >> " << s;
+		ASSERT_EQ(s1, s2);
 	}
 }
 

@@ -550,41 +550,6 @@ static inline int32_t mpcal_fx_mul32x32_sat32(int32_t a, int32_t b, unsigned s, 
 	return mpcal_fx_sat32(s ? mpcal_fx_rshift_round62(p, s) : p, sat);
 }
 
-/* sat32(round(a * b / 2^s)), ties to even, 0 <= s <= 63: the same result as
- * mpcal_fx_sat32(mpcal_fx_mul64x32(a, b, s)) with one saturation counted,
- * without the intermediate int64 range check. */
-static inline int32_t mpcal_fx_mul64x32_sat32(int64_t a, int32_t b, unsigned s, uint32_t *sat)
-{
-#ifdef MPCAL_FX_NATIVE_I128
-	/* The 95-bit product as two words; s < 64 keeps every shift below a
-	 * word, so no 128-bit shift is needed. */
-	const mpcal_fx_n128 p = (mpcal_fx_n128)a * b;
-	const uint64_t lo = (uint64_t)p;
-	int64_t hi = (int64_t)(p >> 64);
-	uint64_t q = lo;
-	if (s) {
-		const uint64_t rem = lo & ((UINT64_C(1) << s) - 1u), half = UINT64_C(1) << (s - 1u);
-		q = (lo >> s) | ((uint64_t)hi << (64u - s)); /* 1 <= s <= 63 */
-		hi >>= s;
-		if (rem > half || (rem == half && (q & 1u))) {
-			q++;
-			hi += q == 0;
-		}
-	}
-	/* in range iff the high word is the sign extension of an int32 low word */
-	const int64_t ql = (int64_t)q;
-	if (hi != (ql >> 63) || ql > INT32_MAX || ql < INT32_MIN) {
-		mpcal_fx_note_sat(sat);
-		return hi < 0 ? INT32_MIN : INT32_MAX;
-	}
-	return (int32_t)ql;
-#else
-	/* an int64 saturation saturates the int32 too: count it there only */
-	uint32_t wide = 0;
-	return mpcal_fx_sat32(mpcal_fx_mul64x32_portable(a, b, s, &wide), sat);
-#endif
-}
-
 /* a + b for operands the caller has bounded (|a|, |b| < 2^126): no overflow
  * is possible, so no check. */
 static inline struct mpcal_i128 mpcal_i128_add_bounded(struct mpcal_i128 a, struct mpcal_i128 b)
