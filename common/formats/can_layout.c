@@ -219,32 +219,15 @@ size_t mpcal_can_pack_timeref(uint32_t seq, uint64_t t_ns, uint8_t status,
 	return 2;
 }
 
-/* A classic 8-byte frame: counter, status, three int16 values. */
-static inline void frame8(struct mpcal_can_frame *f, uint32_t id, uint32_t seq, uint8_t st,
-                          int16_t a, int16_t b, int16_t c)
-{
-	memset(f, 0, sizeof(*f));
-	f->id = id;
-	f->len = 8;
-	f->data[0] = (uint8_t)(seq & 0xFFu);
-	f->data[1] = st;
-	mpcal_put_le16s(&f->data[2], a);
-	mpcal_put_le16s(&f->data[4], b);
-	mpcal_put_le16s(&f->data[6], c);
-}
-
 /* ACCEL, GYRO, KF_*: a triplet in wire units; SAT and CAL in the status */
-static inline void triplet_frame(struct mpcal_can_frame *f, uint32_t id, uint32_t seq, uint8_t st,
+static inline void triplet_frame(struct mpcal_can_frame *f, uint32_t base,
+                                 const struct mpcal_can_config *cfg, uint32_t seq, uint8_t st,
                                  const int32_t v[3], int32_t upb, bool present, uint8_t cal)
 {
 	bool sat = false;
-	int16_t w[3] = {MPCAL_CAN_WIRE_NA, MPCAL_CAN_WIRE_NA, MPCAL_CAN_WIRE_NA};
-	if (present) {
-		w[0] = to_wire(v[0], upb, &sat);
-		w[1] = to_wire(v[1], upb, &sat);
-		w[2] = to_wire(v[2], upb, &sat);
-	}
-	frame8(f, id, seq, (uint8_t)(st | (sat ? MPCAL_CAN_ST_SAT : 0u) | cal), w[0], w[1], w[2]);
+	frame_init(f, base, cfg, 8, seq, st);
+	put_triplet(f, 2, v, upb, present, &sat);
+	f->data[1] = (uint8_t)(st | (sat ? MPCAL_CAN_ST_SAT : 0u) | cal);
 }
 
 size_t mpcal_can_pack_sample(const struct mpcal_sample *s, const struct mpcal_can_config *cfg,
@@ -267,32 +250,27 @@ size_t mpcal_can_pack_sample(const struct mpcal_sample *s, const struct mpcal_ca
 	if (max < need)
 		return 0;
 	const uint8_t st = mpcal_can_status(s);
-	const uint32_t node = cfg->node_id, seq = s->seq;
+	const uint32_t seq = s->seq;
 	size_t n = 0;
 	if (timeref)
 		n += mpcal_can_pack_timeref(seq, s->t_ns, st, cfg, out, max);
 	if (temp) {
-		int16_t w[3];
-		for (unsigned i = 0; i < 3; i++) {
-			unsigned idx = (unsigned)MPCAL_RAW_TEMP_X + i;
-			w[i] = (s->present & MPCAL_P_RAW(idx)) ? mpcal_can_temp_to_wire(s->raw[idx])
-			                                       : MPCAL_CAN_WIRE_NA;
-		}
-		frame8(&out[n++], MPCAL_CAN_ID_TEMP + node, seq, st, w[0], w[1], w[2]);
+		frame_init(&out[n], MPCAL_CAN_ID_TEMP, cfg, 8, seq, st);
+		put_temps(&out[n++], 2, s);
 	}
 	if (kf & MPCAL_P_KF_ACC)
-		triplet_frame(&out[n++], MPCAL_CAN_ID_KF_ACC + node, seq, st, s->kf_acc,
+		triplet_frame(&out[n++], MPCAL_CAN_ID_KF_ACC, cfg, seq, st, s->kf_acc,
 		              MPCAL_CAN_KF_ACC_UNITS_PER_BIT, true, 0);
 	if (kf & MPCAL_P_KF_VEL)
-		triplet_frame(&out[n++], MPCAL_CAN_ID_KF_VEL + node, seq, st, s->kf_vel,
+		triplet_frame(&out[n++], MPCAL_CAN_ID_KF_VEL, cfg, seq, st, s->kf_vel,
 		              MPCAL_CAN_KF_VEL_UNITS_PER_BIT, true, 0);
 	if (kf & MPCAL_P_KF_POS)
-		triplet_frame(&out[n++], MPCAL_CAN_ID_KF_POS + node, seq, st, s->kf_pos,
+		triplet_frame(&out[n++], MPCAL_CAN_ID_KF_POS, cfg, seq, st, s->kf_pos,
 		              MPCAL_CAN_KF_POS_UNITS_PER_BIT, true, 0);
-	triplet_frame(&out[n++], MPCAL_CAN_ID_ACCEL + node, seq, st, s->accel,
+	triplet_frame(&out[n++], MPCAL_CAN_ID_ACCEL, cfg, seq, st, s->accel,
 	              MPCAL_CAN_ACCEL_UNITS_PER_BIT, (s->present & MPCAL_P_ACCEL) != 0,
 	              (s->flags & MPCAL_SF_ACCEL_CAL) ? MPCAL_CAN_ST_CAL : 0u);
-	triplet_frame(&out[n++], MPCAL_CAN_ID_GYRO + node, seq, st, s->gyro,
+	triplet_frame(&out[n++], MPCAL_CAN_ID_GYRO, cfg, seq, st, s->gyro,
 	              MPCAL_CAN_GYRO_UNITS_PER_BIT, (s->present & MPCAL_P_GYRO) != 0,
 	              (s->flags & MPCAL_SF_GYRO_CAL) ? MPCAL_CAN_ST_CAL : 0u);
 	return n;
