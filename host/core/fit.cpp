@@ -68,28 +68,23 @@ struct Problem {
 		return normal_without(p, obs.size());
 	}
 
-	// The normal equations without observation `skip` (none if skip >= size).
-	Normal normal_without(const Vec9 &p, size_t skip) const
+	// One observation's row J, residual r and weight w into the normal equations;
+	// N.cost holds the plain weighted sum until finish().
+	static void add_row(Normal &N, double w, const Row9 &J, double r)
 	{
-		Normal N;
-		N.A.setZero();
-		N.g.setZero();
-		double c = 0;
-		Row9 J;
-		for (size_t i = 0; i < obs.size(); ++i) {
-			if (i == skip)
-				continue;
-			const double w = omega[i] / (sigma[i] * sigma[i]);
-			const double r = norm_residual(p, obs[i].mean, obs[i].target, &J);
-			N.A.noalias() += (w * J.transpose()) * J;
-			N.g += J.transpose() * (w * r);
-			c += w * r * r;
-		}
+		N.A.noalias() += (w * J.transpose()) * J;
+		N.g += J.transpose() * (w * r);
+		N.cost += w * r * r;
+	}
+
+	// The prior's rows, the fixed parameters and the cost's factor 1/2, after the rows.
+	void finish(Normal &N, const Vec9 &p) const
+	{
 		if (opt.has_prior()) {
 			const Eigen::VectorXd e = opt.prior_rows * p - opt.prior_rhs;
 			N.A += opt.prior_rows.transpose() * opt.prior_rows;
 			N.g += opt.prior_rows.transpose() * e;
-			c += e.squaredNorm();
+			N.cost += e.squaredNorm();
 		}
 		for (int j = 0; j < 9; ++j)
 			if (opt.fixed[j]) {
@@ -98,7 +93,30 @@ struct Problem {
 				N.A(j, j) = 1.0;
 				N.g[j] = 0.0;
 			}
-		N.cost = 0.5 * c;
+		N.cost *= 0.5;
+	}
+
+	static Normal empty_normal()
+	{
+		Normal N;
+		N.A.setZero();
+		N.g.setZero();
+		N.cost = 0;
+		return N;
+	}
+
+	// The normal equations without observation `skip` (none if skip >= size).
+	Normal normal_without(const Vec9 &p, size_t skip) const
+	{
+		Normal N = empty_normal();
+		Row9 J;
+		for (size_t i = 0; i < obs.size(); ++i) {
+			if (i == skip)
+				continue;
+			const double r = norm_residual(p, obs[i].mean, obs[i].target, &J);
+			add_row(N, omega[i] / (sigma[i] * sigma[i]), J, r);
+		}
+		finish(N, p);
 		return N;
 	}
 
@@ -444,16 +462,18 @@ void jackknife_estimates(const std::vector<Observation> &obs, const FitOptions &
 	const size_t n = obs.size();
 	Problem pb(obs, opt);
 	pb.update_sigma(p);
-	for (size_t i = 0; i < n; ++i)
-		pb.omega[i] = pb.robust_weight(
-		    norm_residual(p, obs[i].mean, obs[i].target, nullptr) / pb.sigma[i]);
+	// one pass: each pose's row, kept for its downdate, its weight at p, and the
+	// full normal equations from the rows
 	std::vector<Row9> J(n);
 	std::vector<double> r(n), w(n);
+	Normal full = Problem::empty_normal();
 	for (size_t i = 0; i < n; ++i) {
 		r[i] = norm_residual(p, obs[i].mean, obs[i].target, &J[i]);
+		pb.omega[i] = pb.robust_weight(r[i] / pb.sigma[i]);
 		w[i] = pb.omega[i] / (pb.sigma[i] * pb.sigma[i]);
+		Problem::add_row(full, w[i], J[i], r[i]);
 	}
-	const Normal full = pb.normal(p);
+	pb.finish(full, p);
 	Problem pq = pb; // the same weights, its sigmas re-derived per subset
 	for (size_t i = 0; i < n; ++i) {
 		Mat9 A = full.A;
