@@ -4,6 +4,7 @@
 // calibrates with that file must have static norms equal to local gravity.
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
@@ -32,6 +33,43 @@ nlohmann::json load(const std::string &path)
 	std::ifstream in(path);
 	EXPECT_TRUE(in.good()) << path;
 	return nlohmann::json::parse(in);
+}
+
+std::string read_file(const std::string &path)
+{
+	std::ifstream in(path);
+	return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+}
+
+// The nine eq. 10 numbers of a calibration file's triad or of the emulator truth's
+// unit, in the file's parameter_order.
+std::array<double, 9> params9(const nlohmann::json &t)
+{
+	return {t.at("bias")[0],
+	        t.at("bias")[1],
+	        t.at("bias")[2],
+	        t.at("scale")[0],
+	        t.at("scale")[1],
+	        t.at("scale")[2],
+	        t.at("misalignment").at("yz"),
+	        t.at("misalignment").at("zx"),
+	        t.at("misalignment").at("zy")};
+}
+
+// Every fitted parameter within 3 sigma of the truth. The sessions have bias
+// instability (correlated within and between poses), so the honest figure is the
+// larger of the formal and jackknife sigmas.
+void expect_within_3_sigma(const nlohmann::json &fit, const std::array<double, 9> &truth)
+{
+	const auto fitted = params9(fit);
+	for (int i = 0; i < 9; ++i) {
+		const double sigma = std::max(fit.at("sigma")[i].get<double>(),
+		                              fit.at("sigma_jackknife")[i].get<double>());
+		EXPECT_GT(sigma, 0.0);
+		EXPECT_LT(std::fabs(fitted[i] - truth[i]), 3.0 * sigma)
+		    << fit.at("parameter_order")[i] << ": fitted " << fitted[i] << ", true "
+		    << truth[i] << ", sigma " << sigma;
+	}
 }
 
 class Chain : public ::testing::Test
@@ -77,37 +115,9 @@ TEST_F(Chain, FitRecoversTheEmulatedUnitAndAdisdAppliesIt)
 	ASSERT_EQ(cal.at("format"), "mpcal-calibration");
 	ASSERT_EQ(cal.at("version"), 1);
 	const auto &acc = cal.at("accelerometer");
-	const auto &ta = truth.at("unit").at("accelerometer");
-	const double truth_values[9] = {ta.at("bias")[0],
-	                                ta.at("bias")[1],
-	                                ta.at("bias")[2],
-	                                ta.at("scale")[0],
-	                                ta.at("scale")[1],
-	                                ta.at("scale")[2],
-	                                ta.at("misalignment").at("yz"),
-	                                ta.at("misalignment").at("zx"),
-	                                ta.at("misalignment").at("zy")};
-	const double fitted[9] = {acc.at("bias")[0],
-	                          acc.at("bias")[1],
-	                          acc.at("bias")[2],
-	                          acc.at("scale")[0],
-	                          acc.at("scale")[1],
-	                          acc.at("scale")[2],
-	                          acc.at("misalignment").at("yz"),
-	                          acc.at("misalignment").at("zx"),
-	                          acc.at("misalignment").at("zy")};
 	ASSERT_TRUE(acc.at("fit").at("converged").get<bool>());
 	EXPECT_EQ(acc.at("fit").at("poses").get<int>(), 39);
-	for (int i = 0; i < 9; ++i) {
-		// The session has bias instability (0.7 mg, correlated within and between
-		// poses), so the honest figure is the larger of the formal and jackknife sigmas.
-		const double sigma = std::max(acc.at("sigma")[i].get<double>(),
-		                              acc.at("sigma_jackknife")[i].get<double>());
-		EXPECT_GT(sigma, 0.0);
-		EXPECT_LT(std::fabs(fitted[i] - truth_values[i]), 3.0 * sigma)
-		    << acc.at("parameter_order")[i] << ": fitted " << fitted[i] << ", true "
-		    << truth_values[i] << ", sigma " << sigma;
-	}
+	expect_within_3_sigma(acc, params9(truth.at("unit").at("accelerometer")));
 
 	// 3. adisd applies the file to a new session (another noise seed)
 	ASSERT_EQ(run(std::string(ADISD_EXE) + " --sensor emu:" + kScenario +
@@ -152,41 +162,14 @@ TEST_F(Chain, GyroOnTheRotationPlateFitsAndAdisdAppliesIt)
 	EXPECT_EQ(g.at("input_unit"), "deg/s");
 	ASSERT_TRUE(g.at("fit").at("converged").get<bool>());
 	EXPECT_EQ(g.at("fit").at("poses").get<int>(), 14); // the plate segments
-	const double truth_values[9] = {tg.at("bias")[0],
-	                                tg.at("bias")[1],
-	                                tg.at("bias")[2],
-	                                tg.at("scale")[0],
-	                                tg.at("scale")[1],
-	                                tg.at("scale")[2],
-	                                tg.at("misalignment").at("yz"),
-	                                tg.at("misalignment").at("zx"),
-	                                tg.at("misalignment").at("zy")};
-	const double fitted[9] = {g.at("bias")[0],
-	                          g.at("bias")[1],
-	                          g.at("bias")[2],
-	                          g.at("scale")[0],
-	                          g.at("scale")[1],
-	                          g.at("scale")[2],
-	                          g.at("misalignment").at("yz"),
-	                          g.at("misalignment").at("zx"),
-	                          g.at("misalignment").at("zy")};
-	for (int i = 0; i < 9; ++i) {
-		// bias instability is on in the session: the larger of the two sigmas
-		const double sigma = std::max(g.at("sigma")[i].get<double>(),
-		                              g.at("sigma_jackknife")[i].get<double>());
-		EXPECT_LT(std::fabs(fitted[i] - truth_values[i]), 3.0 * sigma)
-		    << g.at("parameter_order")[i] << ": fitted " << fitted[i] << ", true "
-		    << truth_values[i] << ", sigma " << sigma;
-	}
+	expect_within_3_sigma(g, params9(tg));
 	// adisd loads it (accelerometer and gyroscope) and streams calibrated values
 	ASSERT_EQ(run(std::string(ADISD_EXE) + " --sensor emu:" + plate +
 	              " --seed 4 --duration 20 --calib '" + path("gyro_cal.json") +
 	              "' --can-log '" + path("plate4.candump") + "'" + log("adisd_plate4")),
 	          0)
 	    << "see " << path("adisd_plate4.out");
-	std::ifstream lg(path("adisd_plate4.out"));
-	const std::string text((std::istreambuf_iterator<char>(lg)),
-	                       std::istreambuf_iterator<char>());
+	const std::string text = read_file(path("adisd_plate4.out"));
 	EXPECT_NE(text.find("gyro calibrated too"), std::string::npos) << text;
 
 	// The plate session alone has too few poses for the accelerometer: --gyro says so
@@ -197,9 +180,7 @@ TEST_F(Chain, GyroOnTheRotationPlateFitsAndAdisdAppliesIt)
 	              " --gyro --plate-rate 100,40 -o '" + path("plate_only.json") + "'" +
 	              log("fit_plate_gyro")),
 	          3);
-	std::ifstream fl(path("fit_plate_gyro.out"));
-	const std::string ftext((std::istreambuf_iterator<char>(fl)),
-	                        std::istreambuf_iterator<char>());
+	const std::string ftext = read_file(path("fit_plate_gyro.out"));
 	EXPECT_NE(ftext.find("--gyro-only"), std::string::npos) << ftext;
 	ASSERT_EQ(run(std::string(MPCAL_EXE) + " fit '" + path("plate3.candump") + "'" + kSite +
 	              " --gyro-only --plate-rate 100,40 -o '" + path("plate_only.json") + "'" +
@@ -209,14 +190,9 @@ TEST_F(Chain, GyroOnTheRotationPlateFitsAndAdisdAppliesIt)
 	const auto only = load(path("plate_only.json"));
 	EXPECT_FALSE(only.contains("accelerometer"));
 	ASSERT_TRUE(only.contains("gyroscope"));
-	const auto &go = only.at("gyroscope");
-	for (int k = 0; k < 3; ++k) {
-		EXPECT_NEAR(go.at("bias")[k].get<double>(), fitted[k], 1e-9);
-		EXPECT_NEAR(go.at("scale")[k].get<double>(), fitted[3 + k], 1e-9);
-	}
-	EXPECT_NEAR(go.at("misalignment").at("yz").get<double>(), fitted[6], 1e-9);
-	EXPECT_NEAR(go.at("misalignment").at("zx").get<double>(), fitted[7], 1e-9);
-	EXPECT_NEAR(go.at("misalignment").at("zy").get<double>(), fitted[8], 1e-9);
+	const auto alone = params9(only.at("gyroscope")), with_poses = params9(g);
+	for (int k = 0; k < 9; ++k)
+		EXPECT_NEAR(alone[k], with_poses[k], 1e-9) << k;
 	EXPECT_EQ(run(std::string(ADISD_EXE) + " --sensor emu:" + plate +
 	              " --seed 4 --duration 2 --calib '" + path("plate_only.json") +
 	              "' --can-log '" + path("plate5.candump") + "'" + log("adisd_plate5")),
@@ -236,9 +212,7 @@ TEST_F(Chain, SixFacesAloneAreRefusedWithTheObservabilityError)
 	              " -o '" + path("six.json") + "'" + log("fit_six")),
 	          3);
 	EXPECT_NE(access(path("six.json").c_str(), F_OK), 0);
-	std::ifstream out(path("fit_six.out"));
-	const std::string text((std::istreambuf_iterator<char>(out)),
-	                       std::istreambuf_iterator<char>());
+	const std::string text = read_file(path("fit_six.out"));
 	EXPECT_NE(text.find("theta"), std::string::npos) << text;
 }
 
