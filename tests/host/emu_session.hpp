@@ -32,26 +32,26 @@ inline Scenario load(const std::string &path)
 	return Scenario(sc);
 }
 
-inline mpcal::Vec9 accel_truth(const adis_emu_scenario &sc)
+// A triad's nine eq. 10 parameters in mpcal's order (bias, scale, angles).
+inline mpcal::Vec9 triad_truth(const adis_emu_triad_errors &t)
 {
 	mpcal::Vec9 p;
 	for (int k = 0; k < 3; ++k) {
-		p[k] = sc.accel.bias[k];
-		p[3 + k] = sc.accel.scale[k];
-		p[6 + k] = sc.accel.misalign[k];
+		p[k] = t.bias[k];
+		p[3 + k] = t.scale[k];
+		p[6 + k] = t.misalign[k];
 	}
 	return p;
 }
 
+inline mpcal::Vec9 accel_truth(const adis_emu_scenario &sc)
+{
+	return triad_truth(sc.accel);
+}
+
 inline mpcal::Vec9 gyro_truth(const adis_emu_scenario &sc)
 {
-	mpcal::Vec9 p;
-	for (int k = 0; k < 3; ++k) {
-		p[k] = sc.gyro.bias[k];
-		p[3 + k] = sc.gyro.scale[k];
-		p[6 + k] = sc.gyro.misalign[k];
-	}
-	return p;
+	return triad_truth(sc.gyro);
 }
 
 inline mpcal::Series run(const adis_emu_scenario &sc, uint64_t seed)

@@ -23,6 +23,43 @@ namespace
 const std::string kScn = std::string(MPCAL_SOURCE_DIR) + "/common/scenarios/";
 const std::string kData = std::string(MPCAL_SOURCE_DIR) + "/tests/host/data/";
 
+constexpr int kSeeds = 200;
+
+// The Monte Carlo tally: squared errors, the bound of each seed's own poses (their
+// durations vary with the detector's edges), and how often the 95 % interval from the
+// reported sigma holds the truth.
+struct CrbTally {
+	Vec9 sq = Vec9::Zero(), covered = Vec9::Zero(), crb_sum = Vec9::Zero();
+	int n = 0;
+	void add(const Vec9 &est, const Vec9 &sigma, const Vec9 &truth, const Mat9 &crb)
+	{
+		crb_sum += crb.diagonal();
+		const Vec9 e = est - truth;
+		sq += e.cwiseAbs2();
+		for (int k = 0; k < 9; ++k)
+			covered[k] += std::fabs(e[k]) <= 1.959964 * sigma[k];
+		++n;
+	}
+	// RMS within 1.2 x the bound and coverage >= 0.90 per parameter, 0.93-0.97 over all.
+	void check() const
+	{
+		double all = 0;
+		for (int k = 0; k < 9; ++k) {
+			const double rms = std::sqrt(sq[k] / n), bound = std::sqrt(crb_sum[k] / n);
+			const double cov = covered[k] / n;
+			std::printf("  %-9s rms %.3e  CRB %.3e  ratio %.3f  coverage %.3f\n",
+			            kParamNames[k], rms, bound, rms / bound, cov);
+			EXPECT_LE(rms, 1.2 * bound) << kParamNames[k];
+			EXPECT_GE(cov, 0.90) << kParamNames[k];
+			all += cov;
+		}
+		all /= 9;
+		std::printf("  coverage over all parameters %.4f\n", all);
+		EXPECT_GE(all, 0.93);
+		EXPECT_LE(all, 0.97);
+	}
+};
+
 } // namespace
 
 TEST(Emulator, DetectorFindsThePapers39PosesInsideTheirTrueDwells)
@@ -90,8 +127,7 @@ TEST(Emulator, MonteCarloOnThePapers39OrientationsReachesTheCramerRaoBound)
 	const double fs = 1.0 / (ADIS_TB_FAST_S * (ADIS_SMPL_PRD_200HZ + 1));
 	const double D = sc->accel_noise.density;
 	const double per_n = D * D * fs / 2.0 + ADIS_ACCEL_G_PER_LSB * ADIS_ACCEL_G_PER_LSB / 12.0;
-	constexpr int kSeeds = 200;
-	Vec9 sq = Vec9::Zero(), covered = Vec9::Zero(), crb_sum = Vec9::Zero();
+	CrbTally tally;
 	FitOptions fo;
 	fo.g_scale = g;
 	for (int seed = 1; seed <= kSeeds; ++seed) {
@@ -116,28 +152,10 @@ TEST(Emulator, MonteCarloOnThePapers39OrientationsReachesTheCramerRaoBound)
 			ob.target = g;
 			ideal.push_back(ob);
 		}
-		const Mat9 crb = information_matrix(ideal, fo, truth).inverse();
-		crb_sum += crb.diagonal();
-		const Vec9 e = r.fit.p - truth;
-		sq += e.cwiseAbs2();
-		for (int k = 0; k < 9; ++k)
-			covered[k] += std::fabs(e[k]) <= 1.959964 * r.fit.sigma[k];
+		tally.add(r.fit.p, r.fit.sigma, truth,
+		          information_matrix(ideal, fo, truth).inverse());
 	}
-	double all = 0;
-	for (int k = 0; k < 9; ++k) {
-		const double rms = std::sqrt(sq[k] / kSeeds),
-		             bound = std::sqrt(crb_sum[k] / kSeeds);
-		const double cov = covered[k] / kSeeds;
-		std::printf("  %-9s rms %.3e  CRB %.3e  ratio %.3f  coverage %.3f\n",
-		            kParamNames[k], rms, bound, rms / bound, cov);
-		EXPECT_LE(rms, 1.2 * bound) << kParamNames[k];
-		EXPECT_GE(cov, 0.90) << kParamNames[k];
-		all += cov;
-	}
-	all /= 9;
-	std::printf("  coverage over all parameters %.4f\n", all);
-	EXPECT_GE(all, 0.93);
-	EXPECT_LE(all, 0.97);
+	tally.check();
 }
 
 // The gyro's six-face trap: a plate turning only about the sensor axes leaves the
@@ -301,8 +319,7 @@ TEST(Emulator, GyroMonteCarloOnTheRotationPlateReachesTheCramerRaoBound)
 	go.plate_rates = {100.0, 40.0};
 	go.latitude_deg = sc->latitude_deg;
 	go.fit.jackknife = false;
-	constexpr int kSeeds = 200;
-	Vec9 sq = Vec9::Zero(), covered = Vec9::Zero(), crb_sum = Vec9::Zero();
+	CrbTally tally;
 	for (int seed = 1; seed <= kSeeds; ++seed) {
 		Series s = emu::run(*sc, static_cast<uint64_t>(seed));
 		finish_series(s, 0.0);
@@ -342,26 +359,8 @@ TEST(Emulator, GyroMonteCarloOnTheRotationPlateReachesTheCramerRaoBound)
 			ob.target = w.norm();
 			ideal.push_back(ob);
 		}
-		const Mat9 crb = information_matrix(ideal, fo, truth).inverse();
-		crb_sum += crb.diagonal();
-		const Vec9 e = r.fit.p - truth;
-		sq += e.cwiseAbs2();
-		for (int k = 0; k < 9; ++k)
-			covered[k] += std::fabs(e[k]) <= 1.959964 * r.fit.sigma[k];
+		tally.add(r.fit.p, r.fit.sigma, truth,
+		          information_matrix(ideal, fo, truth).inverse());
 	}
-	double all = 0;
-	for (int k = 0; k < 9; ++k) {
-		const double rms = std::sqrt(sq[k] / kSeeds),
-		             bound = std::sqrt(crb_sum[k] / kSeeds);
-		const double cov = covered[k] / kSeeds;
-		std::printf("  %-9s rms %.3e  CRB %.3e  ratio %.3f  coverage %.3f\n",
-		            kParamNames[k], rms, bound, rms / bound, cov);
-		EXPECT_LE(rms, 1.2 * bound) << kParamNames[k];
-		EXPECT_GE(cov, 0.90) << kParamNames[k];
-		all += cov;
-	}
-	all /= 9;
-	std::printf("  coverage over all parameters %.4f\n", all);
-	EXPECT_GE(all, 0.93);
-	EXPECT_LE(all, 0.97);
+	tally.check();
 }
