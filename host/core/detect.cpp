@@ -433,24 +433,20 @@ Detection detect(const Series &s, const DetectOptions &o)
 		iv.t0 = s.t[a];
 		iv.t1 = s.t[b - 1];
 		Interval A, B;
-		{
-			const Eigen::Vector3d c = s.acc[a];
-			const Moments ma = moments(s.acc, a, a + third, c),
-			              mb = moments(s.acc, b - third, b, c);
-			set_acc(iv, ma + moments(s.acc, a + third, b - third, c) + mb, c,
-			        D.accel_tau);
-			set_acc(A, ma, c, D.accel_tau);
-			set_acc(B, mb, c, D.accel_tau);
-		}
-		if (s.has_gyro()) {
-			const Eigen::Vector3d c = s.gyr[a];
-			const Moments ma = moments(s.gyr, a, a + third, c),
-			              mb = moments(s.gyr, b - third, b, c);
-			set_gyr(iv, ma + moments(s.gyr, a + third, b - third, c) + mb, c,
-			        D.gyro_tau);
-			set_gyr(A, ma, c, D.gyro_tau);
-			set_gyr(B, mb, c, D.gyro_tau);
-		}
+		// one channel: the thirds' moments, and the whole from them
+		const auto split =
+		    [&](const std::vector<Eigen::Vector3d> &x, double tau,
+		        void (*set)(Interval &, const Moments &, const Eigen::Vector3d &, double)) {
+			    const Eigen::Vector3d c = x[a];
+			    const Moments ma = moments(x, a, a + third, c),
+			                  mb = moments(x, b - third, b, c);
+			    set(iv, ma + moments(x, a + third, b - third, c) + mb, c, tau);
+			    set(A, ma, c, tau);
+			    set(B, mb, c, tau);
+		    };
+		split(s.acc, D.accel_tau, set_acc);
+		if (s.has_gyro())
+			split(s.gyr, D.gyro_tau, set_gyr);
 		if (s.has_temp())
 			iv.temp_mean = sum(s.temp, a, b) / static_cast<double>(b - a);
 		if (s.has_gyro() && iv.gyr_mean.norm() > rot_thr)

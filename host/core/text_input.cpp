@@ -254,10 +254,11 @@ const char *parse_number_general(const char *p, const char *end, double &out)
 	return r.ptr;
 }
 
-// The common case inline: [-]digits[.digits] of at most 15 digits, then a separator.
-inline const char *parse_number(const char *p, const char *end, double &out)
+// [-]digits[.digits] of 1 to 15 digits at p, converted exactly (an integer below 2^53
+// and one IEEE division by a power of ten); p is left after it. False for anything
+// else (p and out then mean nothing).
+inline bool short_decimal(const char *&p, double &out)
 {
-	const char *s = p;
 	const bool neg = *p == '-';
 	p += neg;
 	uint64_t mant = 0;
@@ -267,12 +268,22 @@ inline const char *parse_number(const char *p, const char *end, double &out)
 		++p;
 		n2 = digit_run(p, mant);
 	}
-	const char c = *p;
-	if (n1 + n2 > 0 && n1 + n2 <= 15 &&
-	    (c == ',' || c == ' ' || c == '\n' || c == '\t' || c == '\r' || c == ';' || p == end)) {
-		const double v = static_cast<double>(mant) / kPow10[n2];
-		out = neg ? -v : v;
-		return p;
+	if (n1 + n2 == 0 || n1 + n2 > 15)
+		return false;
+	const double x = static_cast<double>(static_cast<int64_t>(mant)) / kPow10[n2];
+	out = neg ? -x : x;
+	return true;
+}
+
+// The common case inline: a short decimal, then a separator.
+inline const char *parse_number(const char *p, const char *end, double &out)
+{
+	const char *s = p;
+	if (short_decimal(p, out)) {
+		const char c = *p;
+		if (c == ',' || c == ' ' || c == '\n' || c == '\t' || c == '\r' || c == ';' ||
+		    p == end)
+			return p;
 	}
 	return parse_number_general(s, end, out);
 }
@@ -472,20 +483,8 @@ struct Parser {
 		double v[16];
 		const size_t nf = layout.cols.size();
 		for (size_t k = 0;;) {
-			const bool neg = *p == '-';
-			p += neg;
-			uint64_t mant = 0;
-			const int n1 = digit_run(p, mant);
-			int n2 = 0;
-			if (*p == '.') {
-				++p;
-				n2 = digit_run(p, mant);
-			}
-			if (n1 + n2 == 0 || n1 + n2 > 15)
+			if (!short_decimal(p, v[k]))
 				return nullptr;
-			const double x =
-			    static_cast<double>(static_cast<int64_t>(mant)) / kPow10[n2];
-			v[k] = neg ? -x : x;
 			const char c = *p++;
 			if (++k == nf) {
 				if (c == '\n')
