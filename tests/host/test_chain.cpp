@@ -1,26 +1,20 @@
 // The full chain: emulator -> adisd -> candump log -> mpcal fit -> calibration file
 // -> adisd applying it (another seed) -> calibrated stream whose static norms equal
 // local gravity within the noise (mpcal check).
-#include <cstdio>
+#include "run_command.hpp"
+
 #include <gtest/gtest.h>
 #include <string>
-#include <sys/wait.h>
 
 namespace
 {
 
 int sh(const std::string &cmd, std::string *out = nullptr)
 {
-	FILE *p = popen((cmd + " 2>&1").c_str(), "r");
-	std::string o;
-	char b[4096];
-	size_t n;
-	while ((n = std::fread(b, 1, sizeof b, p)) > 0)
-		o.append(b, n);
-	const int st = pclose(p);
+	const testcmd::Result r = testcmd::run(cmd);
 	if (out)
-		*out = o;
-	return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+		*out = r.out;
+	return r.code;
 }
 
 } // namespace

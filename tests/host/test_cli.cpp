@@ -3,6 +3,7 @@
 // raw-count layout.
 #include "core/calib_file.hpp"
 #include "core/model.hpp"
+#include "run_command.hpp"
 #include "synth.hpp"
 
 #include <cstdio>
@@ -11,28 +12,16 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <sys/socket.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 namespace
 {
 
-struct Result {
-	int code;
-	std::string out;
-};
+using Result = testcmd::Result;
 
 Result run_mpcal(const std::string &args)
 {
-	const std::string cmd = std::string(MPCAL_EXE) + " " + args + " 2>&1";
-	FILE *p = popen(cmd.c_str(), "r");
-	std::string out;
-	char b[4096];
-	size_t n;
-	while ((n = std::fread(b, 1, sizeof b, p)) > 0)
-		out.append(b, n);
-	const int st = pclose(p);
-	return {WIFEXITED(st) ? WEXITSTATUS(st) : -1, out};
+	return testcmd::run(std::string(MPCAL_EXE) + " " + args);
 }
 
 std::string tmp(const std::string &name)
