@@ -110,18 +110,26 @@ struct mpcal_sample {
 #define MPCAL_GYRO_UNITS_PER_LSB_150 36630
 #define MPCAL_GYRO_UNITS_PER_LSB_75  18315
 
+/* The low `bits` bits of a register word as a two's-complement number; the bits
+ * above (ND, EA, unused) are dropped. The xor-and-subtract form is branch free and
+ * needs no implementation-defined shift of a negative value. 1 <= bits <= 16. */
+static inline int32_t mpcal_sign_extend(uint16_t word, unsigned bits)
+{
+	const int32_t sign = (int32_t)(1u << (bits - 1u));
+	const int32_t v = (int32_t)(word & ((1u << bits) - 1u));
+	return (v ^ sign) - sign;
+}
+
 /* Data bits of a 14-bit two's-complement output word (gyro, accel), ND/EA dropped. */
 static inline int32_t mpcal_raw14(uint16_t word)
 {
-	int32_t v = (int32_t)(word & 0x3FFFu);
-	return v >= 0x2000 ? v - 0x4000 : v;
+	return mpcal_sign_extend(word, 14);
 }
 
 /* Data bits of a 12-bit two's-complement output word (temperatures). */
 static inline int32_t mpcal_raw12s(uint16_t word)
 {
-	int32_t v = (int32_t)(word & 0x0FFFu);
-	return v >= 0x0800 ? v - 0x1000 : v;
+	return mpcal_sign_extend(word, 12);
 }
 
 /* Data bits of a 12-bit unsigned output word (supply, AUX_ADC). */
