@@ -2,8 +2,11 @@
 # host's Monte Carlo. No allocation after adis_emu_create.
 add_library(mpcal_emu STATIC
   emu.c
+  sampling.c
   rng.c
+  fixture.c
   scenario.c
+  unit_model.c
   spibus.c
   truth.c)
 target_link_libraries(mpcal_emu PUBLIC mpcal_common_headers)

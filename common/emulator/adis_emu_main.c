@@ -8,6 +8,7 @@
 #include <time.h>
 
 #include "mpcal/adis16350_emu.h"
+#include "mpcal/sample.h"
 
 static void usage(FILE *f)
 {
@@ -57,13 +58,6 @@ static int cmp_double(const void *a, const void *b)
 {
 	const double x = *(const double *)a, y = *(const double *)b;
 	return x < y ? -1 : x > y;
-}
-
-static double sext(uint16_t w, unsigned bits)
-{
-	const int m = 1 << (bits - 1);
-	const int v = (int)(w & ((1u << bits) - 1u));
-	return (double)((v ^ m) - m);
 }
 
 int main(int argc, char **argv)
@@ -239,14 +233,16 @@ int main(int argc, char **argv)
 			fprintf(f, "%.9f", (double)s.t_ns * 1e-9);
 			for (int k = 0; k < 3; k++)
 				fprintf(f, ",%.6f",
-				        sext(s.out[ADIS_EMU_OUT_XACCL + k], 14) *
+				        mpcal_raw14(s.out[ADIS_EMU_OUT_XACCL + k]) *
 				            ADIS_ACCEL_G_PER_LSB);
 			for (int k = 0; k < 3; k++)
-				fprintf(f, ",%.6f", sext(s.out[ADIS_EMU_OUT_XGYRO + k], 14) * glsb);
+				fprintf(f, ",%.6f",
+				        mpcal_raw14(s.out[ADIS_EMU_OUT_XGYRO + k]) * glsb);
 			double tm = 0;
 			for (int k = 0; k < 3; k++)
 				tm += ADIS_TEMP_C_AT_ZERO +
-				      sext(s.out[ADIS_EMU_OUT_XTEMP + k], 12) * ADIS_TEMP_C_PER_LSB;
+				      mpcal_raw12s(s.out[ADIS_EMU_OUT_XTEMP + k]) *
+				          ADIS_TEMP_C_PER_LSB;
 			fprintf(f, ",%.4f\n", tm / 3);
 			if (ferror(f)) {
 				fprintf(stderr, "adis-emu: write error on %s\n", out_path);
@@ -259,14 +255,14 @@ int main(int argc, char **argv)
 		for (int i = 0; i < ADIS_EMU_OUT_COUNT; i++)
 			fprintf(f, ",0x%04x", s.out[i]);
 		for (int k = 0; k < 3; k++)
-			fprintf(f, ",%.6f", sext(s.out[ADIS_EMU_OUT_XGYRO + k], 14) * glsb);
+			fprintf(f, ",%.6f", mpcal_raw14(s.out[ADIS_EMU_OUT_XGYRO + k]) * glsb);
 		for (int k = 0; k < 3; k++)
 			fprintf(f, ",%.6f",
-			        sext(s.out[ADIS_EMU_OUT_XACCL + k], 14) * ADIS_ACCEL_G_PER_LSB);
+			        mpcal_raw14(s.out[ADIS_EMU_OUT_XACCL + k]) * ADIS_ACCEL_G_PER_LSB);
 		for (int k = 0; k < 3; k++)
 			fprintf(f, ",%.4f",
-			        ADIS_TEMP_C_AT_ZERO +
-			            sext(s.out[ADIS_EMU_OUT_XTEMP + k], 12) * ADIS_TEMP_C_PER_LSB);
+			        ADIS_TEMP_C_AT_ZERO + mpcal_raw12s(s.out[ADIS_EMU_OUT_XTEMP + k]) *
+			                                  ADIS_TEMP_C_PER_LSB);
 		fprintf(f, ",%.4f", (s.out[ADIS_EMU_OUT_SUPPLY] & 0xFFFu) * ADIS_SUPPLY_V_PER_LSB);
 		fprintf(f, ",%.9f,%.9f,%.9f,%.9f,%.9f,%.9f\n", s.true_f_g[0], s.true_f_g[1],
 		        s.true_f_g[2], s.true_w_dps[0], s.true_w_dps[1], s.true_w_dps[2]);

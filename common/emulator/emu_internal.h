@@ -36,6 +36,17 @@ struct adis_emu_segments {
 	int have_motion;
 };
 
+/* The script under construction: segments are appended at its end, starting
+ * where the previous one ended. */
+struct adis_emu_segments *emu_segments_new(void);
+struct emu_seg *emu_segments_push(struct adis_emu_segments *sg);
+void emu_segments_free(struct adis_emu_segments *sg);
+uint64_t emu_s_to_ns(double s);
+
+/* Plate angle, rate and acceleration tau seconds into a PLATE segment. */
+void emu_plate_profile(const struct emu_seg *s, double tau, double *phi, double *dphi,
+                       double *ddphi);
+
 /* Kinematics of the fixture at t: orientation, body rate and angular
  * acceleration relative to the ground (rad/s, rad/s^2). *cursor caches the
  * segment index for monotonic queries (start at 0). */
@@ -62,6 +73,7 @@ int emu_write_truth_json(FILE *f, const struct adis_emu_scenario *sc, const stru
 void emu_rpy_to_r(const double rpy_deg[3], double r[3][3]);
 void emu_r_to_rpy(const double r[3][3], double rpy_deg[3]);
 void emu_axis_angle_r(const double axis[3], double angle, double r[3][3]);
+void emu_r_to_axis_angle(const double r[3][3], double axis[3], double *angle);
 void emu_matmul(const double a[3][3], const double b[3][3], double out[3][3]);
 
 /* Deterministic random numbers: xoshiro256** seeded by splitmix64. */
