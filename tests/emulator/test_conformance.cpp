@@ -1,6 +1,6 @@
 // Datasheet conformance of the emulator, one or more tests per rule. [DS] is the
 // ADIS16350/55 data sheet Rev. B; page and table numbers as in
-// ../shared/facts/adis16350.md and common/include/mpcal/adis16350_regs.h.
+// common/datasheet/adis16350.md and common/include/mpcal/adis16350_regs.h.
 #include "emu_test_util.hpp"
 
 #include <cerrno>

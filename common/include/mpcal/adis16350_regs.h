@@ -4,7 +4,8 @@
  * says otherwise: Analog Devices, "ADIS16350/ADIS16355 High Precision Tri-Axis
  * Inertial Sensor", data sheet Rev. B (D06874-0-9/09(B)), cited as [DS pN].
  * Where the Linux kernel driver disagrees with the data sheet, the data sheet
- * wins (see ../shared/facts/adis16350.md, section 3).
+ * wins. common/datasheet/adis16350.md gives the source of each fact, what the
+ * data sheet leaves open and what is assumed there.
  */
 #ifndef MPCAL_ADIS16350_REGS_H
 #define MPCAL_ADIS16350_REGS_H
