@@ -1,5 +1,12 @@
-# Emulator conformance, physics statistics, scenario parser and SPI trace tests.
-set(_emu_tests conformance scenario physics spitrace)
+# Datasheet conformance, by subject, in one test program.
+mpcal_add_gtest(emu_conformance_test
+  SOURCES test_conformance_registers.cpp test_conformance_timing.cpp
+          test_conformance_outputs.cpp test_conformance_commands.cpp
+          test_conformance_device.cpp
+  LIBS mpcal_emu mpcal_spitrace LABELS emulator)
+
+# Physics statistics, scenario parser and SPI trace tests.
+set(_emu_tests scenario physics spitrace)
 foreach(t ${_emu_tests})
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/test_${t}.cpp)
     mpcal_add_gtest(emu_${t}_test SOURCES test_${t}.cpp LIBS mpcal_emu mpcal_spitrace LABELS emulator)

@@ -13,6 +13,7 @@
 extern "C" {
 #include "mpcal/adis16350_emu.h"
 #include "mpcal/adis16350_regs.h"
+#include "mpcal/sample.h"
 }
 
 namespace emutest
@@ -107,6 +108,18 @@ struct Master {
 		if (ns > t)
 			t = ns;
 	}
+	// A short stall after a long frame: the first frame holds CS low hold_ns
+	// longer, the second falls early_ns sooner than the default pacing.
+	// Returns the second frame's MISO.
+	uint16_t frame_after_long_frame(uint64_t hold_ns, uint64_t early_ns,
+	                                uint16_t first_mosi = 0)
+	{
+		delay_after_ns = hold_ns;
+		frame(first_mosi);
+		delay_after_ns = 0;
+		t -= early_ns;
+		return frame(0);
+	}
 	void set_fast()
 	{
 		sclk = 2000000;
@@ -121,17 +134,6 @@ struct Master {
 		return edge;
 	}
 };
-
-inline int sext14(uint16_t w)
-{
-	int v = w & 0x3FFF;
-	return v >= 0x2000 ? v - 0x4000 : v;
-}
-inline int sext12(uint16_t w)
-{
-	int v = w & 0x0FFF;
-	return v >= 0x800 ? v - 0x1000 : v;
-}
 
 inline double mean(const std::vector<double> &v)
 {

@@ -36,11 +36,11 @@ Series run(const adis_emu_scenario *sc, uint64_t seed, bool keep_raw = false)
 	adis_emu_sample x;
 	while (adis_emu_next_sample(e.get(), &x) == 1) {
 		for (int k = 0; k < 3; k++) {
-			s.ch[k].push_back(sext14(x.out[ADIS_EMU_OUT_XGYRO + k]) * gl);
-			s.ch[3 + k].push_back(sext14(x.out[ADIS_EMU_OUT_XACCL + k]) *
+			s.ch[k].push_back(mpcal_raw14(x.out[ADIS_EMU_OUT_XGYRO + k]) * gl);
+			s.ch[3 + k].push_back(mpcal_raw14(x.out[ADIS_EMU_OUT_XACCL + k]) *
 			                      ADIS_ACCEL_G_PER_LSB);
 			s.temp[k].push_back(ADIS_TEMP_C_AT_ZERO +
-			                    sext12(x.out[ADIS_EMU_OUT_XTEMP + k]) *
+			                    mpcal_raw12s(x.out[ADIS_EMU_OUT_XTEMP + k]) *
 			                        ADIS_TEMP_C_PER_LSB);
 		}
 		s.t.push_back(x.t_ns);
