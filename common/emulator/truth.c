@@ -32,6 +32,23 @@ static void vec(FILE *f, const double *v, int n)
 	fputc(']', f);
 }
 
+/* `, "key": [x, y, z]`: the members after the first of an object. */
+static void key_vec(FILE *f, const char *key, const double v[3])
+{
+	fprintf(f, ", \"%s\": ", key);
+	vec(f, v, 3);
+}
+
+static void mat3(FILE *f, const double m[3][3])
+{
+	fputc('[', f);
+	for (int r = 0; r < 3; r++) {
+		fprintf(f, "%s", r ? ", " : "");
+		vec(f, m[r], 3);
+	}
+	fputc(']', f);
+}
+
 static void triad(FILE *f, const char *name, const struct adis_emu_triad_errors *t,
                   const struct adis_emu_noise *n, const char *unit)
 {
@@ -104,12 +121,9 @@ int emu_write_truth_json(FILE *f, const struct adis_emu_scenario *sc, const stru
 	triad(f, "accelerometer", &sc->accel, &sc->accel_noise, "g");
 	fprintf(f, ",\n");
 	triad(f, "gyroscope", &sc->gyro, &sc->gyro_noise, "deg/s");
-	fprintf(f, ",\n    \"gyro_g_sensitivity_dps_per_g\": [");
-	for (int i = 0; i < 3; i++) {
-		fprintf(f, "%s", i ? ", " : "");
-		vec(f, sc->gyro_g_sens[i], 3);
-	}
-	fprintf(f, "],\n    \"gyro_g_comp_residual\": %.17g\n  },\n", sc->gyro_g_comp_residual);
+	fprintf(f, ",\n    \"gyro_g_sensitivity_dps_per_g\": ");
+	mat3(f, sc->gyro_g_sens);
+	fprintf(f, ",\n    \"gyro_g_comp_residual\": %.17g\n  },\n", sc->gyro_g_comp_residual);
 	fprintf(f,
 	        "  \"temperature_model\": {\"warmup_rise_C\": %.17g, \"warmup_tau_s\": %.17g, "
 	        "\"axis_offset_C\": ",
@@ -152,23 +166,14 @@ int emu_write_truth_json(FILE *f, const struct adis_emu_scenario *sc, const stru
 		        (double)s->t1 * 1e-9);
 		fprintf(f, "\"rpy_deg\": ");
 		vec(f, rpy, 3);
-		fprintf(f, ", \"r_nb\": [");
-		for (int r = 0; r < 3; r++) {
-			fprintf(f, "%s", r ? ", " : "");
-			vec(f, s->r0[r], 3);
-		}
-		fprintf(f, "], \"true_f_g\": ");
-		vec(f, tr.f_g, 3);
-		fprintf(f, ", \"true_w_dps\": ");
-		vec(f, tr.w_dps, 3);
-		fprintf(f, ", \"mean_temp_C\": ");
-		vec(f, tm, 3);
-		fprintf(f, ", \"expected_accel_g\": ");
-		vec(f, ea, 3);
-		fprintf(f, ", \"expected_gyro_dps\": ");
-		vec(f, eg, 3);
-		fprintf(f, ", \"expected_gyro_dps_comp_on\": ");
-		vec(f, eg_comp, 3);
+		fprintf(f, ", \"r_nb\": ");
+		mat3(f, s->r0);
+		key_vec(f, "true_f_g", tr.f_g);
+		key_vec(f, "true_w_dps", tr.w_dps);
+		key_vec(f, "mean_temp_C", tm);
+		key_vec(f, "expected_accel_g", ea);
+		key_vec(f, "expected_gyro_dps", eg);
+		key_vec(f, "expected_gyro_dps_comp_on", eg_comp);
 		fprintf(f, "}");
 		first = 0;
 	}
@@ -192,8 +197,7 @@ int emu_write_truth_json(FILE *f, const struct adis_emu_scenario *sc, const stru
 		        "\"axis_nav\": ",
 		        (double)t0 * 1e-9, (double)t1 * 1e-9, s->ramp_s, rate);
 		vec(f, ax, 3);
-		fprintf(f, ", \"plate_rate_body_dps\": ");
-		vec(f, wb, 3);
+		key_vec(f, "plate_rate_body_dps", wb);
 		fprintf(f, "}");
 		first = 0;
 	}
@@ -210,8 +214,7 @@ int emu_write_truth_json(FILE *f, const struct adis_emu_scenario *sc, const stru
 		        i ? "," : "", kinds[s->kind], (double)s->t0 * 1e-9, (double)s->t1 * 1e-9,
 		        s->pose, s->plate);
 		vec(f, rpy0, 3);
-		fprintf(f, ", \"rpy1_deg\": ");
-		vec(f, rpy1, 3);
+		key_vec(f, "rpy1_deg", rpy1);
 		fprintf(f, "}");
 	}
 	fprintf(f, "\n  ],\n  \"faults\": [");
