@@ -53,6 +53,11 @@ void emu_plate_profile(const struct emu_seg *s, double tau, double *phi, double 
 void emu_fixture_eval(const struct adis_emu_segments *sg, uint64_t t_ns, int *cursor,
                       double r_nb[3][3], double w_b[3], double a_b[3], int *seg_index);
 
+/* The pose and the plate (-1: none) at t in segment seg (-1: none), the plate
+ * only in its constant-rate part; returns the segment if t lies in it. */
+const struct emu_seg *emu_segment_place(const struct adis_emu_segments *sg, int seg, uint64_t t,
+                                        int *pose, int *plate);
+
 /* Specific force (g) and total rate (deg/s) at the sensor from the kinematics. */
 void emu_sensor_inputs(const struct adis_emu_scenario *sc, const double r_nb[3][3],
                        const double w_b[3], const double a_b[3], double f_g[3], double w_dps[3]);

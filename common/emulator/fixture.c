@@ -322,6 +322,24 @@ uint64_t adis_emu_scenario_duration_ns(const struct adis_emu_scenario *sc)
 	return sc->seg->s[sc->seg->n - 1].t1;
 }
 
+const struct emu_seg *emu_segment_place(const struct adis_emu_segments *sg, int seg, uint64_t t,
+                                        int *pose, int *plate)
+{
+	*pose = -1;
+	*plate = -1;
+	if (seg < 0 || t >= sg->s[seg].t1)
+		return NULL;
+	const struct emu_seg *s = &sg->s[seg];
+	*pose = s->pose;
+	if (s->kind == ADIS_EMU_SEG_PLATE) {
+		const double tau = (double)(t - s->t0) * 1e-9;
+		const double total = (double)(s->t1 - s->t0) * 1e-9;
+		if (tau >= s->ramp_s && tau <= total - s->ramp_s)
+			*plate = s->plate;
+	}
+	return s;
+}
+
 int adis_emu_scenario_truth_at(const struct adis_emu_scenario *sc, uint64_t t_ns,
                                struct adis_emu_truth *out)
 {
@@ -333,20 +351,8 @@ int adis_emu_scenario_truth_at(const struct adis_emu_scenario *sc, uint64_t t_ns
 	emu_sensor_inputs(sc, out->r_nb, w, a, out->f_g, out->w_dps);
 	emu_temperatures(sc, (double)t_ns * 1e-9, &tc, out->temp_c);
 	out->segment = seg;
-	out->kind = ADIS_EMU_SEG_REST;
-	out->pose = -1;
-	out->plate = -1;
-	if (seg >= 0 && t_ns < sg->s[seg].t1) {
-		const struct emu_seg *s = &sg->s[seg];
-		out->kind = s->kind;
-		out->pose = s->pose;
-		if (s->kind == ADIS_EMU_SEG_PLATE) {
-			const double tau = (double)(t_ns - s->t0) * 1e-9;
-			const double total = (double)(s->t1 - s->t0) * 1e-9;
-			if (tau >= s->ramp_s && tau <= total - s->ramp_s)
-				out->plate = s->plate;
-		}
-	}
+	const struct emu_seg *s = emu_segment_place(sg, seg, t_ns, &out->pose, &out->plate);
+	out->kind = s ? s->kind : ADIS_EMU_SEG_REST;
 	return 0;
 }
 

@@ -384,26 +384,13 @@ static void publish_outputs(struct adis_emu *e, uint64_t t, uint16_t msc, const 
 static void describe_sample(struct adis_emu *e, uint64_t t, const struct true_inputs *in)
 {
 	struct adis_emu_sample *s = &e->cur;
-	const struct adis_emu_segments *segs = e->sc->seg;
-	const int seg = in->segment;
 	s->t_ns = t;
 	s->index = e->sample_count - 1;
 	memcpy(s->true_f_g, in->f_g, sizeof in->f_g);
 	memcpy(s->true_w_dps, in->w_dps, sizeof in->w_dps);
 	memcpy(s->temp_c, in->temp_c, sizeof in->temp_c);
-	s->segment = seg;
-	s->pose = -1;
-	s->plate = -1;
-	if (seg >= 0 && t < segs->s[seg].t1) {
-		const struct emu_seg *sg = &segs->s[seg];
-		s->pose = sg->pose;
-		if (sg->kind == ADIS_EMU_SEG_PLATE) {
-			const double tau = (double)(t - sg->t0) * 1e-9;
-			if (tau >= sg->ramp_s &&
-			    tau <= (double)(sg->t1 - sg->t0) * 1e-9 - sg->ramp_s)
-				s->plate = sg->plate;
-		}
-	}
+	s->segment = in->segment;
+	emu_segment_place(e->sc->seg, in->segment, t, &s->pose, &s->plate);
 }
 
 void emu_produce_sample(struct adis_emu *e, uint64_t t)

@@ -10,6 +10,7 @@
 
 #include "emu_internal.h"
 #include "mpcal/physics.h"
+#include "mpcal/text_file.h"
 
 #define MAX_TOKENS 24
 
@@ -646,46 +647,22 @@ int adis_emu_scenario_load(const char *path, struct adis_emu_scenario **out, cha
                            size_t errlen)
 {
 	*out = NULL;
-	FILE *f = fopen(path, "rb");
-	if (!f) {
-		int e = errno;
-		snprintf(err, errlen, "%s:0: cannot open: %s", path, strerror(e));
-		return -e;
+	char *text;
+	size_t len;
+	const int rc = mpcal_read_text_file(path, 16u << 20, &text, &len);
+	if (rc == 0) {
+		const int prc = parse_text(text, path, out, err, errlen);
+		free(text);
+		return prc;
 	}
-	size_t cap = 1 << 16, len = 0;
-	char *buf = malloc(cap);
-	int rc = buf ? 0 : -ENOMEM;
-	while (!rc) {
-		if (len + 4096 > cap) {
-			char *nb = cap < (16u << 20) ? realloc(buf, cap * 2) : NULL;
-			if (!nb) {
-				rc = cap < (16u << 20) ? -ENOMEM : -EFBIG;
-				if (rc == -EFBIG)
-					snprintf(err, errlen, "%s:0: larger than 16 MiB", path);
-				break;
-			}
-			buf = nb;
-			cap *= 2;
-		}
-		const size_t n = fread(buf + len, 1, cap - len - 1, f);
-		len += n;
-		if (n == 0)
-			break;
-	}
-	if (!rc && ferror(f)) {
+	if (rc == -EFBIG)
+		snprintf(err, errlen, "%s:0: larger than 16 MiB", path);
+	else if (rc == -EIO)
 		snprintf(err, errlen, "%s:0: read error", path);
-		rc = -EIO;
-	}
-	fclose(f);
-	if (!rc && memchr(buf, '\0', len)) {
+	else if (rc == -EINVAL)
 		snprintf(err, errlen, "%s:0: not a text file (contains NUL bytes)", path);
-		rc = -EINVAL;
-	}
-	if (!rc) {
-		buf[len] = '\0';
-		rc = parse_text(buf, path, out, err, errlen);
-	}
-	free(buf);
+	else if (rc != -ENOMEM)
+		snprintf(err, errlen, "%s:0: cannot open: %s", path, strerror(-rc));
 	return rc;
 }
 

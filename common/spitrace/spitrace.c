@@ -7,6 +7,7 @@
 #include <string.h>
 
 #include "mpcal/spi_trace.h"
+#include "mpcal/text_file.h"
 
 /* --- recorder */
 
@@ -430,46 +431,22 @@ int mpcal_spi_trace_parse(const char *text, const char *name, struct mpcal_spi_t
 int mpcal_spi_trace_load(const char *path, struct mpcal_spi_trace **out, char *err, size_t errlen)
 {
 	*out = NULL;
-	FILE *f = fopen(path, "rb");
-	if (!f) {
-		int e = errno;
-		(void)terr(err, errlen, path, 0, "cannot open: %s", strerror(e));
-		return -e;
-	}
-	size_t cap = 1 << 16, len = 0;
-	char *buf = malloc(cap);
-	while (buf) {
-		if (len + 1 >= cap) {
-			char *nb = cap < (256u << 20) ? realloc(buf, cap * 2) : NULL;
-			if (!nb) {
-				free(buf);
-				buf = NULL;
-				break;
-			}
-			buf = nb;
-			cap *= 2;
-		}
-		const size_t n = fread(buf + len, 1, cap - len - 1, f);
-		len += n;
-		if (n == 0)
-			break;
-	}
-	const int rd = ferror(f);
-	fclose(f);
-	if (!buf)
+	char *text;
+	size_t len;
+	const int rc = mpcal_read_text_file(path, 256u << 20, &text, &len);
+	if (rc == -ENOMEM || rc == -EFBIG)
 		return terr(err, errlen, path, 0, "out of memory or larger than 256 MiB");
-	if (rd) {
-		free(buf);
+	if (rc == -EIO)
 		return terr(err, errlen, path, 0, "read error");
-	}
-	buf[len] = '\0';
-	if (memchr(buf, '\0', len)) {
-		free(buf);
+	if (rc == -EINVAL)
 		return terr(err, errlen, path, 0, "not a text file");
+	if (rc) {
+		(void)terr(err, errlen, path, 0, "cannot open: %s", strerror(-rc));
+		return rc;
 	}
-	int rc = mpcal_spi_trace_parse(buf, path, out, err, errlen);
-	free(buf);
-	return rc;
+	const int prc = mpcal_spi_trace_parse(text, path, out, err, errlen);
+	free(text);
+	return prc;
 }
 
 /* --- replay */
