@@ -548,7 +548,7 @@ static int rp_transfer(void *ctx, const uint16_t *tx, uint16_t *rx, size_t n,
 			    rp->pos, x->line, x->first, x->timing.sclk_hz, x->timing.delay_after_us,
 			    x->timing.cs_high_us, tm->sclk_hz, tm->delay_after_us, tm->cs_high_us);
 	}
-	if (rx)
+	if (rx && n) /* a trace of 0-frame transfers has no frame array to offset into */
 		memcpy(rx, tr->rx + x->first, n * sizeof *rx);
 	rp->pos++;
 	return x->rc;

@@ -1,6 +1,7 @@
 /* INI file and command line (see adisd/config.h). */
 #include "adisd/config.h"
 
+#include <ctype.h>
 #include <errno.h>
 #include <getopt.h>
 #include <ini.h>
@@ -10,6 +11,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <strings.h>
+#include <sys/stat.h>
 
 #include "mpcal/adis16350_regs.h"
 
@@ -50,16 +52,52 @@ static int parse_bool(const char *v, bool *out)
 	return -1;
 }
 
+/* Numbers are decimal digits only: strtoull would also take a blank, a sign (" -1"
+ * becomes 2^64 - 1) and, with base 0, a leading zero as octal ("010" is 8). */
+static bool is_plain_decimal(const char *v)
+{
+	if (!isdigit((unsigned char)v[0]) || (v[0] == '0' && v[1] != '\0'))
+		return false;
+	for (const char *c = v; *c; c++)
+		if (!isdigit((unsigned char)*c))
+			return false;
+	return true;
+}
+
 static int parse_u64(const char *v, uint64_t lo, uint64_t hi, uint64_t *out)
 {
 	char *end;
 	errno = 0;
-	if (!*v || *v == '-')
+	if (!is_plain_decimal(v))
 		return -1;
-	unsigned long long x = strtoull(v, &end, 0);
+	unsigned long long x = strtoull(v, &end, 10);
 	if (errno || *end || x < lo || x > hi)
 		return -1;
 	*out = x;
+	return 0;
+}
+
+/* A register value: decimal, or hexadecimal with an explicit 0x as the data sheet
+ * writes register contents. */
+static int parse_register(const char *v, uint32_t lo, uint32_t hi, uint32_t *out)
+{
+	if ((v[0] == '0' && (v[1] == 'x' || v[1] == 'X'))) {
+		const char *digits = v + 2;
+		if (!*digits || strlen(digits) > 8)
+			return -1;
+		for (const char *c = digits; *c; c++)
+			if (!isxdigit((unsigned char)*c))
+				return -1;
+		unsigned long x = strtoul(digits, NULL, 16);
+		if (x < lo || x > hi)
+			return -1;
+		*out = (uint32_t)x;
+		return 0;
+	}
+	uint64_t x;
+	if (parse_u64(v, lo, hi, &x))
+		return -1;
+	*out = (uint32_t)x;
 	return 0;
 }
 
@@ -76,6 +114,9 @@ static int parse_double(const char *v, double lo, double hi, double *out)
 {
 	char *end;
 	errno = 0;
+	/* a digit or a dot first: no blank, sign, hex float, inf or nan */
+	if (!isdigit((unsigned char)v[0]) && !(v[0] == '.' && isdigit((unsigned char)v[1])))
+		return -1;
 	double x = strtod(v, &end);
 	if (errno || !*v || *end || !isfinite(x) || x < lo || x > hi)
 		return -1;
@@ -83,13 +124,32 @@ static int parse_double(const char *v, double lo, double hi, double *out)
 	return 0;
 }
 
-/* Seconds with up to 9 decimals, into ns. */
-static int parse_seconds(const char *v, int64_t *out_ns)
+/* A run length in seconds, into ns. It must give at least one output sample: a
+ * value that rounds to nothing would otherwise mean "no limit" and run forever. */
+static int parse_duration(const char *v, int64_t *out_ns)
 {
 	double s;
 	if (parse_double(v, 0, 1e7, &s))
 		return -1;
-	*out_ns = (int64_t)llround(s * 1e9);
+	const int64_t ns = (int64_t)llround(s * 1e9);
+	if (ns < ADISD_GRID_NS)
+		return -1;
+	*out_ns = ns;
+	return 0;
+}
+
+/* A network interface name as the kernel takes it (dev_valid_name): 1..15
+ * characters, not "." or "..", no '/', ':' or white space. */
+static int copy_ifname(char *dst, size_t cap, const char *v)
+{
+	const size_t n = strlen(v);
+	if (n == 0 || n >= cap || n > 15 || !strcmp(v, ".") || !strcmp(v, ".."))
+		return -1;
+	for (const char *c = v; *c; c++)
+		if (*c == '/' || *c == ':' || isspace((unsigned char)*c) ||
+		    iscntrl((unsigned char)*c))
+			return -1;
+	snprintf(dst, cap, "%s", v);
 	return 0;
 }
 
@@ -180,7 +240,7 @@ static int set_key(struct adisd_options *o, const char *sec, const char *key, co
 	}
 	if (KEY("sensor", "smpl_prd")) {
 		*why = "a SMPL_PRD register value 0x01..0xFF expected";
-		if (parse_u32(v, 1, 0xFF, &u))
+		if (parse_register(v, 1, 0xFF, &u))
 			return -1;
 		o->adis.smpl_prd = (uint8_t)u;
 		return 0;
@@ -249,12 +309,13 @@ static int set_key(struct adisd_options *o, const char *sec, const char *key, co
 		return 0;
 	}
 	if (KEY("output", "can")) {
-		*why = "an interface name (max 15 characters) or none expected";
+		*why =
+		    "an interface name (1..15 characters, no blank, '/' or ':') or none expected";
 		if (!strcmp(v, "none")) {
 			o->can_iface[0] = '\0';
 			return 0;
 		}
-		return copy_str(o->can_iface, sizeof(o->can_iface), v);
+		return copy_ifname(o->can_iface, sizeof(o->can_iface), v);
 	}
 	if (KEY("output", "can_fd")) {
 		*why = "yes or no expected";
@@ -289,8 +350,12 @@ static int set_key(struct adisd_options *o, const char *sec, const char *key, co
 		return copy_str(o->can_log, sizeof(o->can_log), v);
 	}
 	if (KEY("output", "can_log_iface")) {
-		*why = "an interface name (max 15 characters) expected";
-		return copy_str(o->can_log_iface, sizeof(o->can_log_iface), v);
+		*why = "an interface name (1..15 characters, no blank, '/' or ':') expected";
+		if (!*v) { /* empty: the streaming interface's name, or can0 */
+			o->can_log_iface[0] = '\0';
+			return 0;
+		}
+		return copy_ifname(o->can_log_iface, sizeof(o->can_log_iface), v);
 	}
 	if (KEY("output", "log")) {
 		*why = "too long";
@@ -335,8 +400,9 @@ static int set_key(struct adisd_options *o, const char *sec, const char *key, co
 		return 0;
 	}
 	if (KEY("run", "duration")) {
-		*why = "seconds expected";
-		return parse_seconds(v, &o->duration_ns);
+		*why = "seconds of at least one output period (0.005) expected; leave the key out "
+		       "to run until stopped";
+		return parse_duration(v, &o->duration_ns);
 	}
 	if (KEY("run", "log_level")) {
 		*why = "0..7 expected";
@@ -353,10 +419,46 @@ static int set_key(struct adisd_options *o, const char *sec, const char *key, co
 	return -2;
 }
 
+/* What a value that failed looks like to a reader who meant a number. */
+static const char *number_form_hint(const char *v)
+{
+	bool leading_zero = v[0] == '0' && v[1] != '\0';
+	for (const char *c = v; leading_zero && *c; c++)
+		leading_zero = isdigit((unsigned char)*c);
+	if (leading_zero || v[0] == '-' || v[0] == '+' || isspace((unsigned char)v[0]))
+		return " (numbers are decimal, without a sign, blank or leading zero)";
+	return "";
+}
+
+/* The file is read line by line here, not by ini_parse, so that the handler knows the
+ * line it is called for (inih reports only the first error's line, while its handler
+ * goes on being called for the lines after it) and a line longer than inih's buffer
+ * is refused with its own message instead of being split into a syntax error. */
+struct ini_reader {
+	FILE *f;
+	int lineno;
+	int overlong_line; /* first line that did not fit the buffer, 0 if none */
+};
+
+static char *read_ini_line(char *buf, int size, void *stream)
+{
+	struct ini_reader *r = stream;
+	if (r->overlong_line || !fgets(buf, size, r->f))
+		return NULL;
+	r->lineno++;
+	const size_t n = strlen(buf);
+	if (n + 1 == (size_t)size && buf[n - 1] != '\n' && !feof(r->f)) {
+		r->overlong_line = r->lineno; /* stop here: the rest of the file is not read */
+		return NULL;
+	}
+	return buf;
+}
+
 struct ini_ctx {
 	struct adisd_options *o;
+	const struct ini_reader *reader;
 	char msg[200];
-	int lineno;
+	int msg_line; /* the line msg is about: the first bad key or value */
 };
 
 static int on_ini_key(void *user, const char *section, const char *name, const char *value)
@@ -364,33 +466,120 @@ static int on_ini_key(void *user, const char *section, const char *name, const c
 	struct ini_ctx *c = user;
 	const char *why = "";
 	int rc = set_key(c->o, section, name, value, &why);
-	if (rc == -2) {
+	if (rc == 0 || c->msg_line)
+		return rc == 0;
+	c->msg_line = c->reader->lineno;
+	if (rc == -2)
 		snprintf(c->msg, sizeof(c->msg), "unknown key \"%s\" in section [%s]", name,
 		         section);
-		return 0;
-	}
-	if (rc < 0) {
-		snprintf(c->msg, sizeof(c->msg), "[%s] %s = \"%s\": %s", section, name, value, why);
-		return 0;
-	}
-	return 1;
+	else
+		snprintf(c->msg, sizeof(c->msg), "[%s] %s = \"%s\": %s%s", section, name, value,
+		         why, number_form_hint(value));
+	return 0;
 }
 
 int adisd_options_load_ini(struct adisd_options *o, const char *path, char *err, size_t errlen)
 {
-	struct ini_ctx c = {o, "", 0};
-	int rc = ini_parse(path, on_ini_key, &c);
-	if (rc == -1) {
+	struct ini_reader reader = {fopen(path, "r"), 0, 0};
+	if (!reader.f) {
 		snprintf(err, errlen, "%s: cannot open: %s", path, strerror(errno));
 		return ADISD_EXIT_CONFIG;
 	}
+	struct ini_ctx c = {o, &reader, "", 0};
+	int rc = ini_parse_stream(read_ini_line, &reader, on_ini_key, &c);
+	const bool read_error = ferror(reader.f) != 0;
+	fclose(reader.f);
 	if (rc == -2) {
 		snprintf(err, errlen, "%s: out of memory", path);
 		return ADISD_EXIT_CONFIG;
 	}
-	if (rc > 0) {
-		snprintf(err, errlen, "%s:%d: %s", path, rc, c.msg[0] ? c.msg : "syntax error");
+	if (read_error) {
+		snprintf(err, errlen, "%s: read error after line %d", path, reader.lineno);
 		return ADISD_EXIT_CONFIG;
+	}
+	/* the first problem in the file, whichever kind it is */
+	int line = rc > 0 ? rc : 0;
+	const char *what = "syntax error (lines are [section], key = value, or # comments)";
+	char longmsg[96];
+	if (reader.overlong_line && (!line || reader.overlong_line <= line)) {
+		line = reader.overlong_line;
+		snprintf(longmsg, sizeof longmsg,
+		         "line longer than %d characters, the most one takes", ini_max_line - 3);
+		what = longmsg;
+	} else if (line && c.msg_line == line) {
+		what = c.msg;
+	}
+	if (line) {
+		snprintf(err, errlen, "%s:%d: %s", path, line, what);
+		return ADISD_EXIT_CONFIG;
+	}
+	return 0;
+}
+
+/* dir/base with the directory resolved, so that "x.log" and "./x.log" compare equal
+ * before either file exists. */
+static void canonical_path(const char *path, char *out, size_t cap)
+{
+	char dir[ADISD_PATH_MAX];
+	const char *slash = strrchr(path, '/');
+	const char *base = slash ? slash + 1 : path;
+	if (!slash)
+		snprintf(dir, sizeof dir, ".");
+	else if (slash == path)
+		snprintf(dir, sizeof dir, "/");
+	else
+		snprintf(dir, sizeof dir, "%.*s", (int)(slash - path), path);
+	char resolved[4096];
+	if (realpath(dir, resolved))
+		snprintf(out, cap, "%s/%s", resolved, base);
+	else
+		snprintf(out, cap, "%s", path);
+}
+
+static bool same_file(const char *a, const char *b)
+{
+	if (!strcmp(a, b))
+		return true;
+	struct stat sa, sb;
+	if (!stat(a, &sa) && !stat(b, &sb))
+		return sa.st_dev == sb.st_dev && sa.st_ino == sb.st_ino;
+	char ca[4096 + ADISD_PATH_MAX + 2], cb[sizeof ca];
+	canonical_path(a, ca, sizeof ca);
+	canonical_path(b, cb, sizeof cb);
+	return !strcmp(ca, cb);
+}
+
+/* Two outputs on one path would interleave two formats in one file, and an output
+ * on an input's path would overwrite it. */
+static int check_distinct_files(const struct adisd_options *o, char *err, size_t errlen)
+{
+	const struct {
+		const char *what, *path;
+		bool output;
+	} files[] = {
+	    {"the native recording (--log, [output] log)", o->log_path, true},
+	    {"the candump log (--can-log, [output] can_log)", o->can_log, true},
+	    {"the SPI trace (--record-spi)", o->record_spi, true},
+	    {"the calibration (--calib, [calibration] file)", o->calib_path, false},
+	    {"the replayed SPI trace (--replay-spi)", o->replay_spi, false},
+	    {"the configuration (--config)", o->config_path, false},
+	};
+	const size_t n = sizeof files / sizeof files[0];
+	for (size_t i = 0; i < n; i++) {
+		if (!files[i].output || !files[i].path[0])
+			continue;
+		for (size_t j = 0; j < n; j++) {
+			if (j == i || !files[j].path[0] || (files[j].output && j < i))
+				continue;
+			if (same_file(files[i].path, files[j].path)) {
+				snprintf(err, errlen,
+				         "%s and %s are the same file \"%s\": each output needs a "
+				         "file of "
+				         "its own",
+				         files[i].what, files[j].what, files[i].path);
+				return ADISD_EXIT_USAGE;
+			}
+		}
 	}
 	return 0;
 }
@@ -413,6 +602,9 @@ int adisd_options_validate(const struct adisd_options *o, char *err, size_t errl
 		snprintf(err, errlen, "--replay-spi and --record-spi exclude each other");
 		return ADISD_EXIT_USAGE;
 	}
+	const int distinct = check_distinct_files(o, err, errlen);
+	if (distinct)
+		return distinct;
 	if (o->drdy[0] && strcmp(o->drdy, "timer")) {
 		const char *colon = strrchr(o->drdy, ':');
 		uint32_t line;
@@ -517,7 +709,8 @@ static const struct option long_opts[] = {
 
 static int bad_arg(const char *opt, const char *v, const char *why)
 {
-	fprintf(stderr, "adisd: %s \"%s\": %s\nTry 'adisd --help'.\n", opt, v, why);
+	fprintf(stderr, "adisd: %s \"%s\": %s%s\nTry 'adisd --help'.\n", opt, v, why,
+	        number_form_hint(v));
 	return ADISD_EXIT_USAGE;
 }
 

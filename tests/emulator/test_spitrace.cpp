@@ -310,3 +310,27 @@ TEST(SpiTrace, RejectsBadTraces)
 }
 
 } // namespace
+
+TEST(SpiTrace, ReplaysAZeroFrameTransfer)
+{
+	// A trace whose only transfer carries no frame has no frame array at all: the
+	// replay must answer it without offsetting into the missing array.
+	mpcal_spi_trace *tr = nullptr;
+	char err[256];
+	ASSERT_EQ(mpcal_spi_trace_parse("mpcal-spitrace 1\nX 1000 10 2000000 0 32 0 0\n", "zero",
+	                                &tr, err, sizeof err),
+	          0)
+	    << err;
+	ASSERT_EQ(tr->n_transfers, 1u);
+	EXPECT_EQ(tr->n_frames, 0u);
+	mpcal_spi_replay *rp = mpcal_spi_replay_open(tr, MPCAL_REPLAY_QUIET);
+	ASSERT_NE(rp, nullptr);
+	mpcal_spi_bus bus;
+	mpcal_spi_replay_bus(rp, &bus);
+	uint16_t rx = 0xBEEF;
+	EXPECT_EQ(mpcal_spi_transfer(&bus, nullptr, &rx, 0, &kFast), 0);
+	EXPECT_EQ(rx, 0xBEEFu) << "nothing written for no frame";
+	EXPECT_EQ(mpcal_spi_replay_position(rp), 1u);
+	EXPECT_EQ(mpcal_spi_replay_error(rp), nullptr);
+	bus.ops->close(bus.ctx);
+}

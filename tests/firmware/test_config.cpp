@@ -130,4 +130,138 @@ TEST(Config, BadCommandLines)
 	EXPECT_EQ(parse_args(&o, {"--replay-spi", "a", "--record-spi", "b"}), ADISD_EXIT_USAGE);
 }
 
+std::string load_error(const std::string &text, int *rc = nullptr)
+{
+	std::string f = write_tmp(text);
+	adisd_options o;
+	adisd_options_defaults(&o);
+	char err[300] = "";
+	const int r = adisd_options_load_ini(&o, f.c_str(), err, sizeof(err));
+	if (rc)
+		*rc = r;
+	unlink(f.c_str());
+	const std::string e = err;
+	const size_t at = e.find(f);
+	return at == std::string::npos ? e : e.substr(at + f.size());
+}
+
+TEST(Config, TheFirstBadLineIsNamedWithItsOwnMessage)
+{
+	// two bad values: the first one's line and message, not the first line with the
+	// last message
+	EXPECT_EQ(load_error("[output]\ncan_node = 64\nrate = 100\n"),
+	          ":2: [output] can_node = \"64\": 1..63 expected");
+	// a syntax error before a bad value: the syntax error is the first problem
+	EXPECT_EQ(load_error("[output]\nnot a key value line\nrate = 100\n").substr(0, 16),
+	          ":2: syntax error");
+	// a bad value before a syntax error
+	EXPECT_EQ(load_error("[output]\nrate = 100\nnot a key value line\n"),
+	          ":2: [output] rate = \"100\": 200 or native expected");
+}
+
+TEST(Config, ALongLineIsRefusedAsLongNotAsASyntaxError)
+{
+	const std::string dir = "/tmp/" + std::string(170, 'd');
+	const std::string ok = "[output]\nlog = " + dir + "/x.adisrec\n"; // 193 characters
+	int rc = -1;
+	EXPECT_EQ(load_error(ok, &rc), "");
+	EXPECT_EQ(rc, 0);
+	const std::string path = "/tmp/" + std::string(235, 'd') + "/x.adisrec"; // 244 characters
+	const std::string msg = load_error("[output]\nrate = 200\nlog = " + path + "\n", &rc);
+	EXPECT_EQ(rc, ADISD_EXIT_CONFIG);
+	EXPECT_EQ(msg, ":3: line longer than 197 characters, the most one takes") << msg;
+	// the same path is fine on the command line
+	adisd_options o;
+	EXPECT_EQ(parse_args(&o, {"--sensor", "emu:x", "--log", path}), -1);
+	EXPECT_EQ(std::string(o.log_path), path);
+}
+
+TEST(Config, NumbersAreDecimalWithoutSignOrLeadingZero)
+{
+	int rc = 0;
+	// 010 would be octal 8 to strtoull's base 0
+	EXPECT_NE(load_error("[output]\ncan_node = 010\n", &rc).find("decimal"), std::string::npos);
+	EXPECT_EQ(rc, ADISD_EXIT_CONFIG);
+	EXPECT_NE(load_error("[output]\ncan_node = +5\n", &rc).find("1..63"), std::string::npos);
+	EXPECT_EQ(rc, ADISD_EXIT_CONFIG);
+	EXPECT_EQ(load_error("[output]\ncan_node = 10\n", &rc), "");
+	EXPECT_EQ(rc, 0);
+	// a register value may be hexadecimal with an explicit 0x
+	EXPECT_EQ(load_error("[sensor]\nsmpl_prd = 0x07\n", &rc), "");
+	EXPECT_EQ(rc, 0);
+	EXPECT_EQ(load_error("[sensor]\nsmpl_prd = 7\n", &rc), "");
+	EXPECT_EQ(rc, 0);
+	EXPECT_EQ(load_error("[sensor]\nsmpl_prd = 0x\n", &rc).substr(0, 3), ":2:");
+	adisd_options o;
+	// " -1" became 18446744073709551615
+	EXPECT_EQ(parse_args(&o, {"--sensor", "emu:x", "--seed", " -1"}), ADISD_EXIT_USAGE);
+	EXPECT_EQ(parse_args(&o, {"--sensor", "emu:x", "--seed", "-1"}), ADISD_EXIT_USAGE);
+	EXPECT_EQ(parse_args(&o, {"--sensor", "emu:x", "--seed", "18446744073709551615"}), -1);
+	EXPECT_EQ(o.emu_seed, UINT64_MAX);
+	EXPECT_EQ(parse_args(&o, {"--sensor", "emu:x", "--seed", "18446744073709551616"}),
+	          ADISD_EXIT_USAGE);
+	EXPECT_EQ(parse_args(&o, {"--sensor", "emu:x", "--duration", " 2"}), ADISD_EXIT_USAGE);
+	EXPECT_EQ(parse_args(&o, {"--sensor", "emu:x", "--duration", "inf"}), ADISD_EXIT_USAGE);
+	EXPECT_EQ(parse_args(&o, {"--sensor", "emu:x", "--duration", ".5"}), -1);
+	EXPECT_EQ(o.duration_ns, 500000000);
+}
+
+TEST(Config, ADurationThatGivesNoSampleIsAnErrorNotForever)
+{
+	adisd_options o;
+	EXPECT_EQ(parse_args(&o, {"--sensor", "emu:x", "--duration", "0"}), ADISD_EXIT_USAGE);
+	EXPECT_EQ(parse_args(&o, {"--sensor", "emu:x", "--duration", "1e-10"}), ADISD_EXIT_USAGE);
+	EXPECT_EQ(parse_args(&o, {"--sensor", "emu:x", "--duration", "0.004"}), ADISD_EXIT_USAGE);
+	EXPECT_EQ(parse_args(&o, {"--sensor", "emu:x", "--duration", "0.005"}), -1);
+	EXPECT_EQ(o.duration_ns, 5000000);
+	int rc = 0;
+	EXPECT_NE(load_error("[run]\nduration = 0\n", &rc).find("until stopped"),
+	          std::string::npos);
+	EXPECT_EQ(rc, ADISD_EXIT_CONFIG);
+	// no key: until stopped
+	EXPECT_EQ(parse_args(&o, {"--sensor", "emu:x"}), -1);
+	EXPECT_EQ(o.duration_ns, 0);
+}
+
+TEST(Config, InterfaceNamesAreCheckedAsTheKernelChecksThem)
+{
+	int rc = 0;
+	EXPECT_NE(load_error("[output]\ncan_log_iface = a b\n", &rc).find("interface name"),
+	          std::string::npos);
+	EXPECT_EQ(rc, ADISD_EXIT_CONFIG);
+	for (const char *bad : {"a b", "can/0", "can:0", "..", "0123456789abcdef"}) {
+		adisd_options o;
+		EXPECT_EQ(parse_args(&o, {"--sensor", "emu:x", "--can", bad}), ADISD_EXIT_USAGE)
+		    << bad;
+	}
+	adisd_options o;
+	EXPECT_EQ(parse_args(&o, {"--sensor", "emu:x", "--can", "vcan0"}), -1);
+	EXPECT_STREQ(o.can_iface, "vcan0");
+	EXPECT_EQ(load_error("[output]\ncan_log_iface = can1\n", &rc), "");
+	EXPECT_EQ(rc, 0);
+}
+
+TEST(Config, TwoOutputsOnOnePathAreRefused)
+{
+	adisd_options o;
+	EXPECT_EQ(parse_args(&o, {"--sensor", "emu:x", "--log", "x", "--can-log", "x"}),
+	          ADISD_EXIT_USAGE);
+	EXPECT_EQ(parse_args(&o, {"--sensor", "emu:x", "--log", "x", "--can-log", "./x"}),
+	          ADISD_EXIT_USAGE);
+	EXPECT_EQ(parse_args(&o, {"--sensor", "emu:x", "--log", "/tmp/c.json", "--calib",
+	                          "/tmp/../tmp/c.json"}),
+	          ADISD_EXIT_USAGE);
+	EXPECT_EQ(parse_args(&o, {"--sensor", "emu:x", "--record-spi", "t", "--can-log", "t"}),
+	          ADISD_EXIT_USAGE);
+	EXPECT_EQ(parse_args(&o, {"--sensor", "emu:x", "--log", "x.adisrec", "--can-log", "x.log"}),
+	          -1);
+	char err[300];
+	adisd_options_defaults(&o);
+	snprintf(o.sensor, sizeof o.sensor, "emu:x");
+	snprintf(o.log_path, sizeof o.log_path, "same");
+	snprintf(o.can_log, sizeof o.can_log, "same");
+	EXPECT_EQ(adisd_options_validate(&o, err, sizeof err), ADISD_EXIT_USAGE);
+	EXPECT_NE(std::string(err).find("the same file \"same\""), std::string::npos) << err;
+}
+
 } // namespace
