@@ -16,6 +16,7 @@ option(MPCAL_BUILD_HOST "Build the mpcal host tool (needs Eigen, nlohmann-json, 
 option(MPCAL_BUILD_TESTS "Build the tests" ON)
 option(MPCAL_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(MPCAL_VM_TESTS "Register the qemu VM integration tests (tests/vm)" ON)
+option(MPCAL_FUZZ "Build the libFuzzer targets in tests/fuzz (clang; the fuzz preset)" OFF)
 
 set(CMAKE_C_STANDARD 11)
 set(CMAKE_C_STANDARD_REQUIRED ON)

@@ -5,6 +5,8 @@
 #   cmake/mpcal.sh asan            the same tests in the AddressSanitizer/UBSan build
 #   cmake/mpcal.sh cross ARCH      firmware cross build for aarch64|armhf, tests under qemu-user, .deb
 #   cmake/mpcal.sh gpiod2          adisd against libgpiod 2.x (bookworm-backports), VM data-ready test
+#   cmake/mpcal.sh memcheck        the unit tests under valgrind memcheck (uninitialised reads, leaks)
+#   cmake/mpcal.sh fuzz [SECONDS]  every libFuzzer target for SECONDS each (default 20)
 # Run as root, or as a user who may use sudo: missing Debian packages are installed with apt-get.
 set -euo pipefail
 
@@ -27,6 +29,8 @@ pkgs_build=(build-essential cmake ninja-build pkgconf git
 	can-utils python3-can clang-format dpkg-dev file)
 pkgs_vm=(qemu-system-x86 busybox-static cpio kmod xz-utils zstd libfuse3-dev)
 pkgs_cross_common=(qemu-user)
+pkgs_memcheck=(valgrind)
+pkgs_fuzz=(clang libclang-rt-14-dev)
 pkgs_cross_aarch64=(gcc-aarch64-linux-gnu g++-aarch64-linux-gnu pkgconf:arm64
 	libgpiod-dev:arm64 libinih-dev:arm64 libgtest-dev:arm64)
 pkgs_cross_armhf=(gcc-arm-linux-gnueabihf g++-arm-linux-gnueabihf pkgconf:armhf
@@ -48,8 +52,53 @@ ensure_packages() {
 	for arch in $(printf '%s\n' "${missing[@]}" | sed -n 's/.*:\(arm64\|armhf\)$/\1/p' | sort -u); do
 		dpkg --print-foreign-architectures | grep -qx "$arch" || as_root dpkg --add-architecture "$arch"
 	done
-	as_root env DEBIAN_FRONTEND=noninteractive apt-get update -qq
-	as_root env DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends "${missing[@]}"
+	# Another apt-get (an unattended upgrade, a second setup) may hold the locks:
+	# wait for them, and retry a failed download, instead of giving up.
+	local apt=(env DEBIAN_FRONTEND=noninteractive apt-get -o DPkg::Lock::Timeout=600
+		-o Acquire::Retries=3)
+	retry_apt as_root "${apt[@]}" update -qq
+	retry_apt as_root "${apt[@]}" install -y -qq --no-install-recommends "${missing[@]}"
+}
+
+retry_apt() {
+	local attempt
+	for attempt in 1 2 3; do
+		"$@" && return 0
+		[ "$attempt" -lt 3 ] && { log "apt-get failed (attempt $attempt of 3), retrying in 30 s"; sleep 30; }
+	done
+	return 1
+}
+
+# After a ctest run: every test that did not run, with the reason it printed,
+# so that a skip is never mistaken for a pass.
+report_skips() { # junit.xml
+	python3 - "$1" <<'PY'
+import sys, xml.etree.ElementTree as ET
+try:
+    cases = ET.parse(sys.argv[1]).getroot().iter("testcase")
+except (OSError, ET.ParseError) as e:
+    sys.exit(f"mpcal.sh: cannot read the ctest report {sys.argv[1]}: {e}")
+skipped = []
+for c in cases:
+    if c.get("status") not in ("notrun", "skipped", "disabled"):
+        continue
+    lines = [l.strip() for l in (c.findtext("system-out") or "").splitlines() if l.strip()]
+    why = None
+    for i, l in enumerate(lines):
+        if l.endswith(": Skipped") and i + 1 < len(lines):  # GTEST_SKIP() << reason
+            why = lines[i + 1]
+        elif "SKIPPED:" in l:  # a program test: "...: SKIPPED: reason", exit 77
+            why = l.split("SKIPPED:", 1)[1].strip()
+    if why is None:
+        why = lines[-1] if lines else "(printed no reason)"
+    skipped.append((c.get("name"), why))
+if skipped:
+    print(f"\n{len(skipped)} test(s) did not run here:")
+    for name, why in skipped:
+        print(f"  {name}: {why}")
+else:
+    print("\nEvery test ran.")
+PY
 }
 
 configure_build() { # preset
@@ -62,8 +111,11 @@ configure_build() { # preset
 }
 
 run_tests() { # preset [ctest args...]
-	local preset=$1; shift
-	ctest --preset "$preset" -j "$jobs" "$@"
+	local preset=$1 rc=0; shift
+	local junit=$here/build/$preset/ctest-junit.xml
+	ctest --preset "$preset" -j "$jobs" --output-junit "$junit" "$@" || rc=$?
+	report_skips "$junit"
+	return "$rc"
 }
 
 cmd_test() {
@@ -81,6 +133,56 @@ cmd_asan() {
 	log "configuring and building (preset asan: AddressSanitizer + UndefinedBehaviorSanitizer)"
 	configure_build asan
 	run_tests asan "$@"
+}
+
+# The unit tests (not the end-to-end, chain, VM or Monte Carlo ones, which run the
+# same code for minutes) under valgrind memcheck: a test that reads memory nothing
+# wrote, or leaks, fails. Sanitizers do not see uninitialised reads.
+cmd_memcheck() {
+	ensure_packages "${pkgs_build[@]}" "${pkgs_memcheck[@]}"
+	log "configuring and building (preset default)"
+	configure_build default
+	log "unit tests under valgrind memcheck"
+	ctest --test-dir build/default -T memcheck -j "$jobs" --output-on-failure \
+		--overwrite MemoryCheckCommand="$(command -v valgrind)" \
+		--overwrite "MemoryCheckCommandOptions=--error-exitcode=99 --track-origins=yes --leak-check=full --errors-for-leak-kinds=definite" \
+		-L '^(foundation|emulator|formats|firmware|kalman|host)$' \
+		-E 'MonteCarlo|montecarlo|mpcal_host_cli|mpcal_host_chain|_long|emu_tool_run' "$@"
+}
+
+# Every libFuzzer target of tests/fuzz for SECONDS each, from its seeds
+# (tests/fuzz/seeds); the corpus grows in build/fuzz/corpus, findings (an input
+# that crashed, leaked, tripped a sanitizer or hung) go to build/fuzz/findings
+# and fail the job.
+cmd_fuzz() { # [SECONDS]
+	local seconds=${1:-20}
+	[[ $seconds =~ ^[1-9][0-9]*$ ]] || die "fuzz: SECONDS must be a positive whole number"
+	ensure_packages "${pkgs_build[@]}" "${pkgs_fuzz[@]}"
+	log "building the fuzz targets (preset fuzz: clang, libFuzzer, ASan + UBSan)"
+	configure_build fuzz
+	local dir=build/fuzz failed=() target seeds seed line
+	mkdir -p "$dir/findings"
+	while read -r target seeds; do
+		[[ -z $target || $target == \#* ]] && continue
+		# libFuzzer takes folders: single seed files are gathered into one
+		rm -rf "$dir/seeds/$target"
+		mkdir -p "$dir/corpus/$target" "$dir/seeds/$target"
+		for seed in $seeds; do
+			if [ -d "$seed" ]; then find "$seed" -maxdepth 1 -type f -exec cp {} "$dir/seeds/$target/" \;
+			else cp "$seed" "$dir/seeds/$target/"; fi
+		done
+		log "$target: ${seconds} s"
+		if ! "$dir/tests/fuzz/$target" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 \
+			-print_final_stats=1 -artifact_prefix="$dir/findings/$target-" \
+			"$dir/corpus/$target" "$dir/seeds/$target" >"$dir/$target.log" 2>&1; then
+			tail -n 40 "$dir/$target.log" >&2
+			failed+=("$target")
+		fi
+		line=$(grep -E '^stat::number_of_executed_units' "$dir/$target.log" | tail -n 1 || true)
+		printf '   %s executions in %s s, corpus %s inputs\n' "${line##* }" "$seconds" \
+			"$(find "$dir/corpus/$target" -type f | wc -l)"
+	done <tests/fuzz/seeds
+	[ "${#failed[@]}" -eq 0 ] || die "fuzzing found inputs that fail: ${failed[*]} (see $dir/findings)"
 }
 
 cmd_cross() { # aarch64|armhf
@@ -208,5 +310,7 @@ test) shift; cmd_test "$@" ;;
 asan) shift; cmd_asan "$@" ;;
 cross) shift; cmd_cross "$@" ;;
 gpiod2) shift; cmd_gpiod2 "$@" ;;
-*) sed -n '2,8p' "$0" >&2; exit 64 ;;
+memcheck) shift; cmd_memcheck "$@" ;;
+fuzz) shift; cmd_fuzz "$@" ;;
+*) sed -n '2,10p' "$0" >&2; exit 64 ;;
 esac

@@ -480,15 +480,23 @@ static int on_ini_key(void *user, const char *section, const char *name, const c
 
 int adisd_options_load_ini(struct adisd_options *o, const char *path, char *err, size_t errlen)
 {
-	struct ini_reader reader = {fopen(path, "r"), 0, 0};
-	if (!reader.f) {
+	FILE *f = fopen(path, "r");
+	if (!f) {
 		snprintf(err, errlen, "%s: cannot open: %s", path, strerror(errno));
 		return ADISD_EXIT_CONFIG;
 	}
+	const int rc = adisd_options_read_ini(o, f, path, err, errlen);
+	fclose(f);
+	return rc;
+}
+
+int adisd_options_read_ini(struct adisd_options *o, FILE *f, const char *path, char *err,
+                           size_t errlen)
+{
+	struct ini_reader reader = {f, 0, 0};
 	struct ini_ctx c = {o, &reader, "", 0};
 	int rc = ini_parse_stream(read_ini_line, &reader, on_ini_key, &c);
 	const bool read_error = ferror(reader.f) != 0;
-	fclose(reader.f);
 	if (rc == -2) {
 		snprintf(err, errlen, "%s: out of memory", path);
 		return ADISD_EXIT_CONFIG;

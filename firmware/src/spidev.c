@@ -14,6 +14,13 @@ static int real_ioctl(int fd, unsigned long request, void *arg)
 	return ioctl(fd, request, arg);
 }
 
+/* SPI_IOC_MESSAGE(n) for a frame count known only at run time: the macro's
+ * char[n * size] type would be a variable-length array. */
+static unsigned long spi_message_request(size_t n)
+{
+	return (unsigned long)_IOC(_IOC_WRITE, SPI_IOC_MAGIC, 0, SPI_MSGSIZE(n));
+}
+
 static int do_ioctl(struct adisd_spidev *d, unsigned long req, void *arg)
 {
 	int rc = d->ioctl_fn(d->fd, req, arg);
@@ -117,7 +124,7 @@ static int spidev_transfer(void *ctx, const uint16_t *tx, uint16_t *rx, size_t n
 			fill(&d->xfer[i], &d->tx[2 * i], &d->rx[2 * i], t, (uint16_t)delay,
 			     i + 1 < n);
 		d->ioctls++;
-		rc = do_ioctl(d, SPI_IOC_MESSAGE((unsigned)n), d->xfer);
+		rc = do_ioctl(d, spi_message_request(n), d->xfer);
 		if (rc < 0)
 			return rc;
 		if ((size_t)rc != 2 * n)

@@ -69,6 +69,11 @@ int fake_ioctl(int fd, unsigned long req, void *arg)
 		return -1;
 	}
 	size_t n = _IOC_SIZE(req) / sizeof(spi_ioc_transfer);
+	if (req != SPI_IOC_MESSAGE(n)) {
+		f.fail("the request is not SPI_IOC_MESSAGE(" + std::to_string(n) + ")");
+		errno = ENOTTY;
+		return -1;
+	}
 	auto *x = (spi_ioc_transfer *)arg;
 	f.messages++;
 	if (f.xfer >= f.tr->n_transfers) {

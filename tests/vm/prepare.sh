@@ -19,9 +19,26 @@ cache=$(cd "$cache" && pwd)
 # Modules the in-VM scripts load; --show-depends adds their dependencies.
 modules=(vcan can-raw cuse configfs 9p 9pnet_virtio virtio_pci)
 
+# The reason is kept across runs (skip-history), so a skip that a later run
+# cannot reproduce can still be explained.
 skip() {
 	echo "vm-prepare: SKIPPED: $*" | tee "$cache/skip-reason" >&2
+	printf '%s %s\n' "$(date -u +%FT%TZ)" "$*" >>"$cache/skip-history"
 	exit 77
+}
+# Apt's lists are rewritten while another apt-get runs (update, install), and the
+# archive can be slow: such a moment is waited out, not turned into a skip.
+# retry DESCRIPTION COMMAND...: up to 8 attempts over about 4 minutes.
+retry() {
+	local what=$1 attempt
+	shift
+	for attempt in 1 2 3 4 5 6 7 8; do
+		"$@" && return 0
+		[ "$attempt" -lt 8 ] || break
+		echo "vm-prepare: $what failed (attempt $attempt of 8; apt busy or the archive slow?), retrying in $((attempt * 5)) s" >&2
+		sleep $((attempt * 5))
+	done
+	return 1
 }
 fail() {
 	echo "vm-prepare: FAILED: $*" >&2
@@ -78,10 +95,18 @@ fi
 # The ABI that linux-image-amd64 points to now; it rolls forward with point
 # and security releases, so it is never hard-coded.
 step "resolving the kernel ABI"
-abi=$(apt-cache depends linux-image-amd64 2>/dev/null | sed -n 's/^ *Depends: linux-image-\([0-9].*-amd64\)$/\1/p' | head -n1)
-[ -n "$abi" ] || skip "apt-cache does not know linux-image-amd64 (run apt-get update)"
-ver=$(apt-cache show "linux-image-$abi" 2>/dev/null | sed -n 's/^Version: //p' | head -n1)
-[ -n "$ver" ] || skip "no version of linux-image-$abi in the apt lists"
+kernel_abi() {
+	abi=$(apt-cache depends linux-image-amd64 2>/dev/null | sed -n 's/^ *Depends: linux-image-\([0-9].*-amd64\)$/\1/p' | head -n1)
+	[ -n "$abi" ]
+}
+kernel_version() {
+	ver=$(apt-cache show "linux-image-$abi" 2>/dev/null | sed -n 's/^Version: //p' | head -n1)
+	[ -n "$ver" ]
+}
+retry "apt-cache depends linux-image-amd64" kernel_abi ||
+	skip "apt-cache does not know linux-image-amd64 (run apt-get update)"
+retry "apt-cache show linux-image-$abi" kernel_version ||
+	skip "no version of linux-image-$abi in the apt lists"
 series=$(echo "$abi" | sed -n 's/^\([0-9]*\.[0-9]*\)\..*/\1/p')  # 6.1
 common=${abi%-amd64}-common                                     # 6.1.0-58-common
 echo "vm-prepare: kernel $abi version $ver (series $series)"
@@ -101,7 +126,8 @@ done
 if [ ${#todo[@]} -gt 0 ]; then
 	# apt's sandbox user cannot write into a root-owned build tree; the
 	# warning about downloading unsandboxed is expected.
-	if ! (cd "$debs" && apt-get download -q "${todo[@]}") >"$cache/download.log" 2>&1; then
+	download() { (cd "$debs" && apt-get download -q "${todo[@]}") >"$cache/download.log" 2>&1; }
+	if ! retry "apt-get download" download; then
 		cat "$cache/download.log" >&2
 		skip "apt-get download ${todo[*]} failed (Debian archive unreachable, or apt lists stale: apt-get update), see $cache/download.log"
 	fi

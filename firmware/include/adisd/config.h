@@ -6,6 +6,7 @@
 #include <stdbool.h>
 #include <stddef.h>
 #include <stdint.h>
+#include <stdio.h>
 
 #include "adisd/adis.h"
 #include "adisd/resampler.h"
@@ -72,6 +73,9 @@ void adisd_options_defaults(struct adisd_options *o);
 int adisd_options_parse(struct adisd_options *o, int argc, char **argv);
 /* Reads an INI file into o: 0, or ADISD_EXIT_CONFIG with "file:line: why". */
 int adisd_options_load_ini(struct adisd_options *o, const char *path, char *err, size_t errlen);
+/* The same from an open stream; path names it in the messages. */
+int adisd_options_read_ini(struct adisd_options *o, FILE *f, const char *path, char *err,
+                           size_t errlen);
 /* Cross-field checks: 0 or ADISD_EXIT_CONFIG / _USAGE with a message. */
 int adisd_options_validate(const struct adisd_options *o, char *err, size_t errlen);
 /* Writes the effective settings (for --check-config). */

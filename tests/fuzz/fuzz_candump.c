@@ -1,0 +1,46 @@
+/* libFuzzer target: a candump -l log through the line reader and the adisd CAN
+ * decoder, as mpcal reads one. Every input must end in frames, clean errors or
+ * samples; a crash, a sanitizer report or a hang is a finding. */
+#include <stdint.h>
+#include <stdio.h>
+
+#include "mpcal/can_layout.h"
+#include "mpcal/candump.h"
+#include "mpcal/sample.h"
+
+int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);
+
+static struct mpcal_can_decoder decoder; /* about 60 KiB: not on the stack */
+
+int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
+{
+	FILE *f = fmemopen((void *)(uintptr_t)data, size, "rb");
+	if (!f)
+		return 0;
+	struct mpcal_candump_reader reader;
+	mpcal_candump_reader_init(&reader, f);
+	struct mpcal_can_config cfg;
+	mpcal_can_config_default(&cfg);
+	mpcal_can_decoder_init(&decoder, &cfg, 0);
+	struct mpcal_candump_record rec;
+	struct mpcal_candump_error err;
+	struct mpcal_sample s;
+	int rc;
+	unsigned errors = 0;
+	while ((rc = mpcal_candump_read(&reader, &rec, &err)) != 0 && errors < 1000) {
+		if (rc < 0) {
+			errors++;
+			continue;
+		}
+		mpcal_can_decoder_push(&decoder, &rec.frame);
+		while (mpcal_can_decoder_pop(&decoder, &s, NULL) == 1)
+			;
+	}
+	mpcal_can_decoder_flush(&decoder);
+	while (mpcal_can_decoder_pop(&decoder, &s, NULL) == 1)
+		;
+	fclose(f);
+	/* a lone line, as the reader's own parser sees it */
+	mpcal_candump_parse_line((const char *)data, size, &rec, &err);
+	return 0;
+}
