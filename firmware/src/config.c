@@ -14,6 +14,7 @@
 #include <sys/stat.h>
 
 #include "mpcal/adis16350_regs.h"
+#include "mpcal/quote.h"
 
 void adisd_options_defaults(struct adisd_options *o)
 {
@@ -454,10 +455,21 @@ static char *read_ini_line(char *buf, int size, void *stream)
 	return buf;
 }
 
+/* A user's text in a message: control bytes escaped, long fields cut. */
+struct quoted {
+	char s[4 * MPCAL_QUOTE_MAX_SHOWN + 32];
+};
+static struct quoted quote(const char *v)
+{
+	struct quoted q;
+	mpcal_quote(q.s, sizeof q.s, v, strlen(v), MPCAL_QUOTE_MAX_SHOWN);
+	return q;
+}
+
 struct ini_ctx {
 	struct adisd_options *o;
 	const struct ini_reader *reader;
-	char msg[200];
+	char msg[1024];
 	int msg_line; /* the line msg is about: the first bad key or value */
 };
 
@@ -470,11 +482,11 @@ static int on_ini_key(void *user, const char *section, const char *name, const c
 		return rc == 0;
 	c->msg_line = c->reader->lineno;
 	if (rc == -2)
-		snprintf(c->msg, sizeof(c->msg), "unknown key \"%s\" in section [%s]", name,
-		         section);
+		snprintf(c->msg, sizeof(c->msg), "unknown key \"%s\" in section [%s]",
+		         quote(name).s, quote(section).s);
 	else
-		snprintf(c->msg, sizeof(c->msg), "[%s] %s = \"%s\": %s%s", section, name, value,
-		         why, number_form_hint(value));
+		snprintf(c->msg, sizeof(c->msg), "[%s] %s = \"%s\": %s%s", quote(section).s,
+		         quote(name).s, quote(value).s, why, number_form_hint(value));
 	return 0;
 }
 
@@ -584,7 +596,7 @@ static int check_distinct_files(const struct adisd_options *o, char *err, size_t
 				         "%s and %s are the same file \"%s\": each output needs a "
 				         "file of "
 				         "its own",
-				         files[i].what, files[j].what, files[i].path);
+				         files[i].what, files[j].what, quote(files[i].path).s);
 				return ADISD_EXIT_USAGE;
 			}
 		}
@@ -603,7 +615,7 @@ int adisd_options_validate(const struct adisd_options *o, char *err, size_t errl
 	if (o->sensor[0] && strncmp(o->sensor, "spidev:", 7) && strncmp(o->sensor, "emu:", 4)) {
 		snprintf(err, errlen,
 		         "sensor \"%s\": spidev:/dev/spidevB.C or emu:SCENARIO expected",
-		         o->sensor);
+		         quote(o->sensor).s);
 		return ADISD_EXIT_USAGE;
 	}
 	if (o->replay_spi[0] && o->record_spi[0]) {
@@ -618,7 +630,8 @@ int adisd_options_validate(const struct adisd_options *o, char *err, size_t errl
 		uint32_t line;
 		if (!colon || colon == o->drdy || parse_u32(colon + 1, 0, 65535, &line)) {
 			snprintf(err, errlen,
-			         "data-ready \"%s\": CHIP:LINE expected (gpiochip0:17)", o->drdy);
+			         "data-ready \"%s\": CHIP:LINE expected (gpiochip0:17)",
+			         quote(o->drdy).s);
 			return ADISD_EXIT_USAGE;
 		}
 	}
@@ -717,7 +730,7 @@ static const struct option long_opts[] = {
 
 static int bad_arg(const char *opt, const char *v, const char *why)
 {
-	fprintf(stderr, "adisd: %s \"%s\": %s%s\nTry 'adisd --help'.\n", opt, v, why,
+	fprintf(stderr, "adisd: %s \"%s\": %s%s\nTry 'adisd --help'.\n", opt, quote(v).s, why,
 	        number_form_hint(v));
 	return ADISD_EXIT_USAGE;
 }
@@ -741,7 +754,7 @@ int adisd_options_parse(struct adisd_options *o, int argc, char **argv)
 			return bad_arg("--config", optarg, "path too long");
 	}
 	if (o->config_path[0]) {
-		char err[300];
+		char err[700];
 		int rc = adisd_options_load_ini(o, o->config_path, err, sizeof(err));
 		if (rc) {
 			fprintf(stderr, "<3>adisd: %s\n", err);
@@ -816,10 +829,10 @@ int adisd_options_parse(struct adisd_options *o, int argc, char **argv)
 	}
 	if (optind < argc) {
 		fprintf(stderr, "adisd: unexpected argument \"%s\"\nTry 'adisd --help'.\n",
-		        argv[optind]);
+		        quote(argv[optind]).s);
 		return ADISD_EXIT_USAGE;
 	}
-	char err[300];
+	char err[700];
 	int rc = adisd_options_validate(o, err, sizeof(err));
 	if (rc) {
 		fprintf(stderr, "<3>adisd: %s\n", err);

@@ -264,4 +264,22 @@ TEST(Config, TwoOutputsOnOnePathAreRefused)
 	EXPECT_NE(std::string(err).find("the same file \"same\""), std::string::npos) << err;
 }
 
+TEST(Config, MessagesQuoteTheInputSafely)
+{
+	// an escape sequence in a value is shown escaped, not sent to the terminal
+	const std::string msg = load_error("[output]\nrate = \x1b[2J\n");
+	EXPECT_EQ(msg, ":2: [output] rate = \"\\x1b[2J\": 200 or native expected") << msg;
+	EXPECT_EQ(msg.find('\x1b'), std::string::npos);
+	// a UTF-8 BOM inside a key is visible
+	EXPECT_EQ(load_error("[output]\n\xef\xbb\xbfrate = 200\n"),
+	          ":2: unknown key \"\\xef\\xbb\\xbfrate\" in section [output]");
+	// a 5000-character argument is cut, with its length
+	adisd_options o;
+	testing::internal::CaptureStderr();
+	EXPECT_EQ(parse_args(&o, {"--sensor", std::string(5000, 'x')}), ADISD_EXIT_USAGE);
+	const std::string err = testing::internal::GetCapturedStderr();
+	EXPECT_NE(err.find(std::string(64, 'x') + "... (5000 bytes)"), std::string::npos) << err;
+	EXPECT_LT(err.size(), 400u) << err;
+}
+
 } // namespace
