@@ -7,6 +7,7 @@
 #include <string.h>
 
 #include "mpcal/spi_trace.h"
+#include "mpcal/user_file.h"
 
 /* --- recorder */
 
@@ -41,7 +42,8 @@ struct mpcal_spi_recorder *mpcal_spi_recorder_open(const char *path,
 	struct mpcal_spi_recorder *r = calloc(1, sizeof *r);
 	if (!r)
 		return NULL;
-	r->f = fopen(path, "w");
+	char why[96];
+	r->f = mpcal_fopen_user_file(path, true, why, sizeof why);
 	if (!r->f) {
 		int e = errno;
 		free(r);
@@ -430,10 +432,11 @@ int mpcal_spi_trace_parse(const char *text, const char *name, struct mpcal_spi_t
 int mpcal_spi_trace_load(const char *path, struct mpcal_spi_trace **out, char *err, size_t errlen)
 {
 	*out = NULL;
-	FILE *f = fopen(path, "rb");
+	char why[96];
+	FILE *f = mpcal_fopen_user_file(path, false, why, sizeof why);
 	if (!f) {
 		int e = errno;
-		(void)terr(err, errlen, path, 0, "cannot open: %s", strerror(e));
+		(void)terr(err, errlen, path, 0, "cannot open: %s", why);
 		return -e;
 	}
 	size_t cap = 1 << 16, len = 0;

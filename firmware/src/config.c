@@ -15,6 +15,7 @@
 
 #include "mpcal/adis16350_regs.h"
 #include "mpcal/quote.h"
+#include "mpcal/user_file.h"
 
 void adisd_options_defaults(struct adisd_options *o)
 {
@@ -492,9 +493,10 @@ static int on_ini_key(void *user, const char *section, const char *name, const c
 
 int adisd_options_load_ini(struct adisd_options *o, const char *path, char *err, size_t errlen)
 {
-	FILE *f = fopen(path, "r");
+	char why[96];
+	FILE *f = mpcal_fopen_user_file(path, false, why, sizeof why);
 	if (!f) {
-		snprintf(err, errlen, "%s: cannot open: %s", path, strerror(errno));
+		snprintf(err, errlen, "%s: cannot open: %s", quote(path).s, why);
 		return ADISD_EXIT_CONFIG;
 	}
 	const int rc = adisd_options_read_ini(o, f, path, err, errlen);

@@ -7,6 +7,8 @@
 #include <cstring>
 #include <fstream>
 #include <sstream>
+#include <sys/stat.h>
+#include <unistd.h>
 
 extern "C" {
 #include "mpcal/spi_trace.h"
@@ -333,4 +335,19 @@ TEST(SpiTrace, ReplaysAZeroFrameTransfer)
 	EXPECT_EQ(mpcal_spi_replay_position(rp), 1u);
 	EXPECT_EQ(mpcal_spi_replay_error(rp), nullptr);
 	bus.ops->close(bus.ctx);
+}
+
+TEST(SpiTrace, AFifoIsRefusedWithoutBlocking)
+{
+	char dir[] = "/tmp/spitrace_fifo_XXXXXX";
+	ASSERT_NE(mkdtemp(dir), nullptr);
+	const std::string fifo = std::string(dir) + "/x.trace";
+	ASSERT_EQ(mkfifo(fifo.c_str(), 0600), 0);
+	mpcal_spi_trace *tr = nullptr;
+	char err[256] = "";
+	EXPECT_LT(mpcal_spi_trace_load(fifo.c_str(), &tr, err, sizeof err), 0);
+	EXPECT_EQ(tr, nullptr);
+	EXPECT_NE(std::string(err).find("a FIFO"), std::string::npos) << err;
+	unlink(fifo.c_str());
+	rmdir(dir);
 }

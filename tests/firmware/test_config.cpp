@@ -4,6 +4,7 @@
 
 #include <cstdio>
 #include <string>
+#include <sys/stat.h>
 #include <unistd.h>
 #include <vector>
 
@@ -280,6 +281,24 @@ TEST(Config, MessagesQuoteTheInputSafely)
 	const std::string err = testing::internal::GetCapturedStderr();
 	EXPECT_NE(err.find(std::string(64, 'x') + "... (5000 bytes)"), std::string::npos) << err;
 	EXPECT_LT(err.size(), 400u) << err;
+}
+
+TEST(Config, AFifoOrADirectoryIsRefusedWithoutBlocking)
+{
+	char dir[] = "/tmp/adisd_fifo_XXXXXX";
+	ASSERT_NE(mkdtemp(dir), nullptr);
+	const std::string fifo = std::string(dir) + "/adisd.conf";
+	ASSERT_EQ(mkfifo(fifo.c_str(), 0600), 0);
+	adisd_options o;
+	adisd_options_defaults(&o);
+	char err[300] = "";
+	// with no writer, a blocking open would never return
+	EXPECT_EQ(adisd_options_load_ini(&o, fifo.c_str(), err, sizeof err), ADISD_EXIT_CONFIG);
+	EXPECT_NE(std::string(err).find("a FIFO, not a regular file"), std::string::npos) << err;
+	EXPECT_EQ(adisd_options_load_ini(&o, dir, err, sizeof err), ADISD_EXIT_CONFIG);
+	EXPECT_NE(std::string(err).find("a directory"), std::string::npos) << err;
+	unlink(fifo.c_str());
+	rmdir(dir);
 }
 
 } // namespace
