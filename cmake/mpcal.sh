@@ -26,7 +26,7 @@ as_root() {
 # Packages, by job. Everything comes from Debian 12's archive.
 pkgs_build=(build-essential cmake ninja-build pkgconf git
 	libeigen3-dev nlohmann-json3-dev libcli11-dev libinih-dev libgpiod-dev gpiod libgtest-dev
-	can-utils python3-can clang-format dpkg-dev file)
+	can-utils python3-can python3-jsonschema clang-format dpkg-dev file)
 pkgs_vm=(qemu-system-x86 busybox-static cpio kmod xz-utils zstd libfuse3-dev)
 pkgs_cross_common=(qemu-user)
 pkgs_memcheck=(valgrind)

@@ -16,3 +16,13 @@ target_compile_definitions(test_formats PRIVATE MPCAL_FORMATS_HOST_TOOLS=${_fmt_
 # Benchmark program (not a test): per-sample instruction counts under callgrind.
 add_executable(bench_formats bench/bench_formats.c)
 target_link_libraries(bench_formats PRIVATE mpcal_formats)
+
+# The calibration grammar: the schema and the conformance corpus agree (every file in
+# tests/data/calibration/valid conforms, none in invalid/ does).
+find_package(Python3 REQUIRED COMPONENTS Interpreter)
+mpcal_add_program_test(calibration_schema_corpus
+  COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/check_calibration_schema.py
+          ${PROJECT_SOURCE_DIR}/common/formats/calibration.schema.json
+          --valid ${PROJECT_SOURCE_DIR}/tests/data/calibration/valid
+          --invalid ${PROJECT_SOURCE_DIR}/tests/data/calibration/invalid
+  LABELS formats)

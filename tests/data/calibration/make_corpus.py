@@ -1,0 +1,161 @@
+#!/usr/bin/env python3
+"""Writes the calibration-file conformance corpus next to this script: valid/*.json
+that every reader must accept and invalid/*.json that every reader must refuse, all
+derived from base.json (a file mpcal fit wrote for the demo session). Both readers,
+adisd's and mpcal's, classify every file the same way (tests/formats/test_calib_corpus
+and tests/host/test_calib_corpus); the schema common/formats/calibration.schema.json
+agrees on the ones JSON Schema can express. Regenerate with: python3 make_corpus.py"""
+import copy
+import json
+import math
+import os
+import shutil
+
+here = os.path.dirname(os.path.abspath(__file__))
+base = json.load(open(os.path.join(here, "base.json")))
+G0 = 9.80665  # standard gravity, as common/include/mpcal/physics.h
+
+
+def text(doc):
+    return json.dumps(doc, indent=2) + "\n"
+
+
+def changed(edit):
+    d = copy.deepcopy(base)
+    edit(d)
+    return text(d)
+
+
+def setp(path, value):
+    def edit(d):
+        o = d
+        for k in path[:-1]:
+            o = o[k]
+        o[path[-1]] = value
+    return edit
+
+
+def delp(path):
+    def edit(d):
+        o = d
+        for k in path[:-1]:
+            o = o[k]
+        del o[path[-1]]
+    return edit
+
+
+def to_ms2(d):
+    a = d["accelerometer"]
+    a["input_unit"] = a["output_unit"] = "m/s2"
+    a["bias"] = [b * G0 for b in a["bias"]]
+
+
+def to_rads(d):
+    g = d["gyroscope"]
+    g["input_unit"] = g["output_unit"] = "rad/s"
+    g["bias"] = [b * math.pi / 180 for b in g["bias"]]
+
+
+def nest(depth):
+    v = 0
+    for _ in range(depth):
+        v = [v]
+    return v
+
+
+valid = {
+    "base": text(base),
+    "accelerometer_only": changed(delp(["gyroscope"])),
+    "gyroscope_only": changed(delp(["accelerometer"])),
+    "gyroscope_model_eq10": changed(setp(["gyroscope", "model"], "eq10")),
+    "version_written_1.0": text(base).replace('"version": 1,', '"version": 1.0,'),
+    "accelerometer_in_m_s2": changed(to_ms2),
+    "gyroscope_in_rad_s": changed(to_rads),
+    "scale_just_inside_0.5": changed(setp(["accelerometer", "scale", 0], 0.4999999)),
+    "scale_just_inside_minus_0.5": changed(setp(["accelerometer", "scale", 2], -0.4999999)),
+    "angle_at_0.2": changed(setp(["accelerometer", "misalignment", "zy"], -0.2)),
+    "bias_at_5_g": changed(setp(["accelerometer", "bias", 1], 5.0)),
+    "bias_at_300_dps": changed(setp(["gyroscope", "bias", 0], -300.0)),
+    "null_sigma_and_covariance": changed(lambda d: (
+        d["accelerometer"]["sigma_jackknife"].__setitem__(0, None),
+        d["accelerometer"]["covariance"][8].__setitem__(8, None))),
+    "unknown_keys_ignored": changed(lambda d: (
+        d.__setitem__("comment", "kept by hand"),
+        d["accelerometer"].__setitem__("noise", {"white": 1e-4}))),
+    "keys_in_another_order": text(dict(reversed(list(base.items())))),
+    "crlf_and_tabs": text(base).replace("\n", "\r\n").replace("  ", "\t"),
+    "compact": json.dumps(base, separators=(",", ":")),
+    "nesting_16_levels": changed(setp(["sensor", "deep"], nest(14))),
+    "temperature_model": changed(setp(["accelerometer", "temperature"], {
+        "reference_c": 25.0, "bias_tempco": [0.004, -0.002, 0.001],
+        "scale_tempco": [1e-4, 0.0, -5e-5]})),
+    "utf8_in_a_string": changed(setp(["sensor", "site"], "Università della Calabria, Rende")),
+}
+
+b = text(base)
+invalid = {
+    "empty": "",
+    "not_json": "calibration: yes\n",
+    "top_level_array": "[" + b + "]",
+    "truncated": b[: len(b) // 2],
+    "trailing_garbage": b + "}\n",
+    "utf8_bom": "\ufeff" + b,
+    "nul_then_garbage": b + "\0garbage",
+    "invalid_utf8": None,  # written as bytes below
+    "duplicate_top_key": b.replace('"version": 1,', '"version": 1,\n  "version": 1,'),
+    "duplicate_triad_key": b.replace('"model": "eq10",', '"model": "eq10",\n    "model": "eq10",'),
+    "escaped_key": b.replace('"format":', '"\\u0066ormat":'),
+    "nesting_17_levels": changed(setp(["sensor", "deep"], nest(15))),
+    "more_than_1024_values": changed(setp(["sensor", "many"], list(range(1100)))),
+    "version_2": changed(setp(["version"], 2)),
+    "version_2_to_the_32_plus_1": b.replace('"version": 1,', '"version": 4294967297,'),
+    "version_as_string": changed(setp(["version"], "1")),
+    "version_missing": changed(delp(["version"])),
+    "format_wrong": changed(setp(["format"], "mpcal-calib")),
+    "created_missing": changed(delp(["created"])),
+    "sensor_missing": changed(delp(["sensor"])),
+    "neither_triad": changed(lambda d: (d.pop("accelerometer"), d.pop("gyroscope"))),
+    "converged_false": changed(setp(["accelerometer", "fit", "converged"], False)),
+    "fit_missing": changed(delp(["gyroscope", "fit"])),
+    "covariance_missing": changed(delp(["accelerometer", "covariance"])),
+    "covariance_8_rows": changed(lambda d: d["accelerometer"]["covariance"].pop()),
+    "covariance_1e999": b.replace('"covariance": [\n      [\n        ',
+                                  '"covariance": [\n      [\n        1e999, ', 1).replace(
+        "1e999, " + b.split('"covariance": [\n      [\n        ', 1)[1].split(",", 1)[0] + ",",
+        "1e999,", 1),
+    "sigma_8_entries": changed(lambda d: d["gyroscope"]["sigma"].pop()),
+    "nan_literal": b.replace('"rms_residual": ', '"rms_residual": NaN, "x": ', 1),
+    "scale_at_plus_0.5": changed(setp(["accelerometer", "scale", 0], 0.5)),
+    "scale_at_minus_0.5": changed(setp(["accelerometer", "scale", 1], -0.5)),
+    "angle_beyond_0.2": changed(setp(["accelerometer", "misalignment", "yz"], 0.2000001)),
+    "bias_beyond_5_g": changed(setp(["accelerometer", "bias", 2], -5.0001)),
+    "bias_beyond_5_g_in_m_s2": changed(lambda d: (to_ms2(d),
+                                                  d["accelerometer"]["bias"].__setitem__(0, 49.04))),
+    "bias_beyond_300_dps": changed(setp(["gyroscope", "bias", 1], 300.5)),
+    "accelerometer_unit_deg_s": changed(lambda d: d["accelerometer"].update(
+        input_unit="deg/s", output_unit="deg/s")),
+    "output_unit_differs": changed(setp(["accelerometer", "output_unit"], "m/s2")),
+    "model_unknown": changed(setp(["accelerometer", "model"], "eq7")),
+    "accelerometer_model_eq1": changed(setp(["accelerometer", "model"], "eq1")),
+    "parameter_order_wrong": changed(lambda d: d["accelerometer"]["parameter_order"].reverse()),
+    "bias_two_entries": changed(lambda d: d["accelerometer"]["bias"].pop()),
+    "bias_as_strings": changed(setp(["accelerometer", "bias"], ["0.01", "0.02", "0.03"])),
+    "misalignment_missing_zy": changed(delp(["gyroscope", "misalignment", "zy"])),
+    "poses_not_integer": changed(setp(["accelerometer", "fit", "poses"], 3.5)),
+    "temperature_incomplete": changed(setp(["gyroscope", "temperature"], {"reference_c": 25.0})),
+}
+
+for kind, cases in (("valid", valid), ("invalid", invalid)):
+    d = os.path.join(here, kind)
+    shutil.rmtree(d, ignore_errors=True)
+    os.makedirs(d)
+    for name, body in cases.items():
+        path = os.path.join(d, name + ".json")
+        if name == "invalid_utf8":
+            data = b.replace('"model": "ADIS16350"', '"model": "ADIS\xff16350"').encode("latin-1")
+            assert b"\xff" in data
+        else:
+            data = body.encode("utf-8")
+        with open(path, "wb") as f:
+            f.write(data)
+print(f"{len(valid)} valid, {len(invalid)} invalid files")
