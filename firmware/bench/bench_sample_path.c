@@ -23,14 +23,26 @@
 
 #define TABLE 4096
 
+/* The uncertainty and fit summary every triad of a calibration file carries. */
+#define NINE "[0,0,0,0,0,0,0,0,0]"
+#define UNCERTAINTY                                                                                \
+	"\n  \"parameter_order\": "                                                                \
+	"[\"bx\",\"by\",\"bz\",\"sx\",\"sy\",\"sz\",\"theta_yz\",\"theta_zx\","                    \
+	"\"theta_zy\"],\n  \"covariance\": [" NINE "," NINE "," NINE "," NINE "," NINE "," NINE    \
+	"," NINE "," NINE "," NINE "],\n  \"sigma\": " NINE ", \"sigma_jackknife\": " NINE         \
+	",\n  \"fit\": "                                                                           \
+	"{\"poses\": 39, \"iterations\": 5, \"rms_residual\": 0.001, \"gravity\": 9.8, "           \
+	"\"converged\": "                                                                          \
+	"true}"
+
 static const char calib_json[] =
-    "{\"format\": \"mpcal-calibration\", \"version\": 1, \"created\": \"bench\",\n"
+    "{\"format\": \"mpcal-calibration\", \"version\": 1, \"created\": \"bench\", \"sensor\": {},\n"
     " \"accelerometer\": {\"model\": \"eq10\", \"input_unit\": \"g\", \"output_unit\": \"g\",\n"
     "  \"bias\": [0.0123, -0.0211, 0.0305], \"scale\": [0.011, -0.0075, 0.0042],\n"
-    "  \"misalignment\": {\"yz\": 0.0031, \"zx\": -0.0022, \"zy\": 0.0045}},\n"
+    "  \"misalignment\": {\"yz\": 0.0031, \"zx\": -0.0022, \"zy\": 0.0045}," UNCERTAINTY "},\n"
     " \"gyroscope\": {\"model\": \"eq10\", \"input_unit\": \"deg/s\", \"output_unit\": \"deg/s\",\n"
     "  \"bias\": [0.1, -0.2, 0.3], \"scale\": [0.001, 0.002, -0.001],\n"
-    "  \"misalignment\": {\"yz\": 0.001, \"zx\": 0.002, \"zy\": -0.001}}}\n";
+    "  \"misalignment\": {\"yz\": 0.001, \"zx\": 0.002, \"zy\": -0.001}," UNCERTAINTY "}}\n";
 
 static struct adisd d;
 static struct adis_raw table[TABLE];

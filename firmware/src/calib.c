@@ -14,7 +14,11 @@
 #include "mpcal/physics.h"
 
 /* Plausibility limits: a fit outside them is a wrong file or a wrong unit,
- * not a sensor (datasheet errors are a few percent, a few tenths of a degree). */
+ * not a sensor (datasheet errors are a few percent, a few tenths of a degree).
+ * The calibration grammar (common/formats/README.md, calibration.schema.json):
+ * |s| < 0.5 (exclusive: M's diagonal 1 + s stays away from 0.5 and 1.5),
+ * |theta| <= 0.2 rad, |bias| <= 5 g or 300 deg/s (inclusive), in the file's unit
+ * converted. mpcal's reader checks the same. */
 #define MAX_ABS_SCALE    0.5
 #define MAX_ABS_ANGLE    0.2 /* rad */
 #define MAX_ABS_BIAS_G   5.0
@@ -65,6 +69,56 @@ static int get_vec(const struct adisd_json *j, int32_t obj, const char *key, dou
 			return -1;
 		}
 		out[i] = j->nodes[v].number;
+	}
+	return 0;
+}
+
+/* key: an array of n numbers (or nulls, when nulls_allowed): what mpcal writes for
+ * the uncertainties, which adisd does not apply but which make the file a file. */
+static int check_numbers(const struct adisd_json *j, int32_t arr, uint32_t n, bool nulls_allowed)
+{
+	if (arr < 0 || j->nodes[arr].type != ADISD_JSON_ARRAY || j->nodes[arr].n_children != n)
+		return -1;
+	for (uint32_t i = 0; i < n; i++) {
+		const enum adisd_json_type t = j->nodes[adisd_json_at(j, arr, i)].type;
+		if (t != ADISD_JSON_NUMBER && !(nulls_allowed && t == ADISD_JSON_NULL))
+			return -1;
+	}
+	return 0;
+}
+
+static int check_uncertainty(const struct adisd_json *j, int32_t obj, const char *where, char *err,
+                             size_t errlen)
+{
+	static const char *const order[9] = {"bx", "by",       "bz",       "sx",      "sy",
+	                                     "sz", "theta_yz", "theta_zx", "theta_zy"};
+	const int32_t po = adisd_json_get(j, obj, "parameter_order");
+	bool po_ok =
+	    po >= 0 && j->nodes[po].type == ADISD_JSON_ARRAY && j->nodes[po].n_children == 9;
+	for (uint32_t i = 0; po_ok && i < 9; i++)
+		po_ok = adisd_json_str_eq(j, adisd_json_at(j, po, i), order[i]);
+	if (!po_ok) {
+		snprintf(
+		    err, errlen,
+		    "%s.parameter_order: bx,by,bz,sx,sy,sz,theta_yz,theta_zx,theta_zy required",
+		    where);
+		return -1;
+	}
+	const int32_t cov = adisd_json_get(j, obj, "covariance");
+	bool cov_ok =
+	    cov >= 0 && j->nodes[cov].type == ADISD_JSON_ARRAY && j->nodes[cov].n_children == 9;
+	for (uint32_t r = 0; cov_ok && r < 9; r++)
+		cov_ok = check_numbers(j, adisd_json_at(j, cov, r), 9, true) == 0;
+	if (!cov_ok) {
+		snprintf(err, errlen, "%s.covariance: 9 rows of 9 numbers (or null) required",
+		         where);
+		return -1;
+	}
+	if (check_numbers(j, adisd_json_get(j, obj, "sigma"), 9, true) ||
+	    check_numbers(j, adisd_json_get(j, obj, "sigma_jackknife"), 9, true)) {
+		snprintf(err, errlen,
+		         "%s.sigma, sigma_jackknife: 9 numbers (or null) each required", where);
+		return -1;
 	}
 	return 0;
 }
@@ -138,21 +192,39 @@ static int parse_triad(const struct adisd_json *j, int32_t obj, const char *wher
 	    get_num(j, mis, "zx", &th[1], w2, err, errlen) ||
 	    get_num(j, mis, "zy", &th[2], w2, err, errlen))
 		return -1;
+	if (check_uncertainty(j, obj, where, err, errlen))
+		return -1;
 	int32_t fit = adisd_json_get(j, obj, "fit");
-	if (fit >= 0) {
-		int32_t conv = adisd_json_get(j, fit, "converged");
-		if (conv >= 0 && j->nodes[conv].type != ADISD_JSON_TRUE) {
-			snprintf(err, errlen,
-			         "%s.fit.converged is not true: refusing an unconverged fit",
-			         where);
-			return -1;
-		}
+	if (fit < 0 || j->nodes[fit].type != ADISD_JSON_OBJECT) {
+		snprintf(err, errlen,
+		         "%s.fit: an object {poses, iterations, rms_residual, gravity, "
+		         "converged} is required",
+		         where);
+		return -1;
+	}
+	char wf[64];
+	snprintf(wf, sizeof(wf), "%s.fit", where);
+	double poses, iterations, rms, gravity;
+	if (get_num(j, fit, "poses", &poses, wf, err, errlen) ||
+	    get_num(j, fit, "iterations", &iterations, wf, err, errlen) ||
+	    get_num(j, fit, "rms_residual", &rms, wf, err, errlen) ||
+	    get_num(j, fit, "gravity", &gravity, wf, err, errlen))
+		return -1;
+	if (poses != floor(poses) || poses < 0 || iterations != floor(iterations) ||
+	    iterations < 0) {
+		snprintf(err, errlen, "%s.poses and iterations: whole numbers required", wf);
+		return -1;
+	}
+	int32_t conv = adisd_json_get(j, fit, "converged");
+	if (conv < 0 || j->nodes[conv].type != ADISD_JSON_TRUE) {
+		snprintf(err, errlen, "%s.converged is not true: refusing an unconverged fit", wf);
+		return -1;
 	}
 	for (int i = 0; i < 3; i++) {
 		b[i] *= unit_scale[ui];
-		if (fabs(s[i]) > MAX_ABS_SCALE) {
-			snprintf(err, errlen, "%s.scale[%d] = %g: implausible (|s| > %g)", where, i,
-			         s[i], MAX_ABS_SCALE);
+		if (!(fabs(s[i]) < MAX_ABS_SCALE)) {
+			snprintf(err, errlen, "%s.scale[%d] = %g: implausible (|s| >= %g)", where,
+			         i, s[i], MAX_ABS_SCALE);
 			return -1;
 		}
 		if (fabs(th[i]) > MAX_ABS_ANGLE) {
@@ -257,8 +329,19 @@ int adisd_calib_parse(const char *text, size_t len, const char *name, int32_t gy
 		         name);
 		return -EINVAL;
 	}
-	static const char *const acc_units[] = {"g", NULL};
-	static const double acc_scale[] = {1.0};
+	if (adisd_json_get(&j, root, "created") < 0 ||
+	    j.nodes[adisd_json_get(&j, root, "created")].type != ADISD_JSON_STRING) {
+		snprintf(err, errlen, "%s: \"created\" (an ISO-8601 time string) is required",
+		         name);
+		return -EINVAL;
+	}
+	if (adisd_json_get(&j, root, "sensor") < 0 ||
+	    j.nodes[adisd_json_get(&j, root, "sensor")].type != ADISD_JSON_OBJECT) {
+		snprintf(err, errlen, "%s: \"sensor\" (an object) is required", name);
+		return -EINVAL;
+	}
+	static const char *const acc_units[] = {"g", "m/s2", NULL};
+	static const double acc_scale[] = {1.0, 1.0 / MPCAL_STANDARD_GRAVITY_MPS2};
 	static const char *const gyr_units[] = {"deg/s", "rad/s", NULL};
 	static const double gyr_scale[] = {1.0, 180.0 / MPCAL_PI};
 	if (acc >= 0 && parse_triad(&j, acc, "accelerometer", acc_units, acc_scale, MAX_ABS_BIAS_G,

@@ -1,6 +1,7 @@
 /* Strict JSON reader (see adisd/json.h). */
 #include "adisd/json.h"
 
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -69,6 +70,35 @@ static int hexval(char c)
 	return -1;
 }
 
+/* Length of the UTF-8 sequence at s (n bytes left), or 0 if it is not well formed:
+ * no overlong form, no surrogate, nothing above U+10FFFF (RFC 3629). */
+static size_t utf8_sequence(const unsigned char *s, size_t n)
+{
+	size_t len;
+	uint32_t cp, min;
+	if (s[0] < 0x80)
+		return 1;
+	if ((s[0] & 0xE0u) == 0xC0u) {
+		len = 2, cp = s[0] & 0x1Fu, min = 0x80;
+	} else if ((s[0] & 0xF0u) == 0xE0u) {
+		len = 3, cp = s[0] & 0x0Fu, min = 0x800;
+	} else if ((s[0] & 0xF8u) == 0xF0u) {
+		len = 4, cp = s[0] & 0x07u, min = 0x10000;
+	} else {
+		return 0;
+	}
+	if (n < len)
+		return 0;
+	for (size_t k = 1; k < len; k++) {
+		if ((s[k] & 0xC0u) != 0x80u)
+			return 0;
+		cp = (cp << 6) | (s[k] & 0x3Fu);
+	}
+	if (cp < min || cp > 0x10FFFFu || (cp >= 0xD800u && cp <= 0xDFFFu))
+		return 0;
+	return len;
+}
+
 static int32_t parse_string(struct parser *p)
 {
 	p->pos++; /* opening quote */
@@ -87,6 +117,16 @@ static int32_t parse_string(struct parser *p)
 		if (c < 0x20) {
 			fail(p, "control character in string");
 			return -1;
+		}
+		if (c >= 0x80) {
+			const size_t len =
+			    utf8_sequence((const unsigned char *)p->s + p->pos, p->n - p->pos);
+			if (!len) {
+				fail(p, "invalid UTF-8 in string");
+				return -1;
+			}
+			p->pos += len;
+			continue;
 		}
 		if (c == '\\') {
 			p->pos++;
@@ -164,6 +204,10 @@ static int32_t parse_number(struct parser *p)
 	memcpy(buf, p->s + st, len);
 	buf[len] = '\0';
 	p->j->nodes[i].number = strtod(buf, NULL);
+	if (!isfinite(p->j->nodes[i].number)) {
+		fail(p, "number beyond the range of a double");
+		return -1;
+	}
 	p->j->nodes[i].start = (uint32_t)st;
 	p->j->nodes[i].len = (uint32_t)len;
 	return i;
@@ -205,6 +249,11 @@ static int32_t parse_container(struct parser *p, int depth, int is_obj)
 			key = parse_string(p);
 			if (key < 0)
 				return -1;
+			/* keys are compared as written: an escaped key would never match */
+			if (memchr(p->s + p->j->nodes[key].start, '\\', p->j->nodes[key].len)) {
+				fail(p, "escape sequence in an object key");
+				return -1;
+			}
 			for (int32_t c = p->j->nodes[i].first_child; c >= 0;
 			     c = p->j->nodes[c].next)
 				if (keys_equal(p->j, p->j->nodes[c].key, key)) {
@@ -289,6 +338,16 @@ int adisd_json_parse(struct adisd_json *j, const char *text, size_t len, char *e
 	j->text = text;
 	j->text_len = len;
 	j->n_nodes = 0;
+	if (len >= 3 && !memcmp(text, "\xEF\xBB\xBF", 3)) {
+		fail(&p, "a UTF-8 byte-order mark at the start (JSON text has none)");
+		return -1;
+	}
+	const char *nul = memchr(text, '\0', len);
+	if (nul) {
+		p.pos = (size_t)(nul - text);
+		fail(&p, "NUL byte");
+		return -1;
+	}
 	int32_t root = parse_value(&p, 0);
 	if (root < 0)
 		return -1;

@@ -2,15 +2,21 @@
 // double-precision reference; every malformed file gives a clear error.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <filesystem>
 #include <string>
+#include <vector>
+
+#include "calib_json.hpp"
 
 extern "C" {
 #include "adisd/calib.h"
 #include "adisd/json.h"
 #include "mpcal/adis16350_regs.h"
+#include "mpcal/sample.h"
 }
 
 namespace
@@ -26,14 +32,8 @@ std::string calib_json(const std::string &acc_extra = "", const std::string &in_
 	       in_unit + "\", \"output_unit\": \"" + in_unit +
 	       "\",\n"
 	       "   \"bias\": [0.0123, -0.0211, 0.0305], \"scale\": [0.011, -0.0075, 0.0042],\n"
-	       "   \"misalignment\": {\"yz\": 0.0031, \"zx\": -0.0022, \"zy\": 0.0045},\n"
-	       "   \"parameter_order\": "
-	       "[\"bx\",\"by\",\"bz\",\"sx\",\"sy\",\"sz\",\"theta_yz\",\"theta_zx\",\"theta_zy\"],"
-	       "\n"
-	       "   \"sigma\": [1e-4,1e-4,1e-4,1e-4,1e-4,1e-4,1e-4,1e-4,1e-4],\n"
-	       "   \"fit\": {\"poses\": 39, \"iterations\": 5, \"rms_residual\": 0.001, "
-	       "\"gravity\": 9.80, \"converged\": true}" +
-	       acc_extra + "}" + gyro + top_extra + "}\n";
+	       "   \"misalignment\": {\"yz\": 0.0031, \"zx\": -0.0022, \"zy\": 0.0045},\n" +
+	       uncertainty_json() + acc_extra + "}" + gyro + top_extra + "}\n";
 }
 
 int parse(const std::string &s, adisd_calib *c, std::string *err)
@@ -143,7 +143,8 @@ TEST(Calib, GyroInRadiansPerSecondIsConverted)
 	std::string g = ",\n \"gyroscope\": {\"model\": \"eq10\", \"input_unit\": \"rad/s\", "
 	                "\"output_unit\": \"rad/s\","
 	                " \"bias\": [0.01, 0, 0], \"scale\": [0, 0, 0], \"misalignment\": {\"yz\": "
-	                "0, \"zx\": 0, \"zy\": 0}}";
+	                "0, \"zx\": 0, \"zy\": 0},\n" +
+	                uncertainty_json() + "}";
 	adisd_calib c;
 	std::string err;
 	ASSERT_EQ(parse(calib_json("", "g", "", g), &c, &err), 0) << err;
@@ -163,7 +164,8 @@ TEST(Calib, GyroModelIsEq1AsMpcalWritesIt)
 		return std::string(",\n \"gyroscope\": {\"model\": \"") + model +
 		       "\", \"input_unit\": \"deg/s\", \"output_unit\": \"deg/s\","
 		       " \"bias\": [0.5, 0, 0], \"scale\": [0, 0, 0], \"misalignment\": {\"yz\": "
-		       "0, \"zx\": 0, \"zy\": 0}}";
+		       "0, \"zx\": 0, \"zy\": 0},\n" +
+		       uncertainty_json() + "}";
 	};
 	for (const char *m : {"eq1", "eq10"}) {
 		adisd_calib c;
@@ -205,6 +207,15 @@ TEST(Calib, RejectsBadFilesWithAClearMessage)
 	    {"wrong format", replace("mpcal-calibration", "other"), "format"},
 	    {"version 2", replace("\"version\": 1", "\"version\": 2"), "version"},
 	    {"wrong unit", calib_json("", "m/s^2"), "input_unit \"m/s^2\""},
+	    {"no fit", replace("\"fit\"", "\"fitted\""), "accelerometer.fit"},
+	    {"no covariance", replace("\"covariance\"", "\"cov\""), "accelerometer.covariance"},
+	    {"scale at the limit", replace("0.011", "-0.5"), "implausible"},
+	    {"BOM", "\xEF\xBB\xBF" + good, "byte-order mark"},
+	    {"NUL then garbage", good + std::string(1, '\0') + "x", "NUL byte"},
+	    {"invalid UTF-8", replace("ADIS16350", "ADIS\xff"), "invalid UTF-8"},
+	    {"escaped key", replace("\"format\"", "\"\\u0066ormat\""), "escape sequence"},
+	    {"1e999", replace("0.0123", "1e999"), "range of a double"},
+	    {"no sensor", replace("\"sensor\"", "\"sensors\""), "\"sensor\""},
 	    {"output unit differs", replace("\"output_unit\": \"g\"", "\"output_unit\": \"mg\""),
 	     "output_unit"},
 	    {"two biases",
@@ -270,3 +281,45 @@ TEST(Json, ParsesNestingAndReportsPositions)
 }
 
 } // namespace
+
+namespace
+{
+
+std::vector<std::string> corpus(const char *kind)
+{
+	std::vector<std::string> files;
+	const std::string dir = std::string(MPCAL_TEST_DATA_DIR) + "/calibration/" + kind;
+	for (const auto &e : std::filesystem::directory_iterator(dir))
+		if (e.path().extension() == ".json")
+			files.push_back(e.path().string());
+	std::sort(files.begin(), files.end());
+	return files;
+}
+
+} // namespace
+
+// The conformance corpus (tests/data/calibration, made by make_corpus.py): adisd
+// takes every valid file and refuses every invalid one with a message, as mpcal does.
+TEST(Calib, ConformanceCorpusIsClassifiedAsTheGrammarSays)
+{
+	const auto valid = corpus("valid"), invalid = corpus("invalid");
+	ASSERT_GE(valid.size(), 20u);
+	ASSERT_GE(invalid.size(), 40u);
+	for (const auto &f : valid) {
+		adisd_calib c;
+		char err[256] = "";
+		EXPECT_EQ(
+		    adisd_calib_load(f.c_str(), MPCAL_GYRO_UNITS_PER_LSB_300, &c, err, sizeof err),
+		    0)
+		    << f << ": " << err;
+	}
+	for (const auto &f : invalid) {
+		adisd_calib c;
+		char err[256] = "";
+		EXPECT_LT(
+		    adisd_calib_load(f.c_str(), MPCAL_GYRO_UNITS_PER_LSB_300, &c, err, sizeof err),
+		    0)
+		    << f << " was accepted";
+		EXPECT_NE(err[0], '\0') << f;
+	}
+}

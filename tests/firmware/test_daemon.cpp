@@ -1,5 +1,6 @@
 // The whole daemon on the emulator with injected faults: each fault is
 // detected, counted, logged once, and recovered from; the stream says so.
+#include "calib_json.hpp"
 #include "daemon_util.h"
 
 #include <cerrno>
@@ -456,20 +457,11 @@ TEST(Daemon, SighupReloadsTheCalibrationWithoutLosingASample)
 	inr.hup_at = 250;
 	inr.on_hup = [&] {
 		FILE *f = fopen(cal.c_str(), "w");
-		fprintf(
-		    f, "{\"format\": \"mpcal-calibration\", \"version\": 1, \"created\": \"two\",\n"
-		       "\"accelerometer\": {\"model\": \"eq10\", \"input_unit\": \"g\", "
-		       "\"output_unit\": \"g\",\n"
-		       "\"bias\": [0.5, 0, 0], \"scale\": [0, 0, 0], \"misalignment\": {\"yz\": 0, "
-		       "\"zx\": 0, \"zy\": 0}}}\n");
+		fputs(accel_bias_calibration("two", "[0.5, 0, 0]").c_str(), f);
 		fclose(f);
 	};
 	FILE *f = fopen(cal.c_str(), "w");
-	fprintf(f, "{\"format\": \"mpcal-calibration\", \"version\": 1, \"created\": \"one\",\n"
-	           "\"accelerometer\": {\"model\": \"eq10\", \"input_unit\": \"g\", "
-	           "\"output_unit\": \"g\",\n"
-	           "\"bias\": [0, 0, 0], \"scale\": [0, 0, 0], \"misalignment\": {\"yz\": 0, "
-	           "\"zx\": 0, \"zy\": 0}}}\n");
+	fputs(accel_bias_calibration("one", "[0, 0, 0]").c_str(), f);
 	fclose(f);
 	Result r = run(
 	    [&](adisd_options &o) {
