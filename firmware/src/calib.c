@@ -12,6 +12,7 @@
 #include "mpcal/adis16350_regs.h"
 #include "mpcal/fixed_point.h"
 #include "mpcal/physics.h"
+#include "mpcal/user_file.h"
 
 /* Plausibility limits: a fit outside them is a wrong file or a wrong unit,
  * not a sensor (datasheet errors are a few percent, a few tenths of a degree).
@@ -366,10 +367,12 @@ int adisd_calib_load(const char *path, int32_t gyro_units_per_lsb, struct adisd_
                      size_t errlen)
 {
 	static char buf[CALIB_FILE_MAX];
-	int fd = open(path, O_RDONLY | O_CLOEXEC);
+	char why[96];
+	/* never blocks: a FIFO here would stop start-up, and on SIGHUP the sample loop */
+	int fd = mpcal_open_user_file(path, false, why, sizeof why);
 	if (fd < 0) {
 		int e = errno;
-		snprintf(err, errlen, "cannot open calibration %s: %s", path, strerror(e));
+		snprintf(err, errlen, "cannot open calibration %s: %s", path, why);
 		return -e;
 	}
 	size_t n = 0;

@@ -8,6 +8,8 @@
 #include <cstring>
 #include <filesystem>
 #include <string>
+#include <sys/stat.h>
+#include <unistd.h>
 #include <vector>
 
 #include "calib_json.hpp"
@@ -322,4 +324,20 @@ TEST(Calib, ConformanceCorpusIsClassifiedAsTheGrammarSays)
 		    << f << " was accepted";
 		EXPECT_NE(err[0], '\0') << f;
 	}
+}
+
+TEST(Calib, AFifoAtTheCalibrationPathIsRefusedWithoutBlocking)
+{
+	char dir[] = "/tmp/adisd_calib_fifo_XXXXXX";
+	ASSERT_NE(mkdtemp(dir), nullptr);
+	const std::string fifo = std::string(dir) + "/calibration.json";
+	ASSERT_EQ(mkfifo(fifo.c_str(), 0600), 0);
+	adisd_calib c;
+	char err[256] = "";
+	// a blocking open would wait for a writer forever
+	EXPECT_LT(adisd_calib_load(fifo.c_str(), MPCAL_GYRO_UNITS_PER_LSB_300, &c, err, sizeof err),
+	          0);
+	EXPECT_NE(std::string(err).find("a FIFO, not a regular file"), std::string::npos) << err;
+	unlink(fifo.c_str());
+	rmdir(dir);
 }
