@@ -465,26 +465,8 @@ int mpcal_rec_reader_open_file(struct mpcal_rec_reader *r, FILE *fp)
 	return mpcal_rec_reader_open(r, mpcal_rec_source_stdio, fp);
 }
 
-int mpcal_rec_read(struct mpcal_rec_reader *r, struct mpcal_rec_item *item)
+static int skip_extension(struct mpcal_rec_reader *r, uint64_t at)
 {
-	if (!r || !item)
-		return MPCAL_REC_E_ARG;
-	if (r->error)
-		return r->error;
-	if (!r->source)
-		return rfail(r, MPCAL_REC_E_ARG, "reader not open");
-	uint8_t rb[MPCAL_REC_RECORD_SIZE];
-	uint64_t at = r->offset;
-	long got = read_full(r, rb, sizeof(rb));
-	if (got < 0)
-		return rfail(r, MPCAL_REC_E_IO, "reading record %llu at offset %llu",
-		             (unsigned long long)r->records, (unsigned long long)at);
-	if (got == 0)
-		return 0;
-	if ((size_t)got < sizeof(rb))
-		return rfail(r, MPCAL_REC_E_TRUNCATED,
-		             "file ends %ld bytes into record %llu (offset %llu)", got,
-		             (unsigned long long)r->records, (unsigned long long)at);
 	for (size_t left = r->record_size - MPCAL_REC_RECORD_SIZE; left > 0;) {
 		uint8_t skip[64];
 		size_t n = left < sizeof(skip) ? left : sizeof(skip);
@@ -495,7 +477,92 @@ int mpcal_rec_read(struct mpcal_rec_reader *r, struct mpcal_rec_item *item)
 			             (unsigned long long)r->records, (unsigned long long)at);
 		left -= n;
 	}
+	return 0;
+}
+
+/* The window holds the 128 bytes after a damaged start: slide it one byte at a
+ * time until it decodes. 1: a record is held; 0: end of file; < 0: I/O error. The
+ * damaged stretch grows by every byte that leaves the window. */
+static int resync(struct mpcal_rec_reader *r, struct mpcal_rec_item *item)
+{
+	for (uint64_t scanned = 0; scanned < MPCAL_REC_RESYNC_MAX; scanned++) {
+		memmove(r->window, r->window + 1, MPCAL_REC_RECORD_SIZE - 1);
+		r->damaged_bytes++;
+		long got = read_full(r, &r->window[MPCAL_REC_RECORD_SIZE - 1], 1);
+		if (got < 0)
+			return rfail(r, MPCAL_REC_E_IO, "reading at offset %llu",
+			             (unsigned long long)r->offset);
+		if (got == 0) { /* the rest of the window is a cut record */
+			r->damaged_bytes += MPCAL_REC_RECORD_SIZE - 1;
+			r->resyncing = false;
+			return 0;
+		}
+		if (mpcal_rec_decode_record(r->window, item) == 0) {
+			r->resyncing = false;
+			r->held = true;
+			return 1;
+		}
+	}
+	return 2; /* still inside the damage */
+}
+
+static int report_damage(struct mpcal_rec_reader *r)
+{
+	r->damaged_total += r->damaged_bytes;
+	return MPCAL_REC_DAMAGED;
+}
+
+int mpcal_rec_read(struct mpcal_rec_reader *r, struct mpcal_rec_item *item)
+{
+	if (!r || !item)
+		return MPCAL_REC_E_ARG;
+	if (r->error)
+		return r->error;
+	if (!r->source)
+		return rfail(r, MPCAL_REC_E_ARG, "reader not open");
+	if (r->held) {
+		r->held = false;
+		int rc = skip_extension(r, r->offset - MPCAL_REC_RECORD_SIZE);
+		if (rc < 0)
+			return rc;
+		mpcal_rec_decode_record(r->window, item);
+		r->records++;
+		return 1;
+	}
+	if (r->resyncing) {
+		r->damaged_offset += r->damaged_bytes;
+		r->damaged_bytes = 0;
+		int rc = resync(r, item);
+		return rc < 0 ? rc : report_damage(r);
+	}
+	uint8_t *rb = r->window;
+	uint64_t at = r->offset;
+	long got = read_full(r, rb, MPCAL_REC_RECORD_SIZE);
+	if (got < 0)
+		return rfail(r, MPCAL_REC_E_IO, "reading record %llu at offset %llu",
+		             (unsigned long long)r->records, (unsigned long long)at);
+	if (got == 0)
+		return 0;
+	if ((size_t)got < MPCAL_REC_RECORD_SIZE) {
+		if (r->skip_damaged) {
+			r->damaged_offset = at;
+			r->damaged_bytes = (uint64_t)got;
+			return report_damage(r);
+		}
+		return rfail(r, MPCAL_REC_E_TRUNCATED,
+		             "file ends %ld bytes into record %llu (offset %llu)", got,
+		             (unsigned long long)r->records, (unsigned long long)at);
+	}
+	/* the extension is skipped only behind a good record: a damaged stretch is
+	 * scanned as one contiguous run of bytes */
 	int rc = mpcal_rec_decode_record(rb, item);
+	if (rc != 0 && r->skip_damaged) {
+		r->damaged_offset = at;
+		r->damaged_bytes = 0;
+		r->resyncing = true;
+		int found = resync(r, item);
+		return found < 0 ? found : report_damage(r);
+	}
 	if (rc == MPCAL_REC_E_CRC)
 		return rfail(r, rc, "record %llu at offset %llu", (unsigned long long)r->records,
 		             (unsigned long long)at);
@@ -503,6 +570,9 @@ int mpcal_rec_read(struct mpcal_rec_reader *r, struct mpcal_rec_item *item)
 		return rfail(r, rc, "record %llu at offset %llu: type %u",
 		             (unsigned long long)r->records, (unsigned long long)at,
 		             (unsigned)rb[R_TYPE]);
+	rc = skip_extension(r, at);
+	if (rc < 0)
+		return rc;
 	r->records++;
 	return 1;
 }

@@ -521,3 +521,131 @@ TEST(Recording, LaterMinorRevisionWithLargerRecordsIsRead)
 	}
 	EXPECT_EQ(mpcal_rec_read(&r, &it), 0);
 }
+
+namespace
+{
+
+// Reads a whole file with skip_damaged: the sequence numbers of the samples that
+// came through, and the damaged stretches (offset, bytes) reported on the way.
+using Stretch = std::pair<uint64_t, uint64_t>;
+
+struct Salvage {
+	std::vector<uint32_t> seqs;
+	std::vector<Stretch> damage;
+	int end = 99;
+};
+
+Salvage salvage(const std::vector<uint8_t> &bytes, size_t chunk = 1000000)
+{
+	Salvage out;
+	MemSource src{&bytes};
+	src.chunk = chunk;
+	mpcal_rec_reader r;
+	EXPECT_EQ(open_mem(r, src), 0);
+	r.skip_damaged = true;
+	mpcal_rec_item it;
+	for (int guard = 0; guard < 100000; guard++) {
+		const int rc = mpcal_rec_read(&r, &it);
+		if (rc == 1 && it.type == MPCAL_REC_SAMPLE)
+			out.seqs.push_back(it.u.sample.seq);
+		else if (rc == MPCAL_REC_DAMAGED)
+			out.damage.emplace_back(r.damaged_offset, r.damaged_bytes);
+		else if (rc <= 0) {
+			out.end = rc;
+			break;
+		}
+	}
+	return out;
+}
+
+// The byte ranges [from, to) of bytes, one after the other.
+std::vector<uint8_t> spliced(const std::vector<uint8_t> &bytes,
+                             std::initializer_list<std::pair<size_t, size_t>> ranges)
+{
+	std::vector<uint8_t> out;
+	for (const auto &r : ranges)
+		for (size_t k = r.first; k < r.second; k++)
+			out.push_back(bytes[k]);
+	return out;
+}
+
+std::vector<uint32_t> seqs_without(size_t n, std::vector<uint32_t> missing)
+{
+	std::vector<uint32_t> v;
+	for (uint32_t k = 0; k < n; k++)
+		if (std::find(missing.begin(), missing.end(), k) == missing.end())
+			v.push_back(k);
+	return v;
+}
+
+} // namespace
+
+TEST(Recording, DamagedRecordsAreSkippedAndReportedWhenAsked)
+{
+	const std::vector<uint8_t> full = make_file(40);
+	const size_t rec0 = MPCAL_REC_HEADER_SIZE, R = MPCAL_REC_RECORD_SIZE;
+	// one flipped bit in record 7: that record is lost, the rest read
+	std::vector<uint8_t> flipped = full;
+	flipped[rec0 + 7 * R + 40] ^= 0x10;
+	Salvage s = salvage(flipped);
+	EXPECT_EQ(s.end, 0);
+	EXPECT_EQ(s.seqs, seqs_without(40, {7}));
+	ASSERT_EQ(s.damage.size(), 1u);
+	EXPECT_EQ(s.damage[0], Stretch(rec0 + 7 * R, R));
+	// without skip_damaged the old behaviour: an error at record 7
+	{
+		MemSource src{&flipped};
+		mpcal_rec_reader r;
+		ASSERT_EQ(open_mem(r, src), 0);
+		mpcal_rec_item it;
+		int rc, n = 0;
+		while ((rc = mpcal_rec_read(&r, &it)) == 1)
+			n++;
+		EXPECT_EQ(n, 7);
+		EXPECT_EQ(rc, MPCAL_REC_E_CRC);
+	}
+	// a torn write: 50 bytes of record 12 reached the disk, then writing resumed
+	// with record 13 (disk full and back): record 12 lost, 13 onwards read
+	const std::vector<uint8_t> torn =
+	    spliced(full, {{0, rec0 + 12 * R + 50}, {rec0 + 13 * R, full.size()}});
+	s = salvage(torn, 77); // and short reads, as from a pipe
+	EXPECT_EQ(s.end, 0);
+	EXPECT_EQ(s.seqs, seqs_without(40, {12}));
+	ASSERT_EQ(s.damage.size(), 1u);
+	EXPECT_EQ(s.damage[0], Stretch(rec0 + 12 * R, 50));
+	// garbage inserted between records 20 and 21, and the file cut inside its last
+	std::vector<uint8_t> junk = spliced(full, {{0, rec0 + 21 * R}});
+	junk.resize(junk.size() + 333, 0xA5);
+	const std::vector<uint8_t> rest = spliced(full, {{rec0 + 21 * R, full.size() - 60}});
+	junk.resize(junk.size() + rest.size());
+	std::copy(rest.begin(), rest.end(), junk.end() - static_cast<long>(rest.size()));
+	s = salvage(junk);
+	EXPECT_EQ(s.end, 0);
+	EXPECT_EQ(s.seqs, seqs_without(40, {39}));
+	ASSERT_EQ(s.damage.size(), 2u);
+	EXPECT_EQ(s.damage[0], Stretch(rec0 + 21 * R, 333));
+	EXPECT_EQ(s.damage[1], Stretch(rec0 + 21 * R + 333 + 18 * R, R - 60));
+}
+
+TEST(Recording, AFileOfGarbageIsReportedInBoundedSteps)
+{
+	// a header, then 1 MiB that holds no record: every call returns after at most
+	// MPCAL_REC_RESYNC_MAX bytes, so a caller can give up early
+	std::vector<uint8_t> bytes = make_file(0);
+	bytes.resize(bytes.size() + (1u << 20), 0);
+	MemSource src{&bytes};
+	mpcal_rec_reader r;
+	ASSERT_EQ(open_mem(r, src), 0);
+	r.skip_damaged = true;
+	mpcal_rec_item it;
+	ASSERT_EQ(mpcal_rec_read(&r, &it), MPCAL_REC_DAMAGED);
+	EXPECT_EQ(r.damaged_offset, MPCAL_REC_HEADER_SIZE);
+	EXPECT_LE(r.damaged_bytes, MPCAL_REC_RESYNC_MAX);
+	EXPECT_LE(r.offset, MPCAL_REC_HEADER_SIZE + MPCAL_REC_RESYNC_MAX + MPCAL_REC_RECORD_SIZE);
+	int calls = 1, rc;
+	while ((rc = mpcal_rec_read(&r, &it)) == MPCAL_REC_DAMAGED)
+		calls++;
+	EXPECT_EQ(rc, 0);
+	EXPECT_EQ(r.damaged_total, 1u << 20);
+	EXPECT_GE(calls, 16);
+}

@@ -154,14 +154,36 @@ struct mpcal_rec_reader {
 	uint64_t records;  /* records returned */
 	int error;         /* sticky error, 0 if none */
 	char message[160]; /* human-readable description of the last error */
+	/* Set by the caller after opening: a damaged record does not end the reading
+	 * (see mpcal_rec_read). */
+	bool skip_damaged;
+	uint64_t damaged_offset; /* the last damaged stretch: where it starts */
+	uint64_t damaged_bytes;  /* and how long it is */
+	uint64_t damaged_total;  /* bytes skipped in all */
+	bool resyncing;          /* inside a damaged stretch (the scan stopped at its limit) */
+	bool held;               /* a record found after damage, returned by the next call */
+	uint8_t window[MPCAL_REC_RECORD_SIZE];
 };
+
+/* Longest stretch of damaged bytes one call scans before it reports what it has
+ * skipped so far; the caller decides whether to go on (a file of garbage must
+ * not be scanned to its end before anybody hears of it). */
+#define MPCAL_REC_RESYNC_MAX (64u * 1024u)
+/* mpcal_rec_read with skip_damaged: bytes were skipped (damaged_offset/_bytes). */
+#define MPCAL_REC_DAMAGED 2
 
 /* Reads and checks the header: 0, or MPCAL_REC_E_BAD_MAGIC / _VERSION /
  * _TRUNCATED / _CRC / _HEADER / _IO with r->message saying what and where. */
 int mpcal_rec_reader_open(struct mpcal_rec_reader *r, mpcal_rec_source_fn source, void *ctx);
 int mpcal_rec_reader_open_file(struct mpcal_rec_reader *r, FILE *fp);
 /* 1: *item filled; 0: clean end of file; < 0: error (r->message; the offset and
- * record index of the bad record are in it). Errors are sticky. */
+ * record index of the bad record are in it). Errors are sticky.
+ * With r->skip_damaged, a record whose checksum or type is wrong, or a file cut
+ * inside its last record, is not an error: the reader slides byte by byte to the
+ * next 128 bytes that check (every record carries its CRC-32, so a false match
+ * is a 2^-32 event), and returns MPCAL_REC_DAMAGED once for the stretch it skipped
+ * (at most MPCAL_REC_RESYNC_MAX bytes per call) before that record. I/O errors
+ * stay errors. */
 int mpcal_rec_read(struct mpcal_rec_reader *r, struct mpcal_rec_item *item);
 
 #ifdef __cplusplus
