@@ -420,16 +420,33 @@ int mpcal_candump_read(struct mpcal_candump_reader *r, struct mpcal_candump_reco
                        struct mpcal_candump_error *err)
 {
 	for (;;) {
+		int c;
+		if (r->in_long_line) {
+			size_t skipped = 0;
+			while ((c = getc(r->fp)) != EOF && c != '\n')
+				if (++skipped == MPCAL_CANDUMP_SKIP_MAX) {
+					char reason[64];
+					snprintf(reason, sizeof reason,
+					         "no end of line within another %u bytes",
+					         MPCAL_CANDUMP_SKIP_MAX);
+					set_err(err, r->line_no, MPCAL_CANDUMP_LINE_MAX, reason);
+					return -1;
+				}
+			r->in_long_line = false;
+			if (c == EOF && !ferror(r->fp))
+				return 0;
+		}
 		size_t len = 0;
 		bool too_long = false, nul = false;
-		int c;
 		while ((c = getc(r->fp)) != EOF && c != '\n') {
 			if (c == '\0')
 				nul = true;
-			if (len < MPCAL_CANDUMP_LINE_MAX)
-				r->buf[len++] = (char)c;
-			else
+			if (len == MPCAL_CANDUMP_LINE_MAX) {
 				too_long = true;
+				r->in_long_line = true;
+				break;
+			}
+			r->buf[len++] = (char)c;
 		}
 		if (c == EOF && ferror(r->fp)) {
 			char reason[80];

@@ -306,6 +306,40 @@ TEST(CandumpReader, LineNumbersAndRecovery)
 	std::fclose(fp);
 }
 
+TEST(CandumpReader, AnOverLongLineIsReportedAtOnceAndSkippedInBoundedSteps)
+{
+	// 1 MiB of NUL bytes without a line end, then a good line: the first error comes
+	// after reading one line's worth, the rest is skipped 64 KiB per call, and the
+	// good line after it is read
+	FILE *fp = tmpfile();
+	const std::string nuls(1u << 20, '\0');
+	std::fwrite(nuls.data(), 1, nuls.size(), fp);
+	std::fputs("\n(0000000002.000000) can0 123#00\n", fp);
+	std::rewind(fp);
+	mpcal_candump_reader rd;
+	mpcal_candump_reader_init(&rd, fp);
+	mpcal_candump_record r;
+	mpcal_candump_error e;
+	ASSERT_EQ(mpcal_candump_read(&rd, &r, &e), -1);
+	EXPECT_EQ(e.line, 1u);
+	EXPECT_NE(std::string(e.reason).find("longer than 256 bytes"), std::string::npos)
+	    << e.reason;
+	EXPECT_LE(std::ftell(fp), 256 + 1 + 4096) << "read no further than one line and a buffer";
+	int errors = 1, rc;
+	while ((rc = mpcal_candump_read(&rd, &r, &e)) == -1) {
+		errors++;
+		EXPECT_NE(std::string(e.reason).find("no end of line within another 65536 bytes"),
+		          std::string::npos)
+		    << e.reason;
+	}
+	EXPECT_EQ(errors, 1 + 15) << "1 MiB in 64 KiB steps, the last one ending the line";
+	ASSERT_EQ(rc, 1);
+	EXPECT_EQ(r.frame.id, 0x123u);
+	EXPECT_EQ(rd.line_no, 2u);
+	EXPECT_EQ(mpcal_candump_read(&rd, &r, &e), 0);
+	std::fclose(fp);
+}
+
 TEST(CandumpWriter, AdisdStreamThroughFileAndBack)
 {
 	// The packer's frames, written as a candump log and read back, decode to

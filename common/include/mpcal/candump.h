@@ -17,6 +17,7 @@
 #ifndef MPCAL_CANDUMP_H
 #define MPCAL_CANDUMP_H
 
+#include <stdbool.h>
 #include <stddef.h>
 #include <stdint.h>
 #include <stdio.h>
@@ -69,12 +70,20 @@ struct mpcal_candump_reader {
 	FILE *fp;
 	unsigned long line_no;
 	unsigned long ignored; /* lines skipped as canplayer skips them */
+	bool in_long_line;     /* the rest of an over-long line is still to be skipped */
 	char buf[MPCAL_CANDUMP_LINE_MAX + 2];
 };
+
+/* Bytes of an over-long line one call skips before it reports again: a file of
+ * NULs or another binary must not be read to its end before its first error. */
+#define MPCAL_CANDUMP_SKIP_MAX (64u * 1024u)
 void mpcal_candump_reader_init(struct mpcal_candump_reader *r, FILE *fp);
 /* 1: *out is the next frame; 0: end of file; -1: error (*err says which line
  * and why; an I/O error or an over-long line is an error too). The reader may
- * be called again after an error and continues with the next line. */
+ * be called again after an error and continues with the next line. An over-long
+ * line is reported as soon as its first MPCAL_CANDUMP_LINE_MAX bytes are read; the
+ * calls after it skip the rest of it, reporting "no end of line" again after every
+ * MPCAL_CANDUMP_SKIP_MAX bytes without one. */
 int mpcal_candump_read(struct mpcal_candump_reader *r, struct mpcal_candump_record *out,
                        struct mpcal_candump_error *err);
 
