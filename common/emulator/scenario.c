@@ -649,20 +649,14 @@ int adis_emu_scenario_load(const char *path, struct adis_emu_scenario **out, cha
 	*out = NULL;
 	char *text;
 	size_t len;
-	const int rc = mpcal_read_text_file(path, 16u << 20, &text, &len);
+	char why[128];
+	const int rc = mpcal_read_text_file(path, 16u << 20, &text, &len, why, sizeof why);
 	if (rc == 0) {
 		const int prc = parse_text(text, path, out, err, errlen);
 		free(text);
 		return prc;
 	}
-	if (rc == -EFBIG)
-		snprintf(err, errlen, "%s:0: larger than 16 MiB", path);
-	else if (rc == -EIO)
-		snprintf(err, errlen, "%s:0: read error", path);
-	else if (rc == -EINVAL)
-		snprintf(err, errlen, "%s:0: not a text file (contains NUL bytes)", path);
-	else if (rc != -ENOMEM)
-		snprintf(err, errlen, "%s:0: cannot open: %s", path, strerror(-rc));
+	snprintf(err, errlen, "%s:0: %s", path, why);
 	return rc;
 }
 

@@ -42,7 +42,8 @@ struct mpcal_spi_recorder *mpcal_spi_recorder_open(const char *path,
 	struct mpcal_spi_recorder *r = calloc(1, sizeof *r);
 	if (!r)
 		return NULL;
-	r->f = fopen(path, "w");
+	char why[96];
+	r->f = mpcal_fopen_user_file(path, true, why, sizeof why);
 	if (!r->f) {
 		int e = errno;
 		free(r);
@@ -431,17 +432,11 @@ int mpcal_spi_trace_parse(const char *text, const char *name, struct mpcal_spi_t
 int mpcal_spi_trace_load(const char *path, struct mpcal_spi_trace **out, char *err, size_t errlen)
 {
 	*out = NULL;
-	char *text;
+	char *text, why[128];
 	size_t len;
-	const int rc = mpcal_read_text_file(path, 256u << 20, &text, &len);
-	if (rc == -ENOMEM || rc == -EFBIG)
-		return terr(err, errlen, path, 0, "out of memory or larger than 256 MiB");
-	if (rc == -EIO)
-		return terr(err, errlen, path, 0, "read error");
-	if (rc == -EINVAL)
-		return terr(err, errlen, path, 0, "not a text file");
+	const int rc = mpcal_read_text_file(path, 256u << 20, &text, &len, why, sizeof why);
 	if (rc) {
-		(void)terr(err, errlen, path, 0, "cannot open: %s", strerror(-rc));
+		(void)terr(err, errlen, path, 0, "%s", why);
 		return rc;
 	}
 	const int prc = mpcal_spi_trace_parse(text, path, out, err, errlen);
@@ -525,7 +520,7 @@ static int rp_transfer(void *ctx, const uint16_t *tx, uint16_t *rx, size_t n,
 			    rp->pos, x->line, x->first, x->timing.sclk_hz, x->timing.delay_after_us,
 			    x->timing.cs_high_us, tm->sclk_hz, tm->delay_after_us, tm->cs_high_us);
 	}
-	if (rx)
+	if (rx && n) /* a trace of 0-frame transfers has no frame array to offset into */
 		memcpy(rx, tr->rx + x->first, n * sizeof *rx);
 	rp->pos++;
 	return x->rc;

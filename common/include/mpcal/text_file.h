@@ -7,17 +7,26 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "mpcal/user_file.h"
+
 /* Reads the file at path into a NUL-terminated buffer (*text, freed by the
- * caller) of *len bytes. Returns 0, or: the negated errno of fopen; -ENOMEM;
- * -EFBIG if the file is larger than max_bytes; -EIO on a read error; -EINVAL if
- * it holds a NUL byte (not a text file). *text is NULL on error. */
-static inline int mpcal_read_text_file(const char *path, size_t max_bytes, char **text, size_t *len)
+ * caller) of *len bytes. The path is opened as mpcal_open_user_file opens it
+ * (never blocking; a FIFO, directory or device is refused). Returns 0, or a
+ * negated errno with the reason in why: the open's; -ENOMEM; -EFBIG if the file
+ * is larger than max_bytes; -EIO on a read error; -EINVAL if it holds a NUL byte
+ * (not a text file) or is not a regular file. *text is NULL on error. */
+static inline int mpcal_read_text_file(const char *path, size_t max_bytes, char **text, size_t *len,
+                                       char *why, size_t whylen)
 {
 	*text = NULL;
 	*len = 0;
-	FILE *f = fopen(path, "rb");
-	if (!f)
-		return -errno;
+	char open_why[96];
+	FILE *f = mpcal_fopen_user_file(path, false, open_why, sizeof open_why);
+	if (!f) {
+		const int e = errno;
+		snprintf(why, whylen, "cannot open: %s", open_why);
+		return -e;
+	}
 	size_t cap = 1 << 16, n = 0;
 	char *buf = malloc(cap);
 	int rc = buf ? 0 : -ENOMEM;
@@ -47,6 +56,13 @@ static inline int mpcal_read_text_file(const char *path, size_t max_bytes, char 
 		rc = -EINVAL;
 	if (rc) {
 		free(buf);
+		if (rc == -EFBIG)
+			snprintf(why, whylen, "larger than %zu MiB", max_bytes >> 20);
+		else
+			snprintf(why, whylen, "%s",
+			         rc == -ENOMEM ? "out of memory"
+			         : rc == -EIO  ? "read error"
+			                       : "not a text file (contains NUL bytes)");
 		return rc;
 	}
 	buf[n] = '\0';
