@@ -15,7 +15,11 @@ set(ADISD_CORE_SOURCES
   src/log.c
   src/config.c
   src/stats.c
-  src/daemon.c
+  src/virtual_sensor.c
+  src/setup.c
+  src/pipeline.c
+  src/run.c
+  src/stats_report.c
   src/socketcan.c
   src/candump_file.c
 )

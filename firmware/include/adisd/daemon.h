@@ -1,7 +1,10 @@
 /* adisd's sample loop and everything it owns: the sensor bus (spidev, emulator,
  * trace replay, optionally wrapped by the trace recorder), the data-ready
  * source, the driver, calibration, Kalman filter, resampler, CAN sinks and the
- * native recording, the counters and timing statistics.
+ * native recording, the counters and timing statistics. Set-up and teardown
+ * are in setup.c, the per-sample pipeline in pipeline.c, the loop and the
+ * sensor's recovery in run.c, the statistics printer in stats_report.c, the
+ * emulator and replay sources in virtual_sensor.c.
  *
  * Per data-ready edge: read the sample (N+1 frames), check it, decode,
  * calibrate, filter (sensor rate, true interval), resample to the 200 Hz grid
@@ -26,6 +29,7 @@
 #include "adisd/resampler.h"
 #include "adisd/spidev.h"
 #include "adisd/stats.h"
+#include "adisd/virtual_sensor.h"
 #include "mpcal/can_layout.h"
 #include "mpcal/kf_fixed.h"
 #include "mpcal/recording.h"
@@ -43,27 +47,12 @@ struct mpcal_spi_replay;
 #define ADISD_REC_BUF     (256u + 64u * 128u) /* 64 records between flushes */
 #define ADISD_FLUSH_EVERY 32u                 /* output samples between file flushes */
 
-/* Set by the signal handlers (or by tests), read by the loop between samples. */
+/* Set by the signal handlers (or by tests), read by the loop between samples.
+ * A timed run (--duration) ends by its own condition, not through these. */
 extern volatile sig_atomic_t adisd_stop_requested;
 extern volatile sig_atomic_t adisd_reload_requested;
 extern volatile sig_atomic_t adisd_stats_requested;
 void adisd_install_signal_handlers(void);
-
-/* Emulator data-ready source: edges from adis_emu_drdy_next_edge on the
- * virtual clock (edges that passed while the loop was busy are reported as
- * queued, like the kernel's event FIFO). */
-struct adisd_emu_drdy {
-	struct adis_emu *emu;
-	struct adisd_vclock *v;
-	uint64_t last_edge;
-	uint64_t seqno;
-};
-/* Replay data-ready source: the "drdy" / "drdy_timeout" events of the trace. */
-struct adisd_replay_drdy {
-	const struct mpcal_spi_trace *tr;
-	struct adisd_vclock *v;
-	size_t next_event;
-};
 
 struct adisd_counters {
 	uint64_t edges;        /* data-ready edges handled */
@@ -94,7 +83,7 @@ struct adisd {
 	struct adisd_drdy drdy;
 	struct adisd_drdy_timer drdy_timer;
 	struct adisd_emu_drdy emu_drdy;
-	struct adisd_replay_drdy replay_drdy;
+	struct adisd_replay_source replay_src;
 	struct adis_dev dev;
 	struct adis_startup_info start_info;
 	int64_t period_nominal_ns;
@@ -129,7 +118,8 @@ struct adisd {
 	bool reinit_without_sample;
 	int64_t reinit_backoff_ns;
 	uint64_t out_target; /* stop after this many output sequence numbers, 0 = never */
-	uint32_t seq0;
+	uint32_t seq0;       /* first output sequence number */
+	uint32_t seq_last;   /* latest output sequence number */
 	bool seq0_set;
 	uint32_t native_seq;
 	uint64_t since_flush;
