@@ -1,5 +1,5 @@
-# adisd, the board firmware (C11). Owned by the firmware issue; the fixed-point
-# Kalman filter lives in kalman/.
+# adisd, the board firmware (C11); the fixed-point Kalman filter lives in
+# kalman/.
 add_subdirectory(kalman)
 
 # adisd_core: all the daemon logic, as a static library so the tests link the
@@ -33,13 +33,13 @@ endif()
 
 add_library(adisd_core STATIC ${ADISD_CORE_SOURCES})
 target_include_directories(adisd_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(adisd_core PUBLIC mpcal_common_headers PkgConfig::INIH)
-# The shared libraries of the other issues, as they land.
-foreach(dep mpcal_formats mpcal_emu mpcal_spitrace mpcal_kf_fixed)
-  if(TARGET ${dep})
-    target_link_libraries(adisd_core PUBLIC ${dep})
-  endif()
-endforeach()
+# The wire and file formats, the emulator, SPI traces (common/) and the Kalman
+# filter (kalman/).
+target_link_libraries(adisd_core PUBLIC mpcal_common_headers mpcal_formats mpcal_emu
+                                        mpcal_spitrace mpcal_kf_fixed PkgConfig::INIH)
+# A library name that is not a target is an error when the build is generated,
+# not a silently missing part.
+set_target_properties(adisd_core PROPERTIES LINK_LIBRARIES_ONLY_TARGETS ON)
 if(MPCAL_GPIOD_API GREATER 0)
   target_link_libraries(adisd_core PUBLIC PkgConfig::GPIOD)
 endif()

@@ -3,7 +3,7 @@
  * a few hundred instructions in the sample loop. The tables are the standard
  * ones (table[0][i] is the CRC of byte i; table[k] advances table[k-1] by one
  * zero byte), generated once and checked by the test vector in the tests. */
-#include "crc32.h"
+#include "mpcal/crc32.h"
 
 static const uint32_t table[4][256] = {
     {

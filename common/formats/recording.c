@@ -5,8 +5,8 @@
 #include <stdarg.h>
 #include <string.h>
 
-#include "crc32.h"
 #include "le.h"
+#include "mpcal/crc32.h"
 
 /* Header field offsets */
 enum {

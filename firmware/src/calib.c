@@ -10,6 +10,7 @@
 
 #include "adisd/json.h"
 #include "mpcal/adis16350_regs.h"
+#include "mpcal/crc32.h"
 #include "mpcal/fixed_point.h"
 #include "mpcal/physics.h"
 
@@ -36,17 +37,6 @@ void adisd_calib_nominal(struct adisd_calib *c, int32_t gyro_units_per_lsb)
 	memset(c, 0, sizeof(*c));
 	triad_nominal(&c->accel, MPCAL_ACCEL_UNITS_PER_LSB);
 	triad_nominal(&c->gyro, gyro_units_per_lsb);
-}
-
-static uint32_t crc32_of(const char *s, size_t n)
-{
-	uint32_t crc = 0xFFFFFFFFu;
-	for (size_t i = 0; i < n; i++) {
-		crc ^= (uint8_t)s[i];
-		for (int k = 0; k < 8; k++)
-			crc = (crc >> 1) ^ (0xEDB88320u & (0u - (crc & 1u)));
-	}
-	return ~crc;
 }
 
 static int get_vec(const struct adisd_json *j, int32_t obj, const char *key, double out[3],
@@ -274,7 +264,7 @@ int adisd_calib_parse(const char *text, size_t len, const char *name, int32_t gy
 	char created[40];
 	adisd_json_str_copy(&j, adisd_json_get(&j, root, "created"), created, sizeof(created));
 	snprintf(nc.id, sizeof(nc.id), "%s/%08x", created[0] ? created : "undated",
-	         (unsigned)crc32_of(text, len));
+	         (unsigned)mpcal_crc32(text, len));
 	*c = nc;
 	return 0;
 }

@@ -382,15 +382,15 @@ int adisd_options_load_ini(struct adisd_options *o, const char *path, char *err,
 	int rc = ini_parse(path, on_ini_key, &c);
 	if (rc == -1) {
 		snprintf(err, errlen, "%s: cannot open: %s", path, strerror(errno));
-		return ADISD_EXIT_CONFIG;
+		return MPCAL_EXIT_CONFIG;
 	}
 	if (rc == -2) {
 		snprintf(err, errlen, "%s: out of memory", path);
-		return ADISD_EXIT_CONFIG;
+		return MPCAL_EXIT_CONFIG;
 	}
 	if (rc > 0) {
 		snprintf(err, errlen, "%s:%d: %s", path, rc, c.msg[0] ? c.msg : "syntax error");
-		return ADISD_EXIT_CONFIG;
+		return MPCAL_EXIT_CONFIG;
 	}
 	return 0;
 }
@@ -401,17 +401,17 @@ int adisd_options_validate(const struct adisd_options *o, char *err, size_t errl
 		snprintf(err, errlen,
 		         "no sensor: give --sensor spidev:/dev/spidevB.C or "
 		         "--sensor emu:SCENARIO (or [sensor] source)");
-		return ADISD_EXIT_USAGE;
+		return MPCAL_EXIT_USAGE;
 	}
 	if (o->sensor[0] && strncmp(o->sensor, "spidev:", 7) && strncmp(o->sensor, "emu:", 4)) {
 		snprintf(err, errlen,
 		         "sensor \"%s\": spidev:/dev/spidevB.C or emu:SCENARIO expected",
 		         o->sensor);
-		return ADISD_EXIT_USAGE;
+		return MPCAL_EXIT_USAGE;
 	}
 	if (o->replay_spi[0] && o->record_spi[0]) {
 		snprintf(err, errlen, "--replay-spi and --record-spi exclude each other");
-		return ADISD_EXIT_USAGE;
+		return MPCAL_EXIT_USAGE;
 	}
 	if (o->drdy[0] && strcmp(o->drdy, "timer")) {
 		const char *colon = strrchr(o->drdy, ':');
@@ -419,12 +419,12 @@ int adisd_options_validate(const struct adisd_options *o, char *err, size_t errl
 		if (!colon || colon == o->drdy || parse_u32(colon + 1, 0, 65535, &line)) {
 			snprintf(err, errlen,
 			         "data-ready \"%s\": CHIP:LINE expected (gpiochip0:17)", o->drdy);
-			return ADISD_EXIT_USAGE;
+			return MPCAL_EXIT_USAGE;
 		}
 	}
 	if (o->backoff_min_ns > o->backoff_max_ns) {
 		snprintf(err, errlen, "backoff_min_ms is larger than backoff_max_ms");
-		return ADISD_EXIT_CONFIG;
+		return MPCAL_EXIT_CONFIG;
 	}
 	if (!o->rate_native && o->adis.smpl_prd != ADIS_SMPL_PRD_200HZ) {
 		/* The grid can be made from any rate above 200 Hz, but below it the
@@ -435,13 +435,13 @@ int adisd_options_validate(const struct adisd_options *o, char *err, size_t errl
 			         "rate 200 needs a sensor rate above 200 Hz; SMPL_PRD 0x%02x "
 			         "gives %.1f Hz (use --rate native)",
 			         o->adis.smpl_prd, 1e9 / (double)p);
-			return ADISD_EXIT_CONFIG;
+			return MPCAL_EXIT_CONFIG;
 		}
 	}
 	char e2[160];
 	if (adis_config_validate(&o->adis, e2, sizeof(e2)) < 0) {
 		snprintf(err, errlen, "%s", e2);
-		return ADISD_EXIT_CONFIG;
+		return MPCAL_EXIT_CONFIG;
 	}
 	return 0;
 }
@@ -518,7 +518,7 @@ static const struct option long_opts[] = {
 static int bad_arg(const char *opt, const char *v, const char *why)
 {
 	fprintf(stderr, "adisd: %s \"%s\": %s\nTry 'adisd --help'.\n", opt, v, why);
-	return ADISD_EXIT_USAGE;
+	return MPCAL_EXIT_USAGE;
 }
 
 int adisd_options_parse(struct adisd_options *o, int argc, char **argv)
@@ -610,13 +610,13 @@ int adisd_options_parse(struct adisd_options *o, int argc, char **argv)
 			break;
 		default:
 			fprintf(stderr, "Try 'adisd --help'.\n");
-			return ADISD_EXIT_USAGE;
+			return MPCAL_EXIT_USAGE;
 		}
 	}
 	if (optind < argc) {
 		fprintf(stderr, "adisd: unexpected argument \"%s\"\nTry 'adisd --help'.\n",
 		        argv[optind]);
-		return ADISD_EXIT_USAGE;
+		return MPCAL_EXIT_USAGE;
 	}
 	char err[300];
 	int rc = adisd_options_validate(o, err, sizeof(err));

@@ -19,7 +19,7 @@ int main(int argc, char **argv)
 			if (adisd_calib_load(opt.calib_path, MPCAL_GYRO_UNITS_PER_LSB_300, &c, err,
 			                     sizeof(err)) < 0) {
 				fprintf(stderr, "<3>adisd: %s\n", err);
-				return ADISD_EXIT_DATAERR;
+				return MPCAL_EXIT_DATAERR;
 			}
 			printf("# calibration %s is valid\n", c.id);
 		}

@@ -4,6 +4,8 @@
 #include <string.h>
 
 #include "mpcal/adis16350_regs.h"
+#include "mpcal/fixed_point.h"
+#include "mpcal/sample.h"
 
 #define Q8      256
 #define ONE_Q16 65536LL
@@ -13,25 +15,6 @@
 #define PLL_ALPHA_SHIFT 5
 #define PLL_BETA_SHIFT  11
 #define ACQ_SAMPLES     64u
-
-static int32_t sat32(int64_t v, bool *sat)
-{
-	if (v > INT32_MAX) {
-		*sat = true;
-		return INT32_MAX;
-	}
-	if (v < INT32_MIN) {
-		*sat = true;
-		return INT32_MIN;
-	}
-	return (int32_t)v;
-}
-
-/* Round-to-nearest arithmetic shift of a Q30 sum (GCC shifts arithmetically). */
-static int64_t rshift30(int64_t v)
-{
-	return (v + (1LL << 29)) >> 30;
-}
 
 void adisd_rs_init(struct adisd_resampler *r, enum adisd_rs_kind kind, int64_t nominal_period_ns)
 {
@@ -128,12 +111,6 @@ void adisd_rs_weights(enum adisd_rs_kind kind, int32_t mu_q16, int64_t w[4])
 	w[1] = ONE_Q30 - wm1 - w1 - w2; /* weights sum to exactly one: DC gain 1 */
 }
 
-/* Sign-extended data bits of a 14-bit output word, without branches. */
-static inline int32_t sx14(uint16_t w)
-{
-	return (int32_t)((uint32_t)w << 18) >> 18;
-}
-
 /* The output sample at mu between y[1] and y[2]. The gyro and accelerometer
  * words are interpolated like the scaled values (rounded to whole LSB, with the
  * ND/EA bits of the nearer sample); supply and temperature words, which change
@@ -144,26 +121,25 @@ static void combine(const struct mpcal_sample *const y[4], const int32_t *const 
 	const struct mpcal_sample *n = y[nearest];
 	const int32_t w0 = (int32_t)w64[0], w1 = (int32_t)w64[1], w2 = (int32_t)w64[2],
 	              w3 = (int32_t)w64[3];
-	bool sat = false;
+	uint32_t sat = 0;
 	int64_t r[12];
+	/* Half up, not ties to even: see "Rounding" in mpcal/fixed_point.h. */
 	for (int c = 0; c < 12; c++)
-		r[c] = rshift30((int64_t)w0 * v[0][c] + (int64_t)w1 * v[1][c] +
-		                (int64_t)w2 * v[2][c] + (int64_t)w3 * v[3][c]);
+		r[c] =
+		    mpcal_fx_rshift_round_half_up((int64_t)w0 * v[0][c] + (int64_t)w1 * v[1][c] +
+		                                      (int64_t)w2 * v[2][c] + (int64_t)w3 * v[3][c],
+		                                  30);
 	*o = *n;
 	for (unsigned c = 0; c < 6; c++) {
 		/* 14-bit words: the sum is small, only the word range can be left */
-		int64_t x = r[c];
-		if (x < -8192 || x > 8191) {
-			sat = true;
-			x = x < -8192 ? -8192 : 8191;
-		}
+		const int64_t x = mpcal_fx_clamp64(r[c], -8192, 8191, &sat);
 		const unsigned ch = MPCAL_RAW_GYRO_X + c;
 		o->raw[ch] = (uint16_t)(((uint32_t)(int32_t)x & ADIS_OUT_MASK14) |
 		                        (n->raw[ch] & (ADIS_OUT_ND | ADIS_OUT_EA)));
 	}
 	for (unsigned c = 0; c < 3; c++) {
-		o->accel[c] = sat32(r[6 + c], &sat);
-		o->gyro[c] = sat32(r[9 + c], &sat);
+		o->accel[c] = mpcal_fx_sat32(r[6 + c], &sat);
+		o->gyro[c] = mpcal_fx_sat32(r[9 + c], &sat);
 	}
 	/* The two samples that bracket the grid time decide flags and STATUS. */
 	const struct mpcal_sample *a = y[1], *b = y[2];
@@ -192,7 +168,7 @@ unsigned adisd_rs_push(struct adisd_resampler *r, uint64_t k, const struct mpcal
 	r->hist[slot] = *s;
 	int32_t *hv = r->hist_v[slot];
 	for (unsigned c = 0; c < 6; c++)
-		hv[c] = sx14(s->raw[MPCAL_RAW_GYRO_X + c]);
+		hv[c] = mpcal_raw14(s->raw[MPCAL_RAW_GYRO_X + c]);
 	memcpy(&hv[6], s->accel, sizeof s->accel);
 	memcpy(&hv[9], s->gyro, sizeof s->gyro);
 	r->hist_k[slot] = k;

@@ -108,7 +108,7 @@ int adisd_start_sensor(struct adisd *d, bool reinit)
 	char err[200];
 	for (uint32_t attempt = 1;; attempt++) {
 		if (adisd_stop_requested)
-			return ADISD_EXIT_OK;
+			return MPCAL_EXIT_OK;
 		if (d->opt.reset_gpio[0] && !d->virtual_time) {
 			char chip[64];
 			unsigned line;
@@ -153,11 +153,11 @@ int adisd_start_sensor(struct adisd *d, bool reinit)
 		if (d->replay && mpcal_spi_replay_error(d->replay)) {
 			adisd_log(ADISD_LOG_ERR, "replay departed from the trace: %s",
 			          mpcal_spi_replay_error(d->replay));
-			return ADISD_EXIT_SOFTWARE;
+			return MPCAL_EXIT_SOFTWARE;
 		}
 		if (d->opt.max_start_attempts && attempt >= d->opt.max_start_attempts) {
 			adisd_log(ADISD_LOG_ERR, "sensor unavailable after %u attempts", attempt);
-			return ADISD_EXIT_UNAVAILABLE;
+			return MPCAL_EXIT_UNAVAILABLE;
 		}
 		if (d->emu) {
 			/* The emulator's script ends: nothing more will ever answer. */
@@ -165,7 +165,7 @@ int adisd_start_sensor(struct adisd *d, bool reinit)
 			if ((uint64_t)now >= end) {
 				adisd_log(ADISD_LOG_ERR,
 				          "scenario ended while the sensor was down");
-				return ADISD_EXIT_UNAVAILABLE;
+				return MPCAL_EXIT_UNAVAILABLE;
 			}
 		}
 		adisd_sleep_for(&d->clk, backoff);
@@ -337,7 +337,8 @@ static void record_drdy(struct adisd *d, int w, const struct adisd_drdy_event *e
 		                : (int64_t)(ev->seqno << 8 | (ev->queued > 255 ? 255 : ev->queued));
 		mpcal_spi_recorder_event(d->spirec, (uint64_t)ev->t_ns, "drdy", v);
 	} else if (w == 0) {
-		mpcal_spi_recorder_event(d->spirec, (uint64_t)adisd_now(&d->clk), "drdy_timeout", 0);
+		mpcal_spi_recorder_event(d->spirec, (uint64_t)adisd_now(&d->clk), "drdy_timeout",
+		                         0);
 	}
 }
 
@@ -412,7 +413,7 @@ int adisd_run(struct adisd *d)
 		}
 		if (w < 0) {
 			adisd_log(ADISD_LOG_ERR, "data-ready wait failed: %s", strerror(-w));
-			d->exit_code = ADISD_EXIT_IOERR;
+			d->exit_code = MPCAL_EXIT_IOERR;
 			break;
 		}
 		if (w == 0) {
@@ -457,7 +458,7 @@ int adisd_run(struct adisd *d)
 			if (d->replay && mpcal_spi_replay_error(d->replay)) {
 				adisd_log(ADISD_LOG_ERR, "replay departed from the trace: %s",
 				          mpcal_spi_replay_error(d->replay));
-				d->exit_code = ADISD_EXIT_SOFTWARE;
+				d->exit_code = MPCAL_EXIT_SOFTWARE;
 				break;
 			}
 			if (r == ADIS_READ_SPI_ERROR && err == -ENODATA && d->replay) {

@@ -96,33 +96,34 @@ int adisd_setup(struct adisd *d, const struct adisd_options *o)
 		struct mpcal_spi_trace *tr;
 		if (mpcal_spi_trace_load(o->replay_spi, &tr, err, sizeof(err)) < 0) {
 			adisd_log(ADISD_LOG_ERR, "%s", err);
-			return ADISD_EXIT_NOINPUT;
+			return MPCAL_EXIT_NOINPUT;
 		}
 		d->replay = mpcal_spi_replay_open(tr, 0);
 		if (!d->replay) {
 			mpcal_spi_trace_free(tr);
 			adisd_log(ADISD_LOG_ERR, "cannot replay %s", o->replay_spi);
-			return ADISD_EXIT_SOFTWARE;
+			return MPCAL_EXIT_SOFTWARE;
 		}
-		adisd_replay_source_init(&d->replay_src, d->replay, &d->vclk, &d->base_bus, &d->drdy);
+		adisd_replay_source_init(&d->replay_src, d->replay, &d->vclk, &d->base_bus,
+		                         &d->drdy);
 	} else if (emu) {
 		char path[ADISD_PATH_MAX + 32];
 		const char *p = resolve_scenario(o->sensor + 4, path, sizeof(path));
 		if (adis_emu_scenario_load(p, &d->scenario, err, sizeof(err)) < 0) {
 			adisd_log(ADISD_LOG_ERR, "scenario %s: %s", p, err);
-			return ADISD_EXIT_NOINPUT;
+			return MPCAL_EXIT_NOINPUT;
 		}
 		d->emu = adis_emu_create(d->scenario, o->emu_seed);
 		if (!d->emu) {
 			adisd_log(ADISD_LOG_ERR, "cannot create the emulator");
-			return ADISD_EXIT_SOFTWARE;
+			return MPCAL_EXIT_SOFTWARE;
 		}
 		d->vclk.t_ns = 0; /* emulator time 0 = power-on */
 		/* int64_t and uint64_t may alias: the emulator bus and the daemon
 		 * share one virtual time line. */
 		if (adis_emu_spi_bus_open(&d->base_bus, d->emu, (uint64_t *)&d->vclk.t_ns) < 0) {
 			adisd_log(ADISD_LOG_ERR, "cannot open the emulator bus");
-			return ADISD_EXIT_SOFTWARE;
+			return MPCAL_EXIT_SOFTWARE;
 		}
 		adisd_emu_drdy_init(&d->emu_drdy, d->emu, &d->vclk);
 		if (strcmp(o->drdy, "timer"))
@@ -132,7 +133,7 @@ int adisd_setup(struct adisd *d, const struct adisd_options *o)
 		rc = adisd_spidev_open(&d->spidev, dev, o->adis.sclk_fast_hz, err, sizeof(err));
 		if (rc < 0) {
 			adisd_log(ADISD_LOG_ERR, "%s", err);
-			return ADISD_EXIT_UNAVAILABLE;
+			return MPCAL_EXIT_UNAVAILABLE;
 		}
 		adisd_spidev_bus(&d->spidev, &d->base_bus);
 		if (o->drdy[0] && strcmp(o->drdy, "timer")) {
@@ -141,12 +142,12 @@ int adisd_setup(struct adisd *d, const struct adisd_options *o)
 			if (adisd_parse_gpio(o->drdy, chip, sizeof(chip), &line) < 0) {
 				adisd_log(ADISD_LOG_ERR, "data-ready \"%s\": CHIP:LINE expected",
 				          o->drdy);
-				return ADISD_EXIT_USAGE;
+				return MPCAL_EXIT_USAGE;
 			}
 			rc = adisd_drdy_gpiod_open(&d->drdy, chip, line, err, sizeof(err));
 			if (rc < 0) {
 				adisd_log(ADISD_LOG_ERR, "%s", err);
-				return ADISD_EXIT_UNAVAILABLE;
+				return MPCAL_EXIT_UNAVAILABLE;
 			}
 		}
 	}
@@ -161,7 +162,7 @@ int adisd_setup(struct adisd *d, const struct adisd_options *o)
 	d->bus = d->base_bus;
 	if (d->wrap_bus) {
 		if (d->wrap_bus(d->wrap_ctx, &d->bus, &d->test_bus) < 0)
-			return ADISD_EXIT_SOFTWARE;
+			return MPCAL_EXIT_SOFTWARE;
 		d->bus = d->test_bus;
 	}
 	if (o->record_spi[0]) {
@@ -173,7 +174,7 @@ int adisd_setup(struct adisd *d, const struct adisd_options *o)
 		if (!d->spirec) {
 			adisd_log(ADISD_LOG_ERR, "cannot create %s: %s", o->record_spi,
 			          strerror(errno));
-			return ADISD_EXIT_IOERR;
+			return MPCAL_EXIT_IOERR;
 		}
 		mpcal_spi_recorder_bus(d->spirec, &d->bus);
 	}
@@ -193,7 +194,7 @@ int adisd_setup(struct adisd *d, const struct adisd_options *o)
 	if (o->calib_path[0]) {
 		if (adisd_calib_load(o->calib_path, gyro_upl, &d->calib, err, sizeof(err)) < 0) {
 			adisd_log(ADISD_LOG_ERR, "%s", err);
-			return ADISD_EXIT_DATAERR;
+			return MPCAL_EXIT_DATAERR;
 		}
 		adisd_log(ADISD_LOG_INFO,
 		          "calibration %s: accel b = [%g %g %g] g, s = [%g %g %g], "
@@ -209,7 +210,7 @@ int adisd_setup(struct adisd *d, const struct adisd_options *o)
 	    adisd_kf_setup(d, o->rate_native ? d->period_nominal_ns : ADISD_GRID_NS, true) < 0) {
 		adisd_log(ADISD_LOG_ERR, "the Kalman filter parameters do not fit its fixed-point "
 		                         "formats (see [filter])");
-		return ADISD_EXIT_CONFIG;
+		return MPCAL_EXIT_CONFIG;
 	}
 	adisd_rs_init(&d->rs, o->resampler, d->period_nominal_ns);
 	if (o->duration_ns > 0) {
@@ -231,14 +232,14 @@ int adisd_setup(struct adisd *d, const struct adisd_options *o)
 	if (mpcal_can_config_check(&d->cancfg) < 0) {
 		adisd_log(ADISD_LOG_ERR,
 		          "CAN settings rejected by the layout (node, timeref_every)");
-		return ADISD_EXIT_CONFIG;
+		return MPCAL_EXIT_CONFIG;
 	}
 	if (o->can_iface[0]) {
 		rc = adisd_socketcan_open(&d->sc, o->can_iface, o->can_fd, &d->sinks[d->n_sinks],
 		                          err, sizeof(err));
 		if (rc < 0) {
 			adisd_log(ADISD_LOG_ERR, "%s", err);
-			return ADISD_EXIT_UNAVAILABLE;
+			return MPCAL_EXIT_UNAVAILABLE;
 		}
 		d->n_sinks++;
 	}
@@ -250,7 +251,7 @@ int adisd_setup(struct adisd *d, const struct adisd_options *o)
 		                             sizeof(err));
 		if (rc < 0) {
 			adisd_log(ADISD_LOG_ERR, "%s", err);
-			return ADISD_EXIT_IOERR;
+			return MPCAL_EXIT_IOERR;
 		}
 		d->n_sinks++;
 	}
@@ -259,12 +260,12 @@ int adisd_setup(struct adisd *d, const struct adisd_options *o)
 		if (!d->rec_fp) {
 			adisd_log(ADISD_LOG_ERR, "cannot create %s: %s", o->log_path,
 			          strerror(errno));
-			return ADISD_EXIT_IOERR;
+			return MPCAL_EXIT_IOERR;
 		}
 		if (mpcal_rec_writer_init(&d->recw, d->recbuf, sizeof(d->recbuf),
 		                          mpcal_rec_sink_stdio, d->rec_fp) < 0) {
 			adisd_log(ADISD_LOG_ERR, "recording writer rejected its buffer");
-			return ADISD_EXIT_SOFTWARE;
+			return MPCAL_EXIT_SOFTWARE;
 		}
 	}
 	return 0;

@@ -6,19 +6,21 @@
 #include <stdexcept>
 #include <string>
 
+#include "mpcal/exit_codes.h"
+
 namespace mpcal
 {
 
 enum ExitCode : int {
-	kExitOk = 0,
-	kExitUntrusted = 3,    // fit ran but is not trustworthy (observability, no convergence)
-	kExitUsage = 64,       // EX_USAGE: bad command line
-	kExitDataErr = 65,     // EX_DATAERR: input malformed or physically implausible
-	kExitNoInput = 66,     // EX_NOINPUT: input file missing or unreadable
-	kExitUnavailable = 69, // EX_UNAVAILABLE: e.g. no SocketCAN on this machine
-	kExitSoftware = 70,    // EX_SOFTWARE: internal error (a bug)
-	kExitCantCreate = 73,  // EX_CANTCREAT: output file cannot be written
-	kExitIoErr = 74,       // EX_IOERR
+	kExitOk = MPCAL_EXIT_OK,
+	kExitUntrusted = 3, // fit ran but is not trustworthy (observability, no convergence)
+	kExitUsage = MPCAL_EXIT_USAGE,
+	kExitDataErr = MPCAL_EXIT_DATAERR,         // input malformed or physically implausible
+	kExitNoInput = MPCAL_EXIT_NOINPUT,         // input file missing or unreadable
+	kExitUnavailable = MPCAL_EXIT_UNAVAILABLE, // e.g. no SocketCAN on this machine
+	kExitSoftware = MPCAL_EXIT_SOFTWARE,       // internal error (a bug)
+	kExitCantCreate = MPCAL_EXIT_CANTCREAT,    // output file cannot be written
+	kExitIoErr = MPCAL_EXIT_IOERR,
 };
 
 class Error : public std::runtime_error

@@ -89,7 +89,7 @@ TEST(Config, ErrorsNameFileLineAndKey)
 		adisd_options_defaults(&o);
 		char err[300] = "";
 		EXPECT_EQ(adisd_options_load_ini(&o, f.c_str(), err, sizeof(err)),
-		          ADISD_EXIT_CONFIG)
+		          MPCAL_EXIT_CONFIG)
 		    << c.text;
 		EXPECT_NE(std::string(err).find(f), std::string::npos) << err;
 		EXPECT_NE(std::string(err).find(c.expect), std::string::npos) << err;
@@ -102,16 +102,16 @@ TEST(Config, CrossFieldChecks)
 	adisd_options o;
 	char err[300];
 	adisd_options_defaults(&o);
-	EXPECT_EQ(adisd_options_validate(&o, err, sizeof(err)), ADISD_EXIT_USAGE); // no sensor
+	EXPECT_EQ(adisd_options_validate(&o, err, sizeof(err)), MPCAL_EXIT_USAGE); // no sensor
 	snprintf(o.sensor, sizeof(o.sensor), "emu:x");
 	o.adis.range = ADIS_SENS_RANGE_75;
 	o.adis.filter_m = 2;
-	EXPECT_EQ(adisd_options_validate(&o, err, sizeof(err)), ADISD_EXIT_CONFIG);
+	EXPECT_EQ(adisd_options_validate(&o, err, sizeof(err)), MPCAL_EXIT_CONFIG);
 	EXPECT_NE(std::string(err).find("M >= 4"), std::string::npos) << err;
 	adisd_options_defaults(&o);
 	snprintf(o.sensor, sizeof(o.sensor), "emu:x");
 	o.adis.smpl_prd = 0x0A; // 148.9 Hz cannot make a 200 Hz grid
-	EXPECT_EQ(adisd_options_validate(&o, err, sizeof(err)), ADISD_EXIT_CONFIG);
+	EXPECT_EQ(adisd_options_validate(&o, err, sizeof(err)), MPCAL_EXIT_CONFIG);
 	EXPECT_NE(std::string(err).find("--rate native"), std::string::npos) << err;
 	o.rate_native = true;
 	o.adis.sclk_fast_hz = 300000;
@@ -121,13 +121,13 @@ TEST(Config, CrossFieldChecks)
 TEST(Config, BadCommandLines)
 {
 	adisd_options o;
-	EXPECT_EQ(parse_args(&o, {"--sensor", "usb:/dev/x"}), ADISD_EXIT_USAGE);
-	EXPECT_EQ(parse_args(&o, {"--sensor", "emu:x", "--rate", "100"}), ADISD_EXIT_USAGE);
-	EXPECT_EQ(parse_args(&o, {"--sensor", "emu:x", "--drdy", "gpiochip0"}), ADISD_EXIT_USAGE);
-	EXPECT_EQ(parse_args(&o, {"--sensor", "emu:x", "--duration", "-1"}), ADISD_EXIT_USAGE);
-	EXPECT_EQ(parse_args(&o, {"--sensor", "emu:x", "stray"}), ADISD_EXIT_USAGE);
-	EXPECT_EQ(parse_args(&o, {"--config", "/nonexistent/adisd.conf"}), ADISD_EXIT_CONFIG);
-	EXPECT_EQ(parse_args(&o, {"--replay-spi", "a", "--record-spi", "b"}), ADISD_EXIT_USAGE);
+	EXPECT_EQ(parse_args(&o, {"--sensor", "usb:/dev/x"}), MPCAL_EXIT_USAGE);
+	EXPECT_EQ(parse_args(&o, {"--sensor", "emu:x", "--rate", "100"}), MPCAL_EXIT_USAGE);
+	EXPECT_EQ(parse_args(&o, {"--sensor", "emu:x", "--drdy", "gpiochip0"}), MPCAL_EXIT_USAGE);
+	EXPECT_EQ(parse_args(&o, {"--sensor", "emu:x", "--duration", "-1"}), MPCAL_EXIT_USAGE);
+	EXPECT_EQ(parse_args(&o, {"--sensor", "emu:x", "stray"}), MPCAL_EXIT_USAGE);
+	EXPECT_EQ(parse_args(&o, {"--config", "/nonexistent/adisd.conf"}), MPCAL_EXIT_CONFIG);
+	EXPECT_EQ(parse_args(&o, {"--replay-spi", "a", "--record-spi", "b"}), MPCAL_EXIT_USAGE);
 }
 
 } // namespace

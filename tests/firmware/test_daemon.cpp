@@ -282,7 +282,7 @@ TEST(Daemon, SensorThatNeverAnswersExitsUnavailable)
 		snprintf(o.sensor, sizeof(o.sensor), "%s", src.c_str());
 		o.max_start_attempts = 4;
 	});
-	EXPECT_EQ(r.rc, ADISD_EXIT_UNAVAILABLE);
+	EXPECT_EQ(r.rc, MPCAL_EXIT_UNAVAILABLE);
 	EXPECT_EQ(ev(r, ADISD_EV_START_FAIL), 4u);
 	EXPECT_TRUE(r.samples.empty());
 }
@@ -448,7 +448,7 @@ TEST(Daemon, SighupReloadsTheCalibrationWithoutLosingASample)
 			snprintf(o.sensor, sizeof(o.sensor), "%s", src.c_str());
 			snprintf(o.calib_path, sizeof(o.calib_path), "%s", cal.c_str());
 		});
-		EXPECT_EQ(bad.rc, ADISD_EXIT_DATAERR);
+		EXPECT_EQ(bad.rc, MPCAL_EXIT_DATAERR);
 	}
 	Injector in2;
 	Injector &inr = in2;

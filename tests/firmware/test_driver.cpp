@@ -9,6 +9,7 @@ extern "C" {
 #include "adisd/adis.h"
 #include "mpcal/adis16350_emu.h"
 #include "mpcal/adis16350_regs.h"
+#include "mpcal/sample.h"
 }
 
 namespace
@@ -106,7 +107,7 @@ TEST(Driver, SampleReadIsElevenFramesAtTheDatasheetMinimum)
 		// a static unit: about 1 g on some axis
 		double g2 = 0;
 		for (int a = 0; a < 3; a++) {
-			double g = adis_sext14(raw.word[ADIS_CH_XACCL + a]) * ADIS_ACCEL_G_PER_LSB;
+			double g = mpcal_raw14(raw.word[ADIS_CH_XACCL + a]) * ADIS_ACCEL_G_PER_LSB;
 			g2 += g * g;
 		}
 		EXPECT_NEAR(std::sqrt(g2), 1.0, 0.1);
@@ -216,11 +217,11 @@ TEST(Driver, RejectsInvalidConfigurations)
 
 TEST(Driver, SignExtension)
 {
-	EXPECT_EQ(adis_sext14(0x9FFF), 8191);
-	EXPECT_EQ(adis_sext14(0xE000), -8192);
-	EXPECT_EQ(adis_sext14(0x3FFF), -1);
-	EXPECT_EQ(adis_sext12(0x87FF), 2047);
-	EXPECT_EQ(adis_sext12(0x0800), -2048);
+	EXPECT_EQ(mpcal_raw14(0x9FFF), 8191);
+	EXPECT_EQ(mpcal_raw14(0xE000), -8192);
+	EXPECT_EQ(mpcal_raw14(0x3FFF), -1);
+	EXPECT_EQ(mpcal_raw12s(0x87FF), 2047);
+	EXPECT_EQ(mpcal_raw12s(0x0800), -2048);
 }
 
 } // namespace

@@ -160,7 +160,7 @@ TEST(Replay, DepartureFromTheTraceFailsLoudly)
 		snprintf(o.replay_spi, sizeof(o.replay_spi), "%s", path.c_str());
 		o.adis.filter_m = 4; // configures SENS_AVG differently from the recording
 	});
-	EXPECT_EQ(r.rc, ADISD_EXIT_SOFTWARE);
+	EXPECT_EQ(r.rc, MPCAL_EXIT_SOFTWARE);
 	EXPECT_TRUE(r.samples.empty());
 }
 

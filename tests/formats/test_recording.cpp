@@ -7,10 +7,9 @@
 #include <string>
 #include <vector>
 
+#include "mpcal/crc32.h"
 #include "mpcal/recording.h"
 #include "util.hpp"
-
-extern "C" uint32_t mpcal_crc32(const void *data, size_t len);
 
 namespace
 {

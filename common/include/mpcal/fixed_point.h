@@ -8,6 +8,16 @@
  *   and every right shift rounds to nearest, ties to even, so the rounding error
  *   is symmetric and has zero mean even for inputs that hit exact ties (plain `>>`
  *   truncates and biases integrating states by -0.5 LSB per operation).
+ * - Rounding: one implementation per rounding mode. Ties to even
+ *   (mpcal_fx_rshift_round; mpcal_fx_rshift_round62 is the same rounding for a
+ *   caller that has bounded |v| < 2^62) is the rule: the calibration and the
+ *   Kalman filter, whose results are summed and integrated. The one exception is
+ *   mpcal_fx_rshift_round_half_up, used by adisd's 200 Hz resampler for its Q30
+ *   interpolation sums: a tie needs the 30 fraction bits of a sum of four
+ *   weight x value products to be exactly one half (about one sum in 2^30),
+ *   its output is not integrated by the firmware, and rounding it differently
+ *   would change the stream adisd has always produced; half up is one add and
+ *   one shift there.
  * - Results that do not fit their container are clamped to its limit and the
  *   caller's saturation counter `*sat` is incremented. The counter is sticky: it
  *   is only ever incremented (saturating at UINT32_MAX itself), so a caller can
@@ -136,6 +146,13 @@ static inline int64_t mpcal_fx_rshift_round(int64_t v, unsigned s)
 	if (rem > half || (rem == half && (q & 1)))
 		return q + 1;
 	return q;
+}
+
+/* round(v / 2^s), ties towards +infinity ("half up"), for 1 <= s <= 62 and
+ * v + 2^(s-1) <= INT64_MAX. Only for the resampler (see "Rounding" above). */
+static inline int64_t mpcal_fx_rshift_round_half_up(int64_t v, unsigned s)
+{
+	return (v + (INT64_C(1) << (s - 1u))) >> s;
 }
 
 /* The same for |v| < 2^62 and 1 <= s <= 62 (the caller has bounded v): adding
@@ -506,19 +523,8 @@ static inline struct mpcal_i128 mpcal_i128_mul64(int64_t a, int64_t b)
 
 static inline struct mpcal_i128 mpcal_i128_rshift_round(struct mpcal_i128 a, unsigned s)
 {
-	if (s < 64u) {
-		/* in words: no 128-bit shift (the Kalman products shift by <= 62) */
-		const uint64_t rem = a.lo & ((UINT64_C(1) << s) - 1u), half = UINT64_C(1)
-		                                                              << (s - 1u);
-		struct mpcal_i128 q;
-		q.lo = (a.lo >> s) | ((uint64_t)a.hi << (64u - s));
-		q.hi = a.hi >> s;
-		if (rem > half || (rem == half && (q.lo & 1u))) {
-			q.lo++;
-			q.hi += q.lo == 0;
-		}
-		return q;
-	}
+	if (s < 64u) /* in words: no 128-bit shift (the Kalman products shift by <= 62) */
+		return mpcal_i128_rshift_round_portable(a, s);
 	return mpcal_i128_from_native(mpcal_fx_n128_rshift_round(mpcal_i128_to_native(a), s));
 }
 #else

@@ -119,18 +119,6 @@ enum adis_read_result adis_read_sample(struct adis_dev *d, struct adis_raw *out,
 /* Reads STATUS (clears it) with the current timing. */
 int adis_read_status(struct adis_dev *d, uint16_t *status);
 
-/* Decoding [DS p.14, Tables 9..14]. */
-static inline int16_t adis_sext14(uint16_t w)
-{
-	int32_t v = (int32_t)(w & 0x3FFFu);
-	return (int16_t)(v >= 0x2000 ? v - 0x4000 : v);
-}
-static inline int16_t adis_sext12(uint16_t w)
-{
-	int32_t v = (int32_t)(w & 0x0FFFu);
-	return (int16_t)(v >= 0x0800 ? v - 0x1000 : v);
-}
-
 #ifdef __cplusplus
 }
 #endif

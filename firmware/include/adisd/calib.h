@@ -11,8 +11,9 @@
  *   f_i -= f_i * ks_i/(1+s_i) * dT_i         (only with temperature terms)
  * then saturated to int32 (counted, MPCAL_SF_CAL_SAT). The optional temperature
  * terms are first order around reference_c with the axis's own temperature
- * sensor. The file format is the "Output" of the mpcal issue; README.md
- * ("Calibration file") lists what adisd reads and checks. */
+ * sensor. The file is the one `mpcal fit` writes (host/README.md, "Calibration
+ * file"); firmware/README.md ("Calibration file") lists what adisd reads and
+ * checks. */
 #ifndef ADISD_CALIB_H
 #define ADISD_CALIB_H
 

@@ -9,20 +9,11 @@
 
 #include "adisd/adis.h"
 #include "adisd/resampler.h"
+#include "mpcal/exit_codes.h" /* MPCAL_EXIT_*: adisd's exit codes */
 
 #ifdef __cplusplus
 extern "C" {
 #endif
-
-/* sysexits.h-style exit codes */
-#define ADISD_EXIT_OK          0
-#define ADISD_EXIT_USAGE       64
-#define ADISD_EXIT_DATAERR     65 /* a bad calibration file */
-#define ADISD_EXIT_NOINPUT     66 /* an input file cannot be opened */
-#define ADISD_EXIT_UNAVAILABLE 69 /* the sensor never came up */
-#define ADISD_EXIT_SOFTWARE    70
-#define ADISD_EXIT_IOERR       74
-#define ADISD_EXIT_CONFIG      78
 
 #define ADISD_PATH_MAX 256
 
@@ -70,9 +61,9 @@ void adisd_options_defaults(struct adisd_options *o);
 /* Parses argv (and the --config file). Returns -1 to continue, otherwise the
  * exit code (0 after --help/--version). Messages go to stderr. */
 int adisd_options_parse(struct adisd_options *o, int argc, char **argv);
-/* Reads an INI file into o: 0, or ADISD_EXIT_CONFIG with "file:line: why". */
+/* Reads an INI file into o: 0, or MPCAL_EXIT_CONFIG with "file:line: why". */
 int adisd_options_load_ini(struct adisd_options *o, const char *path, char *err, size_t errlen);
-/* Cross-field checks: 0 or ADISD_EXIT_CONFIG / _USAGE with a message. */
+/* Cross-field checks: 0 or MPCAL_EXIT_CONFIG / _USAGE with a message. */
 int adisd_options_validate(const struct adisd_options *o, char *err, size_t errlen);
 /* Writes the effective settings (for --check-config). */
 void adisd_options_print(const struct adisd_options *o, void *fp /* FILE* */);

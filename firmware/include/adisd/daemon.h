@@ -132,7 +132,7 @@ struct adisd {
 	struct mpcal_can_health health;
 };
 
-/* Opens everything the options ask for. 0, or an ADISD_EXIT_* code with the
+/* Opens everything the options ask for. 0, or an MPCAL_EXIT_* code with the
  * reason logged. */
 int adisd_setup(struct adisd *d, const struct adisd_options *o);
 /* Runs until stopped, the duration is reached, the scenario/trace ends, or
@@ -153,7 +153,7 @@ void adisd_filter_sample(struct adisd *d, struct mpcal_sample *s, int64_t edge_n
 void adisd_process_sample(struct adisd *d, const struct adis_raw *raw, int64_t edge_ns,
                           uint64_t missed, int64_t host_read_end);
 /* Sensor start-up with the configured retries and backoff (also used to
- * re-initialise). 0 or ADISD_EXIT_UNAVAILABLE. */
+ * re-initialise). 0 or MPCAL_EXIT_UNAVAILABLE. */
 int adisd_start_sensor(struct adisd *d, bool reinit);
 
 #ifdef __cplusplus
