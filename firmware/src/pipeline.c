@@ -44,24 +44,27 @@ void adisd_rec_event(struct adisd *d, uint16_t code, uint32_t value, const char 
 
 /* --- per sample */
 
+/* A STATUS condition that lasts: counted while its bits are set, its episode
+ * ended (and logged once) when they clear. */
+static void status_episode(struct adisd *d, unsigned bits, enum adisd_event e, uint16_t st,
+                           int64_t t)
+{
+	if (bits)
+		adisd_ev(&d->ev, e, 1, st, t);
+	else
+		adisd_ev_clear(&d->ev, e, t);
+}
+
 static void decode_status(struct adisd *d, uint16_t st, int64_t t)
 {
 	d->cnt.status_reads++;
 	for (unsigned b = 0; b < 16; b++)
 		if (st & (1u << b))
 			d->cnt.status_bits[b]++;
-	if (st & (ADIS_STATUS_ALARM1 | ADIS_STATUS_ALARM2))
-		adisd_ev(&d->ev, ADISD_EV_ALARM, 1, st, t);
-	else
-		adisd_ev_clear(&d->ev, ADISD_EV_ALARM, t);
-	if (st & ADIS_STATUS_OVERRANGE)
-		adisd_ev(&d->ev, ADISD_EV_OVERRANGE, 1, st, t);
-	else
-		adisd_ev_clear(&d->ev, ADISD_EV_OVERRANGE, t);
-	if (st & (ADIS_STATUS_VCC_HIGH | ADIS_STATUS_VCC_LOW))
-		adisd_ev(&d->ev, ADISD_EV_SUPPLY, 1, st, t);
-	else
-		adisd_ev_clear(&d->ev, ADISD_EV_SUPPLY, t);
+	status_episode(d, st & (ADIS_STATUS_ALARM1 | ADIS_STATUS_ALARM2), ADISD_EV_ALARM, st, t);
+	status_episode(d, st & ADIS_STATUS_OVERRANGE, ADISD_EV_OVERRANGE, st, t);
+	status_episode(d, st & (ADIS_STATUS_VCC_HIGH | ADIS_STATUS_VCC_LOW), ADISD_EV_SUPPLY, st,
+	               t);
 	if (st & ADIS_STATUS_SPI_FAIL)
 		adisd_ev(&d->ev, ADISD_EV_SPI_COMM, 1, st, t);
 	if (st & ADIS_STATUS_FLASH_FAIL)

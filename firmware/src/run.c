@@ -386,6 +386,18 @@ static enum adisd_event read_fault_event(enum adis_read_result r)
 	                                  : ADISD_EV_SPI_ERROR;
 }
 
+/* One more fault in a row of its kind (*in_row); at the configured threshold
+ * the sensor is re-initialised. 0, or the exit code when it cannot be. */
+static int count_fault(struct adisd *d, uint32_t *in_row, enum adisd_event why, bool *after_reinit)
+{
+	if (++*in_row < d->opt.fault_threshold)
+		return 0;
+	int rc = reinit(d, why, *in_row);
+	if (rc == 0)
+		*after_reinit = true;
+	return rc;
+}
+
 int adisd_run(struct adisd *d)
 {
 	int rc = adisd_start_sensor(d, false);
@@ -419,11 +431,9 @@ int adisd_run(struct adisd *d)
 		if (w == 0) {
 			int64_t now = adisd_now(&d->clk);
 			adisd_ev(&d->ev, ADISD_EV_DRDY_TIMEOUT, 1, now, now);
-			if (++d->timeouts_in_row >= d->opt.fault_threshold) {
-				if ((rc = reinit(d, ADISD_EV_DRDY_TIMEOUT, d->timeouts_in_row)))
-					return rc;
-				after_reinit = true;
-			}
+			if ((rc = count_fault(d, &d->timeouts_in_row, ADISD_EV_DRDY_TIMEOUT,
+			                      &after_reinit)))
+				return rc;
 			between_samples(d);
 			continue;
 		}
@@ -467,11 +477,8 @@ int adisd_run(struct adisd *d)
 			}
 			/* Stale and torn reads are timing events, not a sensor fault. */
 			if (e != ADISD_EV_STALE && e != ADISD_EV_LATE_READ &&
-			    ++d->bad_reads >= d->opt.fault_threshold) {
-				if ((rc = reinit(d, e, d->bad_reads)))
-					return rc;
-				after_reinit = true;
-			}
+			    (rc = count_fault(d, &d->bad_reads, e, &after_reinit)))
+				return rc;
 			between_samples(d);
 			continue;
 		}
