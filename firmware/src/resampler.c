@@ -129,17 +129,29 @@ static void combine(const struct mpcal_sample *const y[4], const int32_t *const 
 		    mpcal_fx_rshift_round_half_up((int64_t)w0 * v[0][c] + (int64_t)w1 * v[1][c] +
 		                                      (int64_t)w2 * v[2][c] + (int64_t)w3 * v[3][c],
 		                                  30);
+	/* Saturation is rare (a cubic overshoot at a range limit): one range test
+	 * of the twelve sums, and the counting clamps only when one is out. The
+	 * 14-bit words can only leave the word range, the values int32. */
+	bool in_range = true;
+	for (int c = 0; c < 6; c++)
+		in_range &= r[c] >= -8192 && r[c] <= 8191;
+	for (int c = 6; c < 12; c++)
+		in_range &= r[c] >= INT32_MIN && r[c] <= INT32_MAX;
+	if (!in_range) {
+		for (int c = 0; c < 6; c++)
+			r[c] = mpcal_fx_clamp64(r[c], -8192, 8191, &sat);
+		for (int c = 6; c < 12; c++)
+			r[c] = mpcal_fx_sat32(r[c], &sat);
+	}
 	*o = *n;
 	for (unsigned c = 0; c < 6; c++) {
-		/* 14-bit words: the sum is small, only the word range can be left */
-		const int64_t x = mpcal_fx_clamp64(r[c], -8192, 8191, &sat);
 		const unsigned ch = MPCAL_RAW_GYRO_X + c;
-		o->raw[ch] = (uint16_t)(((uint32_t)(int32_t)x & ADIS_OUT_MASK14) |
+		o->raw[ch] = (uint16_t)(((uint32_t)(int32_t)r[c] & ADIS_OUT_MASK14) |
 		                        (n->raw[ch] & (ADIS_OUT_ND | ADIS_OUT_EA)));
 	}
 	for (unsigned c = 0; c < 3; c++) {
-		o->accel[c] = mpcal_fx_sat32(r[6 + c], &sat);
-		o->gyro[c] = mpcal_fx_sat32(r[9 + c], &sat);
+		o->accel[c] = (int32_t)r[6 + c];
+		o->gyro[c] = (int32_t)r[9 + c];
 	}
 	/* The two samples that bracket the grid time decide flags and STATUS. */
 	const struct mpcal_sample *a = y[1], *b = y[2];

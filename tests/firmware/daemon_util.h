@@ -47,6 +47,7 @@ struct Result {
 	std::vector<mpcal_rec_event> events;
 	mpcal_rec_header header{};
 	std::string can_log;
+	bool stop_requested_after_run = false; // the signal flag as adisd_run left it
 };
 
 inline std::vector<mpcal_sample> read_recording(const std::string &path, Result *r)
@@ -101,6 +102,7 @@ inline Result run(std::function<void(adisd_options &)> tweak,
 		if (after_setup)
 			after_setup(*r.d);
 		r.rc = adisd_run(r.d.get());
+		r.stop_requested_after_run = adisd_stop_requested != 0;
 	}
 	adisd_teardown(r.d.get());
 	adisd_stop_requested = 0;

@@ -51,6 +51,7 @@ TEST(Daemon, SteadyRunGivesDurationTimesRateOnTheGrid)
 	});
 	ASSERT_EQ(r.rc, 0);
 	ASSERT_EQ(r.samples.size(), 600u);
+	EXPECT_FALSE(r.stop_requested_after_run) << "a timed run ends by its own condition";
 	expect_grid(r.samples, false);
 	for (const auto &s : r.samples) {
 		EXPECT_TRUE(s.flags & MPCAL_SF_RESAMPLED);

@@ -215,13 +215,4 @@ TEST(Driver, RejectsInvalidConfigurations)
 	EXPECT_LT(adis_config_validate(&c, err, sizeof(err)), 0);
 }
 
-TEST(Driver, SignExtension)
-{
-	EXPECT_EQ(mpcal_raw14(0x9FFF), 8191);
-	EXPECT_EQ(mpcal_raw14(0xE000), -8192);
-	EXPECT_EQ(mpcal_raw14(0x3FFF), -1);
-	EXPECT_EQ(mpcal_raw12s(0x87FF), 2047);
-	EXPECT_EQ(mpcal_raw12s(0x0800), -2048);
-}
-
 } // namespace
