@@ -497,7 +497,7 @@ int adisd_options_load_ini(struct adisd_options *o, const char *path, char *err,
 	FILE *f = mpcal_fopen_user_file(path, false, why, sizeof why);
 	if (!f) {
 		snprintf(err, errlen, "%s: cannot open: %s", quote(path).s, why);
-		return ADISD_EXIT_CONFIG;
+		return MPCAL_EXIT_CONFIG;
 	}
 	const int rc = adisd_options_read_ini(o, f, path, err, errlen);
 	fclose(f);
@@ -513,11 +513,11 @@ int adisd_options_read_ini(struct adisd_options *o, FILE *f, const char *path, c
 	const bool read_error = ferror(reader.f) != 0;
 	if (rc == -2) {
 		snprintf(err, errlen, "%s: out of memory", path);
-		return ADISD_EXIT_CONFIG;
+		return MPCAL_EXIT_CONFIG;
 	}
 	if (read_error) {
 		snprintf(err, errlen, "%s: read error after line %d", path, reader.lineno);
-		return ADISD_EXIT_CONFIG;
+		return MPCAL_EXIT_CONFIG;
 	}
 	/* the first problem in the file, whichever kind it is */
 	int line = rc > 0 ? rc : 0;
@@ -533,7 +533,7 @@ int adisd_options_read_ini(struct adisd_options *o, FILE *f, const char *path, c
 	}
 	if (line) {
 		snprintf(err, errlen, "%s:%d: %s", path, line, what);
-		return ADISD_EXIT_CONFIG;
+		return MPCAL_EXIT_CONFIG;
 	}
 	return 0;
 }
@@ -599,7 +599,7 @@ static int check_distinct_files(const struct adisd_options *o, char *err, size_t
 				         "file of "
 				         "its own",
 				         files[i].what, files[j].what, quote(files[i].path).s);
-				return ADISD_EXIT_USAGE;
+				return MPCAL_EXIT_USAGE;
 			}
 		}
 	}
@@ -612,17 +612,17 @@ int adisd_options_validate(const struct adisd_options *o, char *err, size_t errl
 		snprintf(err, errlen,
 		         "no sensor: give --sensor spidev:/dev/spidevB.C or "
 		         "--sensor emu:SCENARIO (or [sensor] source)");
-		return ADISD_EXIT_USAGE;
+		return MPCAL_EXIT_USAGE;
 	}
 	if (o->sensor[0] && strncmp(o->sensor, "spidev:", 7) && strncmp(o->sensor, "emu:", 4)) {
 		snprintf(err, errlen,
 		         "sensor \"%s\": spidev:/dev/spidevB.C or emu:SCENARIO expected",
 		         quote(o->sensor).s);
-		return ADISD_EXIT_USAGE;
+		return MPCAL_EXIT_USAGE;
 	}
 	if (o->replay_spi[0] && o->record_spi[0]) {
 		snprintf(err, errlen, "--replay-spi and --record-spi exclude each other");
-		return ADISD_EXIT_USAGE;
+		return MPCAL_EXIT_USAGE;
 	}
 	const int distinct = check_distinct_files(o, err, errlen);
 	if (distinct)
@@ -634,12 +634,12 @@ int adisd_options_validate(const struct adisd_options *o, char *err, size_t errl
 			snprintf(err, errlen,
 			         "data-ready \"%s\": CHIP:LINE expected (gpiochip0:17)",
 			         quote(o->drdy).s);
-			return ADISD_EXIT_USAGE;
+			return MPCAL_EXIT_USAGE;
 		}
 	}
 	if (o->backoff_min_ns > o->backoff_max_ns) {
 		snprintf(err, errlen, "backoff_min_ms is larger than backoff_max_ms");
-		return ADISD_EXIT_CONFIG;
+		return MPCAL_EXIT_CONFIG;
 	}
 	if (!o->rate_native && o->adis.smpl_prd != ADIS_SMPL_PRD_200HZ) {
 		/* The grid can be made from any rate above 200 Hz, but below it the
@@ -650,13 +650,13 @@ int adisd_options_validate(const struct adisd_options *o, char *err, size_t errl
 			         "rate 200 needs a sensor rate above 200 Hz; SMPL_PRD 0x%02x "
 			         "gives %.1f Hz (use --rate native)",
 			         o->adis.smpl_prd, 1e9 / (double)p);
-			return ADISD_EXIT_CONFIG;
+			return MPCAL_EXIT_CONFIG;
 		}
 	}
 	char e2[160];
 	if (adis_config_validate(&o->adis, e2, sizeof(e2)) < 0) {
 		snprintf(err, errlen, "%s", e2);
-		return ADISD_EXIT_CONFIG;
+		return MPCAL_EXIT_CONFIG;
 	}
 	return 0;
 }
@@ -734,7 +734,7 @@ static int bad_arg(const char *opt, const char *v, const char *why)
 {
 	fprintf(stderr, "adisd: %s \"%s\": %s%s\nTry 'adisd --help'.\n", opt, quote(v).s, why,
 	        number_form_hint(v));
-	return ADISD_EXIT_USAGE;
+	return MPCAL_EXIT_USAGE;
 }
 
 int adisd_options_parse(struct adisd_options *o, int argc, char **argv)
@@ -826,13 +826,13 @@ int adisd_options_parse(struct adisd_options *o, int argc, char **argv)
 			break;
 		default:
 			fprintf(stderr, "Try 'adisd --help'.\n");
-			return ADISD_EXIT_USAGE;
+			return MPCAL_EXIT_USAGE;
 		}
 	}
 	if (optind < argc) {
 		fprintf(stderr, "adisd: unexpected argument \"%s\"\nTry 'adisd --help'.\n",
 		        quote(argv[optind]).s);
-		return ADISD_EXIT_USAGE;
+		return MPCAL_EXIT_USAGE;
 	}
 	char err[700];
 	int rc = adisd_options_validate(o, err, sizeof(err));

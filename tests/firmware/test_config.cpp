@@ -90,7 +90,7 @@ TEST(Config, ErrorsNameFileLineAndKey)
 		adisd_options_defaults(&o);
 		char err[300] = "";
 		EXPECT_EQ(adisd_options_load_ini(&o, f.c_str(), err, sizeof(err)),
-		          ADISD_EXIT_CONFIG)
+		          MPCAL_EXIT_CONFIG)
 		    << c.text;
 		EXPECT_NE(std::string(err).find(f), std::string::npos) << err;
 		EXPECT_NE(std::string(err).find(c.expect), std::string::npos) << err;
@@ -103,16 +103,16 @@ TEST(Config, CrossFieldChecks)
 	adisd_options o;
 	char err[300];
 	adisd_options_defaults(&o);
-	EXPECT_EQ(adisd_options_validate(&o, err, sizeof(err)), ADISD_EXIT_USAGE); // no sensor
+	EXPECT_EQ(adisd_options_validate(&o, err, sizeof(err)), MPCAL_EXIT_USAGE); // no sensor
 	snprintf(o.sensor, sizeof(o.sensor), "emu:x");
 	o.adis.range = ADIS_SENS_RANGE_75;
 	o.adis.filter_m = 2;
-	EXPECT_EQ(adisd_options_validate(&o, err, sizeof(err)), ADISD_EXIT_CONFIG);
+	EXPECT_EQ(adisd_options_validate(&o, err, sizeof(err)), MPCAL_EXIT_CONFIG);
 	EXPECT_NE(std::string(err).find("M >= 4"), std::string::npos) << err;
 	adisd_options_defaults(&o);
 	snprintf(o.sensor, sizeof(o.sensor), "emu:x");
 	o.adis.smpl_prd = 0x0A; // 148.9 Hz cannot make a 200 Hz grid
-	EXPECT_EQ(adisd_options_validate(&o, err, sizeof(err)), ADISD_EXIT_CONFIG);
+	EXPECT_EQ(adisd_options_validate(&o, err, sizeof(err)), MPCAL_EXIT_CONFIG);
 	EXPECT_NE(std::string(err).find("--rate native"), std::string::npos) << err;
 	o.rate_native = true;
 	o.adis.sclk_fast_hz = 300000;
@@ -122,13 +122,13 @@ TEST(Config, CrossFieldChecks)
 TEST(Config, BadCommandLines)
 {
 	adisd_options o;
-	EXPECT_EQ(parse_args(&o, {"--sensor", "usb:/dev/x"}), ADISD_EXIT_USAGE);
-	EXPECT_EQ(parse_args(&o, {"--sensor", "emu:x", "--rate", "100"}), ADISD_EXIT_USAGE);
-	EXPECT_EQ(parse_args(&o, {"--sensor", "emu:x", "--drdy", "gpiochip0"}), ADISD_EXIT_USAGE);
-	EXPECT_EQ(parse_args(&o, {"--sensor", "emu:x", "--duration", "-1"}), ADISD_EXIT_USAGE);
-	EXPECT_EQ(parse_args(&o, {"--sensor", "emu:x", "stray"}), ADISD_EXIT_USAGE);
-	EXPECT_EQ(parse_args(&o, {"--config", "/nonexistent/adisd.conf"}), ADISD_EXIT_CONFIG);
-	EXPECT_EQ(parse_args(&o, {"--replay-spi", "a", "--record-spi", "b"}), ADISD_EXIT_USAGE);
+	EXPECT_EQ(parse_args(&o, {"--sensor", "usb:/dev/x"}), MPCAL_EXIT_USAGE);
+	EXPECT_EQ(parse_args(&o, {"--sensor", "emu:x", "--rate", "100"}), MPCAL_EXIT_USAGE);
+	EXPECT_EQ(parse_args(&o, {"--sensor", "emu:x", "--drdy", "gpiochip0"}), MPCAL_EXIT_USAGE);
+	EXPECT_EQ(parse_args(&o, {"--sensor", "emu:x", "--duration", "-1"}), MPCAL_EXIT_USAGE);
+	EXPECT_EQ(parse_args(&o, {"--sensor", "emu:x", "stray"}), MPCAL_EXIT_USAGE);
+	EXPECT_EQ(parse_args(&o, {"--config", "/nonexistent/adisd.conf"}), MPCAL_EXIT_CONFIG);
+	EXPECT_EQ(parse_args(&o, {"--replay-spi", "a", "--record-spi", "b"}), MPCAL_EXIT_USAGE);
 }
 
 std::string load_error(const std::string &text, int *rc = nullptr)
@@ -169,7 +169,7 @@ TEST(Config, ALongLineIsRefusedAsLongNotAsASyntaxError)
 	EXPECT_EQ(rc, 0);
 	const std::string path = "/tmp/" + std::string(235, 'd') + "/x.adisrec"; // 244 characters
 	const std::string msg = load_error("[output]\nrate = 200\nlog = " + path + "\n", &rc);
-	EXPECT_EQ(rc, ADISD_EXIT_CONFIG);
+	EXPECT_EQ(rc, MPCAL_EXIT_CONFIG);
 	EXPECT_EQ(msg, ":3: line longer than 197 characters, the most one takes") << msg;
 	// the same path is fine on the command line
 	adisd_options o;
@@ -182,9 +182,9 @@ TEST(Config, NumbersAreDecimalWithoutSignOrLeadingZero)
 	int rc = 0;
 	// 010 would be octal 8 to strtoull's base 0
 	EXPECT_NE(load_error("[output]\ncan_node = 010\n", &rc).find("decimal"), std::string::npos);
-	EXPECT_EQ(rc, ADISD_EXIT_CONFIG);
+	EXPECT_EQ(rc, MPCAL_EXIT_CONFIG);
 	EXPECT_NE(load_error("[output]\ncan_node = +5\n", &rc).find("1..63"), std::string::npos);
-	EXPECT_EQ(rc, ADISD_EXIT_CONFIG);
+	EXPECT_EQ(rc, MPCAL_EXIT_CONFIG);
 	EXPECT_EQ(load_error("[output]\ncan_node = 10\n", &rc), "");
 	EXPECT_EQ(rc, 0);
 	// a register value may be hexadecimal with an explicit 0x
@@ -195,14 +195,14 @@ TEST(Config, NumbersAreDecimalWithoutSignOrLeadingZero)
 	EXPECT_EQ(load_error("[sensor]\nsmpl_prd = 0x\n", &rc).substr(0, 3), ":2:");
 	adisd_options o;
 	// " -1" became 18446744073709551615
-	EXPECT_EQ(parse_args(&o, {"--sensor", "emu:x", "--seed", " -1"}), ADISD_EXIT_USAGE);
-	EXPECT_EQ(parse_args(&o, {"--sensor", "emu:x", "--seed", "-1"}), ADISD_EXIT_USAGE);
+	EXPECT_EQ(parse_args(&o, {"--sensor", "emu:x", "--seed", " -1"}), MPCAL_EXIT_USAGE);
+	EXPECT_EQ(parse_args(&o, {"--sensor", "emu:x", "--seed", "-1"}), MPCAL_EXIT_USAGE);
 	EXPECT_EQ(parse_args(&o, {"--sensor", "emu:x", "--seed", "18446744073709551615"}), -1);
 	EXPECT_EQ(o.emu_seed, UINT64_MAX);
 	EXPECT_EQ(parse_args(&o, {"--sensor", "emu:x", "--seed", "18446744073709551616"}),
-	          ADISD_EXIT_USAGE);
-	EXPECT_EQ(parse_args(&o, {"--sensor", "emu:x", "--duration", " 2"}), ADISD_EXIT_USAGE);
-	EXPECT_EQ(parse_args(&o, {"--sensor", "emu:x", "--duration", "inf"}), ADISD_EXIT_USAGE);
+	          MPCAL_EXIT_USAGE);
+	EXPECT_EQ(parse_args(&o, {"--sensor", "emu:x", "--duration", " 2"}), MPCAL_EXIT_USAGE);
+	EXPECT_EQ(parse_args(&o, {"--sensor", "emu:x", "--duration", "inf"}), MPCAL_EXIT_USAGE);
 	EXPECT_EQ(parse_args(&o, {"--sensor", "emu:x", "--duration", ".5"}), -1);
 	EXPECT_EQ(o.duration_ns, 500000000);
 }
@@ -210,15 +210,15 @@ TEST(Config, NumbersAreDecimalWithoutSignOrLeadingZero)
 TEST(Config, ADurationThatGivesNoSampleIsAnErrorNotForever)
 {
 	adisd_options o;
-	EXPECT_EQ(parse_args(&o, {"--sensor", "emu:x", "--duration", "0"}), ADISD_EXIT_USAGE);
-	EXPECT_EQ(parse_args(&o, {"--sensor", "emu:x", "--duration", "1e-10"}), ADISD_EXIT_USAGE);
-	EXPECT_EQ(parse_args(&o, {"--sensor", "emu:x", "--duration", "0.004"}), ADISD_EXIT_USAGE);
+	EXPECT_EQ(parse_args(&o, {"--sensor", "emu:x", "--duration", "0"}), MPCAL_EXIT_USAGE);
+	EXPECT_EQ(parse_args(&o, {"--sensor", "emu:x", "--duration", "1e-10"}), MPCAL_EXIT_USAGE);
+	EXPECT_EQ(parse_args(&o, {"--sensor", "emu:x", "--duration", "0.004"}), MPCAL_EXIT_USAGE);
 	EXPECT_EQ(parse_args(&o, {"--sensor", "emu:x", "--duration", "0.005"}), -1);
 	EXPECT_EQ(o.duration_ns, 5000000);
 	int rc = 0;
 	EXPECT_NE(load_error("[run]\nduration = 0\n", &rc).find("until stopped"),
 	          std::string::npos);
-	EXPECT_EQ(rc, ADISD_EXIT_CONFIG);
+	EXPECT_EQ(rc, MPCAL_EXIT_CONFIG);
 	// no key: until stopped
 	EXPECT_EQ(parse_args(&o, {"--sensor", "emu:x"}), -1);
 	EXPECT_EQ(o.duration_ns, 0);
@@ -229,10 +229,10 @@ TEST(Config, InterfaceNamesAreCheckedAsTheKernelChecksThem)
 	int rc = 0;
 	EXPECT_NE(load_error("[output]\ncan_log_iface = a b\n", &rc).find("interface name"),
 	          std::string::npos);
-	EXPECT_EQ(rc, ADISD_EXIT_CONFIG);
+	EXPECT_EQ(rc, MPCAL_EXIT_CONFIG);
 	for (const char *bad : {"a b", "can/0", "can:0", "..", "0123456789abcdef"}) {
 		adisd_options o;
-		EXPECT_EQ(parse_args(&o, {"--sensor", "emu:x", "--can", bad}), ADISD_EXIT_USAGE)
+		EXPECT_EQ(parse_args(&o, {"--sensor", "emu:x", "--can", bad}), MPCAL_EXIT_USAGE)
 		    << bad;
 	}
 	adisd_options o;
@@ -246,14 +246,14 @@ TEST(Config, TwoOutputsOnOnePathAreRefused)
 {
 	adisd_options o;
 	EXPECT_EQ(parse_args(&o, {"--sensor", "emu:x", "--log", "x", "--can-log", "x"}),
-	          ADISD_EXIT_USAGE);
+	          MPCAL_EXIT_USAGE);
 	EXPECT_EQ(parse_args(&o, {"--sensor", "emu:x", "--log", "x", "--can-log", "./x"}),
-	          ADISD_EXIT_USAGE);
+	          MPCAL_EXIT_USAGE);
 	EXPECT_EQ(parse_args(&o, {"--sensor", "emu:x", "--log", "/tmp/c.json", "--calib",
 	                          "/tmp/../tmp/c.json"}),
-	          ADISD_EXIT_USAGE);
+	          MPCAL_EXIT_USAGE);
 	EXPECT_EQ(parse_args(&o, {"--sensor", "emu:x", "--record-spi", "t", "--can-log", "t"}),
-	          ADISD_EXIT_USAGE);
+	          MPCAL_EXIT_USAGE);
 	EXPECT_EQ(parse_args(&o, {"--sensor", "emu:x", "--log", "x.adisrec", "--can-log", "x.log"}),
 	          -1);
 	char err[300];
@@ -261,7 +261,7 @@ TEST(Config, TwoOutputsOnOnePathAreRefused)
 	snprintf(o.sensor, sizeof o.sensor, "emu:x");
 	snprintf(o.log_path, sizeof o.log_path, "same");
 	snprintf(o.can_log, sizeof o.can_log, "same");
-	EXPECT_EQ(adisd_options_validate(&o, err, sizeof err), ADISD_EXIT_USAGE);
+	EXPECT_EQ(adisd_options_validate(&o, err, sizeof err), MPCAL_EXIT_USAGE);
 	EXPECT_NE(std::string(err).find("the same file \"same\""), std::string::npos) << err;
 }
 
@@ -277,7 +277,7 @@ TEST(Config, MessagesQuoteTheInputSafely)
 	// a 5000-character argument is cut, with its length
 	adisd_options o;
 	testing::internal::CaptureStderr();
-	EXPECT_EQ(parse_args(&o, {"--sensor", std::string(5000, 'x')}), ADISD_EXIT_USAGE);
+	EXPECT_EQ(parse_args(&o, {"--sensor", std::string(5000, 'x')}), MPCAL_EXIT_USAGE);
 	const std::string err = testing::internal::GetCapturedStderr();
 	EXPECT_NE(err.find(std::string(64, 'x') + "... (5000 bytes)"), std::string::npos) << err;
 	EXPECT_LT(err.size(), 400u) << err;
@@ -293,9 +293,9 @@ TEST(Config, AFifoOrADirectoryIsRefusedWithoutBlocking)
 	adisd_options_defaults(&o);
 	char err[300] = "";
 	// with no writer, a blocking open would never return
-	EXPECT_EQ(adisd_options_load_ini(&o, fifo.c_str(), err, sizeof err), ADISD_EXIT_CONFIG);
+	EXPECT_EQ(adisd_options_load_ini(&o, fifo.c_str(), err, sizeof err), MPCAL_EXIT_CONFIG);
 	EXPECT_NE(std::string(err).find("a FIFO, not a regular file"), std::string::npos) << err;
-	EXPECT_EQ(adisd_options_load_ini(&o, dir, err, sizeof err), ADISD_EXIT_CONFIG);
+	EXPECT_EQ(adisd_options_load_ini(&o, dir, err, sizeof err), MPCAL_EXIT_CONFIG);
 	EXPECT_NE(std::string(err).find("a directory"), std::string::npos) << err;
 	unlink(fifo.c_str());
 	rmdir(dir);

@@ -52,6 +52,7 @@ TEST(Daemon, SteadyRunGivesDurationTimesRateOnTheGrid)
 	});
 	ASSERT_EQ(r.rc, 0);
 	ASSERT_EQ(r.samples.size(), 600u);
+	EXPECT_FALSE(r.stop_requested_after_run) << "a timed run ends by its own condition";
 	expect_grid(r.samples, false);
 	for (const auto &s : r.samples) {
 		EXPECT_TRUE(s.flags & MPCAL_SF_RESAMPLED);
@@ -283,7 +284,7 @@ TEST(Daemon, SensorThatNeverAnswersExitsUnavailable)
 		snprintf(o.sensor, sizeof(o.sensor), "%s", src.c_str());
 		o.max_start_attempts = 4;
 	});
-	EXPECT_EQ(r.rc, ADISD_EXIT_UNAVAILABLE);
+	EXPECT_EQ(r.rc, MPCAL_EXIT_UNAVAILABLE);
 	EXPECT_EQ(ev(r, ADISD_EV_START_FAIL), 4u);
 	EXPECT_TRUE(r.samples.empty());
 }
@@ -449,7 +450,7 @@ TEST(Daemon, SighupReloadsTheCalibrationWithoutLosingASample)
 			snprintf(o.sensor, sizeof(o.sensor), "%s", src.c_str());
 			snprintf(o.calib_path, sizeof(o.calib_path), "%s", cal.c_str());
 		});
-		EXPECT_EQ(bad.rc, ADISD_EXIT_DATAERR);
+		EXPECT_EQ(bad.rc, MPCAL_EXIT_DATAERR);
 	}
 	Injector in2;
 	Injector &inr = in2;
