@@ -11,7 +11,9 @@ mpcal_add_gtest(test_formats
           test_robustness.cpp
   LIBS mpcal_formats
   LABELS formats)
-target_compile_definitions(test_formats PRIVATE MPCAL_FORMATS_HOST_TOOLS=${_fmt_host_tools})
+target_compile_definitions(test_formats PRIVATE MPCAL_FORMATS_HOST_TOOLS=${_fmt_host_tools}
+                                               MPCAL_GENERATED_DBC="${MPCAL_GENERATED_DBC}")
+add_dependencies(test_formats mpcal_can_dbc)
 
 # Benchmark program (not a test): per-sample instruction counts under callgrind.
 add_executable(bench_formats bench/bench_formats.c)

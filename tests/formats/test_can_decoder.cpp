@@ -73,6 +73,13 @@ struct Dec {
 		mpcal_can_decoder_flush(d.get());
 		pop();
 	}
+	// The whole stream, then the end of it.
+	void decode(const std::vector<mpcal_can_frame> &frames)
+	{
+		for (auto &f : frames)
+			push(f);
+		flush();
+	}
 	const mpcal_can_decoder_stats &stats() const
 	{
 		return d->stats;
@@ -119,6 +126,17 @@ mpcal_sample expected_from_wire(const mpcal_sample &in, bool gyro_range_known)
 	return e;
 }
 
+// Every sample of the stream came out, as the wire carries it.
+void expect_as_sent(const Dec &dec, const std::vector<mpcal_sample> &sent, bool gyro_range_known)
+{
+	ASSERT_EQ(dec.out.samples.size(), sent.size());
+	for (size_t i = 0; i < sent.size(); i++) {
+		SCOPED_TRACE(i);
+		fmt_test::expect_sample_eq(dec.out.samples[i],
+		                           expected_from_wire(sent[i], gyro_range_known));
+	}
+}
+
 } // namespace
 
 TEST(CanDecoder, RoundTripExactOnTheGrid)
@@ -127,16 +145,10 @@ TEST(CanDecoder, RoundTripExactOnTheGrid)
 	Stream st = make_stream(0, 1000, cfg);
 	Dec dec(cfg);
 	mpcal_can_decoder_set_sens_avg(dec.d.get(), 0x0402);
-	for (auto &f : st.frames)
-		dec.push(f);
-	dec.flush();
-	ASSERT_EQ(dec.out.samples.size(), st.samples.size());
-	for (size_t i = 0; i < st.samples.size(); i++) {
-		SCOPED_TRACE(i);
-		fmt_test::expect_sample_eq(dec.out.samples[i],
-		                           expected_from_wire(st.samples[i], true));
-		EXPECT_EQ(dec.out.gaps[i], 0u);
-	}
+	dec.decode(st.frames);
+	expect_as_sent(dec, st.samples, true);
+	for (size_t i = 0; i < st.samples.size(); i++)
+		EXPECT_EQ(dec.out.gaps[i], 0u) << i;
 	EXPECT_EQ(dec.stats().gaps, 0u);
 	EXPECT_EQ(dec.stats().incomplete, 0u);
 	EXPECT_EQ(dec.stats().timerefs, 5u);
@@ -148,13 +160,8 @@ TEST(CanDecoder, WithoutGyroRangeKeepsWireValues)
 	mpcal_can_config cfg = default_cfg();
 	Stream st = make_stream(0, 50, cfg);
 	Dec dec(cfg);
-	for (auto &f : st.frames)
-		dec.push(f);
-	dec.flush();
-	ASSERT_EQ(dec.out.samples.size(), 50u);
-	for (size_t i = 0; i < 50; i++)
-		fmt_test::expect_sample_eq(dec.out.samples[i],
-		                           expected_from_wire(st.samples[i], false));
+	dec.decode(st.frames);
+	expect_as_sent(dec, st.samples, false);
 }
 
 TEST(CanDecoder, HealthConfigPageGivesTheGyroRange)
@@ -314,10 +321,7 @@ TEST(CanDecoder, DuplicatedFramesAreIgnored)
 		dec.push(f);
 	}
 	dec.flush();
-	ASSERT_EQ(dec.out.samples.size(), 300u);
-	for (size_t i = 0; i < 300; i++)
-		fmt_test::expect_sample_eq(dec.out.samples[i],
-		                           expected_from_wire(st.samples[i], true));
+	expect_as_sent(dec, st.samples, true);
 	// Data frames of an emitted sample are "late", others "duplicates"
 	EXPECT_EQ(dec.stats().duplicates + dec.stats().late, 300u * 3u);
 	EXPECT_EQ(dec.stats().gaps, 0u);
@@ -353,13 +357,8 @@ TEST(CanDecoder, ReorderedFramesWithinAndAcrossSamples)
 
 	Dec dec(cfg);
 	mpcal_can_decoder_set_sens_avg(dec.d.get(), 0x0402);
-	for (auto &f : fr)
-		dec.push(f);
-	dec.flush();
-	ASSERT_EQ(dec.out.samples.size(), 100u);
-	for (size_t i = 0; i < 100; i++)
-		fmt_test::expect_sample_eq(dec.out.samples[i],
-		                           expected_from_wire(st.samples[i], true));
+	dec.decode(fr);
+	expect_as_sent(dec, st.samples, true);
 	EXPECT_EQ(dec.stats().incomplete, 0u);
 	EXPECT_EQ(dec.stats().gaps, 0u);
 	EXPECT_EQ(dec.stats().late, 0u);
@@ -374,9 +373,7 @@ TEST(CanDecoder, SequenceWrapsAt32Bits)
 	uint32_t seq0 = 0xFFFFFF00u;
 	Stream st = make_stream(seq0, 600, cfg, 0xFFFFFFF0000ull);
 	Dec dec(cfg);
-	for (auto &f : st.frames)
-		dec.push(f);
-	dec.flush();
+	dec.decode(st.frames);
 	ASSERT_EQ(dec.out.samples.size(), 600u);
 	for (size_t i = 0; i < 600; i++) {
 		ASSERT_EQ(dec.out.samples[i].seq, static_cast<uint32_t>(seq0 + i)) << i;
@@ -640,9 +637,7 @@ TEST(CanDecoder, NodeIdZeroLearnsTheNode)
 	other.id = 0x485;
 	other.len = 8;
 	dec.push(other);
-	for (auto &f : st.frames)
-		dec.push(f);
-	dec.flush();
+	dec.decode(st.frames);
 	EXPECT_EQ(dec.d->cfg.node_id, 7);
 	// The first TIMEREF came before the node was known; the samples are
 	// held and numbered from the next reference.
@@ -665,9 +660,7 @@ TEST(CanDecoder, DamagedTimeReferenceIsRejected)
 		else if (st.frame_seq[i] == 600 && st.frames[i].id == 0x481)
 			st.frames[i].data[7] ^= 0x01; // time off by 16.8 ms
 	Dec dec(cfg);
-	for (auto &f : st.frames)
-		dec.push(f);
-	dec.flush();
+	dec.decode(st.frames);
 	ASSERT_EQ(dec.out.samples.size(), 1000u);
 	for (size_t i = 0; i < 1000; i++) {
 		ASSERT_EQ(dec.out.samples[i].seq, i);

@@ -327,22 +327,8 @@ TEST(CanPack, FdLayout)
 TEST(CanPack, HealthPages)
 {
 	mpcal_can_config c = cfg_node(9);
-	mpcal_can_health h;
-	std::memset(&h, 0, sizeof(h));
-	h.missed_samples = 0x01020304;
-	h.spi_errors = 2;
-	h.can_drops = 0xFFFFFFFF;
-	h.resyncs = 4;
-	h.recoveries = 5;
-	h.drdy_timeouts = 6;
-	h.alarm_samples = 7;
-	h.stale_samples = 8;
-	h.kf_saturations = 9;
-	h.supply_raw = 0x8AAB;
-	h.last_status = 0x0010;
-	h.smpl_prd = 0x0007;
-	h.sens_avg = 0x0402;
-	h.msc_ctrl_lo = 0x06;
+	mpcal_can_health h = fmt_test::make_health(
+	    {0x01020304, 2, 0xFFFFFFFF, 4, 5, 6, 7, 8, 9, 0x8AAB, 0x0010, 0x0007, 0x0402, 0x06});
 	mpcal_can_frame f[16];
 	EXPECT_EQ(mpcal_can_pack_health(&h, 77, 0, &c, f, 10), 0u);
 	ASSERT_EQ(mpcal_can_pack_health(&h, 77, MPCAL_CAN_ST_EA | MPCAL_CAN_ST_SAT, &c, f, 16),
@@ -404,8 +390,8 @@ TEST(CanBusLoad, FrameBitCounts)
 
 TEST(CanBusLoad, ReadmeTableIsCurrent)
 {
-	// The README's table, row by row, must be what mpcal_can_bus_load gives
-	// for the current layout (same rows and formats as mpcal-can-busload).
+	// The README's table, row by row, must be what mpcal-can-busload prints
+	// for the current layout.
 	std::ifstream in(std::string(MPCAL_SOURCE_DIR) + "/common/formats/README.md");
 	ASSERT_TRUE(in.good());
 	std::vector<std::string> table;
@@ -419,53 +405,17 @@ TEST(CanBusLoad, ReadmeTableIsCurrent)
 		else if (inside && line.rfind("|---", 0) != 0)
 			table.push_back(line);
 	}
-	struct Row {
-		const char *name;
-		uint8_t mode;
-		uint16_t temp_every;
-		bool kf;
-	} rows[] = {
-	    {"classic: ACCEL+GYRO", MPCAL_CAN_CLASSIC, 0, false},
-	    {"classic: ACCEL+GYRO, TEMP every 20 samples", MPCAL_CAN_CLASSIC, 20, false},
-	    {"classic default: ACCEL+GYRO+TEMP every sample", MPCAL_CAN_CLASSIC, 1, false},
-	    {"classic default + KF_ACC/KF_VEL/KF_POS", MPCAL_CAN_CLASSIC, 1, true},
-	    {"FD: 32-byte FD_SAMPLE (BRS)", MPCAL_CAN_FDMODE, 1, false},
-	    {"FD: 64-byte FD_SAMPLE with KF (BRS)", MPCAL_CAN_FDMODE, 1, true},
-	};
-	ASSERT_EQ(table.size(), sizeof(rows) / sizeof(rows[0]));
+	ASSERT_EQ(table.size(), mpcal_can_load_table_rows());
 	for (size_t i = 0; i < table.size(); i++) {
-		mpcal_can_config c = cfg_node(1);
-		c.mode = rows[i].mode;
-		c.temp_every = rows[i].temp_every;
-		c.send_kf = rows[i].kf;
-		mpcal_can_load l;
-		ASSERT_EQ(mpcal_can_bus_load(&c, 200, 11.0, rows[i].kf, &l), 0);
-		char buf[512];
-		int n = std::snprintf(buf, sizeof(buf), "| %s | %.0f | %.1f–%.1f k |", rows[i].name,
-		                      l.frames_per_s,
-		                      (l.nominal_bits_per_s[0] + l.data_bits_per_s[0]) / 1e3,
-		                      (l.nominal_bits_per_s[1] + l.data_bits_per_s[1]) / 1e3);
-		std::string want(buf, static_cast<size_t>(n));
-		if (rows[i].mode == MPCAL_CAN_CLASSIC) {
-			for (double r : {125e3, 250e3, 500e3, 1e6}) {
-				n = std::snprintf(buf, sizeof(buf), " %.1f–%.1f %% |",
-				                  100.0 * mpcal_can_load_fraction(&l, false, r, 0),
-				                  100.0 * mpcal_can_load_fraction(&l, true, r, 0));
-				want.append(buf, static_cast<size_t>(n));
-			}
-			want += " – | – |";
-		} else {
-			want += " – | – | – | – |";
-			for (auto r : {std::make_pair(500e3, 2e6), std::make_pair(1e6, 5e6)}) {
-				n = std::snprintf(
-				    buf, sizeof(buf), " %.2f–%.2f %% |",
-				    100.0 * mpcal_can_load_fraction(&l, false, r.first, r.second),
-				    100.0 * mpcal_can_load_fraction(&l, true, r.first, r.second));
-				want.append(buf, static_cast<size_t>(n));
-			}
-		}
+		char want[512];
+		ASSERT_EQ(mpcal_can_load_table_row(i, 200, 11.0, want, sizeof(want)), 0);
 		EXPECT_EQ(table[i], want);
 	}
+	char small[8];
+	EXPECT_EQ(mpcal_can_load_table_row(0, 200, 11.0, small, sizeof(small)), 0);
+	EXPECT_EQ(std::strlen(small), sizeof(small) - 1) << "cut, never past the buffer";
+	EXPECT_EQ(mpcal_can_load_table_row(table.size(), 200, 11.0, small, sizeof(small)),
+	          MPCAL_CAN_E_CONFIG);
 	// The facts' figure for 2 standard frames at 500k (8.9-10.8 %) plus our
 	// time reference and health pages.
 	mpcal_can_config c = cfg_node(1);

@@ -1,9 +1,11 @@
-// common/formats/adisd.dbc must describe exactly what the packer sends: its
-// BO_/SG_ lines are parsed and compared with mpcal_can_layout(), and the
-// layout's bit positions are checked against frames the packer produced.
+// common/formats/adisd.dbc must describe exactly what the packer sends: it is
+// the DBC the build writes from the signal table (mpcal_can_layout()) byte for
+// byte, its BO_/SG_ lines parsed read back as that table, and the table's bit
+// positions decode frames the packer produced.
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <fstream>
 #include <map>
@@ -145,7 +147,58 @@ const mpcal_can_signal *find_sig(const mpcal_can_message *m, const char *name)
 	return nullptr;
 }
 
+std::string read_all(std::FILE *f)
+{
+	std::string text;
+	char buf[4096];
+	size_t n;
+	while ((n = std::fread(buf, 1, sizeof(buf), f)) > 0)
+		text.append(buf, n);
+	return text;
+}
+
+std::string read_file(const std::string &path)
+{
+	std::FILE *f = std::fopen(path.c_str(), "rb");
+	if (!f)
+		return "cannot open " + path;
+	std::string text = read_all(f);
+	std::fclose(f);
+	return text;
+}
+
+// The first line where two texts differ, for a readable failure.
+std::string first_difference(const std::string &a, const std::string &b)
+{
+	std::istringstream ia(a), ib(b);
+	std::string la, lb;
+	for (int line = 1;; line++) {
+		bool ga = static_cast<bool>(std::getline(ia, la));
+		bool gb = static_cast<bool>(std::getline(ib, lb));
+		if (!ga && !gb)
+			return "equal lines (line endings differ)";
+		if (!ga || !gb || la != lb)
+			return "line " + std::to_string(line) + ":\n  " + la + "\n  " + lb;
+	}
+}
+
 } // namespace
+
+TEST(Dbc, CommittedFileIsTheGeneratedOne)
+{
+	// To update it: copy the build's adisd.dbc over common/formats/adisd.dbc.
+	const std::string committed = read_file(dbc_path);
+	std::FILE *f = std::tmpfile();
+	ASSERT_NE(f, nullptr);
+	ASSERT_EQ(mpcal_can_write_dbc(f), 0);
+	std::rewind(f);
+	const std::string written = read_all(f);
+	std::fclose(f);
+	EXPECT_TRUE(written == committed) << first_difference(written, committed);
+	const std::string built = read_file(MPCAL_GENERATED_DBC);
+	EXPECT_TRUE(built == committed)
+	    << MPCAL_GENERATED_DBC << " " << first_difference(built, committed);
+}
 
 TEST(Dbc, MatchesTheLayoutTable)
 {
@@ -302,22 +355,7 @@ TEST(Dbc, PackerAgreesWithTheLayout)
 	          static_cast<double>(s.t_ns >> 32));
 
 	// Health pages: every counter page signal reads back its value
-	mpcal_can_health h;
-	std::memset(&h, 0, sizeof(h));
-	h.missed_samples = 1;
-	h.spi_errors = 2;
-	h.can_drops = 3;
-	h.resyncs = 4;
-	h.recoveries = 5;
-	h.drdy_timeouts = 6;
-	h.alarm_samples = 7;
-	h.stale_samples = 8;
-	h.kf_saturations = 9;
-	h.supply_raw = 10;
-	h.last_status = 11;
-	h.smpl_prd = 12;
-	h.sens_avg = 13;
-	h.msc_ctrl_lo = 14;
+	mpcal_can_health h = fmt_test::make_health({1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14});
 	mpcal_can_frame hf[16];
 	ASSERT_EQ(mpcal_can_pack_health(&h, 0, 0, &cfg, hf, 16), 11u);
 	const char *names[] = {

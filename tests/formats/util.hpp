@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <cstring>
 
+#include "mpcal/can_layout.h"
 #include "mpcal/sample.h"
 
 namespace fmt_test
@@ -83,6 +84,28 @@ inline void expect_sample_eq(const mpcal_sample &a, const mpcal_sample &b)
 		EXPECT_EQ(a.kf_vel[i], b.kf_vel[i]) << i;
 		EXPECT_EQ(a.kf_pos[i], b.kf_pos[i]) << i;
 	}
+}
+
+// HEALTH counters from the values of its fields, in the struct's order.
+inline mpcal_can_health make_health(const uint32_t (&v)[14])
+{
+	mpcal_can_health h;
+	std::memset(&h, 0, sizeof(h));
+	h.missed_samples = v[0];
+	h.spi_errors = v[1];
+	h.can_drops = v[2];
+	h.resyncs = v[3];
+	h.recoveries = v[4];
+	h.drdy_timeouts = v[5];
+	h.alarm_samples = v[6];
+	h.stale_samples = v[7];
+	h.kf_saturations = v[8];
+	h.supply_raw = static_cast<uint16_t>(v[9]);
+	h.last_status = static_cast<uint16_t>(v[10]);
+	h.smpl_prd = static_cast<uint16_t>(v[11]);
+	h.sens_avg = static_cast<uint16_t>(v[12]);
+	h.msc_ctrl_lo = static_cast<uint8_t>(v[13]);
+	return h;
 }
 
 } // namespace fmt_test

@@ -4,8 +4,8 @@
  * CANopen TPDOs, base + node id); CAN FD carries one whole sample per frame.
  * Every frame starts with the same two bytes: the low 8 bits of the sample
  * sequence number (the counter) and a status byte (MPCAL_CAN_ST_*). Values are
- * little-endian int16 with the scales below. common/formats/adisd.dbc describes
- * exactly this layout; a test checks the DBC against mpcal_can_layout().
+ * little-endian int16 with the scales below. mpcal_can_layout() is the signal
+ * table; common/formats/adisd.dbc is written from it (mpcal_can_write_dbc()).
  * Full description, ID table and bus load: common/formats/README.md.
  *
  * Nothing here needs Linux headers: struct mpcal_can_frame mirrors the parts of
@@ -17,6 +17,7 @@
 #include <stdbool.h>
 #include <stddef.h>
 #include <stdint.h>
+#include <stdio.h>
 
 #include "mpcal/sample.h"
 
@@ -174,8 +175,8 @@ size_t mpcal_can_pack_health(const struct mpcal_can_health *h, uint32_t seq, uin
                              const struct mpcal_can_config *cfg, struct mpcal_can_frame *out,
                              size_t max);
 
-/* ---- Layout table: the single description the packer, the decoder and the
- * DBC test share. */
+/* ---- Signal table: every message and signal of the layout, with the byte
+ * offsets the packer and the decoder use (common/formats/can_signals.h). */
 struct mpcal_can_signal {
 	const char *name;   /* DBC signal name */
 	uint16_t start_bit; /* Intel (little-endian) start bit, as in the DBC */
@@ -185,7 +186,9 @@ struct mpcal_can_signal {
 	double offset;
 	double min, max; /* physical range as written in the DBC */
 	const char *unit;
-	int16_t mux; /* -1: plain signal, -2: the multiplexor, >= 0: page value */
+	int16_t mux;              /* -1: plain signal, -2: the multiplexor, >= 0: page value */
+	const char *const *names; /* value names 0..n_names-1 (DBC VAL_), or NULL */
+	uint8_t n_names;
 };
 
 struct mpcal_can_message {
@@ -195,11 +198,16 @@ struct mpcal_can_message {
 	bool fd;
 	const struct mpcal_can_signal *signals;
 	size_t n_signals;
+	const char *comment; /* DBC CM_ BO_ text */
 };
 
 const struct mpcal_can_message *mpcal_can_layout(size_t *count);
 
-/* ---- Bus load. Bits on the wire for one frame including the 3-bit
+/* Writes the DBC of the layout for node id 1 (what common/formats/adisd.dbc
+ * holds). 0, or -1 on a write error. */
+int mpcal_can_write_dbc(FILE *out);
+
+/* ---- Bus load (common/formats/busload.c). Bits on the wire for one frame including the 3-bit
  * inter-frame space: classic nominal 47 + 8n (std) / 67 + 8n (ext), worst case
  * with stuffing 55 + 10n / 80 + 10n as can-utils canframelen.c; FD split into
  * the arbitration-rate and data-rate parts. */
@@ -225,6 +233,12 @@ int mpcal_can_bus_load(const struct mpcal_can_config *cfg, unsigned rate_hz,
  * classic stream. */
 double mpcal_can_load_fraction(const struct mpcal_can_load *l, bool worst, double nominal_bitrate,
                                double data_bitrate);
+/* The table of README.md ("Bus load"): the number of rows, and row `row`
+ * as its markdown line (no newline) for rate_hz samples and
+ * health_pages_per_s HEALTH pages. 0, or MPCAL_CAN_E_CONFIG. */
+size_t mpcal_can_load_table_rows(void);
+int mpcal_can_load_table_row(size_t row, unsigned rate_hz, double health_pages_per_s, char *buf,
+                             size_t size);
 
 /* ---- Decoder / reassembler (host side). Frames in, samples out, in sequence
  * order. Fixed-size state, no allocation. */

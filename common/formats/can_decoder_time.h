@@ -1,0 +1,41 @@
+/* The decoder's sequence and time reconstruction (can_decoder_time.c), shared
+ * with the frame side (can_decoder.c); not a public interface. */
+#ifndef MPCAL_FORMATS_CAN_DECODER_TIME_H
+#define MPCAL_FORMATS_CAN_DECODER_TIME_H
+
+#include <stdbool.h>
+#include <stdint.h>
+
+#include "mpcal/can_layout.h"
+
+/* a - b as a signed distance on the 32-bit sequence circle. */
+static inline int32_t mpcal_can_seq_diff(uint32_t a, uint32_t b)
+{
+	uint32_t d = a - b;
+	return d <= 0x7FFFFFFFu ? (int32_t)d : -(int32_t)(~d) - 1;
+}
+
+/* A finished sample to the caller (gap: samples lost just before it). */
+void mpcal_can_dec_ready_push(struct mpcal_can_decoder *d, const struct mpcal_sample *s,
+                              uint32_t gap);
+/* Board time of s from the current reference and period. */
+uint64_t mpcal_can_dec_time_of(const struct mpcal_can_decoder *d, const struct mpcal_sample *s);
+/* Whether s must wait for a measured period before it gets a time. */
+bool mpcal_can_dec_needs_period(const struct mpcal_can_decoder *d, const struct mpcal_sample *s);
+/* A finished sample that waits for its time; hold_release passes all held
+ * samples on (flagged MPCAL_SF_NO_TIME if without_time or no time is known). */
+void mpcal_can_dec_hold_push(struct mpcal_can_decoder *d, const struct mpcal_sample *s,
+                             uint32_t gap);
+void mpcal_can_dec_hold_release(struct mpcal_can_decoder *d, bool without_time);
+/* Renumbers every sample the decoder holds by delta. */
+void mpcal_can_dec_shift_seqs(struct mpcal_can_decoder *d, uint32_t delta);
+/* A complete time reference: sequence seq (rel: what the counters made of
+ * it) at board time t_ns. */
+void mpcal_can_dec_use_reference(struct mpcal_can_decoder *d, uint32_t rel, uint32_t seq,
+                                 uint64_t t_ns);
+/* A TIMEREF whose EPOCH page did not come, completed from continuity. */
+void mpcal_can_dec_resolve_pending(struct mpcal_can_decoder *d);
+/* The sensor's sample period from the HEALTH CONFIG page's SMPL_PRD. */
+void mpcal_can_dec_seed_period(struct mpcal_can_decoder *d, uint16_t smpl_prd);
+
+#endif
