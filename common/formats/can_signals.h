@@ -15,6 +15,7 @@
 #ifndef MPCAL_FORMATS_CAN_SIGNALS_H
 #define MPCAL_FORMATS_CAN_SIGNALS_H
 
+#include <stdbool.h>
 #include <stddef.h>
 #include <stdint.h>
 
@@ -81,23 +82,30 @@ static const struct mpcal_can_flag_bit mpcal_can_fd_content_map[] = {
 #define MPCAL_CAN_FD_CONTENT_MAP_N                                                                 \
 	(sizeof(mpcal_can_fd_content_map) / sizeof(mpcal_can_fd_content_map[0]))
 
-/* Each bit is one flag moved into place, without branches once unrolled. */
+/* Each bit is one flag moved into place, without branches once unrolled;
+ * to_frame: sample flags to frame bits, else back. */
+static inline uint32_t mpcal_can_map_flags(uint32_t from, const struct mpcal_can_flag_bit *map,
+                                           size_t n, bool to_frame)
+{
+	uint32_t to = 0;
+	for (size_t i = 0; i < n; i++) {
+		uint32_t src = to_frame ? map[i].sample_flag : map[i].bit;
+		uint32_t dst = to_frame ? map[i].bit : map[i].sample_flag;
+		to |= (from & src) ? dst : 0u;
+	}
+	return to;
+}
+
 static inline uint8_t mpcal_can_flags_to_bits(uint32_t flags, const struct mpcal_can_flag_bit *map,
                                               size_t n)
 {
-	uint32_t bits = 0;
-	for (size_t i = 0; i < n; i++)
-		bits |= (flags & map[i].sample_flag) ? map[i].bit : 0u;
-	return (uint8_t)bits;
+	return (uint8_t)mpcal_can_map_flags(flags, map, n, true);
 }
 
 static inline uint32_t mpcal_can_bits_to_flags(uint8_t bits, const struct mpcal_can_flag_bit *map,
                                                size_t n)
 {
-	uint32_t flags = 0;
-	for (size_t i = 0; i < n; i++)
-		flags |= (bits & map[i].bit) ? map[i].sample_flag : 0u;
-	return flags;
+	return mpcal_can_map_flags(bits, map, n, false);
 }
 
 /* ---- HEALTH pages 1..11: the field of struct mpcal_can_health each page

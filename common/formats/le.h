@@ -1,5 +1,8 @@
 /* Little-endian byte access, private to the formats library: every wire and
- * file format here is little-endian regardless of the host. */
+ * file format here is little-endian regardless of the host.
+ *
+ * mpcal_put_le16/32/64(p, v) store v at p, mpcal_get_le16/32/64(p) load it;
+ * mpcal_put_le16s/mpcal_get_le16s the same for int16. */
 #ifndef MPCAL_FORMATS_LE_H
 #define MPCAL_FORMATS_LE_H
 
@@ -12,74 +15,44 @@
 #define MPCAL_LE_HOST 1
 #endif
 
-static inline void mpcal_put_le16(uint8_t *p, uint16_t v)
+static inline void mpcal_le_store_bytes(uint8_t *p, uint64_t v, unsigned bytes)
 {
-#ifdef MPCAL_LE_HOST
-	memcpy(p, &v, sizeof v);
-#else
-	p[0] = (uint8_t)(v & 0xFFu);
-	p[1] = (uint8_t)(v >> 8);
-#endif
-}
-
-static inline void mpcal_put_le32(uint8_t *p, uint32_t v)
-{
-#ifdef MPCAL_LE_HOST
-	memcpy(p, &v, sizeof v);
-#else
-	for (unsigned i = 0; i < 4; i++)
+	for (unsigned i = 0; i < bytes; i++)
 		p[i] = (uint8_t)((v >> (8u * i)) & 0xFFu);
-#endif
 }
 
-static inline void mpcal_put_le64(uint8_t *p, uint64_t v)
+static inline uint64_t mpcal_le_load_bytes(const uint8_t *p, unsigned bytes)
 {
-#ifdef MPCAL_LE_HOST
-	memcpy(p, &v, sizeof v);
-#else
-	for (unsigned i = 0; i < 8; i++)
-		p[i] = (uint8_t)((v >> (8u * i)) & 0xFFu);
-#endif
-}
-
-static inline uint16_t mpcal_get_le16(const uint8_t *p)
-{
-#ifdef MPCAL_LE_HOST
-	uint16_t v;
-	memcpy(&v, p, sizeof v);
-	return v;
-#else
-	return (uint16_t)(p[0] | (uint16_t)(p[1] << 8));
-#endif
-}
-
-static inline uint32_t mpcal_get_le32(const uint8_t *p)
-{
-#ifdef MPCAL_LE_HOST
-	uint32_t v;
-	memcpy(&v, p, sizeof v);
-	return v;
-#else
-	uint32_t v = 0;
-	for (unsigned i = 0; i < 4; i++)
-		v |= (uint32_t)p[i] << (8u * i);
-	return v;
-#endif
-}
-
-static inline uint64_t mpcal_get_le64(const uint8_t *p)
-{
-#ifdef MPCAL_LE_HOST
-	uint64_t v;
-	memcpy(&v, p, sizeof v);
-	return v;
-#else
 	uint64_t v = 0;
-	for (unsigned i = 0; i < 8; i++)
+	for (unsigned i = 0; i < bytes; i++)
 		v |= (uint64_t)p[i] << (8u * i);
 	return v;
-#endif
 }
+
+#ifdef MPCAL_LE_HOST
+#define MPCAL_LE_STORE(p, v)      memcpy((p), &(v), sizeof(v))
+#define MPCAL_LE_LOAD(p, v, bits) memcpy(&(v), (p), sizeof(v))
+#else
+#define MPCAL_LE_STORE(p, v)      mpcal_le_store_bytes((p), (v), sizeof(v))
+#define MPCAL_LE_LOAD(p, v, bits) ((v) = (uint##bits##_t)mpcal_le_load_bytes((p), sizeof(v)))
+#endif
+
+/* mpcal_put_leN and mpcal_get_leN for one width. */
+#define MPCAL_LE_ACCESSORS(bits)                                                                   \
+	static inline void mpcal_put_le##bits(uint8_t *p, uint##bits##_t v)                        \
+	{                                                                                          \
+		MPCAL_LE_STORE(p, v);                                                              \
+	}                                                                                          \
+	static inline uint##bits##_t mpcal_get_le##bits(const uint8_t *p)                          \
+	{                                                                                          \
+		uint##bits##_t v;                                                                  \
+		MPCAL_LE_LOAD(p, v, bits);                                                         \
+		return v;                                                                          \
+	}
+MPCAL_LE_ACCESSORS(16)
+MPCAL_LE_ACCESSORS(32)
+MPCAL_LE_ACCESSORS(64)
+#undef MPCAL_LE_ACCESSORS
 
 static inline void mpcal_put_le16s(uint8_t *p, int16_t v)
 {
