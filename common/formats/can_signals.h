@@ -91,7 +91,9 @@ static inline uint32_t mpcal_can_map_flags(uint32_t from, const struct mpcal_can
 	for (size_t i = 0; i < n; i++) {
 		uint32_t src = to_frame ? map[i].sample_flag : map[i].bit;
 		uint32_t dst = to_frame ? map[i].bit : map[i].sample_flag;
-		to |= (from & src) ? dst : 0u;
+		/* 0 or 1 times the bit, not a conditional: after unrolling the
+		 * compiler makes each term one shift and mask */
+		to |= (uint32_t)((from & src) != 0u) * dst;
 	}
 	return to;
 }
