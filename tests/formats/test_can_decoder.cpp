@@ -8,83 +8,17 @@
 #include <memory>
 #include <vector>
 
+#include "can_stream.hpp"
 #include "mpcal/can_layout.h"
 #include "util.hpp"
 
+using fmt_test::Dec;
 using fmt_test::Lcg;
+using fmt_test::make_stream;
+using fmt_test::Stream;
 
 namespace
 {
-
-struct Stream {
-	std::vector<mpcal_sample> samples;
-	std::vector<mpcal_can_frame> frames;
-	std::vector<uint32_t> frame_seq; // sample each frame belongs to
-};
-
-// n native 200 Hz samples from seq0, packed.
-Stream make_stream(uint32_t seq0, uint32_t n, const mpcal_can_config &cfg,
-                   uint64_t t0 = 1000000000ull, uint64_t period_ns = 5000000ull, uint64_t seed = 1)
-{
-	Stream st;
-	Lcg rng(seed);
-	for (uint32_t k = 0; k < n; k++) {
-		mpcal_sample s = fmt_test::native_sample(seq0 + k, t0 + k * period_ns, rng);
-		st.samples.push_back(s);
-		mpcal_can_frame f[MPCAL_CAN_MAX_FRAMES_PER_SAMPLE];
-		size_t m = mpcal_can_pack_sample(&s, &cfg, f, MPCAL_CAN_MAX_FRAMES_PER_SAMPLE);
-		EXPECT_GT(m, 0u);
-		for (size_t i = 0; i < m; i++) {
-			st.frames.push_back(f[i]);
-			st.frame_seq.push_back(s.seq);
-		}
-	}
-	return st;
-}
-
-struct Decoded {
-	std::vector<mpcal_sample> samples;
-	std::vector<uint32_t> gaps;
-};
-
-struct Dec {
-	std::unique_ptr<mpcal_can_decoder> d{new mpcal_can_decoder};
-	Decoded out;
-	Dec(const mpcal_can_config &cfg, uint64_t period = 0)
-	{
-		mpcal_can_decoder_init(d.get(), &cfg, period);
-	}
-	void push(const mpcal_can_frame &f)
-	{
-		mpcal_can_decoder_push(d.get(), &f);
-		pop();
-	}
-	void pop()
-	{
-		mpcal_sample s;
-		uint32_t gap;
-		while (mpcal_can_decoder_pop(d.get(), &s, &gap)) {
-			out.samples.push_back(s);
-			out.gaps.push_back(gap);
-		}
-	}
-	void flush()
-	{
-		mpcal_can_decoder_flush(d.get());
-		pop();
-	}
-	// The whole stream, then the end of it.
-	void decode(const std::vector<mpcal_can_frame> &frames)
-	{
-		for (auto &f : frames)
-			push(f);
-		flush();
-	}
-	const mpcal_can_decoder_stats &stats() const
-	{
-		return d->stats;
-	}
-};
 
 mpcal_can_config default_cfg()
 {
@@ -273,10 +207,8 @@ TEST(CanDecoder, MissingWholeSamplesAreReportedAsAGap)
 	mpcal_can_config cfg = default_cfg();
 	Stream st = make_stream(0, 400, cfg);
 	Dec dec(cfg);
-	for (size_t i = 0; i < st.frames.size(); i++)
-		if (st.frame_seq[i] < 100 || st.frame_seq[i] > 102)
-			dec.push(st.frames[i]);
-	dec.flush();
+	dec.decode_only(
+	    st, [](uint32_t seq, const mpcal_can_frame &) { return seq < 100 || seq > 102; });
 	ASSERT_EQ(dec.out.samples.size(), 397u);
 	EXPECT_EQ(dec.out.samples[99].seq, 99u);
 	EXPECT_EQ(dec.out.samples[100].seq, 103u);
@@ -293,10 +225,9 @@ TEST(CanDecoder, MissingFrameMakesAnIncompleteSample)
 	mpcal_can_config cfg = default_cfg();
 	Stream st = make_stream(0, 20, cfg);
 	Dec dec(cfg);
-	for (size_t i = 0; i < st.frames.size(); i++)
-		if (!(st.frame_seq[i] == 7 && st.frames[i].id == 0x281))
-			dec.push(st.frames[i]);
-	dec.flush();
+	dec.decode_only(st, [](uint32_t seq, const mpcal_can_frame &f) {
+		return !(seq == 7 && f.id == 0x281);
+	});
 	ASSERT_EQ(dec.out.samples.size(), 20u);
 	const mpcal_sample &o = dec.out.samples[7];
 	EXPECT_EQ(o.seq, 7u);
@@ -480,10 +411,9 @@ TEST(CanDecoder, LongOutageIsResynchronisedByTheNextReference)
 	mpcal_can_config cfg = default_cfg();
 	Stream st = make_stream(0, 1000, cfg);
 	Dec dec(cfg);
-	for (size_t i = 0; i < st.frames.size(); i++)
-		if (st.frame_seq[i] < 300 || st.frame_seq[i] >= 600) // 300 samples lost
-			dec.push(st.frames[i]);
-	dec.flush();
+	// 300 samples lost
+	dec.decode_only(
+	    st, [](uint32_t seq, const mpcal_can_frame &) { return seq < 300 || seq >= 600; });
 	// Samples after the reference at 600 are numbered and timed right.
 	ASSERT_FALSE(dec.out.samples.empty());
 	const mpcal_sample &last = dec.out.samples.back();
