@@ -113,7 +113,7 @@ static inline uint32_t mpcal_can_bits_to_flags(uint8_t bits, const struct mpcal_
 /* ---- HEALTH pages 1..11: the field of struct mpcal_can_health each page
  * carries and where (bytes after MPCAL_CAN_AT_HP_FIELDS); its width is the
  * member's. The signal table, the packer and the decoder are all made from
- * this list: X(DBC signal name, page, byte offset, member). */
+ * this list: X(DBC signal name, page, byte offset, member), in page order. */
 #define MPCAL_CAN_HEALTH_FIELDS(X)                                                                 \
 	X("Health_MissedSamples", MPCAL_CAN_HP_MISSED, 0, missed_samples)                          \
 	X("Health_SpiErrors", MPCAL_CAN_HP_SPI_ERRORS, 0, spi_errors)                              \
