@@ -8,76 +8,17 @@
 #include <memory>
 #include <vector>
 
+#include "can_stream.hpp"
 #include "mpcal/can_layout.h"
 #include "util.hpp"
 
+using fmt_test::Dec;
 using fmt_test::Lcg;
+using fmt_test::make_stream;
+using fmt_test::Stream;
 
 namespace
 {
-
-struct Stream {
-	std::vector<mpcal_sample> samples;
-	std::vector<mpcal_can_frame> frames;
-	std::vector<uint32_t> frame_seq; // sample each frame belongs to
-};
-
-// n native 200 Hz samples from seq0, packed.
-Stream make_stream(uint32_t seq0, uint32_t n, const mpcal_can_config &cfg,
-                   uint64_t t0 = 1000000000ull, uint64_t period_ns = 5000000ull, uint64_t seed = 1)
-{
-	Stream st;
-	Lcg rng(seed);
-	for (uint32_t k = 0; k < n; k++) {
-		mpcal_sample s = fmt_test::native_sample(seq0 + k, t0 + k * period_ns, rng);
-		st.samples.push_back(s);
-		mpcal_can_frame f[MPCAL_CAN_MAX_FRAMES_PER_SAMPLE];
-		size_t m = mpcal_can_pack_sample(&s, &cfg, f, MPCAL_CAN_MAX_FRAMES_PER_SAMPLE);
-		EXPECT_GT(m, 0u);
-		for (size_t i = 0; i < m; i++) {
-			st.frames.push_back(f[i]);
-			st.frame_seq.push_back(s.seq);
-		}
-	}
-	return st;
-}
-
-struct Decoded {
-	std::vector<mpcal_sample> samples;
-	std::vector<uint32_t> gaps;
-};
-
-struct Dec {
-	std::unique_ptr<mpcal_can_decoder> d{new mpcal_can_decoder};
-	Decoded out;
-	Dec(const mpcal_can_config &cfg, uint64_t period = 0)
-	{
-		mpcal_can_decoder_init(d.get(), &cfg, period);
-	}
-	void push(const mpcal_can_frame &f)
-	{
-		mpcal_can_decoder_push(d.get(), &f);
-		pop();
-	}
-	void pop()
-	{
-		mpcal_sample s;
-		uint32_t gap;
-		while (mpcal_can_decoder_pop(d.get(), &s, &gap)) {
-			out.samples.push_back(s);
-			out.gaps.push_back(gap);
-		}
-	}
-	void flush()
-	{
-		mpcal_can_decoder_flush(d.get());
-		pop();
-	}
-	const mpcal_can_decoder_stats &stats() const
-	{
-		return d->stats;
-	}
-};
 
 mpcal_can_config default_cfg()
 {
@@ -119,6 +60,17 @@ mpcal_sample expected_from_wire(const mpcal_sample &in, bool gyro_range_known)
 	return e;
 }
 
+// Every sample of the stream came out, as the wire carries it.
+void expect_as_sent(const Dec &dec, const std::vector<mpcal_sample> &sent, bool gyro_range_known)
+{
+	ASSERT_EQ(dec.out.samples.size(), sent.size());
+	for (size_t i = 0; i < sent.size(); i++) {
+		SCOPED_TRACE(i);
+		fmt_test::expect_sample_eq(dec.out.samples[i],
+		                           expected_from_wire(sent[i], gyro_range_known));
+	}
+}
+
 } // namespace
 
 TEST(CanDecoder, RoundTripExactOnTheGrid)
@@ -127,16 +79,10 @@ TEST(CanDecoder, RoundTripExactOnTheGrid)
 	Stream st = make_stream(0, 1000, cfg);
 	Dec dec(cfg);
 	mpcal_can_decoder_set_sens_avg(dec.d.get(), 0x0402);
-	for (auto &f : st.frames)
-		dec.push(f);
-	dec.flush();
-	ASSERT_EQ(dec.out.samples.size(), st.samples.size());
-	for (size_t i = 0; i < st.samples.size(); i++) {
-		SCOPED_TRACE(i);
-		fmt_test::expect_sample_eq(dec.out.samples[i],
-		                           expected_from_wire(st.samples[i], true));
-		EXPECT_EQ(dec.out.gaps[i], 0u);
-	}
+	dec.decode(st.frames);
+	expect_as_sent(dec, st.samples, true);
+	for (size_t i = 0; i < st.samples.size(); i++)
+		EXPECT_EQ(dec.out.gaps[i], 0u) << i;
 	EXPECT_EQ(dec.stats().gaps, 0u);
 	EXPECT_EQ(dec.stats().incomplete, 0u);
 	EXPECT_EQ(dec.stats().timerefs, 5u);
@@ -148,13 +94,8 @@ TEST(CanDecoder, WithoutGyroRangeKeepsWireValues)
 	mpcal_can_config cfg = default_cfg();
 	Stream st = make_stream(0, 50, cfg);
 	Dec dec(cfg);
-	for (auto &f : st.frames)
-		dec.push(f);
-	dec.flush();
-	ASSERT_EQ(dec.out.samples.size(), 50u);
-	for (size_t i = 0; i < 50; i++)
-		fmt_test::expect_sample_eq(dec.out.samples[i],
-		                           expected_from_wire(st.samples[i], false));
+	dec.decode(st.frames);
+	expect_as_sent(dec, st.samples, false);
 }
 
 TEST(CanDecoder, HealthConfigPageGivesTheGyroRange)
@@ -266,10 +207,8 @@ TEST(CanDecoder, MissingWholeSamplesAreReportedAsAGap)
 	mpcal_can_config cfg = default_cfg();
 	Stream st = make_stream(0, 400, cfg);
 	Dec dec(cfg);
-	for (size_t i = 0; i < st.frames.size(); i++)
-		if (st.frame_seq[i] < 100 || st.frame_seq[i] > 102)
-			dec.push(st.frames[i]);
-	dec.flush();
+	dec.decode_only(
+	    st, [](uint32_t seq, const mpcal_can_frame &) { return seq < 100 || seq > 102; });
 	ASSERT_EQ(dec.out.samples.size(), 397u);
 	EXPECT_EQ(dec.out.samples[99].seq, 99u);
 	EXPECT_EQ(dec.out.samples[100].seq, 103u);
@@ -286,10 +225,9 @@ TEST(CanDecoder, MissingFrameMakesAnIncompleteSample)
 	mpcal_can_config cfg = default_cfg();
 	Stream st = make_stream(0, 20, cfg);
 	Dec dec(cfg);
-	for (size_t i = 0; i < st.frames.size(); i++)
-		if (!(st.frame_seq[i] == 7 && st.frames[i].id == 0x281))
-			dec.push(st.frames[i]);
-	dec.flush();
+	dec.decode_only(st, [](uint32_t seq, const mpcal_can_frame &f) {
+		return !(seq == 7 && f.id == 0x281);
+	});
 	ASSERT_EQ(dec.out.samples.size(), 20u);
 	const mpcal_sample &o = dec.out.samples[7];
 	EXPECT_EQ(o.seq, 7u);
@@ -314,10 +252,7 @@ TEST(CanDecoder, DuplicatedFramesAreIgnored)
 		dec.push(f);
 	}
 	dec.flush();
-	ASSERT_EQ(dec.out.samples.size(), 300u);
-	for (size_t i = 0; i < 300; i++)
-		fmt_test::expect_sample_eq(dec.out.samples[i],
-		                           expected_from_wire(st.samples[i], true));
+	expect_as_sent(dec, st.samples, true);
 	// Data frames of an emitted sample are "late", others "duplicates"
 	EXPECT_EQ(dec.stats().duplicates + dec.stats().late, 300u * 3u);
 	EXPECT_EQ(dec.stats().gaps, 0u);
@@ -353,13 +288,8 @@ TEST(CanDecoder, ReorderedFramesWithinAndAcrossSamples)
 
 	Dec dec(cfg);
 	mpcal_can_decoder_set_sens_avg(dec.d.get(), 0x0402);
-	for (auto &f : fr)
-		dec.push(f);
-	dec.flush();
-	ASSERT_EQ(dec.out.samples.size(), 100u);
-	for (size_t i = 0; i < 100; i++)
-		fmt_test::expect_sample_eq(dec.out.samples[i],
-		                           expected_from_wire(st.samples[i], true));
+	dec.decode(fr);
+	expect_as_sent(dec, st.samples, true);
 	EXPECT_EQ(dec.stats().incomplete, 0u);
 	EXPECT_EQ(dec.stats().gaps, 0u);
 	EXPECT_EQ(dec.stats().late, 0u);
@@ -374,9 +304,7 @@ TEST(CanDecoder, SequenceWrapsAt32Bits)
 	uint32_t seq0 = 0xFFFFFF00u;
 	Stream st = make_stream(seq0, 600, cfg, 0xFFFFFFF0000ull);
 	Dec dec(cfg);
-	for (auto &f : st.frames)
-		dec.push(f);
-	dec.flush();
+	dec.decode(st.frames);
 	ASSERT_EQ(dec.out.samples.size(), 600u);
 	for (size_t i = 0; i < 600; i++) {
 		ASSERT_EQ(dec.out.samples[i].seq, static_cast<uint32_t>(seq0 + i)) << i;
@@ -483,10 +411,9 @@ TEST(CanDecoder, LongOutageIsResynchronisedByTheNextReference)
 	mpcal_can_config cfg = default_cfg();
 	Stream st = make_stream(0, 1000, cfg);
 	Dec dec(cfg);
-	for (size_t i = 0; i < st.frames.size(); i++)
-		if (st.frame_seq[i] < 300 || st.frame_seq[i] >= 600) // 300 samples lost
-			dec.push(st.frames[i]);
-	dec.flush();
+	// 300 samples lost
+	dec.decode_only(
+	    st, [](uint32_t seq, const mpcal_can_frame &) { return seq < 300 || seq >= 600; });
 	// Samples after the reference at 600 are numbered and timed right.
 	ASSERT_FALSE(dec.out.samples.empty());
 	const mpcal_sample &last = dec.out.samples.back();
@@ -640,9 +567,7 @@ TEST(CanDecoder, NodeIdZeroLearnsTheNode)
 	other.id = 0x485;
 	other.len = 8;
 	dec.push(other);
-	for (auto &f : st.frames)
-		dec.push(f);
-	dec.flush();
+	dec.decode(st.frames);
 	EXPECT_EQ(dec.d->cfg.node_id, 7);
 	// The first TIMEREF came before the node was known; the samples are
 	// held and numbered from the next reference.
@@ -665,9 +590,7 @@ TEST(CanDecoder, DamagedTimeReferenceIsRejected)
 		else if (st.frame_seq[i] == 600 && st.frames[i].id == 0x481)
 			st.frames[i].data[7] ^= 0x01; // time off by 16.8 ms
 	Dec dec(cfg);
-	for (auto &f : st.frames)
-		dec.push(f);
-	dec.flush();
+	dec.decode(st.frames);
 	ASSERT_EQ(dec.out.samples.size(), 1000u);
 	for (size_t i = 0; i < 1000; i++) {
 		ASSERT_EQ(dec.out.samples[i].seq, i);
