@@ -9,13 +9,13 @@ add_library(mpcal_core STATIC
   core/model.cpp
   core/fit.cpp
   core/calibrate.cpp
-  core/calib_file.cpp
+  core/calibration.cpp
+  core/check.cpp
   core/input.cpp
   core/report.cpp
-  core/apply.cpp
 )
 # Recordings and candump logs come through the formats library (common/formats).
-target_sources(mpcal_core PRIVATE core/input_formats.cpp)
+target_sources(mpcal_core PRIVATE core/input_formats.cpp core/sample_collector.cpp)
 target_link_libraries(mpcal_core PUBLIC mpcal_formats)
 target_include_directories(mpcal_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(mpcal_core PUBLIC mpcal_common_headers Eigen3::Eigen nlohmann_json::nlohmann_json)
@@ -26,7 +26,15 @@ target_link_libraries(mpcal_core PUBLIC Threads::Threads)
 set(MPCAL_HOST_DEBUG_OPT "$<$<CONFIG:Debug>:-O1>" CACHE INTERNAL "")
 target_compile_options(mpcal_core PRIVATE ${MPCAL_HOST_DEBUG_OPT})
 
-add_executable(mpcal app/main.cpp app/commands.cpp app/capture.cpp app/kf_cmd.cpp)
+add_executable(mpcal
+  app/main.cpp
+  app/commands.cpp
+  app/fit_cmd.cpp
+  app/detect_cmd.cpp
+  app/apply_cmd.cpp
+  app/capture.cpp
+  app/kf_cmd.cpp
+)
 target_link_libraries(mpcal PRIVATE mpcal_core CLI11::CLI11)
 target_compile_options(mpcal PRIVATE ${MPCAL_HOST_DEBUG_OPT})
 # mpcal capture uses SocketCAN and the formats library; mpcal kf the double reference filter.

@@ -8,6 +8,7 @@
 #include <string.h>
 
 #include "emu_internal.h"
+#include "mpcal/calib_model.h"
 #include "mpcal/physics.h"
 
 #define MAX_TOKENS 24
@@ -379,9 +380,7 @@ void emu_triad_model(const struct adis_emu_triad_errors *p, const double x[3],
 		s[k] = 1.0 + p->scale[k] + p->scale_tempco[k] * dt[k];
 	}
 	const double x0 = x[0], x1 = x[1], x2 = x[2];
-	out[0] = s[0] * x0;
-	out[1] = -p->misalign[0] * x0 + s[1] * x1;
-	out[2] = p->misalign[1] * x0 - p->misalign[2] * x1 + s[2] * x2;
+	mpcal_eq10_times_m(s, p->misalign, x, out);
 	out[0] += p->nonlinear[0] * x0 * x0 + p->bias[0] + p->bias_tempco[0] * dt[0];
 	out[1] += p->nonlinear[1] * x1 * x1 + p->bias[1] + p->bias_tempco[1] * dt[1];
 	out[2] += p->nonlinear[2] * x2 * x2 + p->bias[2] + p->bias_tempco[2] * dt[2];

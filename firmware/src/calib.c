@@ -10,6 +10,7 @@
 
 #include "adisd/json.h"
 #include "mpcal/adis16350_regs.h"
+#include "mpcal/calib_model.h"
 #include "mpcal/fixed_point.h"
 #include "mpcal/physics.h"
 
@@ -170,15 +171,8 @@ static int parse_triad(const struct adisd_json *j, int32_t obj, const char *wher
 	struct adisd_calib_triad nt;
 	triad_nominal(&nt, units_per_lsb);
 	nt.calibrated = true;
-	/* M^-1 of the lower-triangular M by forward substitution. */
-	double m[3][3] = {{1 + s[0], 0, 0}, {-th[0], 1 + s[1], 0}, {th[1], -th[2], 1 + s[2]}};
-	double mi[3][3] = {{0}};
-	mi[0][0] = 1 / m[0][0];
-	mi[1][1] = 1 / m[1][1];
-	mi[2][2] = 1 / m[2][2];
-	mi[1][0] = -m[1][0] * mi[0][0] / m[1][1];
-	mi[2][1] = -m[2][1] * mi[1][1] / m[2][2];
-	mi[2][0] = -(m[2][0] * mi[0][0] + m[2][1] * mi[1][0]) / m[2][2];
+	double mi[3][3];
+	mpcal_eq10_inverse_matrix(s, th, mi);
 	uint32_t sat = 0;
 	for (int r = 0; r < 3; r++)
 		for (int c = 0; c < 3; c++)

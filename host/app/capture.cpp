@@ -3,11 +3,10 @@
 #include "app/commands.hpp"
 #include "core/detect.hpp"
 #include "core/errors.hpp"
-#include "core/text_input.hpp"
+#include "core/sample_collector.hpp"
 
 #include "mpcal/can_layout.h"
 #include "mpcal/candump.h"
-#include "mpcal/sample.h"
 
 #include <linux/can.h>
 #include <linux/can/raw.h>
@@ -47,6 +46,22 @@ struct CaptureArgs {
 	double report_s = 2.0;
 };
 
+// The poses the detector finds in what has arrived so far.
+void report_poses(const CanSampleStream &stream, const std::string &iface)
+{
+	try {
+		const Detection d = detect(stream.snapshot(iface), DetectOptions{});
+		std::cerr << ", " << d.kept_static() << " poses so far";
+		for (auto it = d.intervals.rbegin(); it != d.intervals.rend(); ++it)
+			if (it->kept) {
+				std::cerr << " (last " << it->t0 << "-" << it->t1 << " s)";
+				break;
+			}
+	} catch (const Error &) {
+		// too early for a detection: keep capturing
+	}
+}
+
 mpcal_can_frame from_linux(const canfd_frame &f, bool fd)
 {
 	mpcal_can_frame m{};
@@ -85,20 +100,13 @@ int run_capture(CaptureArgs &a)
 	}
 	std::signal(SIGINT, on_signal);
 	std::signal(SIGTERM, on_signal);
-	mpcal_can_config cfg;
-	mpcal_can_config_default(&cfg);
-	cfg.node_id = static_cast<uint8_t>(a.node);
-	auto dec = std::make_unique<mpcal_can_decoder>();
-	mpcal_can_decoder_init(dec.get(), &cfg, 0);
-	Series s;
-	s.source = a.iface;
-	uint64_t t0 = 0;
-	bool have_t0 = false;
+	// The readers' own path: a stream adisd already calibrated is taken back to
+	// nominal from its raw words or refused, exactly as mpcal fit would later.
+	CanSampleStream stream(a.node, false);
 	timeval start{};
 	gettimeofday(&start, nullptr);
 	double next_report = a.report_s;
 	size_t frames = 0;
-	mpcal_sample smp;
 	auto elapsed = [&] {
 		timeval now{};
 		gettimeofday(&now, nullptr);
@@ -126,43 +134,20 @@ int run_capture(CaptureArgs &a)
 				if (mpcal_candump_write(out, t_us, a.iface.c_str(), &m) != 0)
 					throw Error(kExitIoErr, a.output + ": write failed");
 				++frames;
-				mpcal_can_decoder_push(dec.get(), &m);
-				while (mpcal_can_decoder_pop(dec.get(), &smp, nullptr) == 1) {
-					if (!(smp.present & MPCAL_P_ACCEL))
-						continue;
-					if (!have_t0) {
-						t0 = smp.t_ns;
-						have_t0 = true;
-					}
-					const double t = static_cast<double>(smp.t_ns - t0) * 1e-9;
-					if (!s.t.empty() && !(t > s.t.back()))
-						continue;
-					s.t.push_back(t);
-					s.acc.emplace_back(smp.accel[0] * 1e-6, smp.accel[1] * 1e-6,
-					                   smp.accel[2] * 1e-6);
-				}
+				stream.push(m);
 			}
 		}
 		if (elapsed() >= next_report) {
 			next_report += a.report_s;
-			std::cerr << "\r" << frames << " frames, " << s.size() << " samples";
-			if (s.size() > 400) {
-				Series c = s;
-				try {
-					finish_series(c, 0.0);
-					const Detection d = detect(c, DetectOptions{});
-					std::cerr << ", " << d.kept_static() << " poses so far";
-					for (auto it = d.intervals.rbegin();
-					     it != d.intervals.rend(); ++it)
-						if (it->kept) {
-							std::cerr << " (last " << it->t0 << "-"
-							          << it->t1 << " s)";
-							break;
-						}
-				} catch (const Error &) {
-					// too early for a detection: keep capturing
-				}
-			}
+			std::cerr << "\r" << frames << " frames, " << stream.samples()
+			          << " samples";
+			if (stream.samples() > 400)
+				report_poses(stream, a.iface);
+			if (stream.calibrated_refused())
+				std::cerr
+				    << ", " << stream.calibrated_refused()
+				    << " calibrated by adisd, refused (record with its calibration "
+				       "off to fit)";
 			std::cerr << "      " << std::flush;
 		}
 	}

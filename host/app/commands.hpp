@@ -1,9 +1,18 @@
-// The subcommands of mpcal and their options.
+// The subcommands of mpcal: each command's options and run function live in its own
+// file (fit_cmd.cpp, detect_cmd.cpp, apply_cmd.cpp for apply and check, capture.cpp,
+// kf_cmd.cpp); commands.cpp holds the options several commands share.
 #pragma once
 
+#include "core/detect.hpp"
+#include "core/input.hpp"
+#include "core/series.hpp"
+#include "core/units.hpp"
+
 #include <CLI/CLI.hpp>
+#include <cmath>
 #include <functional>
 #include <string>
+#include <vector>
 
 namespace mpcal
 {
@@ -16,11 +25,45 @@ std::string app_description();
 void register_commands(CLI::App &app, CommandSet &cmds);
 
 // With MPCAL_TIMING set in the environment, the wall time of each phase goes to stderr
-// when the command ends (the benchmark breakdown of host/README.md, Performance).
+// when the command ends (the breakdown in host/README.md, Performance).
 void timing_mark(const char *phase); // the phase that ends now
 void timing_report();
 
-// Optional commands provided by other translation units when their libraries are built.
+// The input, unit and gravity options as given on the command line.
+struct InputArgs {
+	InputOptions in;
+	std::string format = "auto";
+	std::string time_unit = "s";
+	double accel_lsb = NAN, gyro_lsb = NAN;
+	GravityOptions grav;
+	double gravity = NAN, latitude = NAN;
+
+	InputOptions resolved(); // UsageError for a bad value, before anything is read
+	GravityOptions gravity_options() const;
+};
+void add_input_options(CLI::App *c, InputArgs &a, bool gyro = true);
+void add_gravity_options(CLI::App *c, InputArgs &a);
+
+struct DetectArgs {
+	DetectOptions d;
+	std::string noise = "datasheet";
+	DetectOptions resolved() const;
+};
+void add_detect_options(CLI::App *c, DetectArgs &a);
+
+// Every input read and its static poses detected, with the local gravity.
+struct Loaded {
+	std::vector<Series> series;
+	std::vector<Detection> dets;
+	Gravity gravity;
+	double target = 0; // gravity in the inputs' accelerometer unit
+};
+Loaded load_and_detect(const std::vector<std::string> &inputs, InputArgs &ia, const DetectArgs &da);
+
+void register_fit(CLI::App &app, CommandSet &cmds);
+void register_detect(CLI::App &app, CommandSet &cmds);
+void register_apply(CLI::App &app, CommandSet &cmds);
+void register_check(CLI::App &app, CommandSet &cmds);
 void register_capture(CLI::App &app, CommandSet &cmds);
 void register_kf(CLI::App &app, CommandSet &cmds);
 

@@ -1,5 +1,7 @@
 #include "core/model.hpp"
 
+#include "mpcal/calib_model.h"
+
 #include <Eigen/Dense>
 #include <cmath>
 
@@ -11,8 +13,13 @@ const std::array<const char *, 9> kParamNames = {"bx", "by",       "bz",       "
 
 Eigen::Matrix3d model_matrix(const Vec9 &p)
 {
+	// Column k is M e_k: the matrix of the shared model, not a second copy of it.
+	const double diag[3] = {1.0 + p[SX], 1.0 + p[SY], 1.0 + p[SZ]};
 	Eigen::Matrix3d M;
-	M << 1.0 + p[SX], 0.0, 0.0, -p[TYZ], 1.0 + p[SY], 0.0, p[TZX], -p[TZY], 1.0 + p[SZ];
+	for (int k = 0; k < 3; ++k) {
+		const Eigen::Vector3d e = Eigen::Vector3d::Unit(k);
+		mpcal_eq10_times_m(diag, p.data() + TYZ, e.data(), M.col(k).data());
+	}
 	return M;
 }
 
@@ -23,18 +30,16 @@ Eigen::Vector3d model_bias(const Vec9 &p)
 
 Eigen::Vector3d calibrate(const Vec9 &p, const Eigen::Vector3d &l)
 {
-	// M is lower triangular: forward substitution, no general inverse.
-	const Eigen::Vector3d d = l - p.head<3>();
 	Eigen::Vector3d f;
-	f[0] = d[0] / (1.0 + p[SX]);
-	f[1] = (d[1] + p[TYZ] * f[0]) / (1.0 + p[SY]);
-	f[2] = (d[2] - p[TZX] * f[0] + p[TZY] * f[1]) / (1.0 + p[SZ]);
+	mpcal_eq10_inverse(p.data() + BX, p.data() + SX, p.data() + TYZ, l.data(), f.data());
 	return f;
 }
 
 Eigen::Vector3d forward(const Vec9 &p, const Eigen::Vector3d &f)
 {
-	return model_matrix(p) * f + p.head<3>();
+	Eigen::Vector3d l;
+	mpcal_eq10_forward(p.data() + BX, p.data() + SX, p.data() + TYZ, f.data(), l.data());
+	return l;
 }
 
 Eigen::Vector3d residual_sensitivity(const Vec9 &p, const Eigen::Vector3d &l)

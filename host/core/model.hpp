@@ -2,6 +2,9 @@
 // eq. 1 with the same lower-triangular non-orthogonality) for the gyroscope:
 //   l = M f + b,   M = [[1+sx, 0, 0], [-theta_yz, 1+sy, 0], [theta_zx, -theta_zy, 1+sz]]
 // calibrated f = M^-1 (l - b); the residual of a pose is |f| - g (eq. 11/12).
+// The forward and inverse model are those of common/include/mpcal/calib_model.h, which
+// the emulator and adisd use too; this adds the fit's side: the residual and its
+// derivatives. The parameter vector is laid out as that header's three arrays.
 #pragma once
 
 #include <Eigen/Core>
@@ -20,7 +23,7 @@ extern const std::array<const char *, 9> kParamNames; // "bx" .. "theta_zy"
 Eigen::Matrix3d model_matrix(const Vec9 &p);
 Eigen::Vector3d model_bias(const Vec9 &p);
 
-// f = M^-1 (l - b)
+// f = M^-1 (l - b), forward substitution
 Eigen::Vector3d calibrate(const Vec9 &p, const Eigen::Vector3d &l);
 // l = M f + b
 Eigen::Vector3d forward(const Vec9 &p, const Eigen::Vector3d &f);

@@ -3,6 +3,7 @@
 #include "core/errors.hpp"
 
 #include <cerrno>
+#include <charconv>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -189,6 +190,55 @@ void write_history_csv(const std::string &path, const FitResult &r)
 	}
 	if (!f)
 		throw Error(kExitIoErr, path + ": write failed");
+}
+
+void write_series_csv(const std::string &path, const Series &s)
+{
+	FILE *f = path == "-" ? stdout : std::fopen(path.c_str(), "wb");
+	if (!f)
+		throw Error(kExitCantCreate, path + ": " + std::strerror(errno));
+	std::string hdr = "t,ax,ay,az";
+	if (s.has_gyro())
+		hdr += ",gx,gy,gz";
+	if (s.has_temp())
+		hdr += ",temp";
+	std::fprintf(f, "%s\n", hdr.c_str());
+	std::vector<char> buf;
+	buf.reserve(1 << 16);
+	char num[32];
+	auto put = [&](double v, int prec) {
+		auto r = std::to_chars(num, num + sizeof num, v, std::chars_format::general, prec);
+		buf.insert(buf.end(), num, r.ptr);
+	};
+	for (size_t i = 0; i < s.size(); ++i) {
+		put(s.t[i], 12);
+		for (int k = 0; k < 3; ++k) {
+			buf.push_back(',');
+			put(s.acc[i][k], 9);
+		}
+		if (s.has_gyro())
+			for (int k = 0; k < 3; ++k) {
+				buf.push_back(',');
+				put(s.gyr[i][k], 9);
+			}
+		if (s.has_temp()) {
+			buf.push_back(',');
+			put(s.temp[i], 6);
+		}
+		buf.push_back('\n');
+		if (buf.size() > (1 << 16) - 256) {
+			std::fwrite(buf.data(), 1, buf.size(), f);
+			buf.clear();
+		}
+	}
+	std::fwrite(buf.data(), 1, buf.size(), f);
+	const bool err = std::ferror(f) != 0;
+	if (f != stdout) {
+		if (std::fclose(f) != 0 || err)
+			throw Error(kExitIoErr, path + ": write failed");
+	} else if (err || std::fflush(f) != 0) {
+		throw Error(kExitIoErr, "stdout: write failed");
+	}
 }
 
 } // namespace mpcal

@@ -1,5 +1,6 @@
 // Human-readable output: the Table 1 style parameter table, fit statistics, the
-// detector's interval list, and the per-iteration history (Fig. 7/8) as CSV.
+// detector's interval list, the per-iteration history (Fig. 7/8) as CSV, and a
+// session's samples as CSV (mpcal apply).
 #pragma once
 
 #include "core/calibrate.hpp"
@@ -22,6 +23,9 @@ void print_fit(std::ostream &o, const std::string &title, const FitResult &r,
 void print_six_position(std::ostream &o, const SixPositionResult &r, const std::string &unit);
 
 void write_history_csv(const std::string &path, const FitResult &r);
+
+// t,ax,ay,az[,gx,gy,gz][,temp] with a header line; path "-" is stdout.
+void write_series_csv(const std::string &path, const Series &s);
 
 std::string describe_direction(const Eigen::Vector3d &up);
 

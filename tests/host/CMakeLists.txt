@@ -13,6 +13,7 @@ mpcal_add_gtest(mpcal_host_montecarlo SOURCES test_montecarlo.cpp LIBS mpcal_cor
 target_compile_options(mpcal_host_montecarlo PRIVATE ${MPCAL_HOST_DEBUG_OPT})
 
 mpcal_add_gtest(mpcal_host_input SOURCES test_input.cpp LIBS mpcal_core LABELS host)
+mpcal_add_gtest(mpcal_host_collector SOURCES test_collector.cpp LIBS mpcal_core LABELS host)
 
 if(TARGET mpcal_emu)
   mpcal_add_gtest(mpcal_host_emulator SOURCES test_emulator.cpp LIBS mpcal_core mpcal_emu LABELS host long)

@@ -1,7 +1,7 @@
 // The mpcal command line end to end: exit codes and messages for good and bad
 // sessions, the calibration file's exact shape, apply/check, history, imu_tk's
 // raw-count layout.
-#include "core/calib_file.hpp"
+#include "core/calibration.hpp"
 #include "core/model.hpp"
 #include "run_command.hpp"
 #include "synth.hpp"
@@ -125,7 +125,7 @@ TEST(Cli, FitWritesTheCalibrationFileInExactlyTheDocumentedShape)
 		EXPECT_LT(std::fabs(v[k] - t[k]), 5 * a["sigma"][k].get<double>())
 		    << mpcal::kParamNames[k];
 	// the strict reader accepts what the writer wrote
-	EXPECT_NO_THROW(mpcal::read_calibration(out));
+	EXPECT_NO_THROW(mpcal::Calibration::load(out));
 	// history: one row per iteration plus the start, 12 columns
 	std::ifstream h(hist);
 	std::string line;
@@ -260,7 +260,7 @@ TEST(Cli, ImuTkTextLayoutWithRawCountsAt100Hz)
 	              " --accel-unit counts --accel-offset 32768 --accel-lsb 0.000244140625 -o " +
 	              tmp("imutk.json"));
 	ASSERT_EQ(r.code, 0) << r.out;
-	const mpcal::CalibrationFile c = mpcal::read_calibration(tmp("imutk.json"));
+	const mpcal::Calibration c = mpcal::Calibration::load(tmp("imutk.json"));
 	ASSERT_TRUE(c.accelerometer);
 	for (int k = 0; k < 9; ++k)
 		EXPECT_LT(std::fabs(c.accelerometer->p[k] - synth::table1()[k]),

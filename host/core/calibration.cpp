@@ -1,9 +1,14 @@
-#include "core/calib_file.hpp"
+#include "core/calibration.hpp"
 
 #include "core/errors.hpp"
+#include "core/units.hpp"
 
+#include "mpcal/physics.h"
+
+#include <algorithm>
 #include <cerrno>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <ctime>
 #include <fstream>
@@ -179,23 +184,84 @@ TriadCalibration triad_from(const json &j, const std::string &name, const std::s
 
 } // namespace
 
-json to_json(const CalibrationFile &c)
+TriadCalibration TriadCalibration::from_fit(const FitResult &f, const char *model, const char *unit,
+                                            size_t observations, double gravity_mps2)
+{
+	TriadCalibration t;
+	t.model = model;
+	t.input_unit = t.output_unit = unit;
+	t.p = f.p;
+	t.cov = f.cov;
+	t.sigma = f.sigma;
+	t.sigma_jackknife = f.sigma_jackknife;
+	t.poses = static_cast<int>(observations);
+	t.iterations = f.iterations;
+	t.rms_residual = f.rms_residual;
+	t.gravity = gravity_mps2;
+	t.converged = f.converged;
+	return t;
+}
+
+Calibration Calibration::from_fit(const FitSession &session, const AccelCalResult *accel,
+                                  const GyroCalResult *gyro,
+                                  const std::vector<double> &plate_rates_dps)
+{
+	const Series &first = session.series->front();
+	const std::string unit = unit_name(first.accel_unit);
+	Calibration c;
+	c.created = iso8601_now();
+	c.sensor = {{"model", "ADIS16350"}};
+	if (!session.serial.empty())
+		c.sensor["serial"] = session.serial;
+	c.sensor["sources"] = session.sources;
+	c.sensor["sample_rate_hz"] = first.rate_hz;
+	if (first.accel_counts.active)
+		c.sensor["accel_counts"] = {{"lsb", first.accel_counts.lsb},
+		                            {"offset", first.accel_counts.offset},
+		                            {"unit", unit}};
+	if (accel) {
+		// The temperature range of the poses the accelerometer was fitted on.
+		double tmin = INFINITY, tmax = -INFINITY;
+		for (size_t i = 0; i < accel->obs.size(); ++i) {
+			const PoseRef &r = accel->refs[i];
+			const Interval &iv = (*session.detections)[r.input].intervals[r.interval];
+			if (std::isfinite(iv.temp_mean)) {
+				tmin = std::min(tmin, iv.temp_mean);
+				tmax = std::max(tmax, iv.temp_mean);
+			}
+		}
+		if (std::isfinite(tmin))
+			c.sensor["temperature_c"] = {{"min", tmin}, {"max", tmax}};
+		c.accelerometer = TriadCalibration::from_fit(
+		    accel->fit, "eq10", unit.c_str(), accel->obs.size(), session.gravity_mps2);
+	}
+	if (gyro) {
+		c.gyroscope =
+		    TriadCalibration::from_fit(gyro->fit, "eq1", unit_name(first.gyro_unit),
+		                               gyro->obs.size(), session.gravity_mps2);
+		c.sensor["gyro_plate_rates_dps"] = plate_rates_dps;
+		c.sensor["gyro_static_poses"] = gyro->static_poses;
+	}
+	return c;
+}
+
+json Calibration::to_json() const
 {
 	json j;
 	j["format"] = "mpcal-calibration";
 	j["version"] = 1;
-	j["created"] = c.created;
-	j["sensor"] = c.sensor;
-	if (c.accelerometer)
-		j["accelerometer"] = triad_json(*c.accelerometer);
-	if (c.gyroscope)
-		j["gyroscope"] = triad_json(*c.gyroscope);
+	j["created"] = created;
+	j["sensor"] = sensor;
+	if (accelerometer)
+		j["accelerometer"] = triad_json(*accelerometer);
+	if (gyroscope)
+		j["gyroscope"] = triad_json(*gyroscope);
 	return j;
 }
 
-CalibrationFile calibration_from_json(const json &j, const std::string &name)
+Calibration Calibration::from_json(const json &j, const std::string &name)
 {
-	CalibrationFile c;
+	Calibration c;
 	if (!j.is_object())
 		bad(name, "top level must be a JSON object");
 	const json &f = req(j, "format", name, "");
@@ -224,11 +290,9 @@ CalibrationFile calibration_from_json(const json &j, const std::string &name)
 	return c;
 }
 
-void write_calibration(const std::string &path, const CalibrationFile &c)
+void Calibration::save(const std::string &path) const
 {
-	const std::string text = to_json(c).dump(2) + "\n";
-	// Write to a temporary name and rename: adisd may reload the file at any moment
-	// (SIGHUP) and must never see half of it.
+	const std::string text = to_json().dump(2) + "\n";
 	const std::string tmp = path + ".tmp";
 	{
 		std::ofstream o(tmp, std::ios::binary | std::ios::trunc);
@@ -244,7 +308,7 @@ void write_calibration(const std::string &path, const CalibrationFile &c)
 		throw Error(kExitCantCreate, path + ": rename: " + std::strerror(errno));
 }
 
-CalibrationFile read_calibration(const std::string &path)
+Calibration Calibration::load(const std::string &path)
 {
 	std::ifstream in(path, std::ios::binary);
 	if (!in)
@@ -257,7 +321,70 @@ CalibrationFile read_calibration(const std::string &path)
 	} catch (const json::parse_error &e) {
 		throw InputError(path + ": not JSON: " + e.what());
 	}
-	return calibration_from_json(j, path);
+	return from_json(j, path);
+}
+
+namespace
+{
+
+double median_norm(const std::vector<Eigen::Vector3d> &x)
+{
+	std::vector<double> n;
+	const size_t step = std::max<size_t>(1, x.size() / 4096);
+	for (size_t i = 0; i < x.size(); i += step)
+		n.push_back(x[i].norm());
+	auto m = n.begin() + static_cast<std::ptrdiff_t>(n.size() / 2);
+	std::nth_element(n.begin(), m, n.end());
+	return *m;
+}
+
+} // namespace
+
+void Calibration::check_units(const Series &s) const
+{
+	if (accelerometer) {
+		const std::string want = accelerometer->input_unit, have = unit_name(s.accel_unit);
+		if (want != have)
+			throw InputError(
+			    s.source + ": the calibration's accelerometer input unit is " + want +
+			    " but the session is declared in " + have +
+			    " (--accel-unit); calibrating across units would be wrong");
+		// The median norm of a calibration or check session is about 1 g whatever it
+		// does; a factor of several means the declared unit is not the real one.
+		const double g =
+		    gravity_in_unit(accelerometer->gravity > 0 ? accelerometer->gravity
+		                                               : MPCAL_STANDARD_GRAVITY_MPS2,
+		                    s.accel_unit);
+		const double r = median_norm(s.acc) / g;
+		if (!(r > 0.5 && r < 2.0)) {
+			char b[200];
+			std::snprintf(
+			    b, sizeof b,
+			    ": the accelerometer numbers have a median norm of %.4g %s, %.3g times "
+			    "gravity: they are not in %s",
+			    r * g, have.c_str(), r, have.c_str());
+			throw InputError(s.source + b);
+		}
+	}
+	if (gyroscope) {
+		if (!s.has_gyro())
+			return; // nothing to apply it to; the accelerometer part may still apply
+		const std::string want = gyroscope->input_unit, have = unit_name(s.gyro_unit);
+		if (want != have)
+			throw InputError(s.source + ": the calibration's gyroscope input unit is " +
+			                 want + " but the session is declared in " + have +
+			                 " (--gyro-unit)");
+	}
+}
+
+void Calibration::apply(Series &s) const
+{
+	if (accelerometer)
+		for (auto &a : s.acc)
+			a = calibrate(accelerometer->p, a);
+	if (gyroscope && s.has_gyro())
+		for (auto &g : s.gyr)
+			g = calibrate(gyroscope->p, g);
 }
 
 } // namespace mpcal

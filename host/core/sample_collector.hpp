@@ -1,0 +1,94 @@
+// From adisd's samples (struct mpcal_sample, as the recording reader and the CAN
+// reassembler of common/formats give them) to a Series in g and deg/s: the one place
+// that decides which values a fit may use. The fit needs datasheet-nominal values, so
+// a sample adisd already calibrated is taken back to nominal from its raw words when
+// they are there and refused otherwise (unless the caller keeps calibrated values, as
+// mpcal check does). The file readers (input_formats.cpp) and mpcal capture both
+// collect through it.
+#pragma once
+
+#include "core/series.hpp"
+
+#include "mpcal/can_layout.h"
+#include "mpcal/sample.h"
+
+#include <cstdint>
+#include <memory>
+#include <string>
+
+namespace mpcal
+{
+
+class SampleCollector
+{
+      public:
+	explicit SampleCollector(bool keep_calibrated = false) : keep_calibrated_(keep_calibrated)
+	{
+	}
+
+	void add(const mpcal_sample &x);
+
+	size_t size() const
+	{
+		return s_.acc.size();
+	}
+	// Samples that carried only calibrated accelerometer values and were left out.
+	size_t calibrated_refused() const
+	{
+		return calibrated_refused_;
+	}
+
+	// The samples as a Series named source, with its rate and gaps (finish_series).
+	// Throws InputError for a stream of calibrated values only, one that mixes
+	// calibrated and nominal samples, holes in the gyro column, or time that does not
+	// advance. The collector is spent afterwards.
+	Series finish(const std::string &source, const char *format);
+	// The same on a copy, for a report while samples keep coming.
+	Series snapshot(const std::string &source, const char *format) const;
+
+      private:
+	Series s_;
+	uint64_t t0_ = 0;
+	bool first_ = true;
+	bool keep_calibrated_;
+	size_t calibrated_refused_ = 0, calibrated_kept_ = 0;
+	bool any_gyro_ = false, any_temp_ = false;
+};
+
+// adisd's CAN stream frame by frame: the reassembler of the formats library in front
+// of a SampleCollector. Frames of other nodes are ignored.
+class CanSampleStream
+{
+      public:
+	CanSampleStream(unsigned node, bool keep_calibrated);
+
+	void push(const mpcal_can_frame &f);
+
+	size_t samples() const
+	{
+		return collector_.size();
+	}
+	size_t calibrated_refused() const
+	{
+		return collector_.calibrated_refused();
+	}
+	const mpcal_can_decoder_stats &stats() const
+	{
+		return decoder_->stats;
+	}
+
+	// The samples reassembled so far (SampleCollector::snapshot).
+	Series snapshot(const std::string &source) const;
+	// Flushes the reassembler and returns every sample with the stream's gaps; throws
+	// InputError when the stream held no sample of this node.
+	Series finish(const std::string &source);
+
+      private:
+	void drain();
+
+	unsigned node_;
+	std::unique_ptr<mpcal_can_decoder> decoder_; // about 60 KiB: off the stack
+	SampleCollector collector_;
+};
+
+} // namespace mpcal
