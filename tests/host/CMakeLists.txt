@@ -1,5 +1,6 @@
-# Tests of mpcal_core and the mpcal command line.
-if(NOT TARGET mpcal_core)
+# Tests of mpcal_core and the mpcal command line (not built when the host tool is not:
+# MPCAL_BUILD_HOST is off in cross builds).
+if(NOT MPCAL_BUILD_HOST)
   return()
 endif()
 
@@ -15,17 +16,13 @@ target_compile_options(mpcal_host_montecarlo PRIVATE ${MPCAL_HOST_DEBUG_OPT})
 mpcal_add_gtest(mpcal_host_input SOURCES test_input.cpp LIBS mpcal_core LABELS host)
 mpcal_add_gtest(mpcal_host_collector SOURCES test_collector.cpp LIBS mpcal_core LABELS host)
 
-if(TARGET mpcal_emu)
-  mpcal_add_gtest(mpcal_host_emulator SOURCES test_emulator.cpp LIBS mpcal_core mpcal_emu LABELS host long)
-  target_compile_options(mpcal_host_emulator PRIVATE ${MPCAL_HOST_DEBUG_OPT})
-endif()
+mpcal_add_gtest(mpcal_host_emulator SOURCES test_emulator.cpp LIBS mpcal_core mpcal_emu LABELS host long)
+target_compile_options(mpcal_host_emulator PRIVATE ${MPCAL_HOST_DEBUG_OPT})
 
-if(TARGET mpcal)
-  mpcal_add_gtest(mpcal_host_cli SOURCES test_cli.cpp LIBS mpcal_core LABELS host)
-  target_compile_definitions(mpcal_host_cli PRIVATE MPCAL_EXE="$<TARGET_FILE:mpcal>")
-  target_compile_options(mpcal_host_cli PRIVATE ${MPCAL_HOST_DEBUG_OPT})
-  add_dependencies(mpcal_host_cli mpcal)
-endif()
+mpcal_add_gtest(mpcal_host_cli SOURCES test_cli.cpp LIBS mpcal_core LABELS host)
+target_compile_definitions(mpcal_host_cli PRIVATE MPCAL_EXE="$<TARGET_FILE:mpcal>")
+target_compile_options(mpcal_host_cli PRIVATE ${MPCAL_HOST_DEBUG_OPT})
+add_dependencies(mpcal_host_cli mpcal)
 
 # Benchmark, not a test (see host/README.md, Performance).
 add_executable(mpcal_bench_fit bench_fit.cpp)
