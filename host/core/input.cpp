@@ -26,7 +26,7 @@ InputFormat parse_format(const std::string &s)
 InputFormat sniff_format(const std::string &path)
 {
 	// Sniffing reads the start of the input: from a pipe that would be gone for the
-	// reader, which opens it again (the first 8 KiB of a text session were silently lost).
+	// reader, which opens it again and would silently miss the first 8 KiB.
 	struct stat st {
 	};
 	if (::stat(path.c_str(), &st) == 0 && !S_ISREG(st.st_mode) && !S_ISDIR(st.st_mode))
