@@ -1,11 +1,14 @@
-// The maths of eq. 10/11: analytic Jacobian against numeric differentiation,
-// known-truth recovery, convergence, and the classic six-position (eq. 4-5) and
-// linear (eq. 6) methods on the axis-aligned faces.
+// The maths of eq. 10/11: the shared model's forward and inverse, the analytic
+// Jacobian against numeric differentiation, known-truth recovery, convergence, and
+// the classic six-position (eq. 4-5) and linear (eq. 6) methods on the axis-aligned
+// faces.
 #include "core/calibrate.hpp"
 #include "core/errors.hpp"
 #include "core/fit.hpp"
 #include "core/model.hpp"
 #include "synth.hpp"
+
+#include "mpcal/calib_model.h"
 
 #include <gtest/gtest.h>
 #include <random>
@@ -49,6 +52,28 @@ TEST(Model, CalibrateInvertsForward)
 		const Eigen::Vector3d l(0.3, -0.7, 0.65);
 		const Eigen::Vector3d ref = model_matrix(p).inverse() * (l - p.head<3>());
 		EXPECT_LT((calibrate(p, l) - ref).norm(), 1e-14);
+	}
+}
+
+TEST(Model, AdisdsInverseMatrixIsTheSampleInverseOfTheUnitVectors)
+{
+	// adisd turns M^-1 into fixed point; its matrix must hold exactly the numbers
+	// mpcal's forward substitution gives, column by column.
+	std::mt19937_64 rng(11);
+	std::uniform_real_distribution<double> U(-0.05, 0.05);
+	for (int t = 0; t < 1000; ++t) {
+		Vec9 p;
+		for (int k = 0; k < 9; ++k)
+			p[k] = U(rng);
+		double minv[3][3];
+		mpcal_eq10_inverse_matrix(p.data() + SX, p.data() + TYZ, minv);
+		Vec9 no_bias = p;
+		no_bias.head<3>().setZero();
+		for (int c = 0; c < 3; ++c) {
+			const Eigen::Vector3d col = calibrate(no_bias, Eigen::Vector3d::Unit(c));
+			for (int r = 0; r < 3; ++r)
+				ASSERT_EQ(minv[r][c], col[r]) << r << "," << c;
+		}
 	}
 }
 
