@@ -147,12 +147,6 @@ void add_input_options(CLI::App *c, InputArgs &a, bool gyro = true)
 	c->add_flag("--skip-bad-lines", a.in.text.skip_bad_lines,
 	            "Drop malformed text lines (counted) instead of failing")
 	    ->group(G);
-	c->add_option("--threads", a.in.text.threads,
-	              "Threads parsing a text file of 1 MiB or more: 2 helps on machines with two "
-	              "real cores, not on two vCPUs that share one (the default)")
-	    ->group(G)
-	    ->capture_default_str()
-	    ->check(CLI::Range(1, 2));
 	c->add_option("--can-node", a.in.can_node, "adisd CAN node id in a candump log (1..63)")
 	    ->group(G)
 	    ->capture_default_str()

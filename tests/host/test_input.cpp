@@ -1,5 +1,5 @@
-// Text/CSV sessions: layouts, the fast number parser, units and time, and every
-// kind of malformed input with its message.
+// Text/CSV sessions: layouts, the number grammar, units and time, the file reader, and
+// every kind of malformed input with its message.
 #include "core/errors.hpp"
 #include "core/input.hpp"
 #include "core/text_input.hpp"
@@ -45,7 +45,6 @@ std::string error_of(const std::string &text, TextInputOptions t = {}, UnitOptio
 	return "";
 }
 
-// The file reader, made to split even a small file into two halves parsed at once.
 // Named after the process: test runs of several build trees share the temp folder.
 std::string temp_path(const char *name)
 {
@@ -67,13 +66,10 @@ struct Outcome {
 	Series s;
 };
 
-Outcome read_split(const std::string &text, TextInputOptions t = {}, UnitOptions u = {},
-                   unsigned chunks = 2)
+// The file reader on the text, written to a temporary file.
+Outcome read_file(const std::string &text, TextInputOptions t = {}, UnitOptions u = {})
 {
-	const std::string path = write_temp(text, "mpcal_split.csv");
-	t.threads = 2;
-	t.parallel_min_bytes = 0;
-	t.parallel_chunks = chunks;
+	const std::string path = write_temp(text, "mpcal_file.csv");
 	Outcome o;
 	try {
 		o.s = read_text(path, t, resolve_units(u));
@@ -84,10 +80,10 @@ Outcome read_split(const std::string &text, TextInputOptions t = {}, UnitOptions
 	return o;
 }
 
-// The memory parser (one pass, general path only) under the file's name: the reference.
+// The memory parser under the file's name.
 Outcome parse_ref(const std::string &text, TextInputOptions t = {}, UnitOptions u = {})
 {
-	const std::string path = temp_path("mpcal_split.csv");
+	const std::string path = temp_path("mpcal_file.csv");
 	Outcome o;
 	try {
 		o.s = parse_text(text.data(), text.size(), path, t, resolve_units(u));
@@ -103,44 +99,24 @@ template <class T> bool same_bits(const std::vector<T> &a, const std::vector<T> 
 	       (a.empty() || std::memcmp(a.data(), b.data(), a.size() * sizeof(T)) == 0);
 }
 
-// The chunked file reader gives exactly what the one-pass memory parser gives: the same
-// error message (line numbers included), or the same samples bit for bit; in 2 chunks
-// (the seam tests below place errors at its one seam), 3 and 16 (which thread takes
-// which chunk then varies from run to run).
+// The file reader gives exactly what the memory parser gives: the same error message,
+// or the same samples bit for bit.
 void expect_same(const std::string &text, TextInputOptions t = {}, UnitOptions u = {})
 {
-	const Outcome b = parse_ref(text, t, u);
-	for (unsigned chunks : {2u, 3u, 16u}) {
-		const Outcome a = read_split(text, t, u, chunks);
-		EXPECT_EQ(a.error, b.error) << chunks << " chunks";
-		if (!a.error.empty() || !b.error.empty())
-			continue;
-		EXPECT_EQ(a.s.size(), b.s.size());
-		EXPECT_TRUE(same_bits(a.s.t, b.s.t));
-		EXPECT_TRUE(same_bits(a.s.acc, b.s.acc));
-		EXPECT_TRUE(same_bits(a.s.gyr, b.s.gyr));
-		EXPECT_TRUE(same_bits(a.s.temp, b.s.temp));
-		EXPECT_EQ(a.s.skipped_lines, b.s.skipped_lines);
-		EXPECT_EQ(a.s.gaps, b.s.gaps);
-	}
+	const Outcome a = read_file(text, t, u), b = parse_ref(text, t, u);
+	EXPECT_EQ(a.error, b.error);
+	if (!a.error.empty() || !b.error.empty())
+		return;
+	EXPECT_EQ(a.s.size(), b.s.size());
+	EXPECT_TRUE(same_bits(a.s.t, b.s.t));
+	EXPECT_TRUE(same_bits(a.s.acc, b.s.acc));
+	EXPECT_TRUE(same_bits(a.s.gyr, b.s.gyr));
+	EXPECT_TRUE(same_bits(a.s.temp, b.s.temp));
+	EXPECT_EQ(a.s.skipped_lines, b.s.skipped_lines);
+	EXPECT_EQ(a.s.gaps, b.s.gaps);
 }
 
-// Where the reader splits a file in 2 chunks: after the first newline at or after byte
-// size/2 - 1.
-size_t split_of(const std::string &text)
-{
-	return text.find('\n', text.size() / 2 - 1) + 1;
-}
-
-size_t line_of(const std::string &text, size_t offset) // 1-based line at a byte offset
-{
-	return static_cast<size_t>(
-	           std::count(text.begin(), text.begin() + static_cast<long>(offset), '\n')) +
-	       1;
-}
-
-// Lines of one width (t < 10 s), so that replacing a line by one of the same length
-// leaves the split where it was.
+// Lines of one width, t < 10 s.
 std::string fixed_lines(int n)
 {
 	std::string s;
@@ -153,19 +129,17 @@ std::string fixed_lines(int n)
 	return s;
 }
 
-// Replaces the line starting at byte offset `at` by `line`, padded with trailing spaces
-// to the old length (the parser ignores trailing blanks).
-std::string replace_line(std::string text, size_t at, std::string line)
+// A session of 30 lines whose line 5 has `field` as its third field.
+std::string with_field(const std::string &field, const char *sep = ",")
 {
-	const size_t end = text.find('\n', at);
-	EXPECT_LE(line.size(), end - at);
-	line.resize(end - at, ' ');
-	return text.replace(at, end - at, line);
-}
-
-size_t start_of_line_before(const std::string &text, size_t at)
-{
-	return text.rfind('\n', at - 2) + 1;
+	std::string s;
+	char b[128];
+	for (int i = 0; i < 30; ++i) {
+		std::snprintf(b, sizeof b, "%.3f%s0.5%s%s%s0.75\n", i * 0.005, sep, sep,
+		              i == 4 ? field.c_str() : "0.25", sep);
+		s += b;
+	}
+	return s;
 }
 
 } // namespace
@@ -212,7 +186,7 @@ TEST(TextInput, HeaderNamesTheColumns)
 	EXPECT_DOUBLE_EQ(s.acc[2][0], 0.02);
 }
 
-TEST(TextInput, FastNumberParserRoundsExactlyLikeStrtod)
+TEST(TextInput, NumbersRoundExactlyLikeStrtod)
 {
 	std::mt19937_64 rng(1);
 	std::uniform_real_distribution<double> U(-20, 20);
@@ -454,91 +428,13 @@ TEST(Units, GravityInTheInputUnit)
 	EXPECT_THROW(resolve_units(u), UsageError);
 }
 
-// ---- The two-thread file reader: same results and messages as the one-pass parser.
-
-TEST(SplitReader, ErrorsExactlyAtTheSeamHaveTheirLineNumbers)
+TEST(Input, TooLongALineIsNotATextSession)
 {
-	const std::string base = "t,ax,ay,az\n" + fixed_lines(400);
-	const size_t split = split_of(base);
-	ASSERT_GT(split, base.size() / 3);
-	const std::string bad[] = {
-	    "1.000000,0.5,x,0.75",        // garbage
-	    "1.000000,0.5,1e999,0.75",    // not finite
-	    "1.000000,0.5,,0.75",         // empty field
-	    "1.000000,0.5,0.25",          // truncated
-	    "1.000000,0.5,0.25,0.75,1,2", // too many fields
-	    "1.000000,nan,0.25,0.75",     // NaN
-	};
-	// The second half's first line, the first half's last, the line after the seam, and
-	// the first data line.
-	const size_t where[] = {split, start_of_line_before(base, split),
-	                        base.find('\n', split) + 1, 11};
-	for (const auto &b : bad)
-		for (size_t at : where) {
-			const std::string text = replace_line(base, at, b);
-			ASSERT_EQ(split_of(text), split);
-			const Outcome a = read_split(text);
-			const std::string want = ":" + std::to_string(line_of(text, at)) + ": ";
-			EXPECT_NE(a.error.find(want), std::string::npos)
-			    << a.error << " want " << want;
-			expect_same(text);
-			TextInputOptions skip;
-			skip.skip_bad_lines = true;
-			expect_same(text, skip);
-			EXPECT_EQ(read_split(text, skip).s.skipped_lines, 1u) << b;
-		}
+	const Outcome o = read_file(fixed_lines(3) + std::string((1 << 20) + 10, '1') + "\n");
+	EXPECT_NE(o.error.find(": line 4 is longer than 1 MiB"), std::string::npos) << o.error;
 }
 
-TEST(SplitReader, TimeOrderIsCheckedAcrossTheSeam)
-{
-	const std::string base = fixed_lines(400);
-	const size_t split = split_of(base);
-	const size_t prev = start_of_line_before(base, split);
-	// The second half's first time equals the first half's last.
-	std::string text = base;
-	text.replace(split, 8, base.substr(prev, 8));
-	const Outcome a = read_split(text);
-	EXPECT_NE(
-	    a.error.find("does not increase (line " + std::to_string(line_of(text, prev)) + " had"),
-	    std::string::npos)
-	    << a.error;
-	EXPECT_NE(a.error.find(":" + std::to_string(line_of(text, split)) + ": "),
-	          std::string::npos)
-	    << a.error;
-	expect_same(text);
-	// The same after a skipped bad line that opens the second half.
-	TextInputOptions skip;
-	skip.skip_bad_lines = true;
-	std::string t2 = replace_line(base, split, "bad");
-	const size_t next = base.find('\n', split) + 1;
-	t2.replace(next, 8, base.substr(prev, 8));
-	expect_same(t2, skip);
-	EXPECT_NE(read_split(t2, skip).error.find("does not increase"), std::string::npos);
-	// Backwards inside the second half: both line numbers are absolute.
-	std::string t3 = base;
-	const size_t late = base.find('\n', split + 200) + 1;
-	t3.replace(late, 8, "0.000000");
-	expect_same(t3);
-	EXPECT_NE(read_split(t3).error.find(":" + std::to_string(line_of(t3, late)) + ": "),
-	          std::string::npos);
-}
-
-TEST(SplitReader, TheFirstHalfsErrorWinsOverTheSecondsEvenWhenSkipped)
-{
-	const std::string base = fixed_lines(400);
-	const size_t split = split_of(base);
-	std::string text = replace_line(base, 0, "0.000000,0.5,x,0.75");
-	text = replace_line(text, split, "0.000000,0.5,y,0.75");
-	const Outcome a = read_split(text);
-	EXPECT_NE(a.error.find(":1: field 3 is not a number: 'x'"), std::string::npos) << a.error;
-	expect_same(text);
-	TextInputOptions skip;
-	skip.skip_bad_lines = true;
-	expect_same(text, skip);
-	EXPECT_EQ(read_split(text, skip).s.skipped_lines, 2u);
-}
-
-TEST(SplitReader, LayoutsAndLineEndingsGiveTheSameSamples)
+TEST(Input, FileReaderLayoutsAndLineEndingsGiveTheMemoryParsersSamples)
 {
 	const std::string plain = fixed_lines(300);
 	auto edit = [](std::string s, const std::string &from, const std::string &to) {
@@ -560,148 +456,110 @@ TEST(SplitReader, LayoutsAndLineEndingsGiveTheSameSamples)
 	std::string no_nl = plain;
 	no_nl.pop_back(); // no newline at the end of the file
 	expect_same(no_nl);
-	std::string commented = plain;
-	commented.insert(split_of(plain), "# a comment right at the seam\n\n% and more\n");
-	expect_same(commented);
-	// Only comments in the first half: the layout is known too late for a second thread.
-	std::string late = std::string(4000, '#') + "\n" + plain.substr(0, 2000);
-	expect_same(late);
-	// Seven columns with temperature: lines longer than the SIMD path's 64 bytes.
+	expect_same(std::string(4000, '#') + "\n% more\n" + plain); // comments first
 	TextInputOptions seven;
 	seven.columns = "t,ax,ay,az,gx,gy,gz,temp";
 	expect_same(edit(plain, "\n", ",12.345678,-23.456789,34.567890,25.5\n"), seven);
-	// Raw counts with an offset.
 	UnitOptions u;
 	u.accel_unit = "counts";
 	u.accel_offset = 32768;
 	u.accel_lsb = 0.002;
 	expect_same(edit(plain, "0.250000", "32768"), {}, u);
-	// A file under the threshold is read in one pass, with the same result.
-	TextInputOptions one;
-	one.parallel_min_bytes = UINT64_MAX;
-	const std::string path = write_temp(plain, "mpcal_one.csv");
-	EXPECT_TRUE(same_bits(read_text(path, one, resolve_units({})).acc, parse_ref(plain).s.acc));
-	std::remove(path.c_str());
+	TextInputOptions skip;
+	skip.skip_bad_lines = true;
+	expect_same(edit(plain, "0.250000", "x"));
+	expect_same(plain + "1.5,0.5,x,0.75\n" + fixed_lines(3), skip);
 }
 
-TEST(SplitReader, FastPathsRoundExactlyLikeStrtod)
+// ---- The number grammar (host/README.md, Input): which fields are numbers, and that
+// their value is strtod's, bit for bit.
+
+TEST(NumberGrammar, AcceptedFormsHaveStrtodsValue)
 {
-	std::vector<std::string> nums = {"0",
-	                                 "-0",
-	                                 "-0.0",
-	                                 "5.",
-	                                 ".5",
-	                                 "-.5",
-	                                 "1.5",
-	                                 "+1.5",
-	                                 "1e5",
-	                                 "1.5E-3",
-	                                 "0.1",
-	                                 "0.3",
-	                                 "123456789012345",
-	                                 "1234567890123456",
-	                                 "12345678.1234567",
-	                                 "123456789.123456",
-	                                 "0.123456789",
-	                                 "0.12345678",
-	                                 "87654321.8765432",
-	                                 "9007199254740993",
-	                                 "9007199254740992.0",
-	                                 "2.2250738585072014e-308",
-	                                 "00000000000000000001.5",
-	                                 "1.000000000000000000001",
-	                                 "999999999999999.9",
-	                                 "-99999999.9999999",
-	                                 "4.35",
-	                                 "0.000001",
-	                                 "-0.000001",
-	                                 "1234567.",
-	                                 "00.5",
-	                                 "-00000000.00000001",
-	                                 "12345678.12345678",
-	                                 "99999999.99999999",
-	                                 "-9999999.99999999",
-	                                 "1.0000000000000001"};
-	std::mt19937_64 rng(7);
-	std::uniform_real_distribution<double> U(-20, 20);
-	std::uniform_int_distribution<int> E(-30, 30);
-	const char *fmts[] = {"%.6f", "%.17g", "%.9e", "%.3f", "%.15g", "%.4e", "%.8f", "%.1f"};
-	char b[64];
-	for (int i = 0; i < 4000; ++i) {
-		std::snprintf(b, sizeof b, fmts[i % 8], U(rng) * std::pow(10.0, E(rng) / 10));
-		nums.push_back(b);
-	}
-	for (const char *sep : {",", " "}) {
-		std::string text;
-		for (size_t i = 0; i < nums.size(); ++i)
-			text += std::to_string(i) + sep + nums[i] + sep + "0" + sep +
-			        nums[nums.size() - 1 - i] + "\n";
-		const Outcome o = read_split(text, {}, {}, 8);
-		ASSERT_EQ(o.error, "");
-		ASSERT_EQ(o.s.size(), nums.size());
-		for (size_t i = 0; i < nums.size(); ++i) {
-			const double w = std::strtod(nums[i].c_str(), nullptr);
-			const double z = std::strtod(nums[nums.size() - 1 - i].c_str(), nullptr);
-			ASSERT_EQ(std::memcmp(&o.s.acc[i][0], &w, sizeof w), 0)
-			    << nums[i] << " -> " << o.s.acc[i][0];
-			ASSERT_EQ(std::memcmp(&o.s.acc[i][2], &z, sizeof z), 0)
-			    << nums[nums.size() - 1 - i] << " -> " << o.s.acc[i][2];
+	const char *nums[] = {
+	    "0", "-0", "-0.0", "+0", "5.", ".5", "-.5", "+.5", "1.5", "+1.5", "-1.5",
+	    // exponents
+	    "1e5", "1E5", "1e+5", "1e-5", "1.5E-3", "-2.5e-3", "+2.5e+03", ".5e1", "5.e-1", "1e0",
+	    "1e000000000000000000005", "0e999999", "1e22", "1e23", "1e-22", "1e-23",
+	    // near the ends of the double range: the largest, subnormals, the smallest
+	    "1.7976931348623157e308", "2.2250738585072014e-308", "2.2250738585072011e-308",
+	    "1e-310", "4.9e-324", "2.4703282292062328e-324",
+	    // decimals of every length, and halfway cases
+	    "0.1", "0.3", "4.35", "0.000001", "-0.000001", "1234567.", "00.5", "-00000000.00000001",
+	    "0.12345678", "0.123456789", "12345678.12345678", "123456789012345", "1234567890123456",
+	    "999999999999999.9", "9007199254740993", "9007199254740992.0",
+	    "9007199254740993.0000000000000001", "1.0000000000000001",
+	    // long digit strings: more digits than a double holds
+	    "00000000000000000001.5", "1.000000000000000000001", "123456789012345678901234567890",
+	    "123456789012345678901234567890e-10",
+	    "0.1000000000000000055511151231257827021181583404541015625",
+	    "3.14159265358979323846264338327950288419716939937510582097494459230781640628"};
+	for (const char *sep : {",", " ", "\t", ", "})
+		for (const char *num : nums) {
+			SCOPED_TRACE(std::string(num) + " with '" + sep + "'");
+			const Outcome o = parse_ref(with_field(num, sep));
+			ASSERT_EQ(o.error, "");
+			const double want = std::strtod(num, nullptr);
+			EXPECT_EQ(std::memcmp(&o.s.acc[4][1], &want, sizeof want), 0)
+			    << o.s.acc[4][1];
+			// The same number last on its line, and before a CRLF.
+			const Outcome last = parse_ref(with_field("0.25", sep) + "1" + sep + "0" +
+			                               sep + "0" + sep + num + "\r\n");
+			ASSERT_EQ(last.error, "");
+			EXPECT_EQ(std::memcmp(&last.s.acc.back()[2], &want, sizeof want), 0);
 		}
-	}
 }
 
-TEST(SplitReader, MalformedNumbersAnywhereGiveTheOnePassMessages)
+TEST(NumberGrammar, WhatIsNotANumber)
 {
-	// Not padded, so each bad line meets the fast paths first, on the lines around the
-	// seam (both halves) and the first line.
-	const std::string base = fixed_lines(300);
-	const char *bad[] = {"1.2.3",
-	                     "--1",
-	                     "1-2",
-	                     "-",
-	                     ".",
-	                     "1e",
-	                     "0x10",
-	                     "inf",
-	                     "1,,2",
-	                     "1 ,2",
-	                     "12345678901234567890123",
-	                     "5e-400",
-	                     "1e400",
-	                     "1\r2",
-	                     "\xc2\xb5",
-	                     "1.5-",
-	                     "-1.5.",
-	                     "1..5",
-	                     "+-1",
-	                     "1e+",
-	                     "0.5 0.5",
-	                     "0.5\t"};
-	const size_t split = split_of(base);
-	std::vector<size_t> at = {0};
-	for (size_t p = start_of_line_before(base, start_of_line_before(base, split)), k = 0; k < 5;
-	     ++k, p = base.find('\n', p) + 1)
-		at.push_back(p);
-	const char *joined[] = {"0.2x0.7",  "0.2-0.7",    "0.2:0.7",
-	                        "0.2\r0.7", "0.2\r\r0.7", "0.2,\r0.7"};
-	auto each = [&](const char *f, const char *before, const char *after) {
-		for (size_t a : at) {
-			const size_t end = base.find('\n', a);
-			std::string text = base;
-			text.replace(a + 9, end - a - 9,
-			             before + std::string(f) + after); // keeps its time
-			expect_same(text);
-			TextInputOptions skip;
-			skip.skip_bad_lines = true;
-			expect_same(text, skip);
-		}
-	};
+	// A malformed field, a sign or exponent without digits, C's hex floats, thousands
+	// separators, a second sign, glued fields, units.
+	const char *bad[] = {"x",       "1.2.3",  "--1",   "1-2",      "-",       ".",
+	                     "+",       "1e",     "1e+",   "1e-",      "e5",      ".e5",
+	                     "1e5.5",   "0x10",   "1..5",  "+-1",      "++1",     "-+1",
+	                     "1.5-",    "-1.5.",  "1_000", "\xc2\xb5", "0.2x0.7", "0.2-0.7",
+	                     "0.2:0.7", "1e400x", "5g",    "1d5"};
 	for (const char *f : bad) {
-		each(f, "", ",0.2,0.7");
-		each(f, "0.2,0.7,", "");
+		const std::string m = parse_ref(with_field(f)).error;
+		const std::string token = std::string(f).substr(0, std::strcspn(f, " "));
+		EXPECT_NE(m.find(":5: field 3 is not a number: '" + token + "'"), std::string::npos)
+		    << f << ": " << m;
+		TextInputOptions skip;
+		skip.skip_bad_lines = true;
+		const Outcome o = parse_ref(with_field(f), skip);
+		EXPECT_EQ(o.error, "") << f;
+		EXPECT_EQ(o.s.size(), 29u) << f;
+		EXPECT_EQ(o.s.skipped_lines, 1u) << f;
 	}
-	for (const char *f : joined) { // one bad field that a lax parser would take for two
-		each(f, "0.5,", "");
-		each(f, "", ",0.5");
+}
+
+TEST(NumberGrammar, NaNInfinityAndOutOfRangeAreNotFinite)
+{
+	// Beyond the double range either way (1e400, 5e-400) counts as infinite.
+	for (const char *f :
+	     {"nan", "NaN", "-nan", "nan(1)", "inf", "-inf", "+inf", "Infinity", "INF", "1e400",
+	      "-1e400", "1.7976931348623159e308", "5e-400", "2.4703282292062327e-324"}) {
+		const std::string m = parse_ref(with_field(f)).error;
+		EXPECT_NE(m.find(":5: field 3 is not a finite number: '" + std::string(f) + "'"),
+		          std::string::npos)
+		    << f << ": " << m;
 	}
+}
+
+TEST(NumberGrammar, SeparatorsBlanksAndEmptyFields)
+{
+	// ',' and ';' separate, with optional blanks around them; blanks alone separate too;
+	// a ',' or ';' with nothing after it before the next one or the line's end leaves an
+	// empty field.
+	EXPECT_EQ(parse_ref(with_field("0.25 ")).error, "");
+	EXPECT_EQ(parse_ref(with_field("0.25 \t")).error, "");
+	auto error_has = [](const std::string &text, const std::string &what) {
+		const std::string m = parse_ref(text).error;
+		EXPECT_NE(m.find(what), std::string::npos) << what << ": " << m;
+	};
+	error_has(with_field("0.25,"), ":5: empty field 4");
+	error_has(with_field("0.25 ; "), ":5: empty field 4");
+	error_has(fixed_lines(12) + "1.5,0.5,0.25,0.75,\n", ":13: empty field 5");
+	for (const char *two : {"1;2", "1 2", "0.2\r0.7", "0.2\t0.7"})
+		error_has(with_field(two), ":5: expected 4 fields, got 5");
 }
