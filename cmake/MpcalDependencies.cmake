@@ -27,6 +27,7 @@ if(MPCAL_BUILD_HOST)
   find_package(Eigen3 3.3 REQUIRED NO_MODULE)
   find_package(nlohmann_json 3.10 REQUIRED)
   find_package(CLI11 REQUIRED)
+  find_package(FastFloat REQUIRED) # libfast-float-dev: the text reader's numbers
 endif()
 
 if(MPCAL_BUILD_TESTS)

@@ -23,7 +23,7 @@ as_root() {
 
 # Packages, by job. Everything comes from Debian 12's archive.
 pkgs_build=(build-essential cmake ninja-build pkgconf git
-	libeigen3-dev nlohmann-json3-dev libcli11-dev libinih-dev libgpiod-dev gpiod libgtest-dev
+	libeigen3-dev nlohmann-json3-dev libcli11-dev libfast-float-dev libinih-dev libgpiod-dev gpiod libgtest-dev
 	can-utils python3-can clang-format dpkg-dev file)
 pkgs_vm=(qemu-system-x86 busybox-static cpio kmod xz-utils zstd libfuse3-dev)
 pkgs_cross_common=(qemu-user)

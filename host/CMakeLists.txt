@@ -19,6 +19,7 @@ target_sources(mpcal_core PRIVATE core/input_formats.cpp)
 target_link_libraries(mpcal_core PUBLIC mpcal_formats)
 target_include_directories(mpcal_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(mpcal_core PUBLIC mpcal_common_headers Eigen3::Eigen nlohmann_json::nlohmann_json)
+target_link_libraries(mpcal_core PRIVATE FastFloat::fast_float)
 # Eigen without optimisation is some 50x slower: the Monte Carlo tests would not fit
 # the CI budget in the Debug (ASan) build. -O1 keeps debugging usable.
 set(MPCAL_HOST_DEBUG_OPT "$<$<CONFIG:Debug>:-O1>" CACHE INTERNAL "")
