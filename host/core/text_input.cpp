@@ -460,8 +460,8 @@ double typical_line_length(int fd, uint64_t size)
 	return lines > 4 ? static_cast<double>(b + r - nl) / static_cast<double>(lines) : 0;
 }
 
-// Faults in the pages of the first n elements of v's storage with one call: a page
-// fault per page was a sixth of the reading time. Best effort: without
+// Faults in the pages of the first n elements of v's storage with one call, cheaper
+// than a page fault for every page as the columns fill. Best effort: without
 // MADV_POPULATE_WRITE (Linux < 5.14) the pages fault in as they are written.
 template <class T> void populate(const std::vector<T> &v, size_t n)
 {
