@@ -4,6 +4,7 @@ add_subdirectory(kalman)
 # All logic lives in mpcal_core so the tests exercise exactly what the tool runs.
 add_library(mpcal_core STATIC
   core/units.cpp
+  core/series.cpp
   core/text_input.cpp
   core/detect.cpp
   core/model.cpp

@@ -52,6 +52,12 @@ struct Series {
 	}
 };
 
+// Finishes a series that a reader filled: the rate from the time column's median step
+// (checked against rate_option, the --rate, when that is > 0) or, without a time column,
+// rate_option and times i / rate; the gap count; at least 10 samples and a plausible
+// rate. Throws InputError, or UsageError when the rate is missing.
+void finish_series(Series &s, double rate_option);
+
 // Multiplier from 1 unit to SI (g -> m/s2, deg/s -> rad/s).
 double to_si(AccelUnit u);
 double to_si(GyroUnit u);

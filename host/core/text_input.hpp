@@ -40,7 +40,4 @@ Series read_text(const std::string &path, const TextInputOptions &topt, const Re
 Series parse_text(const char *data, size_t len, const std::string &name,
                   const TextInputOptions &topt, const ResolvedUnits &units);
 
-// Finishes a series: rate from the time column (or --rate), gap count, sanity checks.
-void finish_series(Series &s, double rate_option);
-
 } // namespace mpcal
