@@ -6,9 +6,11 @@ find_package(Threads REQUIRED)
 if(MPCAL_BUILD_FIRMWARE)
   # libgpiod: the 1.6 API (Debian 12) or the 2.x API (Debian 13, Raspberry Pi OS
   # trixie), chosen by the pkg-config version. adisd compiles one small backend
-  # file for the one it found.
-  pkg_check_modules(GPIOD IMPORTED_TARGET libgpiod)
-  if(GPIOD_FOUND)
+  # file for the one it found. Without it adisd cannot follow a data-ready line:
+  # a build for a board without one says so (-DMPCAL_WITH_GPIOD=OFF).
+  option(MPCAL_WITH_GPIOD "Build adisd's data-ready backend on libgpiod" ON)
+  if(MPCAL_WITH_GPIOD)
+    pkg_check_modules(GPIOD REQUIRED IMPORTED_TARGET libgpiod)
     if(GPIOD_VERSION VERSION_GREATER_EQUAL 2.0)
       set(MPCAL_GPIOD_API 2)
     else()
@@ -17,8 +19,7 @@ if(MPCAL_BUILD_FIRMWARE)
     message(STATUS "libgpiod ${GPIOD_VERSION}: using the v${MPCAL_GPIOD_API} API")
   else()
     set(MPCAL_GPIOD_API 0)
-    message(WARNING "libgpiod not found: adisd is built without the data-ready GPIO backend "
-                    "(install libgpiod-dev)")
+    message(STATUS "adisd without libgpiod (MPCAL_WITH_GPIOD=OFF): timer pacing only")
   endif()
   pkg_check_modules(INIH REQUIRED IMPORTED_TARGET inih)
 endif()

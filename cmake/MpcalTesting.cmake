@@ -4,20 +4,27 @@
 # GTEST_SKIP() is reported as skipped, never as passed.
 # Tests that start other project programs (adisd, mpcal) prefix them with
 # MPCAL_TEST_LAUNCHER: empty natively, "qemu-aarch64 -L /usr/aarch64-linux-gnu" in a
-# cross build, where the child is a foreign binary too.
+# cross build, where the child is a foreign binary too. Every test program sees the
+# helpers of tests/support (run_command.hpp).
 string(REPLACE ";" " " _mpcal_launcher "${CMAKE_CROSSCOMPILING_EMULATOR}")
 
-function(mpcal_add_gtest name)
-  cmake_parse_arguments(T "" "TIMEOUT" "SOURCES;LIBS;LABELS" ${ARGN})
+# The TIMEOUT and LABELS a test gets when its call names none: 300 s, and the
+# name of its test folder (an empty LABELS would swallow the next property name).
+macro(_mpcal_test_defaults)
   if(NOT T_TIMEOUT)
     set(T_TIMEOUT 300)
   endif()
   if(NOT T_LABELS)
-    # An empty LABELS would swallow the next property name: label by test folder.
     get_filename_component(T_LABELS ${CMAKE_CURRENT_SOURCE_DIR} NAME)
   endif()
+endmacro()
+
+function(mpcal_add_gtest name)
+  cmake_parse_arguments(T "" "TIMEOUT" "SOURCES;LIBS;LABELS" ${ARGN})
+  _mpcal_test_defaults()
   add_executable(${name} ${T_SOURCES})
   target_link_libraries(${name} PRIVATE GTest::gtest GTest::gtest_main Threads::Threads ${T_LIBS})
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
   target_compile_definitions(${name} PRIVATE
     MPCAL_TEST_DATA_DIR="${PROJECT_SOURCE_DIR}/tests/data"
     MPCAL_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
@@ -35,12 +42,7 @@ endfunction()
 # program; exit 0 passes, 77 is skipped, anything else fails.
 function(mpcal_add_program_test name)
   cmake_parse_arguments(T "" "TIMEOUT" "COMMAND;LABELS" ${ARGN})
-  if(NOT T_TIMEOUT)
-    set(T_TIMEOUT 300)
-  endif()
-  if(NOT T_LABELS)
-    get_filename_component(T_LABELS ${CMAKE_CURRENT_SOURCE_DIR} NAME)
-  endif()
+  _mpcal_test_defaults()
   add_test(NAME ${name} COMMAND ${T_COMMAND})
   set_tests_properties(${name} PROPERTIES SKIP_RETURN_CODE 77 LABELS "${T_LABELS}" TIMEOUT ${T_TIMEOUT})
 endfunction()

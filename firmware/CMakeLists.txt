@@ -52,10 +52,4 @@ install(TARGETS adisd RUNTIME DESTINATION ${CMAKE_INSTALL_SBINDIR} COMPONENT fir
 install(FILES packaging/adisd.service DESTINATION lib/systemd/system COMPONENT firmware)
 install(FILES packaging/adisd.conf DESTINATION /etc/adisd COMPONENT firmware)
 
-# Benchmarks for the documentation (not tests): see firmware/README.md.
-add_executable(bench_sample_path bench/bench_sample_path.c)
-target_link_libraries(bench_sample_path PRIVATE adisd_core)
-target_compile_definitions(bench_sample_path PRIVATE
-  ADISD_BENCH_SCENARIO="${PROJECT_SOURCE_DIR}/common/scenarios/paper39.scn")
-add_executable(bench_resampler bench/bench_resampler.c)
-target_link_libraries(bench_resampler PRIVATE adisd_core)
+# The benchmarks of the sample path and the resampler: tests/bench/firmware/.

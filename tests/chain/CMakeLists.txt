@@ -1,9 +1,10 @@
 # The whole chain as a user runs it: emulator -> adisd -> candump log -> mpcal fit
 # -> calibration file -> adisd applying it -> calibrated stream -> mpcal check.
-if(NOT (TARGET adisd AND TARGET mpcal AND TARGET adis-emu))
+# It needs both halves: a build without the host tool (the cross builds) has no chain.
+if(NOT (MPCAL_BUILD_FIRMWARE AND MPCAL_BUILD_HOST))
   return()
 endif()
-mpcal_add_gtest(test_chain SOURCES test_chain.cpp LIBS nlohmann_json::nlohmann_json LABELS chain e2e)
+mpcal_add_gtest(test_chain SOURCES test_chain.cpp LIBS nlohmann_json::nlohmann_json LABELS chain e2e long)
 target_compile_definitions(test_chain PRIVATE
   ADISD_EXE="$<TARGET_FILE:adisd>" MPCAL_EXE="$<TARGET_FILE:mpcal>" ADIS_EMU_EXE="$<TARGET_FILE:adis-emu>")
 add_dependencies(test_chain adisd mpcal adis-emu)

@@ -1,17 +1,19 @@
 // The full chain on the emulated ADIS16350, run as processes exactly as the
-// README's session describes: the fitted parameters must lie within the
-// uncertainty mpcal reports of the emulated unit's truth, and the stream adisd
-// calibrates with that file must have static norms equal to local gravity.
+// README's session describes: emulator -> adisd -> candump log -> mpcal fit ->
+// calibration file -> adisd applying it (another seed) -> calibrated stream -> mpcal
+// check. The fitted parameters must lie within the uncertainty mpcal reports of the
+// emulated unit's truth, and the stream adisd calibrates with that file must have
+// static norms equal to local gravity.
+#include "run_command.hpp"
+
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
-#include <cstdlib>
 #include <fstream>
-#include <iterator>
 #include <nlohmann/json.hpp>
 #include <string>
-#include <sys/wait.h>
 #include <unistd.h>
 
 namespace
@@ -22,10 +24,10 @@ const std::string kScenario = std::string(MPCAL_SOURCE_DIR) + "/common/scenarios
 // the data sheet's g by 6e-4, which a fit against 1 g would push into the scale factors.
 const std::string kSite = " --latitude 39.36 --height 200";
 
+// The exit status of a command whose output goes to a log file of its own.
 int run(const std::string &cmd)
 {
-	const int st = std::system(cmd.c_str());
-	return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+	return testcmd::run(cmd).code;
 }
 
 nlohmann::json load(const std::string &path)
@@ -33,12 +35,6 @@ nlohmann::json load(const std::string &path)
 	std::ifstream in(path);
 	EXPECT_TRUE(in.good()) << path;
 	return nlohmann::json::parse(in);
-}
-
-std::string read_file(const std::string &path)
-{
-	std::ifstream in(path);
-	return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
 }
 
 // The nine eq. 10 numbers of a calibration file's triad or of the emulator truth's
@@ -169,7 +165,7 @@ TEST_F(Chain, GyroOnTheRotationPlateFitsAndAdisdAppliesIt)
 	              "' --can-log '" + path("plate4.candump") + "'" + log("adisd_plate4")),
 	          0)
 	    << "see " << path("adisd_plate4.out");
-	const std::string text = read_file(path("adisd_plate4.out"));
+	const std::string text = testcmd::read_file(path("adisd_plate4.out"));
 	EXPECT_NE(text.find("gyro calibrated too"), std::string::npos) << text;
 
 	// The plate session alone has too few poses for the accelerometer: --gyro says so
@@ -180,7 +176,7 @@ TEST_F(Chain, GyroOnTheRotationPlateFitsAndAdisdAppliesIt)
 	              " --gyro --plate-rate 100,40 -o '" + path("plate_only.json") + "'" +
 	              log("fit_plate_gyro")),
 	          3);
-	const std::string ftext = read_file(path("fit_plate_gyro.out"));
+	const std::string ftext = testcmd::read_file(path("fit_plate_gyro.out"));
 	EXPECT_NE(ftext.find("--gyro-only"), std::string::npos) << ftext;
 	ASSERT_EQ(run(std::string(MPCAL_EXE) + " fit '" + path("plate3.candump") + "'" + kSite +
 	              " --gyro-only --plate-rate 100,40 -o '" + path("plate_only.json") + "'" +
@@ -212,8 +208,30 @@ TEST_F(Chain, SixFacesAloneAreRefusedWithTheObservabilityError)
 	              " -o '" + path("six.json") + "'" + log("fit_six")),
 	          3);
 	EXPECT_NE(access(path("six.json").c_str(), F_OK), 0);
-	const std::string text = read_file(path("fit_six.out"));
+	const std::string text = testcmd::read_file(path("fit_six.out"));
 	EXPECT_NE(text.find("theta"), std::string::npos) << text;
+}
+
+// What the user sees along the way: the fit reports its poses, and mpcal check
+// recognises a stream adisd calibrated and finds its norms consistent with the noise.
+TEST_F(Chain, EmulatorAdisdCandumpFitCalibrateCheck)
+{
+	const std::string raw = "'" + path("chain_raw.candump") + "'",
+	                  cal = "'" + path("chain.json") + "'",
+	                  out = "'" + path("chain_cal.candump") + "'";
+	testcmd::Result r = testcmd::run(std::string(ADISD_EXE) + " --sensor emu:" + kScenario +
+	                                 " --seed 11 --can-log " + raw);
+	ASSERT_EQ(r.code, 0) << r.out;
+	r = testcmd::run(std::string(MPCAL_EXE) + " fit " + raw + kSite + " -o " + cal);
+	ASSERT_EQ(r.code, 0) << r.out;
+	EXPECT_NE(r.out.find("39 poses"), std::string::npos) << r.out;
+	r = testcmd::run(std::string(ADISD_EXE) + " --sensor emu:" + kScenario +
+	                 " --seed 12 --calib " + cal + " --can-log " + out);
+	ASSERT_EQ(r.code, 0) << r.out;
+	r = testcmd::run(std::string(MPCAL_EXE) + " check " + cal + " " + out);
+	EXPECT_EQ(r.code, 0) << r.out;
+	EXPECT_NE(r.out.find("already calibrated by adisd"), std::string::npos) << r.out;
+	EXPECT_NE(r.out.find("consistent with the noise"), std::string::npos) << r.out;
 }
 
 } // namespace

@@ -40,7 +40,7 @@ Outputs run_adisd()
 	EXPECT_EQ(std::system(mk.c_str()), 0);
 	o.can = o.dir + "/paper39.log";
 	o.rec = o.dir + "/paper39.rec";
-	std::string cmd = std::string(ADISD_RUNNER) + " '" + ADISD_EXE +
+	std::string cmd = std::string(MPCAL_TEST_LAUNCHER) + " '" + ADISD_EXE +
 	                  "' --sensor emu:paper39 --duration " + std::to_string(kDuration) +
 	                  " --can-log '" + o.can + "' --log '" + o.rec + "' 2> '" + o.dir +
 	                  "/stderr.txt'";

@@ -35,14 +35,14 @@ std::vector<std::string> split(const std::string &s)
 
 TEST(Signals, Sigusr1PrintsStatisticsAndSigtermFlushesEverything)
 {
-	if (std::string(ADISD_RUNNER).size())
+	if (std::string(MPCAL_TEST_LAUNCHER).size())
 		GTEST_SKIP() << "cross build: fork and exec of a second qemu-user inside qemu-user "
 		                "does not start reliably; the native run covers this";
 	std::string dir =
 	    std::string(MPCAL_BINARY_DIR) + "/tests/e2e/sig_" + std::to_string(getpid());
 	ASSERT_EQ(system(("mkdir -p '" + dir + "'").c_str()), 0);
 	std::string can = dir + "/s.log", rec = dir + "/s.rec", err = dir + "/stderr.txt";
-	std::vector<std::string> args = split(ADISD_RUNNER);
+	std::vector<std::string> args = split(MPCAL_TEST_LAUNCHER);
 	args.push_back(ADISD_EXE);
 	for (const char *a :
 	     {"--sensor", "emu:paper39", "--can-log", can.c_str(), "--log", rec.c_str()})

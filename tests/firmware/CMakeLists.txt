@@ -1,7 +1,7 @@
 # adisd tests: unit tests of the HAL/driver/processing modules, replays of the
 # recorded SPI traces in tests/data through the whole daemon, and injected
 # faults on the emulator. All run without kernel CAN/GPIO/SPI support.
-if(NOT TARGET adisd_core)
+if(NOT MPCAL_BUILD_FIRMWARE)
   return()
 endif()
 
@@ -17,20 +17,18 @@ mpcal_add_gtest(adisd_daemon_tests
 
 # The executable's own command line: the shipped configuration checks clean,
 # a broken one is refused with exit 78, a bad option with 64.
-if(TARGET adisd)
-  mpcal_add_program_test(adisd_check_shipped_config
-    COMMAND adisd --check-config --config ${PROJECT_SOURCE_DIR}/firmware/packaging/adisd.conf
-    LABELS firmware)
-  file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/broken.conf "[sensor]\nsmpl_prd = 0x00\n")
-  mpcal_add_program_test(adisd_check_broken_config
-    COMMAND adisd --check-config --config ${CMAKE_CURRENT_BINARY_DIR}/broken.conf
-    LABELS firmware)
-  # the message names file, line, key and the allowed range
-  set_tests_properties(adisd_check_broken_config PROPERTIES
-    PASS_REGULAR_EXPRESSION "broken.conf:2: \\[sensor\\] smpl_prd = \"0x00\": a SMPL_PRD register value")
-  mpcal_add_program_test(adisd_bad_option
-    COMMAND adisd --rate 100 --sensor emu:paper39
-    LABELS firmware)
-  set_tests_properties(adisd_bad_option PROPERTIES
-    PASS_REGULAR_EXPRESSION "--rate \"100\": 200 or native expected")
-endif()
+mpcal_add_program_test(adisd_check_shipped_config
+  COMMAND adisd --check-config --config ${PROJECT_SOURCE_DIR}/firmware/packaging/adisd.conf
+  LABELS firmware)
+file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/broken.conf "[sensor]\nsmpl_prd = 0x00\n")
+mpcal_add_program_test(adisd_check_broken_config
+  COMMAND adisd --check-config --config ${CMAKE_CURRENT_BINARY_DIR}/broken.conf
+  LABELS firmware)
+# the message names file, line, key and the allowed range
+set_tests_properties(adisd_check_broken_config PROPERTIES
+  PASS_REGULAR_EXPRESSION "broken.conf:2: \\[sensor\\] smpl_prd = \"0x00\": a SMPL_PRD register value")
+mpcal_add_program_test(adisd_bad_option
+  COMMAND adisd --rate 100 --sensor emu:paper39
+  LABELS firmware)
+set_tests_properties(adisd_bad_option PROPERTIES
+  PASS_REGULAR_EXPRESSION "--rate \"100\": 200 or native expected")

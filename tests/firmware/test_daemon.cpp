@@ -4,6 +4,7 @@
 
 #include <cerrno>
 #include <cstring>
+#include <utility>
 
 extern "C" {
 #include "mpcal/adis16350_emu.h"
@@ -42,13 +43,28 @@ std::string emu(const std::string &body)
 	return "emu:" + scenario_file(body);
 }
 
+// adisd on the emulator running the scenario body, for duration_ns (0 keeps the
+// default); more sets the test's other options, the rest goes to run().
+Result run_emu(const std::string &body, int64_t duration_ns,
+               const std::function<void(adisd_options &)> &more = {},
+               int (*wrap)(void *, const mpcal_spi_bus *, mpcal_spi_bus *) = nullptr,
+               void *wrap_ctx = nullptr, std::function<void(adisd &)> after_setup = {})
+{
+	const std::string src = emu(body);
+	return run(
+	    [&](adisd_options &o) {
+		    snprintf(o.sensor, sizeof(o.sensor), "%s", src.c_str());
+		    if (duration_ns)
+			    o.duration_ns = duration_ns;
+		    if (more)
+			    more(o);
+	    },
+	    wrap, wrap_ctx, std::move(after_setup));
+}
+
 TEST(Daemon, SteadyRunGivesDurationTimesRateOnTheGrid)
 {
-	std::string src = emu("rest 5 label=static\n");
-	Result r = run([&](adisd_options &o) {
-		snprintf(o.sensor, sizeof(o.sensor), "%s", src.c_str());
-		o.duration_ns = 3000000000LL;
-	});
+	Result r = run_emu("rest 5 label=static\n", 3000000000LL);
 	ASSERT_EQ(r.rc, 0);
 	ASSERT_EQ(r.samples.size(), 600u);
 	expect_grid(r.samples, false);
@@ -99,11 +115,8 @@ void expect_filter_on_stream(const std::vector<mpcal_sample> &s, int64_t dt_ns, 
 
 TEST(Daemon, KalmanFilterRunsOnTheGridWithItsExactInterval)
 {
-	std::string src = emu("rest 2 label=static\npose 30 20 0 3 move=1 label=tilted\n");
-	Result r = run([&](adisd_options &o) {
-		snprintf(o.sensor, sizeof(o.sensor), "%s", src.c_str());
-		o.duration_ns = 4000000000LL;
-	});
+	Result r =
+	    run_emu("rest 2 label=static\npose 30 20 0 3 move=1 label=tilted\n", 4000000000LL);
 	ASSERT_EQ(r.rc, 0);
 	ASSERT_EQ(r.samples.size(), 800u);
 	expect_filter_on_stream(r.samples, ADISD_GRID_NS, SIZE_MAX, 0);
@@ -111,12 +124,8 @@ TEST(Daemon, KalmanFilterRunsOnTheGridWithItsExactInterval)
 
 TEST(Daemon, KalmanFilterAtTheNativeRateUsesTheMeasuredPeriod)
 {
-	std::string src = emu("rest 2 label=static\npose 30 20 0 3 move=1 label=tilted\n");
-	Result r = run([&](adisd_options &o) {
-		snprintf(o.sensor, sizeof(o.sensor), "%s", src.c_str());
-		o.duration_ns = 4000000000LL;
-		o.rate_native = true;
-	});
+	Result r = run_emu("rest 2 label=static\npose 30 20 0 3 move=1 label=tilted\n",
+	                   4000000000LL, [&](adisd_options &o) { o.rate_native = true; });
 	ASSERT_EQ(r.rc, 0);
 	ASSERT_GT(r.samples.size(), 800u);
 	// The period is measured after 256 samples and applied from the next
@@ -130,12 +139,8 @@ TEST(Daemon, KalmanFilterAtTheNativeRateUsesTheMeasuredPeriod)
 
 TEST(Daemon, NativeRateStreamsEverySensorSampleUntouched)
 {
-	std::string src = emu("rest 5 label=static\n");
-	Result r = run([&](adisd_options &o) {
-		snprintf(o.sensor, sizeof(o.sensor), "%s", src.c_str());
-		o.duration_ns = 2000000000LL;
-		o.rate_native = true;
-	});
+	Result r = run_emu("rest 5 label=static\n", 2000000000LL,
+	                   [&](adisd_options &o) { o.rate_native = true; });
 	ASSERT_EQ(r.rc, 0);
 	// 2 s at 819.2/8 = 204.8 Hz
 	EXPECT_EQ(r.samples.size(), 410u);
@@ -165,11 +170,7 @@ class Faults : public ::testing::TestWithParam<FaultCase>
 TEST_P(Faults, DetectedCountedAndRecovered)
 {
 	const FaultCase &c = GetParam();
-	std::string src = emu(std::string(c.fault) + "\nrest 6 label=static\n");
-	Result r = run([&](adisd_options &o) {
-		snprintf(o.sensor, sizeof(o.sensor), "%s", src.c_str());
-		o.duration_ns = 4000000000LL;
-	});
+	Result r = run_emu(std::string(c.fault) + "\nrest 6 label=static\n", 4000000000LL);
 	ASSERT_EQ(r.rc, 0) << c.name;
 	EXPECT_GE(ev(r, c.must), c.min_count) << c.name;
 	if (c.reinit) {
@@ -215,12 +216,9 @@ INSTANTIATE_TEST_SUITE_P(
 
 TEST(Daemon, TimerFallbackQualifiesReadsByNd)
 {
-	std::string src = emu("rest 5 label=static\n");
 	for (bool native : {true, false}) {
-		Result r = run([&](adisd_options &o) {
-			snprintf(o.sensor, sizeof(o.sensor), "%s", src.c_str());
+		Result r = run_emu("rest 5 label=static\n", 2000000000LL, [&](adisd_options &o) {
 			snprintf(o.drdy, sizeof(o.drdy), "timer");
-			o.duration_ns = 2000000000LL;
 			o.rate_native = native;
 		});
 		ASSERT_EQ(r.rc, 0);
@@ -238,12 +236,8 @@ TEST(Daemon, TimerFallbackQualifiesReadsByNd)
 
 TEST(Daemon, AlarmSamplesCarryEaAndStatus)
 {
-	std::string src = emu("fault alarm 1.0 1.5 2\nrest 4 label=static\n");
-	Result r = run([&](adisd_options &o) {
-		snprintf(o.sensor, sizeof(o.sensor), "%s", src.c_str());
-		o.duration_ns = 2000000000LL;
-		o.rate_native = true;
-	});
+	Result r = run_emu("fault alarm 1.0 1.5 2\nrest 4 label=static\n", 2000000000LL,
+	                   [&](adisd_options &o) { o.rate_native = true; });
 	ASSERT_EQ(r.rc, 0);
 	size_t ea = 0;
 	for (const auto &s : r.samples) {
@@ -263,11 +257,7 @@ TEST(Daemon, AlarmSamplesCarryEaAndStatus)
 
 TEST(Daemon, SelfTestFailureAtStartIsRetriedWithBackoff)
 {
-	std::string src = emu("fault selftest_fail 0.0 1.0 all\nrest 5 label=static\n");
-	Result r = run([&](adisd_options &o) {
-		snprintf(o.sensor, sizeof(o.sensor), "%s", src.c_str());
-		o.duration_ns = 1000000000LL;
-	});
+	Result r = run_emu("fault selftest_fail 0.0 1.0 all\nrest 5 label=static\n", 1000000000LL);
 	ASSERT_EQ(r.rc, 0);
 	EXPECT_GE(ev(r, ADISD_EV_START_FAIL), 2u); // 0.35 s, then 0.1 s, 0.2 s ... later
 	EXPECT_EQ(ev(r, ADISD_EV_SELFTEST), ev(r, ADISD_EV_START_FAIL));
@@ -277,11 +267,8 @@ TEST(Daemon, SelfTestFailureAtStartIsRetriedWithBackoff)
 
 TEST(Daemon, SensorThatNeverAnswersExitsUnavailable)
 {
-	std::string src = emu("fault disconnect_zeros 0.0 100.0\nrest 10 label=static\n");
-	Result r = run([&](adisd_options &o) {
-		snprintf(o.sensor, sizeof(o.sensor), "%s", src.c_str());
-		o.max_start_attempts = 4;
-	});
+	Result r = run_emu("fault disconnect_zeros 0.0 100.0\nrest 10 label=static\n", 0,
+	                   [&](adisd_options &o) { o.max_start_attempts = 4; });
 	EXPECT_EQ(r.rc, ADISD_EXIT_UNAVAILABLE);
 	EXPECT_EQ(ev(r, ADISD_EV_START_FAIL), 4u);
 	EXPECT_TRUE(r.samples.empty());
@@ -337,16 +324,10 @@ int wrap(void *ctx, const mpcal_spi_bus *inner, mpcal_spi_bus *out)
 
 TEST(Daemon, SpiErrorsAreCountedAndRecovered)
 {
-	std::string src = emu("rest 5 label=static\n");
 	Injector in;
 	in.fail_from = 200;
 	in.fail_count = 3;
-	Result r = run(
-	    [&](adisd_options &o) {
-		    snprintf(o.sensor, sizeof(o.sensor), "%s", src.c_str());
-		    o.duration_ns = 2000000000LL;
-	    },
-	    wrap, &in);
+	Result r = run_emu("rest 5 label=static\n", 2000000000LL, {}, wrap, &in);
 	ASSERT_EQ(r.rc, 0);
 	EXPECT_EQ(ev(r, ADISD_EV_SPI_ERROR), 3u);
 	EXPECT_EQ(ev(r, ADISD_EV_REINIT), 1u);
@@ -356,18 +337,13 @@ TEST(Daemon, SpiErrorsAreCountedAndRecovered)
 
 TEST(Daemon, MissedSamplesAreCountedFromTheEdgeGap)
 {
-	std::string src = emu("rest 5 label=static\n");
 	Injector in;
 	in.stall_at = 300;
 	// 12 ms: two edges pass; the older sample is overwritten unread, the newer
 	// one is still in the registers when the loop reads.
 	in.stall_ns = 12000000;
-	Result r = run(
-	    [&](adisd_options &o) {
-		    snprintf(o.sensor, sizeof(o.sensor), "%s", src.c_str());
-		    o.duration_ns = 2000000000LL;
-		    o.rate_native = true;
-	    },
+	Result r = run_emu(
+	    "rest 5 label=static\n", 2000000000LL, [&](adisd_options &o) { o.rate_native = true; },
 	    wrap, &in, [&](adisd &d) { in.d = &d; });
 	ASSERT_EQ(r.rc, 0);
 	EXPECT_EQ(ev(r, ADISD_EV_MISSED), 1u);
@@ -382,10 +358,7 @@ TEST(Daemon, MissedSamplesAreCountedFromTheEdgeGap)
 
 TEST(Daemon, TimingViolationIsFlaggedNeverPassedOffAsData)
 {
-	std::string src = emu("rest 5 label=static\n");
-	Result r = run([&](adisd_options &o) {
-		snprintf(o.sensor, sizeof(o.sensor), "%s", src.c_str());
-		o.duration_ns = 500000000LL;
+	Result r = run_emu("rest 5 label=static\n", 500000000LL, [&](adisd_options &o) {
 		o.rate_native = true;
 		o.debug_frame_period_us = 20;
 	});
@@ -413,16 +386,10 @@ const adisd_can_sink_ops enobufs_ops = {enobufs_send, nop_flush, nop_close};
 
 TEST(Daemon, FullCanQueueDropsAreCountedWithoutBlocking)
 {
-	std::string src = emu("rest 5 label=static\n");
 	uint64_t sent = 0;
 	adisd_can_stats dummy{};
-	Result r = run(
-	    [&](adisd_options &o) {
-		    snprintf(o.sensor, sizeof(o.sensor), "%s", src.c_str());
-		    o.duration_ns = 2000000000LL;
-	    },
-	    nullptr, nullptr,
-	    [&](adisd &d) {
+	Result r =
+	    run_emu("rest 5 label=static\n", 2000000000LL, {}, nullptr, nullptr, [&](adisd &d) {
 		    d.sinks[d.n_sinks].ops = &enobufs_ops;
 		    d.sinks[d.n_sinks].ctx = &sent;
 		    d.sinks[d.n_sinks].stats = &dummy;
@@ -436,7 +403,7 @@ TEST(Daemon, FullCanQueueDropsAreCountedWithoutBlocking)
 
 TEST(Daemon, SighupReloadsTheCalibrationWithoutLosingASample)
 {
-	std::string src = emu("rest 5 label=static\n");
+	const std::string scenario = "rest 5 label=static\n";
 	std::string cal = tmp_path("cal.json");
 	Injector in;
 	// start with an invalid file: the daemon refuses to start on it
@@ -444,8 +411,7 @@ TEST(Daemon, SighupReloadsTheCalibrationWithoutLosingASample)
 		FILE *f = fopen(cal.c_str(), "w");
 		fprintf(f, "{\"format\": \"mpcal-calibration\"");
 		fclose(f);
-		Result bad = run([&](adisd_options &o) {
-			snprintf(o.sensor, sizeof(o.sensor), "%s", src.c_str());
+		Result bad = run_emu(scenario, 0, [&](adisd_options &o) {
 			snprintf(o.calib_path, sizeof(o.calib_path), "%s", cal.c_str());
 		});
 		EXPECT_EQ(bad.rc, ADISD_EXIT_DATAERR);
@@ -471,11 +437,10 @@ TEST(Daemon, SighupReloadsTheCalibrationWithoutLosingASample)
 	           "\"bias\": [0, 0, 0], \"scale\": [0, 0, 0], \"misalignment\": {\"yz\": 0, "
 	           "\"zx\": 0, \"zy\": 0}}}\n");
 	fclose(f);
-	Result r = run(
+	Result r = run_emu(
+	    scenario, 2000000000LL,
 	    [&](adisd_options &o) {
-		    snprintf(o.sensor, sizeof(o.sensor), "%s", src.c_str());
 		    snprintf(o.calib_path, sizeof(o.calib_path), "%s", cal.c_str());
-		    o.duration_ns = 2000000000LL;
 		    o.rate_native = true;
 	    },
 	    wrap, &inr);

@@ -38,6 +38,20 @@ struct Bench {
 	{
 		adis_init(&dev, bus, &clk, &cfg);
 	}
+	// Initialises the driver and starts the unit.
+	adis_start_result start()
+	{
+		init();
+		adis_startup_info info;
+		return adis_start(&dev, &info);
+	}
+	// Reads the sample of the next data-ready edge.
+	adis_read_result read_at_edge(adis_raw *raw)
+	{
+		to_edge();
+		int e = 0;
+		return adis_read_sample(&dev, raw, &e);
+	}
 	~Bench()
 	{
 		bus.ops->close(bus.ctx);
@@ -89,9 +103,7 @@ TEST(Driver, StartsConfiguresAndReadsBack)
 TEST(Driver, SampleReadIsElevenFramesAtTheDatasheetMinimum)
 {
 	Bench b;
-	b.init();
-	adis_startup_info info;
-	ASSERT_EQ(adis_start(&b.dev, &info), ADIS_START_OK);
+	ASSERT_EQ(b.start(), ADIS_START_OK);
 	for (int i = 0; i < 50; i++) {
 		b.to_edge();
 		int64_t t0 = b.v.t_ns;
@@ -119,29 +131,23 @@ TEST(Driver, SampleReadIsElevenFramesAtTheDatasheetMinimum)
 TEST(Driver, SecondReadOfTheSameSampleIsStale)
 {
 	Bench b;
-	b.init();
-	adis_startup_info info;
-	ASSERT_EQ(adis_start(&b.dev, &info), ADIS_START_OK);
-	b.to_edge();
+	ASSERT_EQ(b.start(), ADIS_START_OK);
 	adis_raw raw;
+	ASSERT_EQ(b.read_at_edge(&raw), ADIS_READ_OK);
 	int e = 0;
-	ASSERT_EQ(adis_read_sample(&b.dev, &raw, &e), ADIS_READ_OK);
 	EXPECT_EQ(adis_read_sample(&b.dev, &raw, &e), ADIS_READ_STALE);
 }
 
 TEST(Driver, ReadAcrossASampleUpdateIsTorn)
 {
 	Bench b;
-	b.init();
-	adis_startup_info info;
-	ASSERT_EQ(adis_start(&b.dev, &info), ADIS_START_OK);
-	b.to_edge();
+	ASSERT_EQ(b.start(), ADIS_START_OK);
 	adis_raw raw;
-	int e = 0;
-	ASSERT_EQ(adis_read_sample(&b.dev, &raw, &e), ADIS_READ_OK);
+	ASSERT_EQ(b.read_at_edge(&raw), ADIS_READ_OK);
 	uint64_t next;
 	ASSERT_EQ(adis_emu_drdy_next_edge(b.emu, (uint64_t)b.v.t_ns, &next), 0);
 	b.v.t_ns = (int64_t)next - 200000; // the update lands 200 us into the read
+	int e = 0;
 	EXPECT_EQ(adis_read_sample(&b.dev, &raw, &e), ADIS_READ_TORN);
 }
 
@@ -149,18 +155,14 @@ TEST(Driver, DisconnectedSensorFailsThePresenceCheck)
 {
 	for (const char *kind : {"disconnect_ones", "disconnect_zeros"}) {
 		Bench b(std::string("fault ") + kind + " 0 10\n");
-		b.init();
-		adis_startup_info info;
-		EXPECT_EQ(adis_start(&b.dev, &info), ADIS_START_ABSENT) << kind;
+		EXPECT_EQ(b.start(), ADIS_START_ABSENT) << kind;
 	}
 }
 
 TEST(Driver, DisconnectDuringAcquisitionReadsAllOnesOrZeros)
 {
 	Bench b("fault disconnect_ones 1.0 2.0\nfault disconnect_zeros 3.0 4.0\n");
-	b.init();
-	adis_startup_info info;
-	ASSERT_EQ(adis_start(&b.dev, &info), ADIS_START_OK);
+	ASSERT_EQ(b.start(), ADIS_START_OK);
 	adis_raw raw;
 	int e = 0;
 	b.v.t_ns = 1500000000;
@@ -185,14 +187,10 @@ TEST(Driver, SelfTestFailureIsReportedWithTheFailingAxes)
 TEST(Driver, AlarmSetsEaAndStatusIsRead)
 {
 	Bench b("fault alarm 1.0 2.0 1\n");
-	b.init();
-	adis_startup_info info;
-	ASSERT_EQ(adis_start(&b.dev, &info), ADIS_START_OK);
+	ASSERT_EQ(b.start(), ADIS_START_OK);
 	b.v.t_ns = 1200000000;
-	b.to_edge();
 	adis_raw raw;
-	int e = 0;
-	ASSERT_EQ(adis_read_sample(&b.dev, &raw, &e), ADIS_READ_OK);
+	ASSERT_EQ(b.read_at_edge(&raw), ADIS_READ_OK);
 	EXPECT_TRUE(raw.ea);
 	EXPECT_TRUE(raw.status & ADIS_STATUS_ALARM1);
 }

@@ -130,6 +130,22 @@ mpcal_spi_trace *load(const char *name)
 	return tr;
 }
 
+// The spidev backend on the fake device (fd 42, 2 MHz), answering from a trace.
+struct FakeSpidev {
+	Fake f;
+	adisd_spidev sd;
+	mpcal_spi_bus bus;
+};
+
+void open_fake_spidev(FakeSpidev &s, const mpcal_spi_trace *tr)
+{
+	s.f.tr = tr;
+	g_fake = &s.f;
+	char err[200];
+	ASSERT_EQ(adisd_spidev_init_fd(&s.sd, 42, fake_ioctl, 2000000, err, sizeof(err)), 0) << err;
+	adisd_spidev_bus(&s.sd, &s.bus);
+}
+
 int64_t now_of(void *ctx)
 {
 	return ((adisd_vclock *)ctx)->t_ns;
@@ -137,14 +153,11 @@ int64_t now_of(void *ctx)
 
 TEST(Spidev, SetsMode3EightBitsAndSpeed)
 {
-	Fake f;
-	g_fake = &f;
-	adisd_spidev sd;
-	char err[200];
-	ASSERT_EQ(adisd_spidev_init_fd(&sd, 42, fake_ioctl, 2000000, err, sizeof(err)), 0) << err;
-	EXPECT_EQ(f.mode, SPI_MODE_3);
-	EXPECT_EQ(f.bits, 8);
-	EXPECT_EQ(sd.max_speed_hz, 2000000u);
+	FakeSpidev s;
+	ASSERT_NO_FATAL_FAILURE(open_fake_spidev(s, nullptr));
+	EXPECT_EQ(s.f.mode, SPI_MODE_3);
+	EXPECT_EQ(s.f.bits, 8);
+	EXPECT_EQ(s.sd.max_speed_hz, 2000000u);
 }
 
 // Every transfer of the trace, sent through the backend, gives exactly the
@@ -153,14 +166,11 @@ void check_backend_against(const char *name)
 {
 	mpcal_spi_trace *tr = load(name);
 	ASSERT_TRUE(tr);
-	Fake f;
-	f.tr = tr;
-	g_fake = &f;
-	adisd_spidev sd;
-	char err[200];
-	ASSERT_EQ(adisd_spidev_init_fd(&sd, 42, fake_ioctl, 2000000, err, sizeof(err)), 0) << err;
-	mpcal_spi_bus bus;
-	adisd_spidev_bus(&sd, &bus);
+	FakeSpidev s;
+	ASSERT_NO_FATAL_FAILURE(open_fake_spidev(s, tr));
+	Fake &f = s.f;
+	adisd_spidev &sd = s.sd;
+	mpcal_spi_bus &bus = s.bus;
 	size_t expect_ioctls = 0;
 	for (size_t i = 0; i < tr->n_transfers; i++) {
 		const mpcal_spi_trace_transfer &t = tr->transfers[i];
@@ -205,14 +215,10 @@ TEST(Spidev, DriverStartupOverSpidevIssuesTheRecordedTraffic)
 {
 	mpcal_spi_trace *tr = load("powerup.trace");
 	ASSERT_TRUE(tr);
-	Fake f;
-	f.tr = tr;
-	g_fake = &f;
-	adisd_spidev sd;
-	char err[200];
-	ASSERT_EQ(adisd_spidev_init_fd(&sd, 42, fake_ioctl, 2000000, err, sizeof(err)), 0) << err;
-	mpcal_spi_bus bus;
-	adisd_spidev_bus(&sd, &bus);
+	FakeSpidev s;
+	ASSERT_NO_FATAL_FAILURE(open_fake_spidev(s, tr));
+	Fake &f = s.f;
+	mpcal_spi_bus &bus = s.bus;
 	adisd_vclock v{0};
 	adisd_clock clk;
 	adisd_clock_virtual(&clk, &v);

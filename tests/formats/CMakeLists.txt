@@ -12,7 +12,3 @@ mpcal_add_gtest(test_formats
   LIBS mpcal_formats
   LABELS formats)
 target_compile_definitions(test_formats PRIVATE MPCAL_FORMATS_HOST_TOOLS=${_fmt_host_tools})
-
-# Benchmark program (not a test): per-sample instruction counts under callgrind.
-add_executable(bench_formats bench/bench_formats.c)
-target_link_libraries(bench_formats PRIVATE mpcal_formats)

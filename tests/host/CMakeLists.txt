@@ -1,8 +1,9 @@
-# Tests of mpcal_core and the mpcal command line.
-if(NOT TARGET mpcal_core)
+# Tests of mpcal_core and the mpcal command line (host builds only).
+if(NOT MPCAL_BUILD_HOST)
   return()
 endif()
 
+# Writes a synthetic session file (synth.hpp): the input of the performance figures.
 add_executable(mpcal_make_session make_session.cpp)
 target_link_libraries(mpcal_make_session PRIVATE mpcal_core)
 
@@ -14,25 +15,10 @@ target_compile_options(mpcal_host_montecarlo PRIVATE ${MPCAL_HOST_DEBUG_OPT})
 
 mpcal_add_gtest(mpcal_host_input SOURCES test_input.cpp LIBS mpcal_core LABELS host)
 
-if(TARGET mpcal_emu)
-  mpcal_add_gtest(mpcal_host_emulator SOURCES test_emulator.cpp LIBS mpcal_core mpcal_emu LABELS host long)
-  target_compile_options(mpcal_host_emulator PRIVATE ${MPCAL_HOST_DEBUG_OPT})
-endif()
+mpcal_add_gtest(mpcal_host_emulator SOURCES test_emulator.cpp LIBS mpcal_core mpcal_emu LABELS host long)
+target_compile_options(mpcal_host_emulator PRIVATE ${MPCAL_HOST_DEBUG_OPT})
 
-if(TARGET mpcal)
-  mpcal_add_gtest(mpcal_host_cli SOURCES test_cli.cpp LIBS mpcal_core LABELS host)
-  target_compile_definitions(mpcal_host_cli PRIVATE MPCAL_EXE="$<TARGET_FILE:mpcal>")
-  target_compile_options(mpcal_host_cli PRIVATE ${MPCAL_HOST_DEBUG_OPT})
-  add_dependencies(mpcal_host_cli mpcal)
-endif()
-
-# Benchmark, not a test (see host/README.md, Performance).
-add_executable(mpcal_bench_fit bench_fit.cpp)
-target_link_libraries(mpcal_bench_fit PRIVATE mpcal_core)
-
-if(TARGET mpcal AND TARGET adisd)
-  mpcal_add_gtest(mpcal_host_chain SOURCES test_chain.cpp LABELS host long)
-  target_compile_definitions(mpcal_host_chain PRIVATE MPCAL_EXE="$<TARGET_FILE:mpcal>"
-                                                      ADISD_EXE="$<TARGET_FILE:adisd>")
-  add_dependencies(mpcal_host_chain mpcal adisd)
-endif()
+mpcal_add_gtest(mpcal_host_cli SOURCES test_cli.cpp LIBS mpcal_core LABELS host)
+target_compile_definitions(mpcal_host_cli PRIVATE MPCAL_EXE="$<TARGET_FILE:mpcal>")
+target_compile_options(mpcal_host_cli PRIVATE ${MPCAL_HOST_DEBUG_OPT})
+add_dependencies(mpcal_host_cli mpcal)

@@ -70,6 +70,13 @@ struct Stats {
 		    static_cast<unsigned long long>(violations),
 		    static_cast<unsigned long long>(not_pd));
 	}
+	// Every step within the bounds of the reference and every tested fixed
+	// covariance positive definite.
+	void expect_follows_reference() const
+	{
+		EXPECT_EQ(violations, 0u) << "first at step " << first_violation;
+		EXPECT_EQ(not_pd, 0u);
+	}
 };
 
 // Runs both filters over n samples from `input` (micro-g per axis) and checks

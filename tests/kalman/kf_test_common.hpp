@@ -8,6 +8,8 @@
 #include "mpcal/kf_fixed.h"
 #include "mpcal/physics.h"
 
+#include <gtest/gtest.h>
+
 #include <array>
 #include <cmath>
 #include <cstdint>
@@ -15,6 +17,19 @@
 
 namespace kft
 {
+
+constexpr double kGridDt = 1.0 / 200.0; // adisd's output grid, 5 ms
+
+// The filter's parameters from the data-sheet design at the sample interval dt,
+// as adisd derives them at start-up; the derivation must succeed.
+inline struct kf_params default_params(double dt = kGridDt)
+{
+	struct kf_design d;
+	kf_design_default(&d, dt);
+	struct kf_params p;
+	EXPECT_EQ(kf_params_from_design(&p, &d), 0);
+	return p;
+}
 
 constexpr double kUg = MPCAL_STANDARD_GRAVITY_MPS2 * 1e-6; // m/s^2 per micro-g
 constexpr double kLsbUg = ADIS_ACCEL_G_PER_LSB * 1e6;      // 2522 micro-g per LSB

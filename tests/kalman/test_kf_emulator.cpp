@@ -45,16 +45,13 @@ TEST(KfEmulator, Static9000FixedFollowsTheReference)
 	const double dt = 1.0 / 204.8; // the sensor's own rate (SMPL_PRD 0x07)
 	const auto in = emulate_static9000(3);
 	ASSERT_EQ(in.size(), 9000u);
-	struct kf_design d;
-	kf_design_default(&d, dt);
-	struct kf_params p;
-	ASSERT_EQ(kf_params_from_design(&p, &d), 0);
+	const struct kf_params p = kft::default_params(dt);
+	ASSERT_FALSE(HasFailure()) << "no parameters for dt " << dt;
 	size_t t = 0;
 	const auto st =
 	    kft::compare_fixed_with_reference(p, dt, in.size(), [&] { return in[t++]; });
 	st.print("emulator static9000");
-	EXPECT_EQ(st.violations, 0u) << "first at step " << st.first_violation;
-	EXPECT_EQ(st.not_pd, 0u);
+	st.expect_follows_reference();
 	EXPECT_LT(std::fabs(st.mean_acc_err()), 1e-3 * kft::kLsbSi);
 }
 

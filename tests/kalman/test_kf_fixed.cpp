@@ -14,22 +14,13 @@
 namespace
 {
 
-constexpr double kDt = 1.0 / 200.0;
-
-struct kf_params params(double dt = kDt)
-{
-	struct kf_design d;
-	kf_design_default(&d, dt);
-	struct kf_params p;
-	EXPECT_EQ(kf_params_from_design(&p, &d), 0);
-	return p;
-}
+constexpr double kDt = kft::kGridDt;
 
 } // namespace
 
 TEST(KfFixed, ParametersFromTheDataSheet)
 {
-	const struct kf_params p = params();
+	const struct kf_params p = kft::default_params();
 	// r = (1.85 mg * sqrt(350))^2 in ug^2, Q12
 	const double r = std::pow(1850.0 * std::sqrt(350.0), 2);
 	EXPECT_NEAR(std::ldexp(static_cast<double>(p.r), -KF_COV_FRAC), r, 1e-3);
@@ -95,7 +86,7 @@ TEST(KfFixed, RejectsBadParameters)
 
 TEST(KfFixed, ZeroInputStaysExactlyZeroAndSignsAreSymmetric)
 {
-	const struct kf_params p = params();
+	const struct kf_params p = kft::default_params();
 	struct kf_fixed kf;
 	ASSERT_EQ(kf_fixed_init(&kf, &p), 0);
 	kft::StaticSensor s(3);
@@ -116,7 +107,7 @@ TEST(KfFixed, ZeroInputStaysExactlyZeroAndSignsAreSymmetric)
 
 TEST(KfFixed, SteadyGainIsTheRiccatiSolution)
 {
-	const struct kf_params p = params();
+	const struct kf_params p = kft::default_params();
 	struct kf_fixed kf;
 	ASSERT_EQ(kf_fixed_init(&kf, &p), 0);
 	const int32_t in[3] = {0, 0, 0};
@@ -148,7 +139,7 @@ TEST(KfFixed, CovarianceStaysSymmetricPositiveDefinite)
 	// Symmetric by storage (six unique entries); positive definite is checked
 	// with a Cholesky of the dequantised matrix at every step, over a run long
 	// enough for P_pp to grow by 15 orders of magnitude.
-	const struct kf_params p = params();
+	const struct kf_params p = kft::default_params();
 	struct kf_fixed kf;
 	ASSERT_EQ(kf_fixed_init(&kf, &p), 0);
 	kft::StaticSensor s(8);
@@ -167,7 +158,7 @@ TEST(KfFixed, CovarianceStaysSymmetricPositiveDefinite)
 
 TEST(KfFixed, VelocityAndPositionSaturateAndSaySo)
 {
-	struct kf_params p = params();
+	struct kf_params p = kft::default_params();
 	p.vel_limit = INT64_C(1) << 40;
 	p.pos_limit = INT64_C(1) << 30;
 	struct kf_fixed kf;
@@ -219,7 +210,7 @@ TEST(KfFixed, VelocityAndPositionSaturateAndSaySo)
 
 TEST(KfFixed, ExtremeInputsAreClampedNotWrapped)
 {
-	const struct kf_params p = params();
+	const struct kf_params p = kft::default_params();
 	struct kf_fixed kf;
 	ASSERT_EQ(kf_fixed_init(&kf, &p), 0);
 	const int32_t extreme[3] = {INT32_MAX, INT32_MIN, 0};
@@ -244,7 +235,7 @@ TEST(KfFixed, ExtremeInputsAreClampedNotWrapped)
 
 TEST(KfFixed, MicroSiOutputs)
 {
-	const struct kf_params p = params();
+	const struct kf_params p = kft::default_params();
 	struct kf_fixed kf;
 	ASSERT_EQ(kf_fixed_init(&kf, &p), 0);
 	struct kf_fixed_out o;
@@ -268,7 +259,7 @@ TEST(KfFixed, MicroSiOutputs)
 	// rate where the position factor exceeds 1/4 (pre-shifted): within half a
 	// unit plus the factor's 2^-53 representation error, saturated beyond.
 	for (double dt : {kDt, 0.078}) {
-		const struct kf_params q = params(dt);
+		const struct kf_params q = kft::default_params(dt);
 		ASSERT_EQ(kf_fixed_init(&kf, &q), 0);
 		const long double fv = 9.80665L * dt / 16, fp = 9.80665L * dt * dt * 256;
 		uint64_t rs = 12345;
@@ -303,7 +294,7 @@ TEST(KfFixed, FloatTwinAgreesOnAStaticRun)
 {
 	struct kf_design d;
 	kf_design_default(&d, kDt);
-	const struct kf_params p = params();
+	const struct kf_params p = kft::default_params();
 	struct kf_fixed kf;
 	struct kf_float kff;
 	ASSERT_EQ(kf_fixed_init(&kf, &p), 0);
@@ -329,7 +320,7 @@ TEST(KfFixed, CovarianceBlockFreezesAtItsRangeLimit)
 	// 13.6 days of growth are not run here: the block is set just below its
 	// 2^124 limit. It must freeze (still positive definite), say so, and leave
 	// the gain and the state exactly as in a twin filter that is far from it.
-	const struct kf_params p = params();
+	const struct kf_params p = kft::default_params();
 	struct kf_fixed kf, twin;
 	ASSERT_EQ(kf_fixed_init(&kf, &p), 0);
 	ASSERT_EQ(kf_fixed_init(&twin, &p), 0);
@@ -380,7 +371,7 @@ TEST(KfFixed, CovarianceBlockFreezesAtItsRangeLimit)
 
 TEST(KfFixed, SetParamsKeepsTheState)
 {
-	struct kf_params p = params();
+	struct kf_params p = kft::default_params();
 	struct kf_fixed kf, twin;
 	ASSERT_EQ(kf_fixed_init(&kf, &p), 0);
 	kft::StaticSensor s(10);
@@ -388,7 +379,7 @@ TEST(KfFixed, SetParamsKeepsTheState)
 		kf_fixed_update(&kf, s.next().data(), nullptr);
 	twin = kf;
 	// the measured interval of a sensor 35 ppm fast
-	const struct kf_params p2 = params(kDt * (1.0 - 35e-6));
+	const struct kf_params p2 = kft::default_params(kDt * (1.0 - 35e-6));
 	ASSERT_EQ(kf_fixed_set_params(&kf, &p2), 0);
 	EXPECT_EQ(kf.a[2], twin.a[2]);
 	EXPECT_EQ(kf.p[2], twin.p[2]);
@@ -409,14 +400,14 @@ TEST(KfFixed, ReusedSteadyStepIsBitExact)
 	// the last covariance step. A twin that is made to recompute it at every
 	// update must stay identical in every state, covariance entry and flag,
 	// through the latch, a parameter change (which drops it) and saturation.
-	struct kf_params p = params();
+	struct kf_params p = kft::default_params();
 	p.vel_limit = INT64_C(1) << 41; // reached within the run: flags and counts too
 	struct kf_fixed kf, full;
 	ASSERT_EQ(kf_fixed_init(&kf, &p), 0);
 	ASSERT_EQ(kf_fixed_init(&full, &p), 0);
 	kft::StaticSensor s(11);
 	long latched_at = -1, relatched_at = -1;
-	struct kf_params p2 = params(kDt * (1.0 - 35e-6));
+	struct kf_params p2 = kft::default_params(kDt * (1.0 - 35e-6));
 	p2.vel_limit = p.vel_limit;
 	for (long t = 0; t < 240000; t++) {
 		if (t == 120000) {

@@ -8,16 +8,13 @@ TEST(KfFixedVsReferenceLong, Static24HoursAt200Hz)
 {
 	const double dt = 1.0 / 200.0;
 	const uint64_t n = 24ull * 3600ull * 200ull;
-	struct kf_design d;
-	kf_design_default(&d, dt);
-	struct kf_params p;
-	ASSERT_EQ(kf_params_from_design(&p, &d), 0);
+	const struct kf_params p = kft::default_params(dt);
+	ASSERT_FALSE(HasFailure()) << "no parameters for dt " << dt;
 	kft::StaticSensor sensor(24);
 	const auto st = kft::compare_fixed_with_reference(p, dt, n, [&] { return sensor.next(); });
 	st.print("static 24 h");
 	EXPECT_EQ(st.n, n);
-	EXPECT_EQ(st.violations, 0u) << "first at step " << st.first_violation;
-	EXPECT_EQ(st.not_pd, 0u);
+	st.expect_follows_reference();
 	// no drift: the mean acceleration error is below 1e-4 LSB (its rms is ~1e-5 LSB)
 	EXPECT_LT(std::fabs(st.mean_acc_err()), 1e-4 * kft::kLsbSi);
 }

@@ -19,16 +19,8 @@ using mpcal::kf::KfReference;
 namespace
 {
 
-constexpr double kDt = 1.0 / 200.0;
-
-struct kf_params default_params(double dt = kDt)
-{
-	struct kf_design d;
-	kf_design_default(&d, dt);
-	struct kf_params p;
-	EXPECT_EQ(kf_params_from_design(&p, &d), 0);
-	return p;
-}
+constexpr double kDt = kft::kGridDt;
+using kft::default_params;
 
 // Steady state of the paper's model from the discrete algebraic Riccati
 // equation, derived here without the filter code. For H = [0 0 1] the column
@@ -265,8 +257,7 @@ TEST(KfFixedVsReference, Static9000SamplesAt200Hz)
 	const auto st =
 	    kft::compare_fixed_with_reference(par, kDt, 9000, [&] { return sensor.next(); });
 	st.print("static9000");
-	EXPECT_EQ(st.violations, 0u) << "first at step " << st.first_violation;
-	EXPECT_EQ(st.not_pd, 0u);
+	st.expect_follows_reference();
 	// no drift: mean error of the filtered acceleration within 1e-3 LSB of zero
 	EXPECT_LT(std::fabs(st.mean_acc_err()), 1e-3 * kft::kLsbSi);
 }
@@ -279,8 +270,7 @@ TEST(KfFixedVsReference, NativeRate204_8Hz)
 	const auto st =
 	    kft::compare_fixed_with_reference(par, dt, 20000, [&] { return sensor.next(); });
 	st.print("static 204.8 Hz");
-	EXPECT_EQ(st.violations, 0u) << "first at step " << st.first_violation;
-	EXPECT_EQ(st.not_pd, 0u);
+	st.expect_follows_reference();
 }
 
 TEST(KfFixedVsReference, StepRampAndNoiseOnly)
@@ -293,8 +283,7 @@ TEST(KfFixedVsReference, StepRampAndNoiseOnly)
 			return std::array<int32_t, 3>{x, -x / 2, 0};
 		});
 		st.print("step");
-		EXPECT_EQ(st.violations, 0u) << "first at step " << st.first_violation;
-		EXPECT_EQ(st.not_pd, 0u);
+		st.expect_follows_reference();
 	}
 	{ // a ramp of 0.1 g/s on every axis, quantised to LSBs
 		int t = 0;

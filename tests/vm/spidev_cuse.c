@@ -17,6 +17,13 @@
  *
  * Signals: SIGTERM/SIGINT stop (statistics to stderr and --stats),
  * SIGUSR1 cuts the data-ready wire (lines held low), SIGUSR2 reconnects it.
+ *
+ * Why one file of some 780 lines: it is one device, served by one thread over
+ * one state (struct server: the emulator, the board clock, the wired lines,
+ * the replies whose bus time is not over yet). The spidev ioctls, the
+ * data-ready lines and the poll loop each read and advance all of it in time
+ * order; in one file that state stays private to the program's only module
+ * instead of becoming a global shared through a header.
  */
 #define FUSE_USE_VERSION 31
 
@@ -392,7 +399,7 @@ static void reply_due(void)
 }
 
 /* A simple spidev ioctl: read (copy `size` bytes of *val out) or write (in). */
-static void simple(fuse_req_t req, void *arg, bool write, size_t size, void *val,
+static void simple(fuse_req_t req, void *arg, bool write, size_t size, const void *val,
                    const void *in_buf, size_t in_sz, size_t out_sz, int (*apply)(const void *))
 {
 	struct iovec iov = {arg, size};
@@ -459,14 +466,49 @@ static int set_speed(const void *p)
 	return 0;
 }
 
+static uint32_t get_mode8(void)
+{
+	return srv.mode & 0xFFu;
+}
+static uint32_t get_mode32(void)
+{
+	return srv.mode;
+}
+static uint32_t get_lsb(void)
+{
+	return (srv.mode & SPI_LSB_FIRST) ? 1 : 0;
+}
+static uint32_t get_bits(void)
+{
+	return srv.bits;
+}
+static uint32_t get_speed(void)
+{
+	return srv.max_speed_hz;
+}
+
+/* The settings spidev keeps per device: each has a read and a write ioctl of
+ * one value of `size` bytes. */
+struct setting {
+	unsigned rd, wr;
+	size_t size;
+	uint32_t (*get)(void);
+	int (*set)(const void *);
+};
+static const struct setting settings[] = {
+    {SPI_IOC_RD_MODE, SPI_IOC_WR_MODE, 1, get_mode8, set_mode8},
+    {SPI_IOC_RD_MODE32, SPI_IOC_WR_MODE32, 4, get_mode32, set_mode32},
+    {SPI_IOC_RD_LSB_FIRST, SPI_IOC_WR_LSB_FIRST, 1, get_lsb, set_lsb},
+    {SPI_IOC_RD_BITS_PER_WORD, SPI_IOC_WR_BITS_PER_WORD, 1, get_bits, set_bits},
+    {SPI_IOC_RD_MAX_SPEED_HZ, SPI_IOC_WR_MAX_SPEED_HZ, 4, get_speed, set_speed},
+};
+
 static void sd_ioctl(fuse_req_t req, int cmd, void *arg, struct fuse_file_info *fi, unsigned flags,
                      const void *in_buf, size_t in_sz, size_t out_sz)
 {
 	(void)fi;
 	(void)flags;
 	unsigned c = (unsigned)cmd;
-	uint8_t v8;
-	uint32_t v32;
 	if (_IOC_TYPE(c) == SPI_IOC_MAGIC && _IOC_NR(c) == 0 && _IOC_DIR(c) == _IOC_WRITE) {
 		unsigned size = _IOC_SIZE(c);
 		if (size % sizeof(struct spi_ioc_transfer)) {
@@ -477,47 +519,18 @@ static void sd_ioctl(fuse_req_t req, int cmd, void *arg, struct fuse_file_info *
 		            in_sz, out_sz);
 		return;
 	}
-	switch (c) {
-	case SPI_IOC_RD_MODE:
-		v8 = (uint8_t)srv.mode;
-		simple(req, arg, false, 1, &v8, in_buf, in_sz, out_sz, NULL);
-		return;
-	case SPI_IOC_WR_MODE:
-		simple(req, arg, true, 1, NULL, in_buf, in_sz, out_sz, set_mode8);
-		return;
-	case SPI_IOC_RD_MODE32:
-		v32 = srv.mode;
-		simple(req, arg, false, 4, &v32, in_buf, in_sz, out_sz, NULL);
-		return;
-	case SPI_IOC_WR_MODE32:
-		simple(req, arg, true, 4, NULL, in_buf, in_sz, out_sz, set_mode32);
-		return;
-	case SPI_IOC_RD_LSB_FIRST:
-		v8 = (srv.mode & SPI_LSB_FIRST) ? 1 : 0;
-		simple(req, arg, false, 1, &v8, in_buf, in_sz, out_sz, NULL);
-		return;
-	case SPI_IOC_WR_LSB_FIRST:
-		simple(req, arg, true, 1, NULL, in_buf, in_sz, out_sz, set_lsb);
-		return;
-	case SPI_IOC_RD_BITS_PER_WORD:
-		v8 = srv.bits;
-		simple(req, arg, false, 1, &v8, in_buf, in_sz, out_sz, NULL);
-		return;
-	case SPI_IOC_WR_BITS_PER_WORD:
-		simple(req, arg, true, 1, NULL, in_buf, in_sz, out_sz, set_bits);
-		return;
-	case SPI_IOC_RD_MAX_SPEED_HZ:
-		v32 = srv.max_speed_hz;
-		simple(req, arg, false, 4, &v32, in_buf, in_sz, out_sz, NULL);
-		return;
-	case SPI_IOC_WR_MAX_SPEED_HZ:
-		simple(req, arg, true, 4, NULL, in_buf, in_sz, out_sz, set_speed);
-		return;
-	default:
-		srv.bad_requests++;
-		fuse_reply_err(req, ENOTTY);
+	for (size_t i = 0; i < sizeof settings / sizeof settings[0]; i++) {
+		const struct setting *st = &settings[i];
+		if (c != st->rd && c != st->wr)
+			continue;
+		const uint32_t v32 = st->get();
+		const uint8_t v8 = (uint8_t)v32;
+		simple(req, arg, c == st->wr, st->size, st->size == 1 ? (const void *)&v8 : &v32,
+		       in_buf, in_sz, out_sz, st->set);
 		return;
 	}
+	srv.bad_requests++;
+	fuse_reply_err(req, ENOTTY);
 }
 
 /* spidev's read()/write() are half-duplex transfers; the ADIS16350 needs

@@ -4,7 +4,7 @@
 #   run_bench.sh native BENCH_DIR          callgrind on x86-64 (valgrind)
 #   run_bench.sh qemu BENCH_DIR PLUGIN.so  a cross build under qemu-user with
 #                                          the instruction-counting plugin
-# BENCH_DIR holds the programs: BUILD/tests/kalman/bench.
+# BENCH_DIR holds the programs: BUILD/tests/bench/kalman.
 set -eu
 mode=$1
 dir=$2
