@@ -4,6 +4,8 @@
 // numbers and times, values equal within the CAN wire quantisation; no
 // sequence gap; exactly duration x 200 samples; every time stamp on the
 // 200.000 Hz grid.
+#include "read_recording.hpp"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -49,26 +51,6 @@ Outputs run_adisd()
 	return o;
 }
 
-std::vector<mpcal_sample> read_rec(const std::string &path, mpcal_rec_header *h)
-{
-	std::vector<mpcal_sample> v;
-	FILE *f = fopen(path.c_str(), "rb");
-	EXPECT_TRUE(f);
-	if (!f)
-		return v;
-	mpcal_rec_reader r;
-	EXPECT_EQ(mpcal_rec_reader_open_file(&r, f), 0) << r.message;
-	*h = r.header;
-	mpcal_rec_item it;
-	int rc;
-	while ((rc = mpcal_rec_read(&r, &it)) == 1)
-		if (it.type == MPCAL_REC_SAMPLE)
-			v.push_back(it.u.sample);
-	EXPECT_EQ(rc, 0) << r.message;
-	fclose(f);
-	return v;
-}
-
 std::vector<mpcal_sample> read_can(const std::string &path, uint64_t *gaps)
 {
 	std::vector<mpcal_sample> v;
@@ -112,8 +94,9 @@ TEST(EndToEnd, Paper39CandumpAndRecordingAgree)
 {
 	Outputs o = run_adisd();
 	ASSERT_EQ(o.rc, 0) << "see " << o.dir << "/stderr.txt";
-	mpcal_rec_header h;
-	std::vector<mpcal_sample> rec = read_rec(o.rec, &h);
+	const testrec::Recording file = testrec::read_recording(o.rec);
+	const mpcal_rec_header &h = file.header;
+	const std::vector<mpcal_sample> &rec = file.samples;
 	uint64_t can_gaps = 0;
 	std::vector<mpcal_sample> can = read_can(o.can, &can_gaps);
 

@@ -2,13 +2,15 @@
 // statistics, SIGTERM stops after the current sample and leaves complete,
 // decodable files (the recording ends with its STOP event, the candump log
 // with a whole line).
+#include "read_recording.hpp"
+#include "run_command.hpp"
+
 #include <gtest/gtest.h>
 
 #include <csignal>
 #include <cstdio>
 #include <cstring>
 #include <fcntl.h>
-#include <fstream>
 #include <sstream>
 #include <string>
 #include <sys/stat.h>
@@ -82,35 +84,23 @@ TEST(Signals, Sigusr1PrintsStatisticsAndSigtermFlushesEverything)
 	ASSERT_TRUE(WIFEXITED(st));
 	EXPECT_EQ(WEXITSTATUS(st), 0);
 
-	std::ifstream ef(err);
-	std::string log((std::istreambuf_iterator<char>(ef)), std::istreambuf_iterator<char>());
+	const std::string log = testcmd::read_file(err);
 	size_t n_stats = 0;
 	for (size_t p = 0; (p = log.find("edge-to-frame latency", p)) != std::string::npos; p++)
 		n_stats++;
 	EXPECT_EQ(n_stats, 2u) << log; // once for SIGUSR1, once at exit
 
-	FILE *f = fopen(rec.c_str(), "rb");
-	ASSERT_TRUE(f);
-	mpcal_rec_reader r;
-	ASSERT_EQ(mpcal_rec_reader_open_file(&r, f), 0) << r.message;
-	mpcal_rec_item it;
-	int rc;
-	size_t samples = 0;
+	const testrec::Recording file = testrec::read_recording(rec); // no truncated record
+	ASSERT_TRUE(file.opened);
 	bool stop = false;
-	while ((rc = mpcal_rec_read(&r, &it)) == 1) {
-		if (it.type == MPCAL_REC_SAMPLE)
-			samples++;
-		else if (it.u.event.code == MPCAL_EV_STOP)
-			stop = true;
-	}
-	EXPECT_EQ(rc, 0) << r.message; // no truncated record
+	for (const mpcal_rec_event &e : file.events)
+		stop = stop || e.code == MPCAL_EV_STOP;
 	EXPECT_TRUE(stop);
+	const size_t samples = file.samples.size();
 	EXPECT_GT(samples, 100u);
 	EXPECT_LT(samples, 110000u); // stopped early, not at the scenario end
-	fclose(f);
 
-	std::ifstream cf(can);
-	std::string text((std::istreambuf_iterator<char>(cf)), std::istreambuf_iterator<char>());
+	const std::string text = testcmd::read_file(can);
 	ASSERT_FALSE(text.empty());
 	EXPECT_EQ(text.back(), '\n');
 	EXPECT_EQ(system(("rm -rf '" + dir + "'").c_str()), 0);

@@ -2,6 +2,8 @@
 // collects what it wrote: the native recording and the candump log.
 #pragma once
 
+#include "read_recording.hpp"
+
 #include <gtest/gtest.h>
 
 #include <cstdio>
@@ -9,6 +11,7 @@
 #include <memory>
 #include <string>
 #include <unistd.h>
+#include <utility>
 #include <vector>
 
 extern "C" {
@@ -49,32 +52,6 @@ struct Result {
 	std::string can_log;
 };
 
-inline std::vector<mpcal_sample> read_recording(const std::string &path, Result *r)
-{
-	std::vector<mpcal_sample> out;
-	FILE *f = fopen(path.c_str(), "rb");
-	EXPECT_TRUE(f) << path;
-	if (!f)
-		return out;
-	mpcal_rec_reader rd;
-	int rc = mpcal_rec_reader_open_file(&rd, f);
-	EXPECT_EQ(rc, 0) << rd.message;
-	if (rc == 0) {
-		if (r)
-			r->header = rd.header;
-		mpcal_rec_item it;
-		while ((rc = mpcal_rec_read(&rd, &it)) == 1) {
-			if (it.type == MPCAL_REC_SAMPLE)
-				out.push_back(it.u.sample);
-			else if (r)
-				r->events.push_back(it.u.event);
-		}
-		EXPECT_EQ(rc, 0) << rd.message;
-	}
-	fclose(f);
-	return out;
-}
-
 // Runs adisd with the options (defaults + tweak), optionally a bus wrapper
 // and a hook called after setup (to add sinks).
 inline Result run(std::function<void(adisd_options &)> tweak,
@@ -109,9 +86,12 @@ inline Result run(std::function<void(adisd_options &)> tweak,
 	bool have = probe && fgetc(probe) != EOF;
 	if (probe)
 		fclose(probe);
-	if (have)
-		r.samples = read_recording(rec, &r);
-	else
+	if (have) {
+		testrec::Recording file = testrec::read_recording(rec);
+		r.header = file.header;
+		r.samples = std::move(file.samples);
+		r.events = std::move(file.events);
+	} else
 		EXPECT_NE(r.rc, 0) << "a successful run must write its recording";
 	FILE *f = fopen(can.c_str(), "r");
 	if (f) {

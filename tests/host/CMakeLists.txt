@@ -3,10 +3,6 @@ if(NOT MPCAL_BUILD_HOST)
   return()
 endif()
 
-# Writes a synthetic session file (synth.hpp): the input of the performance figures.
-add_executable(mpcal_make_session make_session.cpp)
-target_link_libraries(mpcal_make_session PRIVATE mpcal_core)
-
 mpcal_add_gtest(mpcal_host_model SOURCES test_model.cpp LIBS mpcal_core LABELS host)
 target_compile_options(mpcal_host_model PRIVATE ${MPCAL_HOST_DEBUG_OPT})
 
