@@ -164,7 +164,7 @@ TEST(KfFixed, VelocityAndPositionSaturateAndSaySo)
 	struct kf_fixed kf;
 	ASSERT_EQ(kf_fixed_init(&kf, &p), 0);
 	const int32_t up[3] = {2000000, 0, -2000000};
-	struct kf_fixed_out out;
+	struct kf_fixed_out out = {}; // the loop reads its flags before the first update
 	int64_t prev_p = 0;
 	int t = 0;
 	for (; t < 200000 && !(out.flags & KF_FLAG_VEL(0)); t++) {
