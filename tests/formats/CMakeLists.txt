@@ -15,10 +15,6 @@ target_compile_definitions(test_formats PRIVATE MPCAL_FORMATS_HOST_TOOLS=${_fmt_
                                                MPCAL_GENERATED_DBC="${MPCAL_GENERATED_DBC}")
 add_dependencies(test_formats mpcal_can_dbc)
 
-# Benchmark program (not a test): per-sample instruction counts under callgrind.
-add_executable(bench_formats bench/bench_formats.c)
-target_link_libraries(bench_formats PRIVATE mpcal_formats)
-
 # The calibration grammar: the schema and the conformance corpus agree (every file in
 # tests/data/calibration/valid conforms, none in invalid/ does).
 find_package(Python3 REQUIRED COMPONENTS Interpreter)
