@@ -10,8 +10,8 @@
 
 #include "adisd/json.h"
 #include "mpcal/adis16350_regs.h"
-#include "mpcal/crc32.h"
 #include "mpcal/calib_model.h"
+#include "mpcal/crc32.h"
 #include "mpcal/fixed_point.h"
 #include "mpcal/physics.h"
 #include "mpcal/user_file.h"
