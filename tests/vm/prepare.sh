@@ -88,7 +88,11 @@ if [ ${#missing[@]} -gt 0 ]; then
 	skip "host packages missing: apt-get install --no-install-recommends $(printf '%s\n' "${missing[@]}" | sort -u | tr '\n' ' ')"
 fi
 busybox=$(command -v busybox)
-if ! "$busybox" --list | grep -qx modprobe; then
+# Not "busybox --list | grep -q": under pipefail, grep leaving at the first match
+# kills busybox with SIGPIPE while it still writes the list, and the pipeline then
+# fails now and then, depending on scheduling (a skip that a rerun cannot reproduce).
+applets=$("$busybox" --list)
+if ! grep -qx modprobe <<<"$applets"; then
 	skip "$busybox has no modprobe applet (install busybox-static)"
 fi
 
@@ -206,7 +210,8 @@ make -s -C "$kdir" M="$src" modules CONFIG_DEBUG_INFO_BTF_MODULES= >"$work/gpio-
 	{ cat "$work/gpio-sim.log" >&2; fail "gpio-sim build failed"; }
 mkdir -p "$mods/extra"
 strip --strip-debug -o "$mods/extra/gpio-sim.ko" "$src/gpio-sim.ko"
-modinfo -F vermagic "$mods/extra/gpio-sim.ko" | grep -q "^$abi " || fail "gpio-sim.ko vermagic does not match $abi"
+vermagic=$(modinfo -F vermagic "$mods/extra/gpio-sim.ko")
+grep -q "^$abi " <<<"$vermagic" || fail "gpio-sim.ko vermagic does not match $abi"
 
 step "building the base initramfs"
 root="$work/initrd"
