@@ -14,6 +14,8 @@ set(ADISD_CORE_SOURCES
   src/calib.c
   src/log.c
   src/config.c
+  src/config_keys.c
+  src/config_file.c
   src/stats.c
   src/virtual_sensor.c
   src/setup.c

@@ -14,8 +14,6 @@ target_include_directories(mpcal_emu PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 set_target_properties(mpcal_emu PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 # adis-emu: run a scenario at the physics level, write samples and ground truth.
-if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/adis_emu_main.c)
-  add_executable(adis-emu adis_emu_main.c)
-  target_link_libraries(adis-emu PRIVATE mpcal_emu)
-  install(TARGETS adis-emu RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR} COMPONENT firmware)
-endif()
+add_executable(adis-emu adis_emu_main.c)
+target_link_libraries(adis-emu PRIVATE mpcal_emu)
+install(TARGETS adis-emu RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR} COMPONENT firmware)

@@ -1,21 +1,19 @@
-/* INI file and command line (see adisd/config.h). */
+/* adisd's settings: the defaults, the command line over the INI file, the
+ * cross-field checks and --check-config's printout (see adisd/config.h). The keys'
+ * parsers are in config_keys.c, the INI reader in config_file.c. */
 #include "adisd/config.h"
 
-#include <ctype.h>
 #include <errno.h>
 #include <getopt.h>
-#include <ini.h>
 #include <inttypes.h>
-#include <math.h>
+#include <stdbool.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <strings.h>
 #include <sys/stat.h>
 
+#include "config_internal.h"
 #include "mpcal/adis16350_regs.h"
-#include "mpcal/quote.h"
-#include "mpcal/user_file.h"
 
 void adisd_options_defaults(struct adisd_options *o)
 {
@@ -36,506 +34,6 @@ void adisd_options_defaults(struct adisd_options *o)
 	o->mlockall = true;
 	o->cpu = -1;
 	o->log_level = 6;
-}
-
-/* --- value parsers: 0 or -1 with a reason */
-static int parse_bool(const char *v, bool *out)
-{
-	if (!strcasecmp(v, "yes") || !strcasecmp(v, "true") || !strcasecmp(v, "on") ||
-	    !strcmp(v, "1")) {
-		*out = true;
-		return 0;
-	}
-	if (!strcasecmp(v, "no") || !strcasecmp(v, "false") || !strcasecmp(v, "off") ||
-	    !strcmp(v, "0")) {
-		*out = false;
-		return 0;
-	}
-	return -1;
-}
-
-/* Numbers are decimal digits only: strtoull would also take a blank, a sign (" -1"
- * becomes 2^64 - 1) and, with base 0, a leading zero as octal ("010" is 8). */
-static bool is_plain_decimal(const char *v)
-{
-	if (!isdigit((unsigned char)v[0]) || (v[0] == '0' && v[1] != '\0'))
-		return false;
-	for (const char *c = v; *c; c++)
-		if (!isdigit((unsigned char)*c))
-			return false;
-	return true;
-}
-
-static int parse_u64(const char *v, uint64_t lo, uint64_t hi, uint64_t *out)
-{
-	char *end;
-	errno = 0;
-	if (!is_plain_decimal(v))
-		return -1;
-	unsigned long long x = strtoull(v, &end, 10);
-	if (errno || *end || x < lo || x > hi)
-		return -1;
-	*out = x;
-	return 0;
-}
-
-/* A register value: decimal, or hexadecimal with an explicit 0x as the data sheet
- * writes register contents. */
-static int parse_register(const char *v, uint32_t lo, uint32_t hi, uint32_t *out)
-{
-	if ((v[0] == '0' && (v[1] == 'x' || v[1] == 'X'))) {
-		const char *digits = v + 2;
-		if (!*digits || strlen(digits) > 8)
-			return -1;
-		for (const char *c = digits; *c; c++)
-			if (!isxdigit((unsigned char)*c))
-				return -1;
-		unsigned long x = strtoul(digits, NULL, 16);
-		if (x < lo || x > hi)
-			return -1;
-		*out = (uint32_t)x;
-		return 0;
-	}
-	uint64_t x;
-	if (parse_u64(v, lo, hi, &x))
-		return -1;
-	*out = (uint32_t)x;
-	return 0;
-}
-
-static int parse_u32(const char *v, uint32_t lo, uint32_t hi, uint32_t *out)
-{
-	uint64_t x;
-	if (parse_u64(v, lo, hi, &x))
-		return -1;
-	*out = (uint32_t)x;
-	return 0;
-}
-
-static int parse_double(const char *v, double lo, double hi, double *out)
-{
-	char *end;
-	errno = 0;
-	/* a digit or a dot first: no blank, sign, hex float, inf or nan */
-	if (!isdigit((unsigned char)v[0]) && !(v[0] == '.' && isdigit((unsigned char)v[1])))
-		return -1;
-	double x = strtod(v, &end);
-	if (errno || !*v || *end || !isfinite(x) || x < lo || x > hi)
-		return -1;
-	*out = x;
-	return 0;
-}
-
-/* A run length in seconds, into ns. It must give at least one output sample: a
- * value that rounds to nothing would otherwise mean "no limit" and run forever. */
-static int parse_duration(const char *v, int64_t *out_ns)
-{
-	double s;
-	if (parse_double(v, 0, 1e7, &s))
-		return -1;
-	const int64_t ns = (int64_t)llround(s * 1e9);
-	if (ns < ADISD_GRID_NS)
-		return -1;
-	*out_ns = ns;
-	return 0;
-}
-
-/* A network interface name as the kernel takes it (dev_valid_name): 1..15
- * characters, not "." or "..", no '/', ':' or white space. */
-static int copy_ifname(char *dst, size_t cap, const char *v)
-{
-	const size_t n = strlen(v);
-	if (n == 0 || n >= cap || n > 15 || !strcmp(v, ".") || !strcmp(v, ".."))
-		return -1;
-	for (const char *c = v; *c; c++)
-		if (*c == '/' || *c == ':' || isspace((unsigned char)*c) ||
-		    iscntrl((unsigned char)*c))
-			return -1;
-	snprintf(dst, cap, "%s", v);
-	return 0;
-}
-
-static int copy_str(char *dst, size_t cap, const char *v)
-{
-	if (strlen(v) >= cap)
-		return -1;
-	snprintf(dst, cap, "%s", v);
-	return 0;
-}
-
-static int parse_rate(struct adisd_options *o, const char *v)
-{
-	if (!strcmp(v, "200")) {
-		o->rate_native = false;
-		return 0;
-	}
-	if (!strcmp(v, "native")) {
-		o->rate_native = true;
-		return 0;
-	}
-	return -1;
-}
-
-static int parse_range(struct adisd_options *o, const char *v)
-{
-	if (!strcmp(v, "300"))
-		o->adis.range = ADIS_SENS_RANGE_300;
-	else if (!strcmp(v, "150"))
-		o->adis.range = ADIS_SENS_RANGE_150;
-	else if (!strcmp(v, "75"))
-		o->adis.range = ADIS_SENS_RANGE_75;
-	else
-		return -1;
-	return 0;
-}
-
-static int parse_taps(struct adisd_options *o, const char *v)
-{
-	uint32_t taps;
-	if (parse_u32(v, 1, 64, &taps))
-		return -1;
-	for (uint8_t m = 0; m <= ADIS_SENS_FILTER_M_MAX; m++)
-		if ((1u << m) == taps) {
-			o->adis.filter_m = m;
-			return 0;
-		}
-	return -1;
-}
-
-/* One key: 0 ok, -1 bad value (why in *why), -2 unknown key. */
-static int set_key(struct adisd_options *o, const char *sec, const char *key, const char *v,
-                   const char **why)
-{
-	uint32_t u;
-#define KEY(s, k) (!strcmp(sec, s) && !strcmp(key, k))
-	if (KEY("sensor", "source")) {
-		*why = "too long";
-		return copy_str(o->sensor, sizeof(o->sensor), v);
-	}
-	if (KEY("sensor", "drdy")) {
-		*why = "CHIP:LINE, none or timer expected";
-		if (!strcmp(v, "none") || !strcmp(v, "timer")) {
-			/* no line: poll; "timer" also replaces the emulator's pin */
-			snprintf(o->drdy, sizeof(o->drdy), "%s", strcmp(v, "timer") ? "" : "timer");
-			return 0;
-		}
-		if (!strcmp(v, "none")) {
-			o->drdy[0] = '\0';
-			return 0;
-		}
-		return copy_str(o->drdy, sizeof(o->drdy), v);
-	}
-	if (KEY("sensor", "reset")) {
-		*why = "CHIP:LINE or none expected";
-		if (!strcmp(v, "none")) {
-			o->reset_gpio[0] = '\0';
-			return 0;
-		}
-		return copy_str(o->reset_gpio, sizeof(o->reset_gpio), v);
-	}
-	if (KEY("sensor", "drdy_dio")) {
-		*why = "1 or 2 expected";
-		if (parse_u32(v, 1, 2, &u))
-			return -1;
-		o->adis.drdy_dio2 = u == 2;
-		return 0;
-	}
-	if (KEY("sensor", "smpl_prd")) {
-		*why = "a SMPL_PRD register value 0x01..0xFF expected";
-		if (parse_register(v, 1, 0xFF, &u))
-			return -1;
-		o->adis.smpl_prd = (uint8_t)u;
-		return 0;
-	}
-	if (KEY("sensor", "gyro_range")) {
-		*why = "300, 150 or 75 expected";
-		return parse_range(o, v);
-	}
-	if (KEY("sensor", "filter_taps")) {
-		*why = "1, 2, 4, 8, 16, 32 or 64 expected";
-		return parse_taps(o, v);
-	}
-	if (KEY("sensor", "selftest")) {
-		*why = "yes or no expected";
-		return parse_bool(v, &o->adis.selftest);
-	}
-	if (KEY("sensor", "sclk_hz")) {
-		*why = "10000..2000000 expected";
-		return parse_u32(v, ADIS_SCLK_MIN_HZ, ADIS_FAST_SCLK_MAX_HZ, &o->adis.sclk_fast_hz);
-	}
-	if (KEY("sensor", "reset_wait_ms")) {
-		*why = "150..5000 expected (the datasheet start-up time is the minimum)";
-		if (parse_u32(v, (uint32_t)(ADIS_RESET_NS / 1000000u), 5000, &u))
-			return -1;
-		o->adis.reset_wait_ns = (int64_t)u * 1000000LL;
-		return 0;
-	}
-	if (KEY("sensor", "fault_threshold")) {
-		*why = "1..1000 expected";
-		return parse_u32(v, 1, 1000, &o->fault_threshold);
-	}
-	if (KEY("sensor", "drdy_timeout_periods")) {
-		*why = "2..1000 expected";
-		return parse_u32(v, 2, 1000, &o->drdy_timeout_periods);
-	}
-	if (KEY("sensor", "backoff_min_ms") || KEY("sensor", "backoff_max_ms")) {
-		*why = "1..600000 expected";
-		if (parse_u32(v, 1, 600000, &u))
-			return -1;
-		if (!strcmp(key, "backoff_min_ms"))
-			o->backoff_min_ns = (int64_t)u * 1000000LL;
-		else
-			o->backoff_max_ns = (int64_t)u * 1000000LL;
-		return 0;
-	}
-	if (KEY("sensor", "max_start_attempts")) {
-		*why = "0 (forever) .. 1000000 expected";
-		return parse_u32(v, 0, 1000000, &o->max_start_attempts);
-	}
-	if (KEY("sensor", "seed")) {
-		*why = "an unsigned integer expected";
-		return parse_u64(v, 0, UINT64_MAX, &o->emu_seed);
-	}
-	if (KEY("output", "rate")) {
-		*why = "200 or native expected";
-		return parse_rate(o, v);
-	}
-	if (KEY("output", "resampler")) {
-		*why = "cubic or linear expected";
-		if (!strcmp(v, "cubic"))
-			o->resampler = ADISD_RS_CUBIC;
-		else if (!strcmp(v, "linear"))
-			o->resampler = ADISD_RS_LINEAR;
-		else
-			return -1;
-		return 0;
-	}
-	if (KEY("output", "can")) {
-		*why =
-		    "an interface name (1..15 characters, no blank, '/' or ':') or none expected";
-		if (!strcmp(v, "none")) {
-			o->can_iface[0] = '\0';
-			return 0;
-		}
-		return copy_ifname(o->can_iface, sizeof(o->can_iface), v);
-	}
-	if (KEY("output", "can_fd")) {
-		*why = "yes or no expected";
-		return parse_bool(v, &o->can_fd);
-	}
-	if (KEY("output", "can_brs")) {
-		*why = "yes or no expected";
-		return parse_bool(v, &o->can_brs);
-	}
-	if (KEY("output", "can_kf_frames")) {
-		*why = "yes or no expected";
-		return parse_bool(v, &o->can_send_kf);
-	}
-	if (KEY("output", "can_node")) {
-		*why = "1..63 expected";
-		return parse_u32(v, 1, 63, &o->can_node);
-	}
-	if (KEY("output", "temp_every")) {
-		*why = "0..65535 expected";
-		return parse_u32(v, 0, 65535, &o->can_temp_every);
-	}
-	if (KEY("output", "timeref_every")) {
-		*why = "1..255 expected";
-		return parse_u32(v, 1, 255, &o->can_timeref_every);
-	}
-	if (KEY("output", "health_every")) {
-		*why = "0 (never) .. 65535 expected";
-		return parse_u32(v, 0, 65535, &o->can_health_every);
-	}
-	if (KEY("output", "can_log")) {
-		*why = "too long";
-		return copy_str(o->can_log, sizeof(o->can_log), v);
-	}
-	if (KEY("output", "can_log_iface")) {
-		*why = "an interface name (1..15 characters, no blank, '/' or ':') expected";
-		if (!*v) { /* empty: the streaming interface's name, or can0 */
-			o->can_log_iface[0] = '\0';
-			return 0;
-		}
-		return copy_ifname(o->can_log_iface, sizeof(o->can_log_iface), v);
-	}
-	if (KEY("output", "log")) {
-		*why = "too long";
-		return copy_str(o->log_path, sizeof(o->log_path), v);
-	}
-	if (KEY("calibration", "file")) {
-		*why = "too long";
-		return copy_str(o->calib_path, sizeof(o->calib_path), v);
-	}
-	if (KEY("filter", "enabled")) {
-		*why = "yes or no expected";
-		return parse_bool(v, &o->kf_enabled);
-	}
-	if (KEY("filter", "accel_noise_g_rthz")) {
-		*why = "a noise density in g/sqrt(Hz), 0 (default) .. 1 expected";
-		return parse_double(v, 0, 1, &o->kf_accel_noise_g_rthz);
-	}
-	if (KEY("filter", "model_noise")) {
-		*why = "0 (default) .. 1e6 expected";
-		return parse_double(v, 0, 1e6, &o->kf_model_noise);
-	}
-	if (KEY("realtime", "mlockall")) {
-		*why = "yes or no expected";
-		return parse_bool(v, &o->mlockall);
-	}
-	if (KEY("realtime", "sched_fifo_priority")) {
-		*why = "0 (off) .. 99 expected";
-		if (parse_u32(v, 0, 99, &u))
-			return -1;
-		o->sched_fifo_priority = (int)u;
-		return 0;
-	}
-	if (KEY("realtime", "cpu")) {
-		*why = "a CPU number or -1 expected";
-		if (!strcmp(v, "-1")) {
-			o->cpu = -1;
-			return 0;
-		}
-		if (parse_u32(v, 0, 1023, &u))
-			return -1;
-		o->cpu = (int)u;
-		return 0;
-	}
-	if (KEY("run", "duration")) {
-		*why = "seconds of at least one output period (0.005) expected; leave the key out "
-		       "to run until stopped";
-		return parse_duration(v, &o->duration_ns);
-	}
-	if (KEY("run", "log_level")) {
-		*why = "0..7 expected";
-		if (parse_u32(v, 0, 7, &u))
-			return -1;
-		o->log_level = (int)u;
-		return 0;
-	}
-	if (KEY("debug", "frame_period_us")) {
-		*why = "0 (datasheet timing) .. 100000 expected";
-		return parse_u32(v, 0, 100000, &o->debug_frame_period_us);
-	}
-#undef KEY
-	return -2;
-}
-
-/* What a value that failed looks like to a reader who meant a number. */
-static const char *number_form_hint(const char *v)
-{
-	bool leading_zero = v[0] == '0' && v[1] != '\0';
-	for (const char *c = v; leading_zero && *c; c++)
-		leading_zero = isdigit((unsigned char)*c);
-	if (leading_zero || v[0] == '-' || v[0] == '+' || isspace((unsigned char)v[0]))
-		return " (numbers are decimal, without a sign, blank or leading zero)";
-	return "";
-}
-
-/* The file is read line by line here, not by ini_parse, so that the handler knows the
- * line it is called for (inih reports only the first error's line, while its handler
- * goes on being called for the lines after it) and a line longer than inih's buffer
- * is refused with its own message instead of being split into a syntax error. */
-struct ini_reader {
-	FILE *f;
-	int lineno;
-	int overlong_line; /* first line that did not fit the buffer, 0 if none */
-};
-
-static char *read_ini_line(char *buf, int size, void *stream)
-{
-	struct ini_reader *r = stream;
-	if (r->overlong_line || !fgets(buf, size, r->f))
-		return NULL;
-	r->lineno++;
-	const size_t n = strlen(buf);
-	if (n + 1 == (size_t)size && buf[n - 1] != '\n' && !feof(r->f)) {
-		r->overlong_line = r->lineno; /* stop here: the rest of the file is not read */
-		return NULL;
-	}
-	return buf;
-}
-
-/* A user's text in a message: control bytes escaped, long fields cut. */
-struct quoted {
-	char s[4 * MPCAL_QUOTE_MAX_SHOWN + 32];
-};
-static struct quoted quote(const char *v)
-{
-	struct quoted q;
-	mpcal_quote(q.s, sizeof q.s, v, strlen(v), MPCAL_QUOTE_MAX_SHOWN);
-	return q;
-}
-
-struct ini_ctx {
-	struct adisd_options *o;
-	const struct ini_reader *reader;
-	char msg[1024];
-	int msg_line; /* the line msg is about: the first bad key or value */
-};
-
-static int on_ini_key(void *user, const char *section, const char *name, const char *value)
-{
-	struct ini_ctx *c = user;
-	const char *why = "";
-	int rc = set_key(c->o, section, name, value, &why);
-	if (rc == 0 || c->msg_line)
-		return rc == 0;
-	c->msg_line = c->reader->lineno;
-	if (rc == -2)
-		snprintf(c->msg, sizeof(c->msg), "unknown key \"%s\" in section [%s]",
-		         quote(name).s, quote(section).s);
-	else
-		snprintf(c->msg, sizeof(c->msg), "[%s] %s = \"%s\": %s%s", quote(section).s,
-		         quote(name).s, quote(value).s, why, number_form_hint(value));
-	return 0;
-}
-
-int adisd_options_load_ini(struct adisd_options *o, const char *path, char *err, size_t errlen)
-{
-	char why[96];
-	FILE *f = mpcal_fopen_user_file(path, false, why, sizeof why);
-	if (!f) {
-		snprintf(err, errlen, "%s: cannot open: %s", quote(path).s, why);
-		return MPCAL_EXIT_CONFIG;
-	}
-	const int rc = adisd_options_read_ini(o, f, path, err, errlen);
-	fclose(f);
-	return rc;
-}
-
-int adisd_options_read_ini(struct adisd_options *o, FILE *f, const char *path, char *err,
-                           size_t errlen)
-{
-	struct ini_reader reader = {f, 0, 0};
-	struct ini_ctx c = {o, &reader, "", 0};
-	int rc = ini_parse_stream(read_ini_line, &reader, on_ini_key, &c);
-	const bool read_error = ferror(reader.f) != 0;
-	if (rc == -2) {
-		snprintf(err, errlen, "%s: out of memory", path);
-		return MPCAL_EXIT_CONFIG;
-	}
-	if (read_error) {
-		snprintf(err, errlen, "%s: read error after line %d", path, reader.lineno);
-		return MPCAL_EXIT_CONFIG;
-	}
-	/* the first problem in the file, whichever kind it is */
-	int line = rc > 0 ? rc : 0;
-	const char *what = "syntax error (lines are [section], key = value, or # comments)";
-	char longmsg[96];
-	if (reader.overlong_line && (!line || reader.overlong_line <= line)) {
-		line = reader.overlong_line;
-		snprintf(longmsg, sizeof longmsg,
-		         "line longer than %d characters, the most one takes", ini_max_line - 3);
-		what = longmsg;
-	} else if (line && c.msg_line == line) {
-		what = c.msg;
-	}
-	if (line) {
-		snprintf(err, errlen, "%s:%d: %s", path, line, what);
-		return MPCAL_EXIT_CONFIG;
-	}
-	return 0;
 }
 
 /* dir/base with the directory resolved, so that "x.log" and "./x.log" compare equal
@@ -598,7 +96,8 @@ static int check_distinct_files(const struct adisd_options *o, char *err, size_t
 				         "%s and %s are the same file \"%s\": each output needs a "
 				         "file of "
 				         "its own",
-				         files[i].what, files[j].what, quote(files[i].path).s);
+				         files[i].what, files[j].what,
+				         adisd_config_quote(files[i].path).s);
 				return MPCAL_EXIT_USAGE;
 			}
 		}
@@ -617,7 +116,7 @@ int adisd_options_validate(const struct adisd_options *o, char *err, size_t errl
 	if (o->sensor[0] && strncmp(o->sensor, "spidev:", 7) && strncmp(o->sensor, "emu:", 4)) {
 		snprintf(err, errlen,
 		         "sensor \"%s\": spidev:/dev/spidevB.C or emu:SCENARIO expected",
-		         quote(o->sensor).s);
+		         adisd_config_quote(o->sensor).s);
 		return MPCAL_EXIT_USAGE;
 	}
 	if (o->replay_spi[0] && o->record_spi[0]) {
@@ -630,10 +129,11 @@ int adisd_options_validate(const struct adisd_options *o, char *err, size_t errl
 	if (o->drdy[0] && strcmp(o->drdy, "timer")) {
 		const char *colon = strrchr(o->drdy, ':');
 		uint32_t line;
-		if (!colon || colon == o->drdy || parse_u32(colon + 1, 0, 65535, &line)) {
+		if (!colon || colon == o->drdy ||
+		    adisd_config_parse_u32(colon + 1, 0, 65535, &line)) {
 			snprintf(err, errlen,
 			         "data-ready \"%s\": CHIP:LINE expected (gpiochip0:17)",
-			         quote(o->drdy).s);
+			         adisd_config_quote(o->drdy).s);
 			return MPCAL_EXIT_USAGE;
 		}
 	}
@@ -732,8 +232,8 @@ static const struct option long_opts[] = {
 
 static int bad_arg(const char *opt, const char *v, const char *why)
 {
-	fprintf(stderr, "adisd: %s \"%s\": %s%s\nTry 'adisd --help'.\n", opt, quote(v).s, why,
-	        number_form_hint(v));
+	fprintf(stderr, "adisd: %s \"%s\": %s%s\nTry 'adisd --help'.\n", opt,
+	        adisd_config_quote(v).s, why, adisd_config_number_hint(v));
 	return MPCAL_EXIT_USAGE;
 }
 
@@ -752,7 +252,8 @@ int adisd_options_parse(struct adisd_options *o, int argc, char **argv)
 			printf("adisd %s (libgpiod API v%d)\n", ADISD_VERSION, MPCAL_GPIOD_API);
 			return 0;
 		}
-		if (c == 'c' && copy_str(o->config_path, sizeof(o->config_path), optarg))
+		if (c == 'c' &&
+		    adisd_config_copy_str(o->config_path, sizeof(o->config_path), optarg))
 			return bad_arg("--config", optarg, "path too long");
 	}
 	if (o->config_path[0]) {
@@ -775,47 +276,47 @@ int adisd_options_parse(struct adisd_options *o, int argc, char **argv)
 			o->check_config = true;
 			break;
 		case OPT_SENSOR:
-			if (set_key(o, "sensor", "source", optarg, &why))
+			if (adisd_config_set_key(o, "sensor", "source", optarg, &why))
 				return bad_arg("--sensor", optarg, why);
 			break;
 		case OPT_SEED:
-			if (set_key(o, "sensor", "seed", optarg, &why))
+			if (adisd_config_set_key(o, "sensor", "seed", optarg, &why))
 				return bad_arg("--seed", optarg, why);
 			break;
 		case OPT_DRDY:
-			if (set_key(o, "sensor", "drdy", optarg, &why))
+			if (adisd_config_set_key(o, "sensor", "drdy", optarg, &why))
 				return bad_arg("--drdy", optarg, why);
 			break;
 		case OPT_CAN:
-			if (set_key(o, "output", "can", optarg, &why))
+			if (adisd_config_set_key(o, "output", "can", optarg, &why))
 				return bad_arg("--can", optarg, why);
 			break;
 		case OPT_CANLOG:
-			if (set_key(o, "output", "can_log", optarg, &why))
+			if (adisd_config_set_key(o, "output", "can_log", optarg, &why))
 				return bad_arg("--can-log", optarg, why);
 			break;
 		case OPT_LOG:
-			if (set_key(o, "output", "log", optarg, &why))
+			if (adisd_config_set_key(o, "output", "log", optarg, &why))
 				return bad_arg("--log", optarg, why);
 			break;
 		case OPT_CALIB:
-			if (set_key(o, "calibration", "file", optarg, &why))
+			if (adisd_config_set_key(o, "calibration", "file", optarg, &why))
 				return bad_arg("--calib", optarg, why);
 			break;
 		case OPT_DURATION:
-			if (set_key(o, "run", "duration", optarg, &why))
+			if (adisd_config_set_key(o, "run", "duration", optarg, &why))
 				return bad_arg("--duration", optarg, why);
 			break;
 		case OPT_RECORD:
-			if (copy_str(o->record_spi, sizeof(o->record_spi), optarg))
+			if (adisd_config_copy_str(o->record_spi, sizeof(o->record_spi), optarg))
 				return bad_arg("--record-spi", optarg, "path too long");
 			break;
 		case OPT_REPLAY:
-			if (copy_str(o->replay_spi, sizeof(o->replay_spi), optarg))
+			if (adisd_config_copy_str(o->replay_spi, sizeof(o->replay_spi), optarg))
 				return bad_arg("--replay-spi", optarg, "path too long");
 			break;
 		case OPT_RATE:
-			if (set_key(o, "output", "rate", optarg, &why))
+			if (adisd_config_set_key(o, "output", "rate", optarg, &why))
 				return bad_arg("--rate", optarg, why);
 			break;
 		case 'v':
@@ -831,7 +332,7 @@ int adisd_options_parse(struct adisd_options *o, int argc, char **argv)
 	}
 	if (optind < argc) {
 		fprintf(stderr, "adisd: unexpected argument \"%s\"\nTry 'adisd --help'.\n",
-		        quote(argv[optind]).s);
+		        adisd_config_quote(argv[optind]).s);
 		return MPCAL_EXIT_USAGE;
 	}
 	char err[700];
