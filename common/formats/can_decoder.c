@@ -387,12 +387,9 @@ static void push_health(struct mpcal_can_decoder *d, const uint8_t *p)
 {
 	unsigned page = p[MPCAL_CAN_AT_HP_PAGE];
 	struct mpcal_can_health *h = &d->health;
-	for (size_t i = 0; i < MPCAL_CAN_HEALTH_FIELDS_N; i++) {
+	size_t i;
+	for (const size_t end = mpcal_can_health_page_fields(page, &i); i < end; i++) {
 		const struct mpcal_can_health_field *hf = &mpcal_can_health_fields[i];
-		if (hf->page < page)
-			continue;
-		if (hf->page > page)
-			break; /* the list is in page order */
 		const uint8_t *v = &p[MPCAL_CAN_AT_HP_FIELDS + hf->at];
 		uint8_t *member = (uint8_t *)h + hf->member;
 		if (hf->bytes == 4) {

@@ -274,12 +274,9 @@ size_t mpcal_can_pack_health_page(const struct mpcal_can_health *h, unsigned pag
 	status &= (uint8_t) ~(MPCAL_CAN_ST_SAT | MPCAL_CAN_ST_CAL);
 	frame_init(out, MPCAL_CAN_ID_HEALTH, cfg, 8, seq, status);
 	out->data[MPCAL_CAN_AT_HP_PAGE] = (uint8_t)page;
-	for (size_t i = 0; i < MPCAL_CAN_HEALTH_FIELDS_N; i++) {
+	size_t i;
+	for (const size_t end = mpcal_can_health_page_fields(page, &i); i < end; i++) {
 		const struct mpcal_can_health_field *hf = &mpcal_can_health_fields[i];
-		if (hf->page < page)
-			continue;
-		if (hf->page > page)
-			break; /* the list is in page order */
 		const uint8_t *member = (const uint8_t *)h + hf->member;
 		uint8_t *p = &out->data[MPCAL_CAN_AT_HP_FIELDS + hf->at];
 		if (hf->bytes == 4) {

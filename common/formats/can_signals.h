@@ -146,6 +146,19 @@ static const struct mpcal_can_health_field mpcal_can_health_fields[] = {
 #define MPCAL_CAN_HEALTH_FIELDS_N                                                                  \
 	(sizeof(mpcal_can_health_fields) / sizeof(mpcal_can_health_fields[0]))
 
+/* The fields of one HEALTH page, mpcal_can_health_fields[*first .. returned end)
+ * (the list is in page order), for the packer and the decoder alike. */
+static inline size_t mpcal_can_health_page_fields(unsigned page, size_t *first)
+{
+	size_t i = 0;
+	while (i < MPCAL_CAN_HEALTH_FIELDS_N && mpcal_can_health_fields[i].page < page)
+		i++;
+	*first = i;
+	while (i < MPCAL_CAN_HEALTH_FIELDS_N && mpcal_can_health_fields[i].page == page)
+		i++;
+	return i;
+}
+
 /* Names of the HEALTH pages (the DBC's value table of Health_Page). */
 extern const char *const mpcal_can_health_page_names[MPCAL_CAN_HP_COUNT];
 

@@ -2,19 +2,17 @@
  * instants of what parsed (kinematics over every segment kind it built). */
 #include <stdint.h>
 #include <stdlib.h>
-#include <string.h>
 
+#include "fuzz_text.h"
 #include "mpcal/adis16350_emu.h"
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 {
-	char *text = malloc(size + 1);
+	char *text = fuzz_text(data, size);
 	if (!text)
 		return 0;
-	memcpy(text, data, size);
-	text[size] = '\0';
 	struct adis_emu_scenario *sc = NULL;
 	char err[256];
 	if (adis_emu_scenario_parse(text, &sc, err, sizeof err) == 0 && sc) {

@@ -2,8 +2,8 @@
  * through the replay bus (the transfers sent back as recorded). */
 #include <stdint.h>
 #include <stdlib.h>
-#include <string.h>
 
+#include "fuzz_text.h"
 #include "mpcal/spi_bus.h"
 #include "mpcal/spi_trace.h"
 
@@ -11,11 +11,9 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 {
-	char *text = malloc(size + 1);
+	char *text = fuzz_text(data, size);
 	if (!text)
 		return 0;
-	memcpy(text, data, size);
-	text[size] = '\0';
 	struct mpcal_spi_trace *tr = NULL;
 	char err[256];
 	if (mpcal_spi_trace_parse(text, "fuzz", &tr, err, sizeof err) == 0) {
