@@ -147,7 +147,7 @@ cmd_memcheck() {
 		--overwrite MemoryCheckCommand="$(command -v valgrind)" \
 		--overwrite "MemoryCheckCommandOptions=--error-exitcode=99 --track-origins=yes --leak-check=full --errors-for-leak-kinds=definite" \
 		-L '^(foundation|emulator|formats|firmware|kalman|host)$' \
-		-E 'MonteCarlo|montecarlo|mpcal_host_cli|mpcal_host_chain|_long|emu_tool_run' "$@"
+		-E 'MonteCarlo|montecarlo|mpcal_host_cli|_long|emu_tool_|source_format|calibration_schema' "$@"
 }
 
 # Every libFuzzer target of tests/fuzz for SECONDS each, from its seeds

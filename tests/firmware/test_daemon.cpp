@@ -165,6 +165,13 @@ struct FaultCase {
 	bool reinit;
 };
 
+// By name: gtest would otherwise print the case's bytes, padding included, which
+// nothing wrote (memcheck sees that read).
+void PrintTo(const FaultCase &c, std::ostream *os)
+{
+	*os << c.name;
+}
+
 class Faults : public ::testing::TestWithParam<FaultCase>
 {
 };

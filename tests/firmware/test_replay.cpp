@@ -73,6 +73,13 @@ struct TraceCase {
 	uint64_t reinits;
 };
 
+// By name: gtest would otherwise print the case's bytes, padding included, which
+// nothing wrote (memcheck sees that read).
+void PrintTo(const TraceCase &c, std::ostream *os)
+{
+	*os << c.file;
+}
+
 class Replay : public ::testing::TestWithParam<TraceCase>
 {
 };
