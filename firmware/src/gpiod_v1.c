@@ -67,16 +67,14 @@ int adisd_drdy_gpiod_open(struct adisd_drdy *out, const char *chip, unsigned int
                           size_t errlen)
 {
 	char path[256];
-	adisd_gpiochip_path(chip, path, sizeof(path));
 	struct adisd_gpiod *g = calloc(1, sizeof(*g));
 	if (!g)
 		return -ENOMEM;
-	g->chip = gpiod_chip_open(path);
+	int rc = 0;
+	g->chip = adisd_gpiochip_open(chip, path, sizeof(path), err, errlen, &rc);
 	if (!g->chip) {
-		int e = errno;
-		snprintf(err, errlen, "cannot open GPIO chip %s: %s", path, strerror(e));
 		free(g);
-		return -e;
+		return rc;
 	}
 	g->line = gpiod_chip_get_line(g->chip, line);
 	if (!g->line || gpiod_line_request_rising_edge_events(g->line, "adisd") < 0) {
@@ -97,13 +95,10 @@ int adisd_gpio_reset_pulse(const char *chip, unsigned int line, int64_t pulse_ns
                            size_t errlen)
 {
 	char path[256];
-	adisd_gpiochip_path(chip, path, sizeof(path));
-	struct gpiod_chip *c = gpiod_chip_open(path);
-	if (!c) {
-		int e = errno;
-		snprintf(err, errlen, "cannot open GPIO chip %s: %s", path, strerror(e));
-		return -e;
-	}
+	int open_rc = 0;
+	struct gpiod_chip *c = adisd_gpiochip_open(chip, path, sizeof(path), err, errlen, &open_rc);
+	if (!c)
+		return open_rc;
 	struct gpiod_line *l = gpiod_chip_get_line(c, line);
 	/* RST is active low: drive it low, hold, release high. */
 	if (!l || gpiod_line_request_output(l, "adisd-reset", 0) < 0) {
@@ -112,9 +107,7 @@ int adisd_gpio_reset_pulse(const char *chip, unsigned int line, int64_t pulse_ns
 		gpiod_chip_close(c);
 		return -e;
 	}
-	struct timespec ts = {(time_t)(pulse_ns / 1000000000LL), (long)(pulse_ns % 1000000000LL)};
-	while (nanosleep(&ts, &ts) != 0 && errno == EINTR)
-		;
+	adisd_hold_reset(pulse_ns);
 	int rc = gpiod_line_set_value(l, 1);
 	int e = errno;
 	gpiod_line_release(l);

@@ -97,16 +97,14 @@ int adisd_drdy_gpiod_open(struct adisd_drdy *out, const char *chip, unsigned int
                           size_t errlen)
 {
 	char path[256];
-	adisd_gpiochip_path(chip, path, sizeof(path));
 	struct adisd_gpiod *g = calloc(1, sizeof(*g));
 	if (!g)
 		return -ENOMEM;
-	g->chip = gpiod_chip_open(path);
+	int rc = 0;
+	g->chip = adisd_gpiochip_open(chip, path, sizeof(path), err, errlen, &rc);
 	if (!g->chip) {
-		int e = errno;
-		snprintf(err, errlen, "cannot open GPIO chip %s: %s", path, strerror(e));
 		free(g);
-		return -e;
+		return rc;
 	}
 	g->req = request(g->chip, line, 0, "adisd");
 	g->buf = gpiod_edge_event_buffer_new(V2_BATCH);
@@ -127,13 +125,10 @@ int adisd_gpio_reset_pulse(const char *chip, unsigned int line, int64_t pulse_ns
                            size_t errlen)
 {
 	char path[256];
-	adisd_gpiochip_path(chip, path, sizeof(path));
-	struct gpiod_chip *c = gpiod_chip_open(path);
-	if (!c) {
-		int e = errno;
-		snprintf(err, errlen, "cannot open GPIO chip %s: %s", path, strerror(e));
-		return -e;
-	}
+	int open_rc = 0;
+	struct gpiod_chip *c = adisd_gpiochip_open(chip, path, sizeof(path), err, errlen, &open_rc);
+	if (!c)
+		return open_rc;
 	struct gpiod_line_request *req = request(c, line, 1, "adisd-reset");
 	if (!req) {
 		int e = errno;
@@ -141,9 +136,7 @@ int adisd_gpio_reset_pulse(const char *chip, unsigned int line, int64_t pulse_ns
 		gpiod_chip_close(c);
 		return -e;
 	}
-	struct timespec ts = {(time_t)(pulse_ns / 1000000000LL), (long)(pulse_ns % 1000000000LL)};
-	while (nanosleep(&ts, &ts) != 0 && errno == EINTR)
-		;
+	adisd_hold_reset(pulse_ns);
 	int rc = gpiod_line_request_set_value(req, line, GPIOD_LINE_VALUE_ACTIVE);
 	int e = errno;
 	gpiod_line_request_release(req);
