@@ -143,11 +143,8 @@ cmd_memcheck() {
 	log "configuring and building (preset default)"
 	configure_build default
 	log "unit tests under valgrind memcheck"
-	ctest --test-dir build/default -T memcheck -j "$jobs" --output-on-failure \
-		--overwrite MemoryCheckCommand="$(command -v valgrind)" \
-		--overwrite "MemoryCheckCommandOptions=--error-exitcode=99 --track-origins=yes --leak-check=full --errors-for-leak-kinds=definite" \
-		-L '^(foundation|emulator|formats|firmware|kalman|host)$' \
-		-E 'MonteCarlo|montecarlo|mpcal_host_cli|_long|emu_tool_|source_format|calibration_schema' "$@"
+	python3 cmake/memcheck.py build/default '^(foundation|emulator|formats|firmware|kalman|host)$' \
+		'MonteCarlo|montecarlo|mpcal_host_cli|_long'
 }
 
 # Every libFuzzer target of tests/fuzz for SECONDS each, from its seeds
