@@ -21,9 +21,11 @@ set(ADISD_CORE_SOURCES
   src/setup.c
   src/pipeline.c
   src/run.c
+  src/outputs.c
   src/stats_report.c
   src/socketcan.c
   src/candump_file.c
+  src/output_file.c
 )
 if(MPCAL_GPIOD_API EQUAL 2)
   list(APPEND ADISD_CORE_SOURCES src/gpiod_v2.c)

@@ -118,6 +118,7 @@ static inline uint32_t mpcal_can_bits_to_flags(uint8_t bits, const struct mpcal_
 	X("Health_MissedSamples", MPCAL_CAN_HP_MISSED, 0, missed_samples)                          \
 	X("Health_SpiErrors", MPCAL_CAN_HP_SPI_ERRORS, 0, spi_errors)                              \
 	X("Health_CanDrops", MPCAL_CAN_HP_CAN_DROPS, 0, can_drops)                                 \
+	X("Health_FileErrors", MPCAL_CAN_HP_CAN_DROPS, 4, file_errors)                             \
 	X("Health_Resyncs", MPCAL_CAN_HP_RESYNCS, 0, resyncs)                                      \
 	X("Health_Recoveries", MPCAL_CAN_HP_RECOVERIES, 0, recoveries)                             \
 	X("Health_DrdyTimeouts", MPCAL_CAN_HP_DRDY_TIMEOUTS, 0, drdy_timeouts)                     \

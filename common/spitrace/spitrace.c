@@ -16,7 +16,8 @@ struct mpcal_spi_recorder {
 	struct mpcal_spi_bus inner;
 	uint64_t (*now)(void *);
 	void *clock_ctx;
-	int write_error;
+	int write_error; /* sticky: close reports it */
+	int unreported;  /* errno of a failed write since the last flush */
 	uint64_t transfers;
 };
 
@@ -87,8 +88,10 @@ static int rec_transfer(void *ctx, const uint16_t *tx, uint16_t *rx, size_t n,
 	    t1 >= t0 ? t1 - t0 : 0, tm->sclk_hz, tm->delay_after_us, tm->cs_high_us, rc, n);
 	for (size_t i = 0; i < n && w >= 0; i++)
 		w = fprintf(r->f, " %04x:%04x", tx ? tx[i] : 0u, out[i]);
-	if (w < 0 || fputc('\n', r->f) == EOF)
+	if (w < 0 || fputc('\n', r->f) == EOF) {
 		r->write_error = 1;
+		r->unreported = errno ? errno : EIO;
+	}
 	r->transfers++;
 	return rc;
 }
@@ -101,9 +104,22 @@ int mpcal_spi_recorder_event(struct mpcal_spi_recorder *rec, uint64_t t_ns, cons
 		return -EINVAL;
 	if (fprintf(rec->f, "E %" PRIu64 " %s %" PRId64 "\n", t_ns, name, value) < 0) {
 		rec->write_error = 1;
+		rec->unreported = errno ? errno : EIO;
 		return -EIO;
 	}
 	return 0;
+}
+
+int mpcal_spi_recorder_flush(struct mpcal_spi_recorder *rec)
+{
+	if (fflush(rec->f) != 0) {
+		rec->write_error = 1;
+		rec->unreported = errno ? errno : EIO;
+	}
+	const int e = rec->unreported;
+	rec->unreported = 0;
+	clearerr(rec->f);
+	return -e;
 }
 
 int mpcal_spi_recorder_close(struct mpcal_spi_recorder *rec)

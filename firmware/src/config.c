@@ -180,6 +180,10 @@ void adisd_usage(void *fpv)
 	    "      --can IFACE         stream on this SocketCAN interface (e.g. can0)\n"
 	    "      --can-log FILE      write the CAN stream as a candump -l log\n"
 	    "      --log FILE          write a native recording (MPCALREC)\n"
+	    "      --on-write-error stop|continue\n"
+	    "                          when an output file cannot be written (disk full):\n"
+	    "                          end the run with exit status 74, or (default) keep\n"
+	    "                          streaming on CAN and retry the files\n"
 	    "      --calib FILE        apply this mpcal calibration (JSON); SIGHUP reloads it\n"
 	    "      --duration S        stop after S seconds of samples (duration x rate samples)\n"
 	    "      --rate 200|native   200.000 Hz grid (default) or the sensor's own 204.8 Hz\n"
@@ -192,7 +196,9 @@ void adisd_usage(void *fpv)
 	    "Signals: SIGTERM/SIGINT stop and flush; SIGHUP reloads the calibration;\n"
 	    "SIGUSR1 prints counters and timing statistics.\n"
 	    "Exit status: 0 ok, 64 usage, 65 bad calibration, 66 missing input, 69 sensor\n"
-	    "unavailable, 74 I/O error, 78 configuration error.\n");
+	    "unavailable, 74 I/O error or output data lost (a recording, candump log or SPI\n"
+	    "trace write failed; the summary says what reached the disk), 78 configuration\n"
+	    "error.\n");
 }
 
 enum {
@@ -208,6 +214,7 @@ enum {
 	OPT_RECORD,
 	OPT_REPLAY,
 	OPT_RATE,
+	OPT_ON_WRITE_ERROR,
 };
 
 static const struct option long_opts[] = {
@@ -224,6 +231,7 @@ static const struct option long_opts[] = {
     {"record-spi", required_argument, NULL, OPT_RECORD},
     {"replay-spi", required_argument, NULL, OPT_REPLAY},
     {"rate", required_argument, NULL, OPT_RATE},
+    {"on-write-error", required_argument, NULL, OPT_ON_WRITE_ERROR},
     {"verbose", no_argument, NULL, 'v'},
     {"help", no_argument, NULL, 'h'},
     {"version", no_argument, NULL, 'V'},
@@ -294,6 +302,10 @@ int adisd_options_parse(struct adisd_options *o, int argc, char **argv)
 		case OPT_CANLOG:
 			if (adisd_config_set_key(o, "output", "can_log", optarg, &why))
 				return bad_arg("--can-log", optarg, why);
+			break;
+		case OPT_ON_WRITE_ERROR:
+			if (adisd_config_set_key(o, "output", "on_write_error", optarg, &why))
+				return bad_arg("--on-write-error", optarg, why);
 			break;
 		case OPT_LOG:
 			if (adisd_config_set_key(o, "output", "log", optarg, &why))
@@ -372,6 +384,7 @@ void adisd_options_print(const struct adisd_options *o, void *fpv)
 	fprintf(fp, "timeref_every = %u\nhealth_every = %u\ncan_log = %s\nlog = %s\n",
 	        (unsigned)o->can_timeref_every, (unsigned)o->can_health_every, o->can_log,
 	        o->log_path);
+	fprintf(fp, "on_write_error = %s\n", o->stop_on_write_error ? "stop" : "continue");
 	fprintf(fp, "\n[calibration]\nfile = %s\n", o->calib_path);
 	fprintf(fp, "\n[filter]\nenabled = %s\naccel_noise_g_rthz = %g\nmodel_noise = %g\n",
 	        o->kf_enabled ? "yes" : "no", o->kf_accel_noise_g_rthz, o->kf_model_noise);

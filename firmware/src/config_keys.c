@@ -332,6 +332,13 @@ int adisd_config_set_key(struct adisd_options *o, const char *sec, const char *k
 		}
 		return copy_ifname(o->can_log_iface, sizeof(o->can_log_iface), v);
 	}
+	if (KEY("output", "on_write_error")) {
+		*why = "stop or continue expected";
+		if (strcmp(v, "stop") && strcmp(v, "continue"))
+			return -1;
+		o->stop_on_write_error = !strcmp(v, "stop");
+		return 0;
+	}
 	if (KEY("output", "log")) {
 		*why = "too long";
 		return adisd_config_copy_str(o->log_path, sizeof(o->log_path), v);

@@ -3,9 +3,9 @@
  * through at the native rate), run the Kalman filter on the output stream,
  * and emit each output sample: CAN frames (with the HEALTH pages) to every
  * sink, the record to the native recording, the latency statistics. Also the
- * recording's event records and the flushing of the outputs. No allocation,
+ * recording's event records. No allocation,
  * no floating point, no logging: events are counted and logged between
- * samples. */
+ * samples. The flushing of the files is in outputs.c. */
 #include <errno.h>
 #include <string.h>
 #include <time.h>
@@ -22,24 +22,33 @@ int64_t adisd_log_time(const struct adisd *d)
 	return (int64_t)ts.tv_sec * 1000000000LL + (int64_t)ts.tv_nsec;
 }
 
-void adisd_rec_event(struct adisd *d, uint16_t code, uint32_t value, const char *text)
+int adisd_rec_event_full(struct adisd *d, uint16_t code, uint32_t value, uint32_t value2,
+                         const char *text)
 {
-	if (!d->rec_fp)
-		return;
+	if (!d->rec_on)
+		return 0;
 	struct mpcal_rec_event e;
 	memset(&e, 0, sizeof(e));
 	e.code = code;
 	e.seq = d->rs.seq_next;
 	e.t_ns = (uint64_t)adisd_now(&d->clk);
 	e.value = value;
+	e.value2 = value2;
 	if (text) {
 		size_t n = strlen(text);
 		if (n >= sizeof(e.text))
 			n = sizeof(e.text) - 1;
 		memcpy(e.text, text, n);
 	}
-	if (mpcal_rec_writer_event(&d->recw, &e) == MPCAL_REC_E_FULL)
+	int rc = mpcal_rec_writer_event(&d->recw, &e);
+	if (rc == MPCAL_REC_E_FULL)
 		adisd_ev(&d->ev, ADISD_EV_REC_DROP, 1, 0, (int64_t)e.t_ns);
+	return rc;
+}
+
+void adisd_rec_event(struct adisd *d, uint16_t code, uint32_t value, const char *text)
+{
+	(void)adisd_rec_event_full(d, code, value, 0, text);
 }
 
 /* --- per sample */
@@ -109,6 +118,8 @@ static void update_health(struct adisd *d, const struct mpcal_sample *s)
 	h->alarm_samples = (uint32_t)d->ev.total[ADISD_EV_EA];
 	h->stale_samples = (uint32_t)d->ev.total[ADISD_EV_STALE];
 	h->kf_saturations = (uint32_t)d->ev.total[ADISD_EV_KF_SAT];
+	const uint64_t fe = d->ev.total[ADISD_EV_LOG_ERROR];
+	h->file_errors = fe > UINT8_MAX ? UINT8_MAX : (uint8_t)fe;
 	h->supply_raw = s->raw[MPCAL_RAW_SUPPLY];
 	if (s->present & MPCAL_P_STATUS)
 		h->last_status = s->status;
@@ -143,7 +154,7 @@ static void emit(struct adisd *d, const struct mpcal_sample *o, int64_t edge_ns,
 		}
 	}
 	send_frames(d, fr, n, t);
-	if (d->rec_fp && mpcal_rec_writer_sample(&d->recw, o) == MPCAL_REC_E_FULL)
+	if (d->rec_on && mpcal_rec_writer_sample(&d->recw, o) == MPCAL_REC_E_FULL)
 		adisd_ev(&d->ev, ADISD_EV_REC_DROP, 1, 0, adisd_now(&d->clk));
 	/* Latency from the data-ready edge to the last frame queued: on the
 	 * virtual clock the bus time is virtual and the CPU time is measured. */
@@ -240,16 +251,4 @@ void adisd_process_sample(struct adisd *d, const struct adis_raw *raw, int64_t e
 		if (n)
 			adisd_ev_clear(&d->ev, ADISD_EV_RS_SKIP, edge_ns);
 	}
-}
-
-void adisd_flush_outputs(struct adisd *d)
-{
-	for (unsigned s = 0; s < d->n_sinks; s++)
-		if (d->sinks[s].ops->flush(d->sinks[s].ctx) < 0)
-			adisd_ev(&d->ev, ADISD_EV_LOG_ERROR, 1, s, adisd_now(&d->clk));
-	if (d->rec_fp) {
-		if (mpcal_rec_writer_flush(&d->recw) < 0 || fflush(d->rec_fp) != 0)
-			adisd_ev(&d->ev, ADISD_EV_LOG_ERROR, 1, 9, adisd_now(&d->clk));
-	}
-	d->since_flush = 0;
 }

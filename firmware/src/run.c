@@ -4,8 +4,9 @@
  * sensor after repeated faults (with backoff), and do what must wait until a
  * sample's frames are out (calibration reload, flushing, logging, statistics on
  * request). The loop ends on a stop signal, when a timed run (--duration) has
- * its samples, when the scenario or trace ends, or when the sensor cannot be
- * brought back. */
+ * its samples, when the scenario or trace ends, when the sensor cannot be
+ * brought back, or when an output file cannot be written and on_write_error
+ * says stop. */
 #include <errno.h>
 #include <sched.h>
 #include <string.h>
@@ -95,8 +96,9 @@ static void write_rec_header(struct adisd *d)
 	snprintf(h->firmware_version, sizeof(h->firmware_version), "adisd %s", ADISD_VERSION);
 	copy_trunc(h->calibration_id, sizeof(h->calibration_id), d->calib.id);
 	copy_trunc(h->source, sizeof(h->source), d->opt.replay_spi[0] ? "replay" : d->opt.sensor);
-	if (mpcal_rec_writer_header(&d->recw, h) < 0 || mpcal_rec_writer_flush(&d->recw) < 0)
+	if (mpcal_rec_writer_header(&d->recw, h) < 0)
 		adisd_ev(&d->ev, ADISD_EV_LOG_ERROR, 1, 0, adisd_now(&d->clk));
+	adisd_flush_recording(d);
 	adisd_rec_event(d, MPCAL_EV_START, 0, d->opt.sensor);
 	if (d->calib.id[0])
 		adisd_rec_event(d, MPCAL_EV_CALIB_LOADED, 0, d->calib.id);
@@ -405,12 +407,12 @@ int adisd_run(struct adisd *d)
 		return rc;
 	if (adisd_stop_requested)
 		return 0;
-	if (d->rec_fp)
+	if (d->rec_on)
 		write_rec_header(d);
 	realtime_setup(d);
 	adisd_ev_drain(&d->ev);
 	bool after_reinit = false;
-	while (!adisd_stop_requested && !duration_reached(d)) {
+	while (!adisd_stop_requested && !duration_reached(d) && !d->output_stop) {
 		int64_t p = period_ns(d);
 		struct adisd_drdy_event ev;
 		int w = adisd_drdy_wait(&d->drdy, p * (int64_t)d->opt.drdy_timeout_periods, &ev);

@@ -11,6 +11,7 @@
 #include "daemon_parts.h"
 #include "mpcal/adis16350_emu.h"
 #include "mpcal/spi_trace.h"
+#include "mpcal/user_file.h"
 
 static uint64_t rec_now(void *ctx)
 {
@@ -172,8 +173,12 @@ int adisd_setup(struct adisd *d, const struct adisd_options *o)
 		d->spirec =
 		    mpcal_spi_recorder_open(o->record_spi, &d->bus, rec_now, &d->clk, comment);
 		if (!d->spirec) {
-			adisd_log(ADISD_LOG_ERR, "cannot create %s: %s", o->record_spi,
-			          strerror(errno));
+			const int e = errno;
+			struct stat st;
+			const bool odd = stat(o->record_spi, &st) == 0 && !S_ISREG(st.st_mode) &&
+			                 !S_ISCHR(st.st_mode);
+			adisd_log(ADISD_LOG_ERR, "cannot create the SPI trace %s: %s",
+			          o->record_spi, odd ? mpcal_file_kind(st.st_mode) : strerror(e));
 			return MPCAL_EXIT_IOERR;
 		}
 		mpcal_spi_recorder_bus(d->spirec, &d->bus);
@@ -247,7 +252,8 @@ int adisd_setup(struct adisd *d, const struct adisd_options *o)
 		const char *iface = o->can_log_iface[0] ? o->can_log_iface
 		                    : o->can_iface[0]   ? o->can_iface
 		                                        : "can0";
-		rc = adisd_candump_file_open(&d->cf, o->can_log, iface, &d->sinks[d->n_sinks], err,
+		rc = adisd_candump_file_open(&d->cf, d->opt.can_log, iface, d->write_hook,
+		                             d->write_hook_ctx, &d->sinks[d->n_sinks], err,
 		                             sizeof(err));
 		if (rc < 0) {
 			adisd_log(ADISD_LOG_ERR, "%s", err);
@@ -256,16 +262,9 @@ int adisd_setup(struct adisd *d, const struct adisd_options *o)
 		d->n_sinks++;
 	}
 	if (o->log_path[0]) {
-		d->rec_fp = fopen(o->log_path, "wbe");
-		if (!d->rec_fp) {
-			adisd_log(ADISD_LOG_ERR, "cannot create %s: %s", o->log_path,
-			          strerror(errno));
+		if (adisd_recording_open(d, err, sizeof(err)) < 0) {
+			adisd_log(ADISD_LOG_ERR, "%s", err);
 			return MPCAL_EXIT_IOERR;
-		}
-		if (mpcal_rec_writer_init(&d->recw, d->recbuf, sizeof(d->recbuf),
-		                          mpcal_rec_sink_stdio, d->rec_fp) < 0) {
-			adisd_log(ADISD_LOG_ERR, "recording writer rejected its buffer");
-			return MPCAL_EXIT_SOFTWARE;
 		}
 	}
 	return 0;
@@ -273,12 +272,10 @@ int adisd_setup(struct adisd *d, const struct adisd_options *o)
 
 void adisd_teardown(struct adisd *d)
 {
-	if (d->rec_fp) {
-		adisd_rec_event(d, MPCAL_EV_STOP, 0, NULL);
-		adisd_flush_outputs(d);
-		fclose(d->rec_fp);
-		d->rec_fp = NULL;
-	}
+	adisd_finish_outputs(d);
+	if (d->rec_on)
+		adisd_output_close(&d->rec_out);
+	d->rec_on = false;
 	for (unsigned s = 0; s < d->n_sinks; s++)
 		d->sinks[s].ops->close(d->sinks[s].ctx);
 	d->n_sinks = 0;

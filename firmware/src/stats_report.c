@@ -59,8 +59,25 @@ void adisd_print_stats(const struct adisd *d, FILE *fp)
 		        ", errors %" PRIu64 "\n",
 		        s, cs->sent, cs->dropped, cs->errors);
 	}
-	if (d->rec_fp)
-		fprintf(fp, "<6>adisd: recording: %" PRIu64 " records, %" PRIu64 " dropped\n",
-		        d->recw.records, d->recw.dropped);
+	if (d->rec_on) {
+		const struct adisd_output_file *o = &d->rec_out;
+		fprintf(fp,
+		        "<6>adisd: recording: %" PRIu64 " records, %" PRIu64 " dropped; %" PRIu64
+		        " written (%" PRIu64 " bytes on disk), %" PRIu64 " lost to %" PRIu64
+		        " failed writes, %" PRIu64 " output-lost events\n",
+		        d->recw.records - d->rec_gap_made, d->recw.dropped,
+		        o->units - d->rec_gap_written, o->bytes, o->lost, o->failures,
+		        d->rec_gap_written);
+	}
+	if (d->cf.out.path) {
+		const struct adisd_output_file *o = &d->cf.out;
+		fprintf(fp,
+		        "<6>adisd: candump log: %" PRIu64 " lines, %" PRIu64 " written (%" PRIu64
+		        " bytes on disk), %" PRIu64 " lost to %" PRIu64 " failed writes\n",
+		        d->cf.stats.sent, o->units, o->bytes, o->lost, o->failures);
+	}
+	if (d->spirec)
+		fprintf(fp, "<6>adisd: SPI trace: %" PRIu64 " failed writes\n",
+		        d->spitrace_failures);
 	fflush(fp);
 }

@@ -142,6 +142,7 @@ struct mpcal_can_health {
 	uint16_t smpl_prd;
 	uint16_t sens_avg;
 	uint8_t msc_ctrl_lo; /* MSC_CTRL bits 7:0 (data-ready and compensation setup) */
+	uint8_t file_errors; /* failed writes of the daemon's output files, stops at 255 */
 };
 
 #define MPCAL_CAN_MAX_FRAMES_PER_SAMPLE 8 /* TIMEREF, EPOCH, ACCEL, GYRO, TEMP, 3 KF */

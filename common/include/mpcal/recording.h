@@ -66,7 +66,11 @@ enum mpcal_rec_event_code {
 	MPCAL_EV_CAN_DROPS = 10,   /* value: frames dropped so far */
 	MPCAL_EV_RESYNC = 11,
 	MPCAL_EV_KF_SATURATED = 12,
-	MPCAL_EV_RECORD_DROPS = 13 /* value: records the writer had to drop (buffer full) */
+	MPCAL_EV_RECORD_DROPS = 13, /* value: records the writer had to drop (buffer full) */
+	/* Records made but never written (a write of the file failed: disk full),
+	 * right before the first record that reached the file again. value: records
+	 * lost in that outage, value2: errno, seq: the next output sample's. */
+	MPCAL_EV_OUTPUT_LOST = 14
 };
 
 struct mpcal_rec_event {

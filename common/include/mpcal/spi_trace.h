@@ -34,6 +34,9 @@ void mpcal_spi_recorder_bus(struct mpcal_spi_recorder *rec, struct mpcal_spi_bus
 /* A non-SPI event in time order with the transfers (e.g. "drdy" edges, "reset"). */
 int mpcal_spi_recorder_event(struct mpcal_spi_recorder *rec, uint64_t t_ns, const char *name,
                              int64_t value);
+/* Writes what is buffered: 0, or -errno of a write that failed since the last
+ * call (then the trace misses lines; the reader reports a torn one). */
+int mpcal_spi_recorder_flush(struct mpcal_spi_recorder *rec);
 /* Flush, close and free (same as the bus's close). */
 int mpcal_spi_recorder_close(struct mpcal_spi_recorder *rec);
 

@@ -11,6 +11,7 @@
 #include <stdint.h>
 #include <stdio.h>
 
+#include "adisd/output_file.h"
 #include "mpcal/can_layout.h"
 
 #ifdef __cplusplus
@@ -52,15 +53,20 @@ int adisd_socketcan_open(struct adisd_socketcan *s, const char *iface, bool want
  * to write (CAN_MTU or CANFD_MTU) into buf (at least 72 bytes). */
 size_t adisd_socketcan_encode(const struct mpcal_can_frame *f, void *buf);
 
-/* candump -l file. iface is the name written in each line. */
+/* candump -l file. iface is the name written in each line; write_fn NULL is
+ * write(2) (a test injects faults there). stats.sent counts the lines made;
+ * out says which reached the file. */
 struct adisd_candump_file {
-	FILE *fp;
+	struct adisd_output_file out;
 	char iface[16];
 	struct adisd_can_stats stats;
-	char vbuf[65536];
+	size_t used;            /* bytes in buf */
+	uint64_t lines_pending; /* lines in buf */
+	char buf[65536];
 };
 int adisd_candump_file_open(struct adisd_candump_file *c, const char *path, const char *iface,
-                            struct adisd_can_sink *out, char *err, size_t errlen);
+                            adisd_write_fn write_fn, void *write_ctx, struct adisd_can_sink *out,
+                            char *err, size_t errlen);
 
 #ifdef __cplusplus
 }

@@ -39,6 +39,9 @@ struct adisd_options {
 	uint32_t can_node, can_temp_every, can_timeref_every, can_health_every;
 	char can_log[ADISD_PATH_MAX];
 	char can_log_iface[16];
+	/* A failed write of an output file ends the run (exit 74) instead of
+	 * streaming on and retrying the files. */
+	bool stop_on_write_error;
 	char log_path[ADISD_PATH_MAX]; /* native recording */
 	char record_spi[ADISD_PATH_MAX];
 	char replay_spi[ADISD_PATH_MAX];

@@ -26,6 +26,7 @@
 #include "adisd/config.h"
 #include "adisd/drdy.h"
 #include "adisd/log.h"
+#include "adisd/output_file.h"
 #include "adisd/resampler.h"
 #include "adisd/spidev.h"
 #include "adisd/stats.h"
@@ -90,6 +91,10 @@ struct adisd {
 	/* test hook: wrap the sensor bus (fault injection); set before setup */
 	int (*wrap_bus)(void *ctx, const struct mpcal_spi_bus *inner, struct mpcal_spi_bus *out);
 	void *wrap_ctx;
+	/* test hook: the write(2) of the recording and the candump log (a full
+	 * disk injected); set before setup */
+	adisd_write_fn write_hook;
+	void *write_hook_ctx;
 	/* processing */
 	struct adisd_calib calib;
 	struct kf_fixed kf;
@@ -102,7 +107,11 @@ struct adisd {
 	struct adisd_candump_file cf;
 	struct adisd_can_sink sinks[2];
 	unsigned n_sinks;
-	FILE *rec_fp;
+	bool rec_on;
+	struct adisd_output_file rec_out;
+	bool rec_gap_pending;     /* the writer's buffer starts with an output-lost event */
+	uint64_t rec_gap_made;    /* output-lost events appended */
+	uint64_t rec_gap_written; /* and written */
 	struct mpcal_rec_writer recw;
 	uint8_t recbuf[ADISD_REC_BUF];
 	struct mpcal_rec_header rec_hdr;
@@ -124,6 +133,11 @@ struct adisd {
 	uint32_t native_seq;
 	uint64_t since_flush;
 	int exit_code;
+	bool output_stop;    /* a write failed and on_write_error = stop */
+	bool outputs_closed; /* the recording's STOP event written, files flushed */
+	uint64_t spitrace_failures;
+	int spitrace_errno;
+	bool spitrace_failing;
 	/* bookkeeping */
 	struct adisd_events ev;
 	struct adisd_counters cnt;
@@ -138,6 +152,13 @@ int adisd_setup(struct adisd *d, const struct adisd_options *o);
 /* Runs until stopped, the duration is reached, the scenario/trace ends, or
  * the sensor cannot be brought up. Returns the exit code. */
 int adisd_run(struct adisd *d);
+/* The end of the outputs: the recording's STOP event, the last flush of every
+ * file (before the summary, so that it says what reached the disk). Teardown
+ * does it if nobody did. */
+void adisd_finish_outputs(struct adisd *d);
+/* Some output data never reached its file (the run's exit status is then
+ * MPCAL_EXIT_IOERR). */
+bool adisd_output_data_lost(const struct adisd *d);
 /* Flushes and closes every output and the sensor. */
 void adisd_teardown(struct adisd *d);
 void adisd_print_stats(const struct adisd *d, FILE *fp);

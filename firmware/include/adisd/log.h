@@ -45,7 +45,7 @@ enum adisd_event {
 	ADISD_EV_START_FAIL, /* failed start-up attempts */
 	ADISD_EV_CAN_DROP,   /* frames dropped on a full queue */
 	ADISD_EV_CAN_ERROR,
-	ADISD_EV_LOG_ERROR, /* candump file / recording write errors */
+	ADISD_EV_LOG_ERROR, /* failed writes of the recording, candump log, SPI trace */
 	ADISD_EV_REC_DROP,  /* recording records dropped (writer buffer full) */
 	ADISD_EV_CAL_SAT,
 	ADISD_EV_KF_SAT,
@@ -76,6 +76,12 @@ struct adisd_events {
 
 /* O(1), no I/O: count n events; the first of an episode queues a log line. */
 void adisd_ev(struct adisd_events *e, enum adisd_event ev, uint64_t n, int64_t value, int64_t t_ns);
+/* Counted only: the caller logs the event itself, with more than a number
+ * (an output file's path and errno). */
+static inline void adisd_ev_count(struct adisd_events *e, enum adisd_event ev, uint64_t n)
+{
+	e->total[ev] += n;
+}
 /* The condition is gone: queue the episode summary if there was one. Called
  * for several conditions on every sample, so the common case (no episode) is
  * one inline test. */
