@@ -26,6 +26,9 @@ int adisd_rec_event_full(struct adisd *d, uint16_t code, uint32_t value, uint32_
 int adisd_recording_open(struct adisd *d, char *err, size_t errlen);
 /* outputs.c: the recording's pending records to its file. */
 void adisd_flush_recording(struct adisd *d);
+/* outputs.c: the recording's STOP event, the last flush (once; teardown calls
+ * it for a run nobody finished). */
+void adisd_finish_outputs(struct adisd *d);
 /* outputs.c: flush every sink, the recording and the SPI trace; failures
  * counted, logged and handled as on_write_error says. */
 void adisd_flush_outputs(struct adisd *d);

@@ -31,11 +31,7 @@ int main(int argc, char **argv)
 	rc = adisd_setup(&d, &opt);
 	if (rc == 0)
 		rc = adisd_run(&d);
-	/* The last flush before the summary, which says what reached the disk; a
-	 * run that lost output data says so in its exit status too. */
-	adisd_finish_outputs(&d);
-	if (rc == 0 && adisd_output_data_lost(&d))
-		rc = MPCAL_EXIT_IOERR;
+	rc = adisd_finish_run(&d, rc); /* a run that lost output data says so */
 	adisd_print_stats(&d, stderr);
 	adisd_teardown(&d);
 	return rc;

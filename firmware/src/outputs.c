@@ -158,6 +158,12 @@ void adisd_finish_outputs(struct adisd *d)
 	adisd_ev_drain(&d->ev);
 }
 
+int adisd_finish_run(struct adisd *d, int rc)
+{
+	adisd_finish_outputs(d);
+	return rc == 0 && adisd_output_data_lost(d) ? MPCAL_EXIT_IOERR : rc;
+}
+
 bool adisd_output_data_lost(const struct adisd *d)
 {
 	return d->ev.total[ADISD_EV_LOG_ERROR] != 0 || d->rec_out.lost != 0 || d->cf.out.lost != 0;

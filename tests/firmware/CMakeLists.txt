@@ -11,7 +11,7 @@ mpcal_add_gtest(adisd_unit_tests
   LABELS firmware)
 
 mpcal_add_gtest(adisd_daemon_tests
-  SOURCES test_daemon.cpp test_replay.cpp
+  SOURCES test_daemon.cpp test_replay.cpp test_outputs.cpp
   LIBS adisd_core
   LABELS firmware)
 

@@ -5,6 +5,7 @@
 
 #include <cerrno>
 #include <cstring>
+#include <sys/stat.h>
 #include <utility>
 
 extern "C" {
@@ -466,6 +467,49 @@ TEST(Daemon, SighupReloadsTheCalibrationWithoutLosingASample)
 		loaded_event = loaded_event ||
 		               (e.code == MPCAL_EV_CALIB_LOADED && !strncmp(e.text, "two/", 4));
 	EXPECT_TRUE(loaded_event);
+	unlink(cal.c_str());
+}
+
+// A FIFO put at the calibration path before SIGHUP: the reload is refused at
+// once (counted, logged with the path and the kind), and the samples go on with
+// the calibration in use, none lost and none late.
+TEST(Daemon, SighupWithAFifoAtTheCalibrationPathKeepsTheOldOneWithoutStalling)
+{
+	const std::string cal = tmp_path("cal_fifo.json");
+	FILE *f = fopen(cal.c_str(), "w");
+	fputs(accel_bias_calibration("one", "[0, 0, 0]").c_str(), f);
+	fclose(f);
+	Injector in;
+	in.hup_at = 250;
+	in.on_hup = [&] {
+		unlink(cal.c_str());
+		ASSERT_EQ(mkfifo(cal.c_str(), 0600), 0);
+	};
+	FILE *lf = tmpfile();
+	adisd_log_set_stream(lf);
+	Result r = run_emu(
+	    "rest 5 label=static\n", 2000000000LL,
+	    [&](adisd_options &o) {
+		    snprintf(o.calib_path, sizeof(o.calib_path), "%s", cal.c_str());
+		    o.rate_native = true;
+	    },
+	    wrap, &in);
+	adisd_log_set_stream(stderr);
+	rewind(lf);
+	char log[4096] = {0};
+	(void)!fread(log, 1, sizeof(log) - 1, lf);
+	fclose(lf);
+	ASSERT_EQ(r.rc, 0) << log;
+	EXPECT_EQ(ev(r, ADISD_EV_CALIB_REJECT), 1u);
+	EXPECT_EQ(ev(r, ADISD_EV_CALIB_RELOAD), 0u);
+	EXPECT_NE(strstr(log, cal.c_str()), nullptr) << log;
+	EXPECT_NE(strstr(log, "a FIFO"), nullptr) << log;
+	EXPECT_EQ(r.samples.size(), 410u);
+	EXPECT_EQ(seq_gaps(r.samples), 0u);
+	EXPECT_EQ(ev(r, ADISD_EV_MISSED), 0u);
+	for (const auto &s : r.samples)
+		ASSERT_EQ(s.accel[0], mpcal_raw14(s.raw[MPCAL_RAW_ACCEL_X]) * 2522)
+		    << "the first calibration stays";
 	unlink(cal.c_str());
 }
 

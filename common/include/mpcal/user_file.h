@@ -37,7 +37,14 @@ static inline int mpcal_open_user_file(const char *path, bool for_writing, char 
 	const int flags = for_writing ? O_WRONLY | O_CREAT | O_TRUNC : O_RDONLY;
 	const int fd = open(path, flags | O_NONBLOCK | O_CLOEXEC, 0666);
 	if (fd < 0) {
-		snprintf(why, whylen, "%s", strerror(errno));
+		const int e = errno;
+		struct stat st;
+		/* ENXIO: a FIFO opened for writing that nobody reads (or a socket) */
+		if (e == ENXIO && stat(path, &st) == 0)
+			snprintf(why, whylen, "%s, not a regular file", mpcal_file_kind(st.st_mode));
+		else
+			snprintf(why, whylen, "%s", strerror(e));
+		errno = e;
 		return -1;
 	}
 	struct stat st;

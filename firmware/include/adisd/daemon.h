@@ -152,12 +152,12 @@ int adisd_setup(struct adisd *d, const struct adisd_options *o);
 /* Runs until stopped, the duration is reached, the scenario/trace ends, or
  * the sensor cannot be brought up. Returns the exit code. */
 int adisd_run(struct adisd *d);
-/* The end of the outputs: the recording's STOP event, the last flush of every
- * file (before the summary, so that it says what reached the disk). Teardown
- * does it if nobody did. */
-void adisd_finish_outputs(struct adisd *d);
-/* Some output data never reached its file (the run's exit status is then
- * MPCAL_EXIT_IOERR). */
+/* After adisd_run (or a failed set-up) returned rc: the recording's STOP
+ * event and the last flush of every file, before the summary so that it says
+ * what reached the disk. Returns the exit status: rc, or MPCAL_EXIT_IOERR when
+ * rc is 0 and some output data never reached its file. */
+int adisd_finish_run(struct adisd *d, int rc);
+/* Some output data never reached its file. */
 bool adisd_output_data_lost(const struct adisd *d);
 /* Flushes and closes every output and the sensor. */
 void adisd_teardown(struct adisd *d);
