@@ -5,7 +5,7 @@ if(NOT MPCAL_BUILD_FIRMWARE)
   return()
 endif()
 mpcal_add_gtest(adisd_e2e_tests
-  SOURCES test_e2e_paper39.cpp test_e2e_signals.cpp
+  SOURCES test_e2e_paper39.cpp test_e2e_signals.cpp test_e2e_disk_full.cpp
   LIBS mpcal_formats
   LABELS e2e firmware)
 # Cross builds run the test under qemu-user; the adisd it starts needs the same

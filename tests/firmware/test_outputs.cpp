@@ -153,8 +153,8 @@ TEST(DiskFull, ContinuePolicyLosesOneContiguousRunPerOutageAndSaysSo)
 	EXPECT_EQ(g.missing_at_end, 0u);
 	EXPECT_EQ(d.rec_out.lost, g.missing);
 	EXPECT_EQ(d.rec_out.units - d.rec_gap_written, g.samples + 2u /* START, STOP */);
-	EXPECT_EQ(d.recw.records - d.rec_gap_made, d.rec_out.units - d.rec_gap_written +
-	                                               d.rec_out.lost); // made = written + lost
+	EXPECT_EQ(d.recw.records - d.rec_gap_made,
+	          d.rec_out.units - d.rec_gap_written + d.rec_out.lost); // made = written + lost
 
 	// the candump log: whole lines, each one the reference run wrote
 	lostout::CandumpGaps c = lostout::compare_candump(ref.can, r.can);
@@ -249,15 +249,15 @@ void fifo_refused(void (*set)(adisd_options &, const char *), const char *what)
 
 TEST(Outputs, FifoAtAnOutputPathIsRefusedByKindWithoutBlocking)
 {
-	fifo_refused([](adisd_options &o, const char *p) {
-		snprintf(o.log_path, sizeof(o.log_path), "%s", p);
-	}, "--log");
-	fifo_refused([](adisd_options &o, const char *p) {
-		snprintf(o.can_log, sizeof(o.can_log), "%s", p);
-	}, "--can-log");
-	fifo_refused([](adisd_options &o, const char *p) {
-		snprintf(o.record_spi, sizeof(o.record_spi), "%s", p);
-	}, "--record-spi");
+	fifo_refused([](adisd_options &o,
+	                const char *p) { snprintf(o.log_path, sizeof(o.log_path), "%s", p); },
+	             "--log");
+	fifo_refused([](adisd_options &o,
+	                const char *p) { snprintf(o.can_log, sizeof(o.can_log), "%s", p); },
+	             "--can-log");
+	fifo_refused([](adisd_options &o,
+	                const char *p) { snprintf(o.record_spi, sizeof(o.record_spi), "%s", p); },
+	             "--record-spi");
 }
 
 } // namespace

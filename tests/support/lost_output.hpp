@@ -67,13 +67,14 @@ struct RecordingGaps {
 inline RecordingGaps compare_recordings(const std::string &ref_path, const std::string &lossy_path)
 {
 	RecordingGaps g;
-	const std::vector<mpcal_rec_item> ref = read_items(ref_path), lossy = read_items(lossy_path);
+	const std::vector<mpcal_rec_item> ref = read_items(ref_path),
+	                                  lossy = read_items(lossy_path);
 	std::map<uint32_t, size_t> at; // sequence number -> index in ref
 	for (size_t i = 0; i < ref.size(); i++)
 		if (ref[i].type == MPCAL_REC_SAMPLE)
 			at[ref[i].u.sample.seq] = i;
 	bool have_prev = false;
-	size_t prev = 0;                          // index in ref of the last sample written
+	size_t prev = 0;                         // index in ref of the last sample written
 	const mpcal_rec_event *notice = nullptr; // output-lost event since then
 	for (const mpcal_rec_item &it : lossy) {
 		if (it.type == MPCAL_REC_EVENT) {
@@ -89,7 +90,8 @@ inline RecordingGaps compare_recordings(const std::string &ref_path, const std::
 		const mpcal_sample &s = it.u.sample;
 		auto f = at.find(s.seq);
 		if (f == at.end()) {
-			ADD_FAILURE() << "sample seq " << s.seq << " is not one the reference run made";
+			ADD_FAILURE()
+			    << "sample seq " << s.seq << " is not one the reference run made";
 			continue;
 		}
 		EXPECT_EQ(encode(s), encode(ref[f->second].u.sample))
@@ -142,9 +144,9 @@ inline std::vector<std::string> lines_of(const std::string &path)
 }
 
 struct CandumpGaps {
-	size_t lines = 0;        // in the lossy log
-	size_t gaps = 0;         // contiguous runs of reference lines missing from it
-	size_t missing = 0;      // lines in them (the run at the end included)
+	size_t lines = 0;         // in the lossy log
+	size_t gaps = 0;          // contiguous runs of reference lines missing from it
+	size_t missing = 0;       // lines in them (the run at the end included)
 	unsigned file_errors = 0; // the largest HEALTH file-error count in the lossy log
 };
 

@@ -41,7 +41,8 @@ static inline int mpcal_open_user_file(const char *path, bool for_writing, char 
 		struct stat st;
 		/* ENXIO: a FIFO opened for writing that nobody reads (or a socket) */
 		if (e == ENXIO && stat(path, &st) == 0)
-			snprintf(why, whylen, "%s, not a regular file", mpcal_file_kind(st.st_mode));
+			snprintf(why, whylen, "%s, not a regular file",
+			         mpcal_file_kind(st.st_mode));
 		else
 			snprintf(why, whylen, "%s", strerror(e));
 		errno = e;
