@@ -7,6 +7,8 @@
 // it, with the number of records in the run.
 #pragma once
 
+#include "read_recording.hpp"
+
 #include <gtest/gtest.h>
 
 #include <array>
@@ -31,22 +33,7 @@ using Bytes = std::array<uint8_t, MPCAL_REC_RECORD_SIZE>;
 // Every record in file order (the reader strict: a torn record is a failure).
 inline std::vector<mpcal_rec_item> read_items(const std::string &path)
 {
-	std::vector<mpcal_rec_item> v;
-	FILE *f = fopen(path.c_str(), "rb");
-	EXPECT_TRUE(f) << path;
-	if (!f)
-		return v;
-	mpcal_rec_reader rd;
-	int rc = mpcal_rec_reader_open_file(&rd, f);
-	EXPECT_EQ(rc, 0) << path << ": " << rd.message;
-	mpcal_rec_item it;
-	while (rc == 0 && (rc = mpcal_rec_read(&rd, &it)) == 1) {
-		v.push_back(it);
-		rc = 0;
-	}
-	EXPECT_EQ(rc, 0) << path << ": " << rd.message;
-	fclose(f);
-	return v;
+	return testrec::read_recording(path).items;
 }
 
 inline Bytes encode(const mpcal_sample &s)

@@ -21,6 +21,7 @@ struct Recording {
 	mpcal_rec_header header{};
 	std::vector<mpcal_sample> samples;
 	std::vector<mpcal_rec_event> events;
+	std::vector<mpcal_rec_item> items; // both, in file order
 };
 
 inline Recording read_recording(const std::string &path)
@@ -38,6 +39,7 @@ inline Recording read_recording(const std::string &path)
 		out.header = rd.header;
 		mpcal_rec_item it;
 		while ((rc = mpcal_rec_read(&rd, &it)) == 1) {
+			out.items.push_back(it);
 			if (it.type == MPCAL_REC_SAMPLE)
 				out.samples.push_back(it.u.sample);
 			else
