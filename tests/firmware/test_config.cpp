@@ -242,6 +242,23 @@ TEST(Config, InterfaceNamesAreCheckedAsTheKernelChecksThem)
 	EXPECT_EQ(rc, 0);
 }
 
+TEST(Config, TheWriteErrorPolicyIsStopOrContinue)
+{
+	adisd_options o;
+	ASSERT_EQ(parse_args(&o, {"--sensor", "emu:x"}), -1);
+	EXPECT_FALSE(o.stop_on_write_error) << "the CAN stream goes on by default";
+	ASSERT_EQ(parse_args(&o, {"--sensor", "emu:x", "--on-write-error", "stop"}), -1);
+	EXPECT_TRUE(o.stop_on_write_error);
+	EXPECT_EQ(parse_args(&o, {"--sensor", "emu:x", "--on-write-error", "retry"}),
+	          MPCAL_EXIT_USAGE);
+	int rc = 0;
+	EXPECT_EQ(load_error("[output]\non_write_error = stop\n", &rc), "");
+	EXPECT_EQ(rc, 0);
+	EXPECT_NE(load_error("[output]\non_write_error = Stop\n", &rc).find("stop or continue"),
+	          std::string::npos);
+	EXPECT_EQ(rc, MPCAL_EXIT_CONFIG);
+}
+
 TEST(Config, TwoOutputsOnOnePathAreRefused)
 {
 	adisd_options o;
