@@ -10,8 +10,11 @@
 #include "run_command.hpp"
 
 #include <cerrno>
+#include <csignal>
 #include <cstring>
+#include <functional>
 #include <string>
+#include <sys/resource.h>
 #include <sys/stat.h>
 #include <unistd.h>
 #include <utility>
@@ -57,7 +60,8 @@ struct Outputs {
 
 // adisd on the emulator (rest, 20 s, seed 1) writing both files, run as main()
 // runs it; the log and the summary captured.
-Outputs run_daemon(const std::string &stem, DiskFull *df, bool stop)
+Outputs run_daemon(const std::string &stem, DiskFull *df, bool stop,
+                   const std::function<void(adisd_options &)> &more = {})
 {
 	Outputs r;
 	adisd_options o;
@@ -72,6 +76,8 @@ Outputs run_daemon(const std::string &stem, DiskFull *df, bool stop)
 	r.can = tmp_path((stem + ".can").c_str());
 	snprintf(o.log_path, sizeof(o.log_path), "%s", r.rec.c_str());
 	snprintf(o.can_log, sizeof(o.can_log), "%s", r.can.c_str());
+	if (more)
+		more(o);
 	FILE *lf = tmpfile();
 	adisd_log_set_stream(lf);
 	adisd_stop_requested = 0;
@@ -216,6 +222,56 @@ TEST(DiskFull, ContinuePolicyRetriesOncePerFlushAtMost)
 	EXPECT_LE(df.calls, 2 * flushes + 1);
 	EXPECT_EQ(r.d->rec_out.bytes, 0u);
 	EXPECT_EQ(r.d->cf.out.bytes, 0u);
+	remove_files(r);
+}
+
+// A real failing device: every write to /dev/full fails with ENOSPC, and a
+// character device cannot be cut back (nothing to cut).
+TEST(DiskFull, CandumpLogOnDevFullLosesEveryLineAndSaysSo)
+{
+	Outputs r = run_daemon("devfull", nullptr, false, [](adisd_options &o) {
+		snprintf(o.can_log, sizeof(o.can_log), "/dev/full");
+	});
+	EXPECT_EQ(r.rc, MPCAL_EXIT_IOERR) << r.log;
+	EXPECT_GT(r.d->cf.stats.sent, 0u);
+	EXPECT_EQ(r.d->cf.out.lost, r.d->cf.stats.sent);
+	EXPECT_EQ(r.d->cf.out.units, 0u);
+	EXPECT_EQ(r.d->rec_out.lost, 0u) << "the recording is not affected";
+	EXPECT_TRUE(has(r.log, "writing the candump log /dev/full failed: No space left on device"))
+	    << r.log;
+	remove_files(r);
+}
+
+// A file-size limit (RLIMIT_FSIZE, EFBIG) stops all three files at the same size,
+// the SPI trace recorder's stdio stream included.
+TEST(DiskFull, AFileSizeLimitIsAWriteFailureOfEveryOutput)
+{
+	const std::string trace = tmp_path("limit.trace");
+	struct rlimit old;
+	ASSERT_EQ(getrlimit(RLIMIT_FSIZE, &old), 0);
+	void (*old_handler)(int) = signal(SIGXFSZ, SIG_IGN);
+	struct rlimit lim = old;
+	lim.rlim_cur = 256 * 1024;
+	ASSERT_EQ(setrlimit(RLIMIT_FSIZE, &lim), 0);
+	Outputs r = run_daemon("limit", nullptr, false, [&](adisd_options &o) {
+		snprintf(o.record_spi, sizeof(o.record_spi), "%s", trace.c_str());
+	});
+	setrlimit(RLIMIT_FSIZE, &old);
+	signal(SIGXFSZ, old_handler);
+	EXPECT_EQ(r.rc, MPCAL_EXIT_IOERR) << r.log;
+	EXPECT_GT(r.d->rec_out.failures, 0u);
+	EXPECT_GT(r.d->cf.out.failures, 0u);
+	EXPECT_GT(r.d->spitrace_failures, 0u);
+	EXPECT_EQ(r.d->ev.total[ADISD_EV_LOG_ERROR],
+	          r.d->rec_out.failures + r.d->cf.out.failures + r.d->spitrace_failures);
+	EXPECT_TRUE(has(r.log, "writing the SPI trace " + trace + " failed: File too large"))
+	    << r.log;
+	EXPECT_TRUE(has(r.log, "writing the recording " + r.rec + " failed: File too large"))
+	    << r.log;
+	EXPECT_TRUE(has(r.log, "SPI trace: ")) << r.log;
+	EXPECT_LE(lostout::lines_of(r.can).size(), r.d->cf.out.units);
+	lostout::read_items(r.rec); // whole records only
+	unlink(trace.c_str());
 	remove_files(r);
 }
 
