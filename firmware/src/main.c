@@ -31,6 +31,7 @@ int main(int argc, char **argv)
 	rc = adisd_setup(&d, &opt);
 	if (rc == 0)
 		rc = adisd_run(&d);
+	rc = adisd_finish_run(&d, rc); /* a run that lost output data says so */
 	adisd_print_stats(&d, stderr);
 	adisd_teardown(&d);
 	return rc;
