@@ -13,6 +13,7 @@ add_library(mpcal_core STATIC
   core/calibration.cpp
   core/check.cpp
   core/input.cpp
+  core/user_file.cpp
   core/report.cpp
 )
 # Recordings and candump logs come through the formats library (common/formats).

@@ -425,6 +425,7 @@ int mpcal_candump_read(struct mpcal_candump_reader *r, struct mpcal_candump_reco
 			size_t skipped = 0;
 			while ((c = getc(r->fp)) != EOF && c != '\n')
 				if (++skipped == MPCAL_CANDUMP_SKIP_MAX) {
+					r->offset += skipped;
 					char reason[64];
 					snprintf(reason, sizeof reason,
 					         "no end of line within another %u bytes",
@@ -432,10 +433,12 @@ int mpcal_candump_read(struct mpcal_candump_reader *r, struct mpcal_candump_reco
 					set_err(err, r->line_no, MPCAL_CANDUMP_LINE_MAX, reason);
 					return -1;
 				}
+			r->offset += skipped + (c == '\n');
 			r->in_long_line = false;
 			if (c == EOF && !ferror(r->fp))
 				return 0;
 		}
+		r->line_start = r->offset;
 		size_t len = 0;
 		bool too_long = false, nul = false;
 		while ((c = getc(r->fp)) != EOF && c != '\n') {
@@ -448,6 +451,7 @@ int mpcal_candump_read(struct mpcal_candump_reader *r, struct mpcal_candump_reco
 			}
 			r->buf[len++] = (char)c;
 		}
+		r->offset += len + (c != EOF); /* the newline, or the byte past an over-long line */
 		if (c == EOF && ferror(r->fp)) {
 			char reason[80];
 			snprintf(reason, sizeof(reason), "read error: %s", strerror(errno));

@@ -28,7 +28,7 @@ struct ApplyArgs {
 int run_apply(ApplyArgs &a)
 {
 	const Calibration c = Calibration::load(a.calib);
-	Series s = read_input(a.input, a.ia.resolved());
+	Series s = read_session(a.input, a.ia.resolved());
 	c.check_units(s);
 	c.apply(s);
 	write_series_csv(a.output, s);
@@ -51,7 +51,7 @@ int run_check(CheckArgs &a)
 		throw InputError(a.calib + ": has no accelerometer calibration to check");
 	InputOptions io = a.ia.resolved();
 	io.keep_calibrated = true; // a stream adisd calibrated is checked as it is
-	Series s = read_input(a.input, io);
+	Series s = read_session(a.input, io);
 	c.check_units(s);
 	if (s.accel_calibrated)
 		std::cout << a.input << ": already calibrated by adisd; checking it as recorded\n";

@@ -4,6 +4,7 @@
 #include "core/detect.hpp"
 #include "core/errors.hpp"
 #include "core/sample_collector.hpp"
+#include "core/user_file.hpp"
 
 #include "mpcal/can_layout.h"
 #include "mpcal/candump.h"
@@ -93,10 +94,12 @@ mpcal_can_frame from_linux(const canfd_frame &f, bool fd)
 int run_capture(CaptureArgs &a)
 {
 	const int fd = open_can_socket(a.iface);
-	FILE *out = std::fopen(a.output.c_str(), "w");
-	if (!out) {
+	FILE *out = nullptr;
+	try {
+		out = fopen_user_output(a.output).release();
+	} catch (...) {
 		::close(fd);
-		throw Error(kExitCantCreate, a.output + ": " + std::strerror(errno));
+		throw;
 	}
 	std::signal(SIGINT, on_signal);
 	std::signal(SIGTERM, on_signal);

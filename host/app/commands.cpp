@@ -1,10 +1,12 @@
 #include "app/commands.hpp"
 
 #include "core/errors.hpp"
+#include "core/report.hpp"
 
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
+#include <iostream>
 
 namespace mpcal
 {
@@ -121,6 +123,7 @@ void add_input_options(CLI::App *c, InputArgs &a, bool gyro)
 	c->add_flag("--skip-bad-lines", a.in.text.skip_bad_lines,
 	            "Drop malformed text lines (counted) instead of failing")
 	    ->group(G);
+	add_strict_option(c, a.in);
 	c->add_option("--can-node", a.in.can_node, "adisd CAN node id in a candump log (1..63)")
 	    ->group(G)
 	    ->capture_default_str()
@@ -160,6 +163,22 @@ void add_input_options(CLI::App *c, InputArgs &a, bool gyro)
 		    ->group(U)
 		    ->capture_default_str();
 	}
+}
+
+void add_strict_option(CLI::App *c, InputOptions &o)
+{
+	c->add_flag("--strict", o.strict,
+	            "Refuse a recording or candump log at its first damage (a torn or cut line, "
+	            "a record whose checksum fails, a sample with a frame lost) instead of "
+	            "skipping it and reporting what was lost")
+	    ->group("Input");
+}
+
+Series read_session(const std::string &path, const InputOptions &o)
+{
+	Series s = read_input(path, o);
+	print_damage(std::cerr, s);
+	return s;
 }
 
 void add_gravity_options(CLI::App *c, InputArgs &a)
@@ -238,7 +257,7 @@ Loaded load_and_detect(const std::vector<std::string> &inputs, InputArgs &ia, co
 	const DetectOptions dopt = da.resolved();
 	L.gravity = resolve_gravity(ia.gravity_options());
 	for (const auto &p : inputs) {
-		L.series.push_back(read_input(p, io));
+		L.series.push_back(read_session(p, io));
 		timing_mark("read");
 		L.dets.push_back(detect(L.series.back(), dopt));
 		timing_mark("detect");

@@ -42,6 +42,10 @@ struct InputArgs {
 	GravityOptions gravity_options() const;
 };
 void add_input_options(CLI::App *c, InputArgs &a, bool gyro = true);
+// --strict: a damaged recording or candump log is refused (InputOptions::strict).
+void add_strict_option(CLI::App *c, InputOptions &o);
+// read_input, with what a reader skipped as damaged and the samples lost on stderr.
+Series read_session(const std::string &path, const InputOptions &o);
 void add_gravity_options(CLI::App *c, InputArgs &a);
 
 struct DetectArgs {

@@ -7,6 +7,7 @@
 #include "core/calibrate.hpp"
 #include "core/calibration.hpp"
 #include "core/errors.hpp"
+#include "core/quote.hpp"
 #include "core/report.hpp"
 
 #include <cmath>
@@ -50,7 +51,7 @@ std::vector<size_t> parse_index_list(const std::string &s)
 			v.push_back(static_cast<size_t>(x));
 		} catch (const std::exception &) {
 			throw UsageError("--exclude-pose expects pose numbers like 3,17 (got '" +
-			                 tok + "')");
+			                 quote(tok) + "')");
 		}
 	}
 	return v;
@@ -86,8 +87,8 @@ void print_inputs(std::ostream &o, const Loaded &L)
 		  << (L.series[i].has_gyro()
 		          ? ", " + std::to_string(L.dets[i].kept_rotation()) + " rotation segments"
 		          : "")
-		  << " (" << L.series[i].size() << " samples at " << L.series[i].rate_hz
-		  << " Hz)\n";
+		  << " (" << L.series[i].size() << " samples at " << L.series[i].rate_hz << " Hz"
+		  << lost_summary(L.series[i]) << ")\n";
 }
 
 AccelCalResult fit_accelerometer(const FitArgs &a, const Loaded &L, const AccelCalOptions &ao,

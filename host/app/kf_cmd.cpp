@@ -4,6 +4,7 @@
 #include "app/commands.hpp"
 #include "core/errors.hpp"
 #include "core/input.hpp"
+#include "core/user_file.hpp"
 #include "kf_series.hpp"
 
 extern "C" {
@@ -13,9 +14,9 @@ extern "C" {
 #include <cerrno>
 #include <cmath>
 #include <cstring>
-#include <fstream>
 #include <iostream>
 #include <memory>
+#include <sstream>
 
 namespace mpcal
 {
@@ -37,7 +38,7 @@ int run_kf(KfArgs &a)
 {
 	InputOptions o = a.in;
 	o.format = parse_format(a.format);
-	const Series s = read_input(a.input, o);
+	const Series s = read_session(a.input, o);
 	const double to_mps2 = s.accel_unit == AccelUnit::G ? MPCAL_STANDARD_GRAVITY_MPS2 : 1.0;
 	std::vector<Eigen::Vector3d> acc;
 	for (size_t i = 0; i < s.size(); ++i) {
@@ -62,18 +63,20 @@ int run_kf(KfArgs &a)
 	} catch (const std::invalid_argument &e) {
 		throw UsageError(std::string("kf: ") + e.what());
 	}
-	std::ofstream f;
-	std::ostream *os = &std::cout;
-	if (a.output != "-") {
-		f.open(a.output, std::ios::binary | std::ios::trunc);
-		if (!f)
-			throw Error(kExitCantCreate, a.output + ": " + std::strerror(errno));
-		os = &f;
+	if (a.output == "-") {
+		kf::write_kf_series_csv(std::cout, series);
+		std::cout.flush();
+		if (!std::cout)
+			throw Error(kExitIoErr, "stdout: write failed");
+	} else {
+		UniqueFile out = fopen_user_output(a.output);
+		std::ostringstream text;
+		kf::write_kf_series_csv(text, series);
+		const std::string t = text.str();
+		const bool ok = std::fwrite(t.data(), 1, t.size(), out.get()) == t.size();
+		if (std::fclose(out.release()) != 0 || !ok)
+			throw Error(kExitIoErr, a.output + ": write failed");
 	}
-	kf::write_kf_series_csv(*os, series);
-	os->flush();
-	if (!*os)
-		throw Error(kExitIoErr, a.output + ": write failed");
 	if (a.output != "-")
 		std::cerr << "mpcal: kf over " << acc.size() << " samples (dt " << dt << " s, r "
 		          << cfg.r << " (m/s2)^2, q " << cfg.q << " (m/s2)^2) -> " << a.output
@@ -99,6 +102,7 @@ void register_kf(CLI::App &app, CommandSet &cmds)
 	c->add_option("-o,--output", a->output, "Output CSV ('-' = stdout)")->required();
 	c->add_option("--format", a->format, "auto, text, candump, recording")
 	    ->capture_default_str();
+	add_strict_option(c, a->in);
 	c->add_option("--columns", a->in.text.columns, "Text columns (see mpcal fit --help)");
 	c->add_option("--rate", a->in.text.rate_hz, "Sample rate for text without a time column");
 	c->add_option("--accel-unit", a->in.units.accel_unit, "g, m/s2 or counts")

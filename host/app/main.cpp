@@ -3,6 +3,7 @@
 #include "app/commands.hpp"
 
 #include "core/errors.hpp"
+#include "core/quote.hpp"
 
 #include <CLI/CLI.hpp>
 #include <iostream>
@@ -32,13 +33,13 @@ int main(int argc, char **argv)
 		mpcal::timing_report();
 		return rc;
 	} catch (const mpcal::Error &e) {
-		std::cerr << "mpcal: " << e.what() << "\n";
+		std::cerr << "mpcal: " << mpcal::terminal_safe(e.what()) << "\n";
 		return e.code();
 	} catch (const std::bad_alloc &) {
 		std::cerr << "mpcal: out of memory\n";
 		return mpcal::kExitSoftware;
 	} catch (const std::exception &e) {
-		std::cerr << "mpcal: internal error: " << e.what() << "\n";
+		std::cerr << "mpcal: internal error: " << mpcal::terminal_safe(e.what()) << "\n";
 		return mpcal::kExitSoftware;
 	}
 }

@@ -2,6 +2,7 @@
 
 #include "core/errors.hpp"
 #include "core/units.hpp"
+#include "core/user_file.hpp"
 
 #include "mpcal/physics.h"
 
@@ -292,29 +293,12 @@ Calibration Calibration::from_json(const json &j, const std::string &name)
 
 void Calibration::save(const std::string &path) const
 {
-	const std::string text = to_json().dump(2) + "\n";
-	const std::string tmp = path + ".tmp";
-	{
-		std::ofstream o(tmp, std::ios::binary | std::ios::trunc);
-		if (!o)
-			throw Error(kExitCantCreate,
-			            path + ": cannot create: " + std::strerror(errno));
-		o << text;
-		o.flush();
-		if (!o)
-			throw Error(kExitIoErr, path + ": write failed");
-	}
-	if (std::rename(tmp.c_str(), path.c_str()) != 0)
-		throw Error(kExitCantCreate, path + ": rename: " + std::strerror(errno));
+	replace_user_file(path, to_json().dump(2) + "\n"); // never half a file, never blocks
 }
 
 Calibration Calibration::load(const std::string &path)
 {
-	std::ifstream in(path, std::ios::binary);
-	if (!in)
-		throw Error(kExitNoInput, path + ": " + std::strerror(errno));
-	std::stringstream ss;
-	ss << in.rdbuf();
+	std::stringstream ss(read_user_file(path)); // a regular file, opened without blocking
 	json j;
 	try {
 		j = json::parse(ss.str());

@@ -1,11 +1,13 @@
 #include "core/input.hpp"
 
 #include "core/errors.hpp"
+#include "core/quote.hpp"
+#include "core/user_file.hpp"
 
 #include <cerrno>
 #include <cstring>
-#include <fstream>
 #include <sys/stat.h>
+#include <unistd.h>
 
 namespace mpcal
 {
@@ -20,7 +22,7 @@ InputFormat parse_format(const std::string &s)
 		return InputFormat::Candump;
 	if (s == "recording" || s == "adisrec")
 		return InputFormat::Recording;
-	throw UsageError("unknown --format '" + s + "' (auto, text, candump, recording)");
+	throw UsageError("unknown --format '" + quote(s) + "' (auto, text, candump, recording)");
 }
 
 InputFormat sniff_format(const std::string &path)
@@ -29,16 +31,18 @@ InputFormat sniff_format(const std::string &path)
 	// reader, which opens it again and would silently miss the first 8 KiB.
 	struct stat st {
 	};
-	if (::stat(path.c_str(), &st) == 0 && !S_ISREG(st.st_mode) && !S_ISDIR(st.st_mode))
-		throw UsageError(path +
-		                 ": not a regular file (a pipe?), so its format cannot be sniffed "
-		                 "without consuming it: give --format text, candump or recording");
-	std::ifstream in(path, std::ios::binary);
-	if (!in)
-		throw Error(kExitNoInput, path + ": " + std::strerror(errno));
+	if (::stat(path.c_str(), &st) == 0 && S_ISFIFO(st.st_mode))
+		throw UsageError(path + ": a FIFO or pipe, so its format cannot be sniffed without "
+		                        "consuming it: give --format text, candump or recording");
+	const UniqueFd fd = open_user_input(path, false); // refuses directories and devices
 	char b[256] = {0};
-	in.read(b, sizeof b);
-	const size_t n = static_cast<size_t>(in.gcount());
+	ssize_t got;
+	do
+		got = ::read(fd.get(), b, sizeof b);
+	while (got < 0 && errno == EINTR);
+	if (got < 0)
+		throw Error(kExitNoInput, path + ": " + std::strerror(errno));
+	const size_t n = static_cast<size_t>(got);
 	if (n >= 8 && std::memcmp(b, "MPCALREC", 8) == 0)
 		return InputFormat::Recording;
 	// candump -l: "(0000000000.000000) can0 123#..."; skip leading blank lines.

@@ -21,6 +21,11 @@ struct InputOptions {
 	// Recordings/CAN logs: keep values adisd calibrated (mpcal check of adisd's output)
 	// instead of going back to the nominal raw words.
 	bool keep_calibrated = false;
+	// Recordings/CAN logs: refuse the file at its first damage (a torn or cut line, a
+	// record whose checksum fails) and at a sample a lost frame left incomplete,
+	// instead of skipping them and counting what was lost (Series::damaged,
+	// lost_samples).
+	bool strict = false;
 };
 
 InputFormat parse_format(const std::string &s); // auto|text|candump|recording; UsageError

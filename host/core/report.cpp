@@ -1,13 +1,13 @@
 #include "core/report.hpp"
 
 #include "core/errors.hpp"
+#include "core/user_file.hpp"
 
 #include <cerrno>
 #include <charconv>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
-#include <fstream>
 #include <iomanip>
 #include <sstream>
 
@@ -52,6 +52,50 @@ std::string describe_direction(const Eigen::Vector3d &up)
 	return o.str();
 }
 
+std::string lost_summary(const Series &s)
+{
+	std::string r;
+	if (s.lost_samples)
+		r += ", " + std::to_string(s.lost_samples) + " samples lost";
+	if (s.damaged_parts)
+		r += ", " + std::to_string(s.damaged_parts) + " damaged parts (" +
+		     std::to_string(s.damaged_bytes) + " bytes) skipped";
+	return r;
+}
+
+void print_damage(std::ostream &o, const Series &s)
+{
+	const std::string w = "mpcal: warning: " + s.source;
+	for (const DamagedPart &p : s.damaged)
+		if (p.line)
+			o << w << ":" << p.line << ": damaged line skipped (" << p.bytes
+			  << " bytes at offset " << p.offset << "): " << p.reason << "\n";
+		else
+			o << w << ": damaged bytes skipped (" << p.bytes << " at offset "
+			  << p.offset << "): " << p.reason << "\n";
+	if (s.damaged_parts > s.damaged.size())
+		o << w << ": " << s.damaged_parts - s.damaged.size() << " more damaged parts; "
+		  << s.damaged_bytes << " bytes skipped in all\n";
+	size_t listed = 0;
+	for (const LostSamples &l : s.lost) {
+		listed += l.count;
+		if (l.incomplete)
+			o << w << ": sample " << l.first_seq
+			  << " incomplete (a frame or record of it lost): dropped\n";
+		else if (l.count == 1)
+			o << w << ": sample " << l.first_seq << " missing (sequence numbers)\n";
+		else
+			o << w << ": samples " << l.first_seq << "-" << l.first_seq + (l.count - 1)
+			  << " missing (sequence numbers)\n";
+	}
+	if (s.lost_samples > listed)
+		o << w << ": " << s.lost_samples - listed << " more samples lost\n";
+	if (s.lost_samples || s.damaged_parts)
+		o << w << ": " << s.lost_samples << " samples lost"
+		  << (s.damaged_parts ? " to damage" : "") << "; going on with the other "
+		  << s.size() << " (--strict refuses a damaged file)\n";
+}
+
 void print_detection(std::ostream &o, const Series &s, const Detection &d, double target)
 {
 	o << s.source << ": " << s.size() << " samples, " << fix(s.rate_hz, 3) << " Hz, "
@@ -60,7 +104,7 @@ void print_detection(std::ostream &o, const Series &s, const Detection &d, doubl
 	  << (s.has_gyro() ? std::string(", gyro in ") + unit_name(s.gyro_unit) : ", no gyro")
 	  << (s.gaps ? ", " + std::to_string(s.gaps) + " time gaps" : "")
 	  << (s.skipped_lines ? ", " + std::to_string(s.skipped_lines) + " bad lines skipped" : "")
-	  << "\n";
+	  << lost_summary(s) << "\n";
 	o << "noise reference: " << d.reference << "; window " << d.window << " samples ("
 	  << fix(static_cast<double>(d.window) / s.rate_hz, 2) << " s); correlation time "
 	  << fix(d.accel_tau, 2) << " samples\n";
@@ -170,9 +214,7 @@ void print_six_position(std::ostream &o, const SixPositionResult &r, const std::
 
 void write_history_csv(const std::string &path, const FitResult &r)
 {
-	std::ofstream f(path);
-	if (!f)
-		throw Error(kExitCantCreate, path + ": " + std::strerror(errno));
+	std::ostringstream f;
 	f << "iteration,cost,lambda";
 	for (const char *n : kParamNames)
 		f << "," << n;
@@ -188,15 +230,15 @@ void write_history_csv(const std::string &path, const FitResult &r)
 		}
 		f << "\n";
 	}
-	if (!f)
-		throw Error(kExitIoErr, path + ": write failed");
+	write_user_file(path, f.str());
 }
 
 void write_series_csv(const std::string &path, const Series &s)
 {
-	FILE *f = path == "-" ? stdout : std::fopen(path.c_str(), "wb");
-	if (!f)
-		throw Error(kExitCantCreate, path + ": " + std::strerror(errno));
+	UniqueFile out;
+	if (path != "-")
+		out = fopen_user_output(path);
+	FILE *f = path == "-" ? stdout : out.get();
 	std::string hdr = "t,ax,ay,az";
 	if (s.has_gyro())
 		hdr += ",gx,gy,gz";
@@ -234,7 +276,7 @@ void write_series_csv(const std::string &path, const Series &s)
 	std::fwrite(buf.data(), 1, buf.size(), f);
 	const bool err = std::ferror(f) != 0;
 	if (f != stdout) {
-		if (std::fclose(f) != 0 || err)
+		if (std::fclose(out.release()) != 0 || err)
 			throw Error(kExitIoErr, path + ": write failed");
 	} else if (err || std::fflush(f) != 0) {
 		throw Error(kExitIoErr, "stdout: write failed");

@@ -15,6 +15,12 @@ namespace mpcal
 
 void print_detection(std::ostream &o, const Series &s, const Detection &d, double target);
 
+// What a reader skipped as damaged and the samples that cost, one warning line each
+// (nothing for an intact file); lost_summary is the same in a few words for the
+// inputs' summary line ("" for an intact file).
+void print_damage(std::ostream &o, const Series &s);
+std::string lost_summary(const Series &s);
+
 // unit: the bias unit ("g", "deg/s"...); title: e.g. "Accelerometer (eq. 10)".
 void print_fit(std::ostream &o, const std::string &title, const FitResult &r,
                const std::vector<Observation> &obs, const std::string &unit, double target_display,

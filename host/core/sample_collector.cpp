@@ -26,12 +26,15 @@ void SampleCollector::add(const mpcal_sample &x)
 	} else {
 		if (x.present & MPCAL_P_ACCEL)
 			++calibrated_refused_;
+		else if (x.flags & MPCAL_SF_INCOMPLETE)
+			note_lost({x.seq, 1, true}); // its accelerometer frame was lost
 		return; // no accelerometer values: nothing a session can use
 	}
 	if (first_) {
 		t0_ = x.t_ns;
 		first_ = false;
 	}
+	seq_.push_back(x.seq);
 	s_.t.push_back(static_cast<double>(x.t_ns - t0_) * 1e-9);
 	s_.acc.push_back(a);
 	Eigen::Vector3d g = Eigen::Vector3d::Constant(NAN);
@@ -54,6 +57,39 @@ void SampleCollector::add(const mpcal_sample &x)
 	s_.temp.push_back(temp);
 }
 
+void SampleCollector::note_lost(const LostSamples &l)
+{
+	s_.lost_samples += l.count;
+	if (s_.lost.size() < Series::kMaxDamagedParts)
+		s_.lost.push_back(l);
+}
+
+void SampleCollector::add_gap(uint32_t next, uint32_t count)
+{
+	if (count)
+		note_lost({next - count, count, false});
+}
+
+void SampleCollector::drop_incomplete()
+{
+	size_t kept = 0;
+	for (size_t i = 0; i < s_.gyr.size(); ++i) {
+		if (std::isnan(s_.gyr[i][0])) {
+			note_lost({seq_[i], 1, true});
+			continue;
+		}
+		s_.t[kept] = s_.t[i];
+		s_.acc[kept] = s_.acc[i];
+		s_.gyr[kept] = s_.gyr[i];
+		s_.temp[kept] = s_.temp[i];
+		++kept;
+	}
+	s_.t.resize(kept);
+	s_.acc.resize(kept);
+	s_.gyr.resize(kept);
+	s_.temp.resize(kept);
+}
+
 Series SampleCollector::finish(const std::string &source, const char *format)
 {
 	if (s_.acc.empty() && calibrated_refused_)
@@ -64,6 +100,8 @@ Series SampleCollector::finish(const std::string &source, const char *format)
 	// Columns that never held data are dropped; holes inside are refused.
 	if (!any_gyro_)
 		s_.gyr.clear();
+	else if (!strict_)
+		drop_incomplete();
 	else
 		for (size_t i = 0; i < s_.gyr.size(); ++i)
 			if (std::isnan(s_.gyr[i][0]))
@@ -112,8 +150,9 @@ Series SampleCollector::snapshot(const std::string &source, const char *format) 
 	return copy.finish(source, format);
 }
 
-CanSampleStream::CanSampleStream(unsigned node, bool keep_calibrated)
-    : node_(node), decoder_(std::make_unique<mpcal_can_decoder>()), collector_(keep_calibrated)
+CanSampleStream::CanSampleStream(unsigned node, bool keep_calibrated, bool strict)
+    : node_(node), decoder_(std::make_unique<mpcal_can_decoder>()),
+      collector_(keep_calibrated, strict)
 {
 	mpcal_can_config cfg;
 	mpcal_can_config_default(&cfg);
@@ -124,14 +163,18 @@ CanSampleStream::CanSampleStream(unsigned node, bool keep_calibrated)
 void CanSampleStream::drain()
 {
 	mpcal_sample smp;
-	while (mpcal_can_decoder_pop(decoder_.get(), &smp, nullptr) == 1)
+	uint32_t missing = 0;
+	while (mpcal_can_decoder_pop(decoder_.get(), &smp, &missing) == 1) {
+		collector_.add_gap(smp.seq, missing);
 		collector_.add(smp);
+	}
 }
 
-void CanSampleStream::push(const mpcal_can_frame &f)
+int CanSampleStream::push(const mpcal_can_frame &f)
 {
-	mpcal_can_decoder_push(decoder_.get(), &f);
+	const int rc = mpcal_can_decoder_push(decoder_.get(), &f);
 	drain();
+	return rc;
 }
 
 Series CanSampleStream::snapshot(const std::string &source) const

@@ -22,11 +22,16 @@ namespace mpcal
 class SampleCollector
 {
       public:
-	explicit SampleCollector(bool keep_calibrated = false) : keep_calibrated_(keep_calibrated)
+	// strict: a sample with a frame or record missing is an error at finish (the gyro
+	// hole it leaves), instead of being dropped and counted as lost.
+	explicit SampleCollector(bool keep_calibrated = false, bool strict = false)
+	    : keep_calibrated_(keep_calibrated), strict_(strict)
 	{
 	}
 
 	void add(const mpcal_sample &x);
+	// count samples before sequence number next were never seen.
+	void add_gap(uint32_t next, uint32_t count);
 
 	size_t size() const
 	{
@@ -47,10 +52,14 @@ class SampleCollector
 	Series snapshot(const std::string &source, const char *format) const;
 
       private:
+	void note_lost(const LostSamples &l);
+	void drop_incomplete(); // the samples with gyro holes, counted as lost
+
 	Series s_;
+	std::vector<uint32_t> seq_; // of every sample in s_
 	uint64_t t0_ = 0;
 	bool first_ = true;
-	bool keep_calibrated_;
+	bool keep_calibrated_, strict_;
 	size_t calibrated_refused_ = 0, calibrated_kept_ = 0;
 	bool any_gyro_ = false, any_temp_ = false;
 };
@@ -60,9 +69,11 @@ class SampleCollector
 class CanSampleStream
 {
       public:
-	CanSampleStream(unsigned node, bool keep_calibrated);
+	CanSampleStream(unsigned node, bool keep_calibrated, bool strict = false);
 
-	void push(const mpcal_can_frame &f);
+	// The decoder's verdict: 0, or a negative MPCAL_CAN_E_* for a malformed frame of
+	// this node (counted and skipped).
+	int push(const mpcal_can_frame &f);
 
 	size_t samples() const
 	{

@@ -2,6 +2,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -23,6 +24,24 @@ struct CountConversion {
 	double offset = 0.0;
 };
 
+// A stretch of a log the reader skipped as damaged (a torn or cut candump line, a
+// recording's records whose checksum fails): where it is and why.
+struct DamagedPart {
+	uint64_t line = 0;   // candump: 1-based line number; 0 for a recording
+	uint64_t offset = 0; // byte offset of its first byte in the file
+	uint64_t bytes = 0;  // bytes skipped
+	std::string reason;  // quoted, safe to print
+};
+
+// Samples the sequence numbers show lost: a gap (count samples never seen before
+// first_seq + count), or one sample left incomplete (a frame or record lost) and
+// dropped.
+struct LostSamples {
+	uint32_t first_seq = 0;
+	uint32_t count = 0;
+	bool incomplete = false;
+};
+
 struct Series {
 	std::vector<double> t;            // seconds, monotonic
 	std::vector<Eigen::Vector3d> acc; // in accel_unit
@@ -36,6 +55,16 @@ struct Series {
 	std::string format;   // "text", "candump", "recording"
 	size_t gaps = 0;      // time steps longer than 1.5 nominal periods
 	size_t skipped_lines = 0;
+	// Damage skipped by a recording or candump reader (not with --strict), the first
+	// kMaxDamagedParts of it; damaged_parts counts them all.
+	std::vector<DamagedPart> damaged;
+	size_t damaged_parts = 0;
+	uint64_t damaged_bytes = 0;
+	// Samples the file shows were lost: the sequence numbers missing in gaps, and the
+	// samples left incomplete (a frame or record lost) and dropped.
+	size_t lost_samples = 0;
+	std::vector<LostSamples> lost; // the first kMaxDamagedParts runs of them
+	static constexpr size_t kMaxDamagedParts = 100;
 	bool accel_calibrated = false; // values already calibrated by adisd (keep_calibrated)
 
 	size_t size() const

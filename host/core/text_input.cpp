@@ -7,6 +7,8 @@
 #include "core/text_input.hpp"
 
 #include "core/errors.hpp"
+#include "core/quote.hpp"
+#include "core/user_file.hpp"
 
 #include <algorithm>
 #include <cerrno>
@@ -161,7 +163,7 @@ struct Parser {
 				const std::string name(p, q);
 				Column c;
 				if (!column_from_name(name, c))
-					fail("header names an unknown column '" + name +
+					fail("header names an unknown column '" + quote(name) +
 					     "'; declare the layout with --columns");
 				if (!spec.empty())
 					spec += ',';
@@ -197,12 +199,15 @@ struct Parser {
 				while (z < e && !is_sep(*z))
 					++z;
 				bad_line("field " + std::to_string(n + 1) + " is not a number: '" +
-				         std::string(p, z) + "'");
+				         quote(std::string_view(p, static_cast<size_t>(z - p))) +
+				         "'");
 				return;
 			}
 			if (!std::isfinite(v[n])) {
 				bad_line("field " + std::to_string(n + 1) +
-				         " is not a finite number: '" + std::string(p, q) + "'");
+				         " is not a finite number: '" +
+				         quote(std::string_view(p, static_cast<size_t>(q - p))) +
+				         "'");
 				return;
 			}
 			++n;
@@ -274,7 +279,10 @@ struct Parser {
 
 	void line(const char *b, const char *e)
 	{
-		++line_no;
+		// A UTF-8 byte order mark, which some editors put before the header, is not
+		// part of the first line.
+		if (++line_no == 1 && e - b >= 3 && std::memcmp(b, "\xEF\xBB\xBF", 3) == 0)
+			b += 3;
 		while (b < e && is_blank(*b))
 			++b;
 		while (e > b && is_blank(e[-1]))
@@ -329,11 +337,12 @@ ColumnLayout parse_columns(const std::string &spec)
 		}
 		Column c;
 		if (!column_from_name(name, c))
-			throw UsageError("--columns: unknown column '" + name +
+			throw UsageError("--columns: unknown column '" + quote(name) +
 			                 "' (known: t, ax, ay, az, gx, gy, gz, temp, _ to skip)");
 		if (c != Column::SKIP) {
 			if (L.idx[static_cast<int>(c)] >= 0)
-				throw UsageError("--columns: column '" + name + "' given twice");
+				throw UsageError("--columns: column '" + quote(name) +
+				                 "' given twice");
 			L.idx[static_cast<int>(c)] = static_cast<int>(L.cols.size());
 		}
 		L.cols.push_back(c);
@@ -434,15 +443,6 @@ void prepare_columns(Series &s, const ColumnLayout *layout, int fd, uint64_t byt
 constexpr size_t kWindow = 1 << 20; // the longest line accepted
 constexpr size_t kChunk = 64 << 10; // one read: the buffer pages touched stay few and hot
 
-// A file descriptor closed on every way out.
-struct Fd {
-	int fd;
-	~Fd()
-	{
-		::close(fd);
-	}
-};
-
 } // namespace
 
 Series parse_text(const char *data, size_t len, const std::string &name,
@@ -456,18 +456,15 @@ Series parse_text(const char *data, size_t len, const std::string &name,
 
 Series read_text(const std::string &path, const TextInputOptions &topt, const ResolvedUnits &units)
 {
-	const Fd f{::open(path.c_str(), O_RDONLY | O_CLOEXEC)};
-	if (f.fd < 0)
-		throw Error(kExitNoInput, path + ": " + std::strerror(errno));
+	// A FIFO or pipe is read as a stream (read_input passes one only with --format).
+	const UniqueFd fd = open_user_input(path, true);
 	struct stat st {
 	};
-	const bool have_stat = ::fstat(f.fd, &st) == 0;
-	if (have_stat && S_ISDIR(st.st_mode))
-		throw Error(kExitNoInput, path + ": is a directory");
+	const bool have_stat = ::fstat(fd.get(), &st) == 0;
 	Series s = empty_series(path, units);
 	Parser P(topt, units, s);
 	if (have_stat && S_ISREG(st.st_mode) && st.st_size > 0)
-		prepare_columns(s, P.have_layout ? &P.layout : nullptr, f.fd,
+		prepare_columns(s, P.have_layout ? &P.layout : nullptr, fd.get(),
 		                static_cast<uint64_t>(st.st_size));
 	// Not value-initialised: pages of the window a short file never reaches are never
 	// faulted in.
@@ -475,7 +472,7 @@ Series read_text(const std::string &path, const TextInputOptions &topt, const Re
 	char *const b = buf.get();
 	size_t have = 0;
 	for (;;) {
-		const ssize_t r = ::read(f.fd, b + have, std::min(kWindow - have, kChunk));
+		const ssize_t r = ::read(fd.get(), b + have, std::min(kWindow - have, kChunk));
 		if (r < 0) {
 			if (errno == EINTR)
 				continue;

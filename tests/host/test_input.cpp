@@ -2,6 +2,7 @@
 // every kind of malformed input with its message.
 #include "core/errors.hpp"
 #include "core/input.hpp"
+#include "core/quote.hpp"
 #include "core/text_input.hpp"
 
 #include <algorithm>
@@ -522,7 +523,9 @@ TEST(NumberGrammar, WhatIsNotANumber)
 	for (const char *f : bad) {
 		const std::string m = parse_ref(with_field(f)).error;
 		const std::string token = std::string(f).substr(0, std::strcspn(f, " "));
-		EXPECT_NE(m.find(":5: field 3 is not a number: '" + token + "'"), std::string::npos)
+		// quoted: the micro sign shows as its bytes
+		EXPECT_NE(m.find(":5: field 3 is not a number: '" + quote(token) + "'"),
+		          std::string::npos)
 		    << f << ": " << m;
 		TextInputOptions skip;
 		skip.skip_bad_lines = true;

@@ -71,6 +71,8 @@ struct mpcal_candump_reader {
 	unsigned long line_no;
 	unsigned long ignored; /* lines skipped as canplayer skips them */
 	bool in_long_line;     /* the rest of an over-long line is still to be skipped */
+	uint64_t offset;       /* bytes consumed from fp */
+	uint64_t line_start;   /* byte offset of the line last returned or reported */
 	char buf[MPCAL_CANDUMP_LINE_MAX + 2];
 };
 
