@@ -92,7 +92,7 @@ Series read_recording(const std::string &path, const InputOptions &o)
 	mpcal_rec_reader r;
 	int rc = mpcal_rec_reader_open_file(&r, f.get());
 	if (rc < 0)
-		throw InputError(path + ": " + quote(r.message, sizeof r.message));
+		throw InputError(path + ": " + r.message);
 	r.skip_damaged = !o.strict;
 	SampleCollector c(o.keep_calibrated, o.strict);
 	DamageLog damage;
@@ -124,7 +124,7 @@ Series read_recording(const std::string &path, const InputOptions &o)
 		}
 	}
 	if (rc < 0)
-		throw InputError(path + ": " + quote(r.message, sizeof r.message));
+		throw InputError(path + ": " + r.message);
 	Series s = c.finish(path, "recording");
 	s.gaps += gaps;
 	damage.into(s);
@@ -197,11 +197,15 @@ Series read_candump(const std::string &path, const InputOptions &o)
 		}
 		any_frame = true;
 		const int bad = stream.push(rec.frame);
-		if (bad < 0 && !o.strict) {
+		if (bad < 0) { // a frame of this node, cut short or garbled
 			char id[16];
 			std::snprintf(id, sizeof id, "%03X", static_cast<unsigned>(rec.frame.id));
-			damage.add(rd.line_no, rd.line_start, rd.offset - rd.line_start,
-			           std::string("CAN frame ") + id + ": " + mpcal_can_strerror(bad));
+			const std::string reason =
+			    std::string("CAN frame ") + id + ": " + mpcal_can_strerror(bad);
+			if (o.strict)
+				throw InputError(path + ":" + std::to_string(rd.line_no) + ": " +
+				                 reason);
+			damage.add(rd.line_no, rd.line_start, rd.offset - rd.line_start, reason);
 		}
 	}
 	if (long_line)

@@ -52,13 +52,23 @@ std::string describe_direction(const Eigen::Vector3d &up)
 	return o.str();
 }
 
+namespace
+{
+
+std::string count_of(size_t n, const char *what)
+{
+	return std::to_string(n) + " " + what + (n == 1 ? "" : "s");
+}
+
+} // namespace
+
 std::string lost_summary(const Series &s)
 {
 	std::string r;
 	if (s.lost_samples)
-		r += ", " + std::to_string(s.lost_samples) + " samples lost";
+		r += ", " + count_of(s.lost_samples, "sample") + " lost";
 	if (s.damaged_parts)
-		r += ", " + std::to_string(s.damaged_parts) + " damaged parts (" +
+		r += ", " + count_of(s.damaged_parts, "damaged part") + " (" +
 		     std::to_string(s.damaged_bytes) + " bytes) skipped";
 	return r;
 }
@@ -91,7 +101,7 @@ void print_damage(std::ostream &o, const Series &s)
 	if (s.lost_samples > listed)
 		o << w << ": " << s.lost_samples - listed << " more samples lost\n";
 	if (s.lost_samples || s.damaged_parts)
-		o << w << ": " << s.lost_samples << " samples lost"
+		o << w << ": " << count_of(s.lost_samples, "sample") << " lost"
 		  << (s.damaged_parts ? " to damage" : "") << "; going on with the other "
 		  << s.size() << " (--strict refuses a damaged file)\n";
 }

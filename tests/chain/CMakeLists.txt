@@ -8,3 +8,8 @@ mpcal_add_gtest(test_chain SOURCES test_chain.cpp LIBS nlohmann_json::nlohmann_j
 target_compile_definitions(test_chain PRIVATE
   ADISD_EXE="$<TARGET_FILE:adisd>" MPCAL_EXE="$<TARGET_FILE:mpcal>" ADIS_EMU_EXE="$<TARGET_FILE:adis-emu>")
 add_dependencies(test_chain adisd mpcal adis-emu)
+
+mpcal_add_gtest(test_torn_logs SOURCES test_torn_logs.cpp LIBS mpcal_core LABELS chain host long)
+target_compile_definitions(test_torn_logs PRIVATE
+  ADISD_EXE="$<TARGET_FILE:adisd>" MPCAL_EXE="$<TARGET_FILE:mpcal>")
+add_dependencies(test_torn_logs adisd mpcal)

@@ -12,6 +12,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <sys/socket.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 namespace
@@ -323,4 +324,59 @@ TEST(Cli, CaptureSkipsWithoutSocketCan)
 	    run_mpcal("capture --can vcan0 -o " + tmp("cap.candump") + " --duration 1");
 	// with PF_CAN but no vcan0 the error is clear; with vcan0 it records nothing in 1 s
 	EXPECT_TRUE(r.code == 0 || r.code == 69) << r.out;
+}
+
+TEST(Cli, PathsAreOpenedWithoutBlockingAndRefusedByKind)
+{
+	// Every path from the user: a FIFO nobody writes to or reads from must not hang
+	// mpcal (the commands run under a timeout that would end them with -1).
+	synth::SessionSpec sp;
+	sp.g = 9.80062 / 9.80665;
+	const std::string in = write_session("fifo_base.csv", sp);
+	const std::string cal = tmp("fifo_cal.json");
+	ASSERT_EQ(run_mpcal("fit " + in + " --latitude 45 -o " + cal).code, 0);
+	const std::string fifo = tmp("a.fifo");
+	std::remove(fifo.c_str());
+	ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+	const std::string mp = "timeout 20 " + std::string(MPCAL_EXE) + " ";
+	auto run = [&](const std::string &args) { return testcmd::run(mp + args); };
+	// inputs: a calibration file must be a regular file; a session FIFO needs --format
+	for (const std::string &c :
+	     {std::string("apply ") + fifo + " " + in + " -o " + tmp("x.csv"),
+	      std::string("check ") + fifo + " " + in,
+	      std::string("apply /tmp ") + in + " -o " + tmp("x.csv"),
+	      std::string("check /dev/zero ") + in}) {
+		const Result r = run(c);
+		EXPECT_EQ(r.code, 66) << c << ": " << r.out;
+		EXPECT_TRUE(contains(r.out, "not a regular file")) << r.out;
+	}
+	Result r = run("fit " + fifo + " --latitude 45 -o " + tmp("y.json"));
+	EXPECT_EQ(r.code, 64) << r.out;
+	EXPECT_TRUE(contains(r.out, "--format")) << r.out;
+	r = run("detect /tmp");
+	EXPECT_EQ(r.code, 66) << r.out;
+	EXPECT_TRUE(contains(r.out, "a directory, not a regular file")) << r.out;
+	// outputs: a FIFO without a reader is refused at once, never waited on
+	for (const std::string &c :
+	     {"fit " + in + " --latitude 45 -o " + fifo,
+	      "fit " + in + " --latitude 45 -o " + tmp("z.json") + " --history " + fifo,
+	      "apply " + cal + " " + in + " -o " + fifo, "kf " + in + " -o " + fifo}) {
+		r = run(c);
+		EXPECT_EQ(r.code, 73) << c << ": " << r.out;
+		EXPECT_TRUE(contains(r.out, "a FIFO that no reader holds open")) << r.out;
+	}
+	r = run("fit " + in + " --latitude 45 -o /tmp");
+	EXPECT_EQ(r.code, 73) << r.out;
+	// a FIFO with a reader, and a character device, are written in place
+	r = testcmd::run("cat " + fifo + " > " + tmp("from_fifo.json") + " & sleep 0.5; " + mp +
+	                 "fit " + in + " --latitude 45 -o " + fifo + "; wait");
+	EXPECT_EQ(r.code, 0) << r.out;
+	EXPECT_TRUE(contains(testcmd::read_file(tmp("from_fifo.json")), "mpcal-calibration"));
+	r = run("fit " + in + " --latitude 45 -o /dev/null");
+	EXPECT_EQ(r.code, 0) << r.out;
+	struct stat st {
+	};
+	ASSERT_EQ(::stat("/dev/null", &st), 0);
+	EXPECT_TRUE(S_ISCHR(st.st_mode)) << "/dev/null was replaced";
+	std::remove(fifo.c_str());
 }

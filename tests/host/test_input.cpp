@@ -13,6 +13,7 @@
 #include <sys/stat.h>
 #include <thread>
 #include <unistd.h>
+#include <vector>
 
 using namespace mpcal;
 
@@ -565,4 +566,129 @@ TEST(NumberGrammar, SeparatorsBlanksAndEmptyFields)
 	error_has(fixed_lines(12) + "1.5,0.5,0.25,0.75,\n", ":13: empty field 5");
 	for (const char *two : {"1;2", "1 2", "0.2\r0.7", "0.2\t0.7"})
 		error_has(with_field(two), ":5: expected 4 fields, got 5");
+}
+
+namespace
+{
+
+// A message fit for a terminal: no raw control byte, no flood.
+void expect_quoted(const std::string &m, const std::string &what)
+{
+	EXPECT_FALSE(m.empty()) << what;
+	for (const char c : m)
+		EXPECT_FALSE(static_cast<unsigned char>(c) < 0x20 || c == 0x7F)
+		    << what << ": raw control byte in: " << m;
+	EXPECT_LT(m.size(), 600u) << what;
+}
+
+} // namespace
+
+TEST(QuotedMessages, TextFieldsAndHeaderNamesAreQuotedAndCut)
+{
+	const std::string esc = "\x1b]0;owned\x07\x1b[2J";
+	const std::string longf(5000, '7');
+	const std::string longx = std::string(5000, 'x');
+	std::string m = error_of<InputError>("t,ax,ay,az\n0,1," + esc + ",1\n");
+	expect_quoted(m, "escape in a field");
+	EXPECT_NE(m.find("'\\x1b]0'"), std::string::npos) << m; // ";" ends the field
+	m = error_of<InputError>("t,ax,ay,az\n0,1," + longx + ",1\n");
+	expect_quoted(m, "5000-character field");
+	EXPECT_NE(m.find("... (5000 bytes)"), std::string::npos) << m;
+	m = error_of<InputError>("t,ax,ay,az\n0,1," + longf + "e999999,1\n");
+	expect_quoted(m, "5000-digit number");
+	m = error_of<InputError>("t,ax," + esc + ",az\n0,1,1,1\n");
+	expect_quoted(m, "escape in a header name");
+	m = error_of<InputError>("t,ax," + longx + ",az\n0,1,1,1\n");
+	expect_quoted(m, "5000-character header name");
+	m = error_of<UsageError>("0,1,1,1\n", [&] {
+		TextInputOptions t;
+		t.columns = "t,ax,ay," + esc;
+		return t;
+	}());
+	expect_quoted(m, "escape in --columns");
+	try {
+		parse_format(esc + longx);
+		ADD_FAILURE();
+	} catch (const UsageError &e) {
+		expect_quoted(e.what(), "--format");
+	}
+}
+
+TEST(QuotedMessages, CandumpLinesAreQuotedAndCut)
+{
+	const std::string esc = "\x1b[2J\x1b]0;owned\x07";
+	const std::vector<std::string> bad = {
+	    "(0000000001.000000) can0 18" + esc + "#00\n",
+	    "(0000000001.000000) can0 181#0011" + esc + "\n",
+	    "(0000000001.000000) can0 181#" + std::string(5000, 'A') + "\n",
+	    "(0000000001." + std::string(5000, '1') + ") can0 181#00\n",
+	};
+	for (const std::string &line : bad) {
+		const std::string path = write_temp(line, "mpcal_quote.candump");
+		InputOptions o;
+		o.format = InputFormat::Candump;
+		o.strict = true;
+		try {
+			read_input(path, o);
+			ADD_FAILURE() << line.substr(0, 40);
+		} catch (const InputError &e) {
+			expect_quoted(e.what(), line.substr(0, 40));
+		}
+		std::remove(path.c_str());
+	}
+}
+
+TEST(TextInput, AUtf8ByteOrderMarkBeforeTheHeaderIsSkipped)
+{
+	const Series s = parse("\xEF\xBB\xBFt,ax,ay,az\n" + lines(20));
+	EXPECT_EQ(s.size(), 20u);
+	// elsewhere it is not a header name, and shows as its bytes
+	const std::string m = error_of<InputError>("t,\xEF\xBB\xBF"
+	                                           "ax,ay,az\n" +
+	                                           lines(20));
+	EXPECT_NE(m.find("'\\xef\\xbb\\xbfax'"), std::string::npos) << m;
+}
+
+TEST(Input, SessionPathsAreOpenedWithoutBlockingAndRefusedByKind)
+{
+	// A FIFO with no writer: sniffing refuses it at once; a directory or a device is
+	// refused by its kind, with or without --format.
+	const std::string fifo = temp_path("mpcal_nowriter");
+	std::remove(fifo.c_str());
+	ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+	EXPECT_THROW(read_input(fifo, {}), UsageError);
+	for (const InputFormat f :
+	     {InputFormat::Auto, InputFormat::Text, InputFormat::Candump, InputFormat::Recording})
+		for (const char *p : {"/tmp", "/dev/null"}) {
+			InputOptions o;
+			o.format = f;
+			try {
+				read_input(p, o);
+				ADD_FAILURE() << p;
+			} catch (const Error &e) {
+				EXPECT_EQ(e.code(), kExitNoInput) << p << ": " << e.what();
+				EXPECT_NE(std::string(e.what()).find(", not a regular file"),
+				          std::string::npos)
+				    << e.what();
+			}
+		}
+	// with --format a FIFO is read as a stream once its writer comes
+	std::thread writer([&] {
+		FILE *f = std::fopen(fifo.c_str(), "wb");
+		if (f) {
+			std::fputs("(0000000001.000000) can0 123#00\n", f);
+			std::fclose(f);
+		}
+	});
+	InputOptions o;
+	o.format = InputFormat::Candump;
+	try {
+		read_input(fifo, o);
+		ADD_FAILURE();
+	} catch (const InputError &e) {
+		EXPECT_NE(std::string(e.what()).find("no adisd samples"), std::string::npos)
+		    << e.what();
+	}
+	writer.join();
+	std::remove(fifo.c_str());
 }
