@@ -188,3 +188,50 @@ TEST(Collector, ARecordingTakesCalibratedValuesBackToNominalFromTheRawWords)
 	expect_same(calibrated.finish("rec", "recording"), nominal.finish("rec", "recording"),
 	            1e-15);
 }
+
+TEST(Collector, ASampleAFrameLossLeftIncompleteIsDroppedAndCountedUnlessStrict)
+{
+	// The gyro frame of sample 100 and every frame of samples 200-202 never arrived
+	// (a torn log, a CAN drop): the first is dropped as incomplete, the others are a
+	// gap in the sequence numbers; 4 samples lost, the rest kept. Strict reading keeps
+	// the old refusal of the gyro hole.
+	const auto samples = still_session(600, false);
+	std::vector<mpcal_can_frame> frames;
+	mpcal_can_config cfg;
+	mpcal_can_config_default(&cfg);
+	for (const auto &s : samples) {
+		mpcal_can_frame f[MPCAL_CAN_MAX_FRAMES_PER_SAMPLE];
+		const size_t n = mpcal_can_pack_sample(&s, &cfg, f, MPCAL_CAN_MAX_FRAMES_PER_SAMPLE);
+		for (size_t k = 0; k < n; ++k) {
+			const bool gyro = (f[k].id & ~0x3Fu) == MPCAL_CAN_ID_GYRO;
+			if ((s.seq == 100 && gyro) || (s.seq >= 200 && s.seq <= 202))
+				continue;
+			frames.push_back(f[k]);
+		}
+	}
+	for (const bool strict : {false, true}) {
+		CanSampleStream st(1, false, strict);
+		for (const auto &f : frames)
+			st.push(f);
+		if (strict) {
+			try {
+				st.finish("replay");
+				ADD_FAILURE();
+			} catch (const InputError &e) {
+				EXPECT_NE(std::string(e.what()).find("has no gyro values while others do"),
+				          std::string::npos)
+				    << e.what();
+			}
+			continue;
+		}
+		const Series s = st.finish("replay");
+		EXPECT_EQ(s.size(), 596u);
+		EXPECT_EQ(s.lost_samples, 4u);
+		ASSERT_EQ(s.lost.size(), 2u);
+		EXPECT_TRUE(s.lost[0].incomplete);
+		EXPECT_EQ(s.lost[0].first_seq, 100u);
+		EXPECT_FALSE(s.lost[1].incomplete);
+		EXPECT_EQ(s.lost[1].first_seq, 200u);
+		EXPECT_EQ(s.lost[1].count, 3u);
+	}
+}
