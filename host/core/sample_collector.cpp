@@ -5,6 +5,7 @@
 
 #include "mpcal/adis16350_regs.h"
 
+#include <algorithm>
 #include <cmath>
 
 namespace mpcal
@@ -97,7 +98,8 @@ Series SampleCollector::finish(const std::string &source, const char *format)
 		                 ": the stream carries only calibrated accelerometer values "
 		                 "(adisd applied a calibration) and no raw words: record with "
 		                 "the calibration off to fit a new one");
-	// Columns that never held data are dropped; holes inside are refused.
+	// Columns that never held data are dropped; holes inside are refused (strict) or
+	// dropped with their samples.
 	if (!any_gyro_)
 		s_.gyr.clear();
 	else if (!strict_)
@@ -107,6 +109,12 @@ Series SampleCollector::finish(const std::string &source, const char *format)
 			if (std::isnan(s_.gyr[i][0]))
 				throw InputError(source + ": sample " + std::to_string(i) +
 				                 " has no gyro values while others do");
+	// in stream order (the gaps were noted as they came, the incomplete samples now)
+	const uint32_t seq0 = seq_.empty() ? 0 : seq_[0];
+	std::stable_sort(s_.lost.begin(), s_.lost.end(),
+	                 [seq0](const LostSamples &a, const LostSamples &b) {
+		                 return a.first_seq - seq0 < b.first_seq - seq0;
+	                 });
 	if (!any_temp_)
 		s_.temp.clear();
 	else {
