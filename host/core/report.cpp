@@ -1,6 +1,7 @@
 #include "core/report.hpp"
 
 #include "core/errors.hpp"
+#include "core/quote.hpp"
 #include "core/user_file.hpp"
 
 #include <cerrno>
@@ -75,7 +76,7 @@ std::string lost_summary(const Series &s)
 
 void print_damage(std::ostream &o, const Series &s)
 {
-	const std::string w = "mpcal: warning: " + s.source;
+	const std::string w = "mpcal: warning: " + terminal_safe(s.source);
 	for (const DamagedPart &p : s.damaged)
 		if (p.line)
 			o << w << ":" << p.line << ": damaged line skipped (" << p.bytes
