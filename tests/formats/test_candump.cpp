@@ -336,6 +336,33 @@ TEST(CandumpReader, AnOverLongLineIsReportedAtOnceAndSkippedInBoundedSteps)
 	ASSERT_EQ(rc, 1);
 	EXPECT_EQ(r.frame.id, 0x123u);
 	EXPECT_EQ(rd.line_no, 2u);
+	EXPECT_EQ(rd.line_start, (1u << 20) + 1u) << "the good line starts after the NULs";
+	EXPECT_EQ(mpcal_candump_read(&rd, &r, &e), 0);
+	EXPECT_EQ(rd.offset, (1u << 20) + 1u + 32u) << "every byte counted";
+	std::fclose(fp);
+}
+
+TEST(CandumpReader, OffsetsSayWhereEachLineStartsAndHowFarTheReaderGot)
+{
+	// ignored, good, bad and a last line without its newline
+	const std::string text = "# comment\n(0000000001.000000) can0 123#00\n(0000000001.12) can0 "
+	                         "123#00\n(0000000002.000000) can0 124#01";
+	FILE *fp = tmpfile();
+	std::fwrite(text.data(), 1, text.size(), fp);
+	std::rewind(fp);
+	mpcal_candump_reader rd;
+	mpcal_candump_reader_init(&rd, fp);
+	mpcal_candump_record r;
+	mpcal_candump_error e;
+	ASSERT_EQ(mpcal_candump_read(&rd, &r, &e), 1);
+	EXPECT_EQ(rd.line_start, 10u);
+	EXPECT_EQ(rd.offset, 42u);
+	ASSERT_EQ(mpcal_candump_read(&rd, &r, &e), -1);
+	EXPECT_EQ(rd.line_start, 42u);
+	EXPECT_EQ(rd.offset, 70u);
+	ASSERT_EQ(mpcal_candump_read(&rd, &r, &e), 1);
+	EXPECT_EQ(rd.line_start, 70u);
+	EXPECT_EQ(rd.offset, text.size());
 	EXPECT_EQ(mpcal_candump_read(&rd, &r, &e), 0);
 	std::fclose(fp);
 }

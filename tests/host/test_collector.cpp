@@ -201,7 +201,8 @@ TEST(Collector, ASampleAFrameLossLeftIncompleteIsDroppedAndCountedUnlessStrict)
 	mpcal_can_config_default(&cfg);
 	for (const auto &s : samples) {
 		mpcal_can_frame f[MPCAL_CAN_MAX_FRAMES_PER_SAMPLE];
-		const size_t n = mpcal_can_pack_sample(&s, &cfg, f, MPCAL_CAN_MAX_FRAMES_PER_SAMPLE);
+		const size_t n =
+		    mpcal_can_pack_sample(&s, &cfg, f, MPCAL_CAN_MAX_FRAMES_PER_SAMPLE);
 		for (size_t k = 0; k < n; ++k) {
 			const bool gyro = (f[k].id & ~0x3Fu) == MPCAL_CAN_ID_GYRO;
 			if ((s.seq == 100 && gyro) || (s.seq >= 200 && s.seq <= 202))
@@ -218,7 +219,8 @@ TEST(Collector, ASampleAFrameLossLeftIncompleteIsDroppedAndCountedUnlessStrict)
 				st.finish("replay");
 				ADD_FAILURE();
 			} catch (const InputError &e) {
-				EXPECT_NE(std::string(e.what()).find("has no gyro values while others do"),
+				EXPECT_NE(std::string(e.what()).find(
+				              "has no gyro values while others do"),
 				          std::string::npos)
 				    << e.what();
 			}
