@@ -7,6 +7,7 @@
 
 #include <CLI/CLI.hpp>
 #include <iostream>
+#include <sstream>
 
 int main(int argc, char **argv)
 {
@@ -23,7 +24,11 @@ int main(int argc, char **argv)
 	} catch (const CLI::CallForVersion &e) {
 		return app.exit(e);
 	} catch (const CLI::ParseError &e) {
-		app.exit(e);
+		// CLI11's messages echo the option values as given
+		std::ostringstream out, err;
+		app.exit(e, out, err);
+		std::cout << out.str();
+		std::cerr << mpcal::terminal_safe(err.str());
 		return mpcal::kExitUsage;
 	}
 	mpcal::timing_mark("options");

@@ -74,7 +74,9 @@ void SampleCollector::add_gap(uint32_t next, uint32_t count)
 void SampleCollector::drop_incomplete()
 {
 	size_t kept = 0;
-	for (size_t i = 0; i < s_.gyr.size(); ++i) {
+	while (kept < s_.gyr.size() && !std::isnan(s_.gyr[kept][0]))
+		++kept; // the samples before the first hole stay where they are
+	for (size_t i = kept; i < s_.gyr.size(); ++i) {
 		if (std::isnan(s_.gyr[i][0])) {
 			note_lost({seq_[i], 1, true});
 			continue;

@@ -380,3 +380,18 @@ TEST(Cli, PathsAreOpenedWithoutBlockingAndRefusedByKind)
 	EXPECT_TRUE(S_ISCHR(st.st_mode)) << "/dev/null was replaced";
 	std::remove(fifo.c_str());
 }
+
+TEST(Cli, OptionValuesAndInputAreQuotedInMessages)
+{
+	// an escape sequence in an option value (CLI11's message) and in a session's field
+	const Result r = run_mpcal("fit x.csv -o y.json --rate \"$(printf '\\033[2Jabc')\"");
+	EXPECT_EQ(r.code, 64) << r.out;
+	EXPECT_EQ(r.out.find('\x1b'), std::string::npos) << r.out;
+	EXPECT_TRUE(contains(r.out, "\\x1b[2Jabc")) << r.out;
+	write_file(tmp("esc.csv"), "t,ax,ay,az\n0,1,\x1b[31m" + std::string(5000, 'x') + ",1\n");
+	const Result t = run_mpcal("detect " + tmp("esc.csv"));
+	EXPECT_EQ(t.code, 65) << t.out;
+	EXPECT_EQ(t.out.find('\x1b'), std::string::npos) << t.out;
+	EXPECT_LT(t.out.size(), 400u) << t.out;
+	EXPECT_TRUE(contains(t.out, "(5005 bytes)")) << t.out;
+}
