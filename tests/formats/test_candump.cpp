@@ -272,18 +272,24 @@ TEST(CandumpReader, LineNumbersAndRecovery)
 	mpcal_candump_error e;
 	ASSERT_EQ(mpcal_candump_read(&rd, &r, &e), 1);
 	EXPECT_EQ(r.frame.id, 0x181u);
+	EXPECT_EQ(rd.line_start, 0u);
+	EXPECT_EQ(rd.offset, 46u) << "the bytes consumed";
 	ASSERT_EQ(mpcal_candump_read(&rd, &r, &e), 1);
 	EXPECT_EQ(r.frame.len, 7);
 	EXPECT_EQ(rd.line_no, 3u);
 	EXPECT_EQ(rd.ignored, 1u);
+	EXPECT_EQ(rd.line_start, 110u) << "where the line returned starts";
 	ASSERT_EQ(mpcal_candump_read(&rd, &r, &e), -1);
 	EXPECT_EQ(e.line, 4u);
 	EXPECT_EQ(e.column, 25u);
+	EXPECT_EQ(rd.line_start, 154u) << "and the line reported";
+	EXPECT_EQ(rd.offset, 185u);
 	ASSERT_EQ(mpcal_candump_read(&rd, &r, &e), 1) << "continues after an error";
 	EXPECT_EQ(r.frame.id, 0x281u);
 	ASSERT_EQ(mpcal_candump_read(&rd, &r, &e), 1);
 	EXPECT_EQ(r.frame.id, 0x381u);
 	EXPECT_EQ(mpcal_candump_read(&rd, &r, &e), 0);
+	EXPECT_EQ(rd.offset, 248u) << "a last line without its newline";
 	std::fclose(fp);
 
 	// over-long line and NUL byte
@@ -339,31 +345,6 @@ TEST(CandumpReader, AnOverLongLineIsReportedAtOnceAndSkippedInBoundedSteps)
 	EXPECT_EQ(rd.line_start, (1u << 20) + 1u) << "the good line starts after the NULs";
 	EXPECT_EQ(mpcal_candump_read(&rd, &r, &e), 0);
 	EXPECT_EQ(rd.offset, (1u << 20) + 1u + 32u) << "every byte counted";
-	std::fclose(fp);
-}
-
-TEST(CandumpReader, OffsetsSayWhereEachLineStartsAndHowFarTheReaderGot)
-{
-	// ignored, good, bad and a last line without its newline
-	const std::string text = "# comment\n(0000000001.000000) can0 123#00\n(0000000001.12) can0 "
-	                         "123#00\n(0000000002.000000) can0 124#01";
-	FILE *fp = tmpfile();
-	std::fwrite(text.data(), 1, text.size(), fp);
-	std::rewind(fp);
-	mpcal_candump_reader rd;
-	mpcal_candump_reader_init(&rd, fp);
-	mpcal_candump_record r;
-	mpcal_candump_error e;
-	ASSERT_EQ(mpcal_candump_read(&rd, &r, &e), 1);
-	EXPECT_EQ(rd.line_start, 10u);
-	EXPECT_EQ(rd.offset, 42u);
-	ASSERT_EQ(mpcal_candump_read(&rd, &r, &e), -1);
-	EXPECT_EQ(rd.line_start, 42u);
-	EXPECT_EQ(rd.offset, 70u);
-	ASSERT_EQ(mpcal_candump_read(&rd, &r, &e), 1);
-	EXPECT_EQ(rd.line_start, 70u);
-	EXPECT_EQ(rd.offset, text.size());
-	EXPECT_EQ(mpcal_candump_read(&rd, &r, &e), 0);
 	std::fclose(fp);
 }
 
