@@ -3,9 +3,11 @@
 #include "app/commands.hpp"
 
 #include "core/errors.hpp"
+#include "core/quote.hpp"
 
 #include <CLI/CLI.hpp>
 #include <iostream>
+#include <sstream>
 
 int main(int argc, char **argv)
 {
@@ -22,7 +24,11 @@ int main(int argc, char **argv)
 	} catch (const CLI::CallForVersion &e) {
 		return app.exit(e);
 	} catch (const CLI::ParseError &e) {
-		app.exit(e);
+		// CLI11's messages echo the option values as given
+		std::ostringstream out, err;
+		app.exit(e, out, err);
+		std::cout << out.str();
+		std::cerr << mpcal::terminal_safe(err.str());
 		return mpcal::kExitUsage;
 	}
 	mpcal::timing_mark("options");
@@ -32,13 +38,13 @@ int main(int argc, char **argv)
 		mpcal::timing_report();
 		return rc;
 	} catch (const mpcal::Error &e) {
-		std::cerr << "mpcal: " << e.what() << "\n";
+		std::cerr << "mpcal: " << mpcal::terminal_safe(e.what()) << "\n";
 		return e.code();
 	} catch (const std::bad_alloc &) {
 		std::cerr << "mpcal: out of memory\n";
 		return mpcal::kExitSoftware;
 	} catch (const std::exception &e) {
-		std::cerr << "mpcal: internal error: " << e.what() << "\n";
+		std::cerr << "mpcal: internal error: " << mpcal::terminal_safe(e.what()) << "\n";
 		return mpcal::kExitSoftware;
 	}
 }
