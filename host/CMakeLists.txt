@@ -11,6 +11,7 @@ add_library(mpcal_core STATIC
   core/fit.cpp
   core/calibrate.cpp
   core/calibration.cpp
+  core/calibration_json.cpp
   core/check.cpp
   core/input.cpp
   core/report.cpp

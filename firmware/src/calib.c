@@ -10,23 +10,16 @@
 
 #include "adisd/json.h"
 #include "mpcal/adis16350_regs.h"
+#include "mpcal/calib_grammar.h"
 #include "mpcal/calib_model.h"
 #include "mpcal/crc32.h"
 #include "mpcal/fixed_point.h"
 #include "mpcal/physics.h"
 #include "mpcal/user_file.h"
 
-/* Plausibility limits: a fit outside them is a wrong file or a wrong unit,
- * not a sensor (datasheet errors are a few percent, a few tenths of a degree).
- * The calibration grammar (common/formats/README.md, calibration.schema.json):
- * |s| < 0.5 (exclusive: M's diagonal 1 + s stays away from 0.5 and 1.5),
- * |theta| <= 0.2 rad, |bias| <= 5 g or 300 deg/s (inclusive), in the file's unit
- * converted. mpcal's reader checks the same. */
-#define MAX_ABS_SCALE    0.5
-#define MAX_ABS_ANGLE    0.2 /* rad */
-#define MAX_ABS_BIAS_G   5.0
-#define MAX_ABS_BIAS_DPS 300.0
-#define CALIB_FILE_MAX   (256 * 1024)
+/* The plausibility ranges and structural limits are the calibration grammar's
+ * (mpcal/calib_grammar.h, common/formats/README.md), which mpcal's reader
+ * checks the same way. */
 
 static void triad_nominal(struct adisd_calib_triad *t, int32_t units_per_lsb)
 {
@@ -127,10 +120,8 @@ static int get_num(const struct adisd_json *j, int32_t obj, const char *key, dou
 	return 0;
 }
 
-/* unit_scale converts the file's input unit to the sample unit's base (g or
- * deg/s). */
-static int parse_triad(const struct adisd_json *j, int32_t obj, const char *where,
-                       const char *const *units, const double *unit_scale, double max_bias,
+/* The file's input unit is converted to the sample unit's base (g or deg/s). */
+static int parse_triad(const struct adisd_json *j, int32_t obj, const char *where, bool gyro,
                        int32_t units_per_lsb, struct adisd_calib_triad *t, char *err, size_t errlen)
 {
 	if (j->nodes[obj].type != ADISD_JSON_OBJECT) {
@@ -140,7 +131,6 @@ static int parse_triad(const struct adisd_json *j, int32_t obj, const char *wher
 	/* mpcal writes "eq10" for the accelerometer and "eq1" for the gyroscope: the
 	 * paper's gyro model (eq. 1) in the same bias, scale and angle form, applied
 	 * the same way; "eq10" is accepted for the gyroscope too */
-	const bool gyro = !strcmp(where, "gyroscope");
 	int32_t model = adisd_json_get(j, obj, "model");
 	if (!adisd_json_str_eq(j, model, "eq10") && !(gyro && adisd_json_str_eq(j, model, "eq1"))) {
 		snprintf(err, errlen, "%s.model: adisd applies only \"%s\"", where,
@@ -150,23 +140,24 @@ static int parse_triad(const struct adisd_json *j, int32_t obj, const char *wher
 	int32_t in = adisd_json_get(j, obj, "input_unit");
 	int32_t outu = adisd_json_get(j, obj, "output_unit");
 	int ui = -1;
-	for (int i = 0; units[i]; i++)
-		if (adisd_json_str_eq(j, in, units[i]))
+	for (int i = 0; mpcal_calib_unit_name(gyro, i); i++)
+		if (adisd_json_str_eq(j, in, mpcal_calib_unit_name(gyro, i)))
 			ui = i;
 	char got[32];
 	if (ui < 0) {
 		adisd_json_str_copy(j, in, got, sizeof(got));
 		snprintf(err, errlen,
-		         "%s.input_unit \"%s\": adisd applies this triad in \"%s\"%s%s", where, got,
-		         units[0], units[1] ? " or \"" : "", units[1] ? units[1] : "");
-		if (units[1])
-			strncat(err, "\"", errlen - strlen(err) - 1);
+		         "%s.input_unit \"%s\": adisd applies this triad in \"%s\" or \"%s\"",
+		         where, got, mpcal_calib_unit_name(gyro, 0),
+		         mpcal_calib_unit_name(gyro, 1));
 		return -1;
 	}
-	if (!adisd_json_str_eq(j, outu, units[ui])) {
+	const char *unit = mpcal_calib_unit_name(gyro, ui);
+	const double to_base = mpcal_calib_unit_to_base(gyro, ui);
+	if (!adisd_json_str_eq(j, outu, unit)) {
 		adisd_json_str_copy(j, outu, got, sizeof(got));
 		snprintf(err, errlen, "%s.output_unit \"%s\" differs from input_unit \"%s\"", where,
-		         got, units[ui]);
+		         got, unit);
 		return -1;
 	}
 	double b[3], s[3], th[3];
@@ -212,35 +203,24 @@ static int parse_triad(const struct adisd_json *j, int32_t obj, const char *wher
 		snprintf(err, errlen, "%s.converged is not true: refusing an unconverged fit", wf);
 		return -1;
 	}
-	for (int i = 0; i < 3; i++) {
-		b[i] *= unit_scale[ui];
-		if (!(fabs(s[i]) < MAX_ABS_SCALE)) {
-			snprintf(err, errlen, "%s.scale[%d] = %g: implausible (|s| >= %g)", where,
-			         i, s[i], MAX_ABS_SCALE);
-			return -1;
-		}
-		if (fabs(th[i]) > MAX_ABS_ANGLE) {
-			snprintf(err, errlen,
-			         "%s.misalignment angle %d = %g rad: implausible (> %g rad)", where,
-			         i, th[i], MAX_ABS_ANGLE);
-			return -1;
-		}
-		if (fabs(b[i]) > max_bias) {
-			snprintf(err, errlen, "%s.bias[%d] = %g: implausible (> %g %s)", where, i,
-			         b[i], max_bias, units[0]);
-			return -1;
-		}
-	}
+	if (mpcal_calib_check_triad(gyro, ui, b, s, th, where, err, errlen))
+		return -1;
+	for (int i = 0; i < 3; i++)
+		b[i] *= to_base;
 	struct adisd_calib_triad nt;
 	triad_nominal(&nt, units_per_lsb);
 	nt.calibrated = true;
 	double mi[3][3];
 	mpcal_eq10_inverse_matrix(s, th, mi);
 	uint32_t sat = 0;
+	/* Inside the grammar's ranges |M^-1| < 2 (diagonal 1/(1+s) < 2, off-diagonal
+	 * at most 1.12), which Q30 holds; only rounding reaches 2^31, for s within
+	 * 2^-33 of -0.5, and is clamped by one LSB (2^-30, far below a count). */
+	uint32_t rounding_only = 0;
 	for (int r = 0; r < 3; r++)
 		for (int c = 0; c < 3; c++)
-			nt.minv_q30[r][c] =
-			    mpcal_fx_sat32(mpcal_fx_from_double(mi[r][c], 30, &sat), &sat);
+			nt.minv_q30[r][c] = mpcal_fx_sat32(mpcal_fx_from_double(mi[r][c], 30, &sat),
+			                                   &rounding_only);
 	for (int i = 0; i < 3; i++) {
 		nt.bias_units[i] = mpcal_fx_from_double(b[i] * 1e6, 0, &sat);
 		nt.bias[i] = b[i];
@@ -254,15 +234,15 @@ static int parse_triad(const struct adisd_json *j, int32_t obj, const char *wher
 		snprintf(w3, sizeof(w3), "%s.temperature", where);
 		if (get_num(j, temp, "reference_c", &t0, w3, err, errlen) ||
 		    get_vec(j, temp, "bias_tempco", kb, w3, err, errlen) ||
-		    get_vec(j, temp, "scale_tempco", ks, w3, err, errlen))
+		    get_vec(j, temp, "scale_tempco", ks, w3, err, errlen) ||
+		    mpcal_calib_check_temperature(gyro, ui, t0, kb, ks, where, err, errlen))
 			return -1;
 		nt.temp = true;
 		nt.t0_q4 = mpcal_fx_sat32(
 		    mpcal_fx_from_double((t0 - ADIS_TEMP_C_AT_ZERO) / ADIS_TEMP_C_PER_LSB, 4, &sat),
 		    &sat);
 		for (int i = 0; i < 3; i++) {
-			double kb_units_per_lsb =
-			    kb[i] * unit_scale[ui] * 1e6 * ADIS_TEMP_C_PER_LSB;
+			double kb_units_per_lsb = kb[i] * to_base * 1e6 * ADIS_TEMP_C_PER_LSB;
 			nt.kb_q12[i] =
 			    mpcal_fx_sat32(mpcal_fx_from_double(kb_units_per_lsb, 12, &sat), &sat);
 			nt.ks_q36[i] =
@@ -285,6 +265,11 @@ int adisd_calib_parse(const char *text, size_t len, const char *name, int32_t gy
 {
 	static struct adisd_json j; /* 40 KiB: not on the stack; start-up/SIGHUP only */
 	char jerr[128];
+	if (len >= MPCAL_CALIB_MAX_FILE_BYTES) {
+		snprintf(err, errlen, "%s: %zu bytes, a calibration file is shorter than %d", name,
+		         len, MPCAL_CALIB_MAX_FILE_BYTES);
+		return -EFBIG;
+	}
 	if (adisd_json_parse(&j, text, len, jerr, sizeof(jerr)) < 0) {
 		snprintf(err, errlen, "%s: %s", name, jerr);
 		return -EINVAL;
@@ -325,17 +310,13 @@ int adisd_calib_parse(const char *text, size_t len, const char *name, int32_t gy
 		snprintf(err, errlen, "%s: \"sensor\" (an object) is required", name);
 		return -EINVAL;
 	}
-	static const char *const acc_units[] = {"g", "m/s2", NULL};
-	static const double acc_scale[] = {1.0, 1.0 / MPCAL_STANDARD_GRAVITY_MPS2};
-	static const char *const gyr_units[] = {"deg/s", "rad/s", NULL};
-	static const double gyr_scale[] = {1.0, 180.0 / MPCAL_PI};
-	if (acc >= 0 && parse_triad(&j, acc, "accelerometer", acc_units, acc_scale, MAX_ABS_BIAS_G,
-	                            MPCAL_ACCEL_UNITS_PER_LSB, &nc.accel, msg, sizeof(msg)) < 0) {
+	if (acc >= 0 && parse_triad(&j, acc, "accelerometer", false, MPCAL_ACCEL_UNITS_PER_LSB,
+	                            &nc.accel, msg, sizeof(msg)) < 0) {
 		snprintf(err, errlen, "%s: %s", name, msg);
 		return -EINVAL;
 	}
-	if (gyr >= 0 && parse_triad(&j, gyr, "gyroscope", gyr_units, gyr_scale, MAX_ABS_BIAS_DPS,
-	                            gyro_units_per_lsb, &nc.gyro, msg, sizeof(msg)) < 0) {
+	if (gyr >= 0 && parse_triad(&j, gyr, "gyroscope", true, gyro_units_per_lsb, &nc.gyro, msg,
+	                            sizeof(msg)) < 0) {
 		snprintf(err, errlen, "%s: %s", name, msg);
 		return -EINVAL;
 	}
@@ -350,7 +331,7 @@ int adisd_calib_parse(const char *text, size_t len, const char *name, int32_t gy
 int adisd_calib_load(const char *path, int32_t gyro_units_per_lsb, struct adisd_calib *c, char *err,
                      size_t errlen)
 {
-	static char buf[CALIB_FILE_MAX];
+	static char buf[MPCAL_CALIB_MAX_FILE_BYTES];
 	char why[96];
 	/* never blocks: a FIFO here would stop start-up, and on SIGHUP the sample loop */
 	int fd = mpcal_open_user_file(path, false, why, sizeof why);
@@ -375,8 +356,8 @@ int adisd_calib_load(const char *path, int32_t gyro_units_per_lsb, struct adisd_
 		n += (size_t)r;
 		if (n == sizeof(buf)) {
 			close(fd);
-			snprintf(err, errlen, "calibration %s is larger than %d bytes", path,
-			         CALIB_FILE_MAX);
+			snprintf(err, errlen, "calibration %s is %d bytes or larger", path,
+			         MPCAL_CALIB_MAX_FILE_BYTES);
 			return -EFBIG;
 		}
 	}

@@ -70,6 +70,21 @@ static int hexval(char c)
 	return -1;
 }
 
+/* The four hex digits at s (n bytes left) as a number, or -1. */
+static long hex4(const char *s, size_t n)
+{
+	long v = 0;
+	if (n < 4)
+		return -1;
+	for (size_t k = 0; k < 4; k++) {
+		const int h = hexval(s[k]);
+		if (h < 0)
+			return -1;
+		v = v * 16 + h;
+	}
+	return v;
+}
+
 /* Length of the UTF-8 sequence at s (n bytes left), or 0 if it is not well formed:
  * no overlong form, no surrogate, nothing above U+10FFFF (RFC 3629). */
 static size_t utf8_sequence(const unsigned char *s, size_t n)
@@ -134,13 +149,26 @@ static int32_t parse_string(struct parser *p)
 				break;
 			char e = p->s[p->pos];
 			if (e == 'u') {
-				for (int k = 1; k <= 4; k++)
-					if (p->pos + (size_t)k >= p->n ||
-					    hexval(p->s[p->pos + (size_t)k]) < 0) {
-						fail(p, "bad \\u escape");
-						return -1;
-					}
+				const long u = hex4(p->s + p->pos + 1, p->n - p->pos - 1);
+				if (u < 0) {
+					fail(p, "bad \\u escape");
+					return -1;
+				}
 				p->pos += 4;
+				/* a UTF-16 surrogate is a character only as a high-low pair */
+				const bool high = u >= 0xD800 && u <= 0xDBFF;
+				const long low = high && p->pos + 2 < p->n &&
+				                         p->s[p->pos + 1] == '\\' &&
+				                         p->s[p->pos + 2] == 'u'
+				                     ? hex4(p->s + p->pos + 3, p->n - p->pos - 3)
+				                     : -1;
+				if ((u >= 0xDC00 && u <= 0xDFFF) ||
+				    (high && !(low >= 0xDC00 && low <= 0xDFFF))) {
+					fail(p, "a \\u escape of a lone UTF-16 surrogate");
+					return -1;
+				}
+				if (high)
+					p->pos += 6;
 			} else if (!strchr("\"\\/bfnrt", e)) {
 				fail(p, "bad escape in string");
 				return -1;
@@ -195,10 +223,10 @@ static int32_t parse_number(struct parser *p)
 			return -1;
 		}
 	}
-	char buf[64];
+	char buf[MPCAL_CALIB_MAX_NUMBER_CHARS + 1];
 	size_t len = p->pos - st;
 	if (len >= sizeof(buf)) {
-		fail(p, "number too long");
+		fail(p, "number longer than 63 characters");
 		return -1;
 	}
 	memcpy(buf, p->s + st, len);
@@ -382,12 +410,66 @@ int32_t adisd_json_at(const struct adisd_json *j, int32_t arr, uint32_t i)
 	return c;
 }
 
+/* The character at s[*i] of a string parse_string accepted, escapes decoded,
+ * as UTF-8 into out (up to 4 bytes); *i moves past it. */
+static size_t next_char(const char *s, size_t *i, char out[4])
+{
+	if (s[*i] != '\\') {
+		out[0] = s[(*i)++];
+		return 1;
+	}
+	const char e = s[*i + 1];
+	*i += 2;
+	if (e != 'u') {
+		static const char from[] = "bfnrt", to[] = "\b\f\n\r\t";
+		const char *k = strchr(from, e);
+		out[0] = k ? to[k - from] : e;
+		return 1;
+	}
+	unsigned long cp = (unsigned long)hex4(s + *i, 4);
+	*i += 4;
+	if (cp >= 0xD800 && cp <= 0xDBFF) { /* the low half follows: parse_string checked */
+		cp =
+		    0x10000 + ((cp - 0xD800) << 10) + ((unsigned long)hex4(s + *i + 2, 4) - 0xDC00);
+		*i += 6;
+	}
+	if (cp < 0x80) {
+		out[0] = (char)cp;
+		return 1;
+	}
+	if (cp < 0x800) {
+		out[0] = (char)(0xC0 | (cp >> 6));
+		out[1] = (char)(0x80 | (cp & 0x3F));
+		return 2;
+	}
+	if (cp < 0x10000) {
+		out[0] = (char)(0xE0 | (cp >> 12));
+		out[1] = (char)(0x80 | ((cp >> 6) & 0x3F));
+		out[2] = (char)(0x80 | (cp & 0x3F));
+		return 3;
+	}
+	out[0] = (char)(0xF0 | (cp >> 18));
+	out[1] = (char)(0x80 | ((cp >> 12) & 0x3F));
+	out[2] = (char)(0x80 | ((cp >> 6) & 0x3F));
+	out[3] = (char)(0x80 | (cp & 0x3F));
+	return 4;
+}
+
 bool adisd_json_str_eq(const struct adisd_json *j, int32_t node, const char *s)
 {
 	if (node < 0 || j->nodes[node].type != ADISD_JSON_STRING)
 		return false;
-	size_t l = strlen(s);
-	return j->nodes[node].len == l && memcmp(j->text + j->nodes[node].start, s, l) == 0;
+	const char *raw = j->text + j->nodes[node].start;
+	const size_t n = j->nodes[node].len, l = strlen(s);
+	size_t i = 0, o = 0;
+	while (i < n) {
+		char c[4];
+		const size_t k = next_char(raw, &i, c);
+		if (o + k > l || memcmp(s + o, c, k) != 0)
+			return false;
+		o += k;
+	}
+	return o == l;
 }
 
 void adisd_json_str_copy(const struct adisd_json *j, int32_t node, char *out, size_t outlen)
@@ -396,17 +478,16 @@ void adisd_json_str_copy(const struct adisd_json *j, int32_t node, char *out, si
 	if (outlen == 0)
 		return;
 	if (node >= 0 && j->nodes[node].type == ADISD_JSON_STRING) {
-		const char *s = j->text + j->nodes[node].start;
-		size_t n = j->nodes[node].len;
-		for (size_t i = 0; i < n && o + 1 < outlen; i++) {
-			char c = s[i];
-			if (c == '\\' && i + 1 < n) {
-				char e = s[++i];
-				c = e == 'n' ? '\n' : e == 't' ? '\t' : e == 'u' ? '?' : e;
-				if (e == 'u')
-					i += 4;
-			}
-			out[o++] = c;
+		const char *raw = j->text + j->nodes[node].start;
+		const size_t n = j->nodes[node].len;
+		size_t i = 0;
+		while (i < n) {
+			char c[4];
+			const size_t k = next_char(raw, &i, c);
+			if (o + k + 1 > outlen)
+				break;
+			memcpy(out + o, c, k);
+			o += k;
 		}
 	}
 	out[o] = '\0';

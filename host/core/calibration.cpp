@@ -1,18 +1,21 @@
 #include "core/calibration.hpp"
 
+#include "core/calibration_json.hpp"
 #include "core/errors.hpp"
 #include "core/units.hpp"
 
+#include "mpcal/calib_grammar.h"
 #include "mpcal/physics.h"
 
 #include <algorithm>
 #include <cerrno>
+#include <climits>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <ctime>
 #include <fstream>
-#include <sstream>
+#include <functional>
 
 namespace mpcal
 {
@@ -81,11 +84,8 @@ double get_num(const json &j, const std::string &name, const std::string &path, 
 	if (allow_null && j.is_null())
 		return NAN;
 	if (!j.is_number())
-		bad(name, path + " must be a number");
-	const double v = j.get<double>();
-	if (!std::isfinite(v))
-		bad(name, path + " must be finite");
-	return v;
+		bad(name, path + (allow_null ? " must be a number or null" : " must be a number"));
+	return j.get<double>(); // finite: the grammar refuses a number beyond a double
 }
 
 const json &req(const json &j, const char *key, const std::string &name, const std::string &path)
@@ -95,90 +95,129 @@ const json &req(const json &j, const char *key, const std::string &name, const s
 	return j.at(key);
 }
 
+Eigen::Vector3d vec3(const json &j, const char *key, const std::string &name, const std::string &P)
+{
+	const json &a = req(j, key, name, P);
+	if (!a.is_array() || a.size() != 3)
+		bad(name, P + key + " must be an array of 3 numbers");
+	return Eigen::Vector3d(get_num(a[0], name, P + key, false),
+	                       get_num(a[1], name, P + key, false),
+	                       get_num(a[2], name, P + key, false));
+}
+
+// n numbers or nulls (a 9-vector of the uncertainties, or a covariance row)
+void numbers_or_null(const json &a, size_t n, const std::string &name, const std::string &what,
+                     const std::function<void(size_t, double)> &put)
+{
+	if (!a.is_array() || a.size() != n)
+		bad(name, what);
+	for (size_t k = 0; k < n; ++k) {
+		if (!a[k].is_number() && !a[k].is_null())
+			bad(name, what);
+		put(k, get_num(a[k], name, what, true));
+	}
+}
+
+// fit.poses and fit.iterations: whole numbers >= 0 (39.0 is one), kept as an int
+int whole_count(const json &j, const std::string &name, const std::string &path)
+{
+	const double v = get_num(j, name, path, false);
+	if (!(v == std::floor(v) && v >= 0))
+		bad(name, path + " must be a whole number >= 0");
+	return v >= static_cast<double>(INT_MAX) ? INT_MAX : static_cast<int>(v);
+}
+
+void check_range(int rc, const char *msg, const std::string &name)
+{
+	if (rc)
+		bad(name, msg);
+}
+
 TriadCalibration triad_from(const json &j, const std::string &name, const std::string &which,
-                            const char *expect_model)
+                            bool gyro)
 {
 	TriadCalibration t;
 	const std::string P = which + ".";
+	if (!j.is_object())
+		bad(name, which + " must be an object");
 	const json &m = req(j, "model", name, P);
 	// the gyroscope's eq. 1 has the eq. 10 form: adisd takes either name for it
-	const bool gyro_alias =
-	    std::string(expect_model) == "eq1" && m.is_string() && m.get<std::string>() == "eq10";
-	if (!m.is_string() || (m.get<std::string>() != expect_model && !gyro_alias))
-		bad(name, P + "model must be \"" + std::string(expect_model) + "\"" +
-		              (std::string(expect_model) == "eq1" ? " (or \"eq10\")" : ""));
+	if (!m.is_string() ||
+	    !(m.get<std::string>() == "eq10" || (gyro && m.get<std::string>() == "eq1")))
+		bad(name,
+		    P + (gyro ? "model must be \"eq1\" or \"eq10\"" : "model must be \"eq10\""));
 	t.model = m.get<std::string>();
 	const json &iu = req(j, "input_unit", name, P), &ou = req(j, "output_unit", name, P);
-	if (!iu.is_string() || !ou.is_string())
-		bad(name, P + "input_unit/output_unit must be strings");
-	t.input_unit = iu.get<std::string>();
-	t.output_unit = ou.get<std::string>();
-	const bool accel = which == "accelerometer";
-	const bool ok_unit = accel ? (t.input_unit == "g" || t.input_unit == "m/s2")
-	                           : (t.input_unit == "deg/s" || t.input_unit == "rad/s");
-	if (!ok_unit || t.output_unit != t.input_unit)
-		bad(name, P + "unknown unit '" + t.input_unit + "' or output_unit differs");
-	auto vec3 = [&](const char *key) {
-		const json &a = req(j, key, name, P);
-		if (!a.is_array() || a.size() != 3)
-			bad(name, P + key + " must be an array of 3 numbers");
-		return Eigen::Vector3d(get_num(a[0], name, P + key, false),
-		                       get_num(a[1], name, P + key, false),
-		                       get_num(a[2], name, P + key, false));
-	};
-	t.p.head<3>() = vec3("bias");
-	t.p.segment<3>(3) = vec3("scale");
+	int unit = -1;
+	for (int k = 0; mpcal_calib_unit_name(gyro, k); ++k)
+		if (iu.is_string() && iu.get<std::string>() == mpcal_calib_unit_name(gyro, k))
+			unit = k;
+	if (unit < 0)
+		bad(name, P + "input_unit must be \"" + mpcal_calib_unit_name(gyro, 0) +
+		              "\" or \"" + mpcal_calib_unit_name(gyro, 1) + "\"");
+	t.input_unit = mpcal_calib_unit_name(gyro, unit);
+	if (!ou.is_string() || ou.get<std::string>() != t.input_unit)
+		bad(name, P + "output_unit must be input_unit (\"" + t.input_unit + "\")");
+	t.output_unit = t.input_unit;
+	t.p.head<3>() = vec3(j, "bias", name, P);
+	t.p.segment<3>(3) = vec3(j, "scale", name, P);
 	const json &mis = req(j, "misalignment", name, P);
-	t.p[TYZ] =
-	    get_num(req(mis, "yz", name, P + "misalignment."), name, P + "misalignment.yz", false);
-	t.p[TZX] =
-	    get_num(req(mis, "zx", name, P + "misalignment."), name, P + "misalignment.zx", false);
-	t.p[TZY] =
-	    get_num(req(mis, "zy", name, P + "misalignment."), name, P + "misalignment.zy", false);
+	const std::string M = P + "misalignment.";
+	t.p[TYZ] = get_num(req(mis, "yz", name, M), name, M + "yz", false);
+	t.p[TZX] = get_num(req(mis, "zx", name, M), name, M + "zx", false);
+	t.p[TZY] = get_num(req(mis, "zy", name, M), name, M + "zy", false);
 	const json &po = req(j, "parameter_order", name, P);
-	if (!po.is_array() || po.size() != 9)
-		bad(name, P + "parameter_order must list 9 names");
-	for (size_t k = 0; k < 9; ++k)
-		if (!po[k].is_string() || po[k].get<std::string>() != kParamNames[k])
-			bad(name, P + "parameter_order must be "
-			              "bx,by,bz,sx,sy,sz,theta_yz,theta_zx,theta_zy");
+	bool order_ok = po.is_array() && po.size() == 9;
+	for (size_t k = 0; order_ok && k < 9; ++k)
+		order_ok = po[k].is_string() && po[k].get<std::string>() == kParamNames[k];
+	if (!order_ok)
+		bad(name,
+		    P + "parameter_order must be bx,by,bz,sx,sy,sz,theta_yz,theta_zx,theta_zy");
 	const json &cov = req(j, "covariance", name, P);
+	const std::string cov_what = P + "covariance must be 9 rows of 9 numbers (or null)";
 	if (!cov.is_array() || cov.size() != 9)
-		bad(name, P + "covariance must be 9x9");
-	for (size_t r = 0; r < 9; ++r) {
-		if (!cov[r].is_array() || cov[r].size() != 9)
-			bad(name, P + "covariance must be 9x9");
-		for (size_t c = 0; c < 9; ++c)
-			t.cov(static_cast<int>(r), static_cast<int>(c)) =
-			    get_num(cov[r][c], name, P + "covariance", true);
-	}
-	const json &s = req(j, "sigma", name, P), &sj = req(j, "sigma_jackknife", name, P);
-	if (!s.is_array() || s.size() != 9 || !sj.is_array() || sj.size() != 9)
-		bad(name, P + "sigma and sigma_jackknife must have 9 entries");
-	for (size_t k = 0; k < 9; ++k) {
-		t.sigma[static_cast<int>(k)] = get_num(s[k], name, P + "sigma", true);
-		t.sigma_jackknife[static_cast<int>(k)] =
-		    get_num(sj[k], name, P + "sigma_jackknife", true);
-	}
+		bad(name, cov_what);
+	for (size_t r = 0; r < 9; ++r)
+		numbers_or_null(cov[r], 9, name, cov_what, [&](size_t c, double v) {
+			t.cov(static_cast<int>(r), static_cast<int>(c)) = v;
+		});
+	const std::string sig_what =
+	    P + "sigma and sigma_jackknife must be 9 numbers (or null) each";
+	numbers_or_null(req(j, "sigma", name, P), 9, name, sig_what,
+	                [&](size_t k, double v) { t.sigma[static_cast<int>(k)] = v; });
+	numbers_or_null(req(j, "sigma_jackknife", name, P), 9, name, sig_what,
+	                [&](size_t k, double v) { t.sigma_jackknife[static_cast<int>(k)] = v; });
 	const json &f = req(j, "fit", name, P);
-	const json &poses = req(f, "poses", name, P + "fit."),
-	           &it = req(f, "iterations", name, P + "fit.");
-	if (!poses.is_number_integer() || !it.is_number_integer())
-		bad(name, P + "fit.poses and fit.iterations must be integers");
-	t.poses = poses.get<int>();
-	t.iterations = it.get<int>();
-	t.rms_residual =
-	    get_num(req(f, "rms_residual", name, P + "fit."), name, P + "fit.rms_residual", false);
-	t.gravity = get_num(req(f, "gravity", name, P + "fit."), name, P + "fit.gravity", false);
-	const json &cv = req(f, "converged", name, P + "fit.");
-	if (!cv.is_boolean())
-		bad(name, P + "fit.converged must be true or false");
-	t.converged = cv.get<bool>();
-	// The model must be invertible to be applied.
-	for (int k = SX; k <= SZ; ++k)
-		if (!(std::fabs(t.p[k]) < 0.5))
-			bad(name, P + "scale entries must be small corrections (|s| < 0.5); "
-			              "diagonal of M is 1 + s");
+	const std::string F = P + "fit.";
+	if (!f.is_object())
+		bad(name, P + "fit must be an object");
+	t.poses = whole_count(req(f, "poses", name, F), name, F + "poses");
+	t.iterations = whole_count(req(f, "iterations", name, F), name, F + "iterations");
+	t.rms_residual = get_num(req(f, "rms_residual", name, F), name, F + "rms_residual", false);
+	t.gravity = get_num(req(f, "gravity", name, F), name, F + "gravity", false);
+	const json &cv = req(f, "converged", name, F);
+	if (!cv.is_boolean() || !cv.get<bool>())
+		bad(name, F + "converged is not true: refusing an unconverged fit");
+	t.converged = true;
+	char msg[200];
+	const double b[3] = {t.p[BX], t.p[BY], t.p[BZ]}, sc[3] = {t.p[SX], t.p[SY], t.p[SZ]},
+	             th[3] = {t.p[TYZ], t.p[TZX], t.p[TZY]};
+	check_range(mpcal_calib_check_triad(gyro, unit, b, sc, th, which.c_str(), msg, sizeof msg),
+	            msg, name);
+	// adisd applies the temperature terms; mpcal checks them as it does
+	if (j.contains("temperature")) {
+		const json &tc = j["temperature"];
+		const std::string T = P + "temperature.";
+		if (!tc.is_object())
+			bad(name, P + "temperature must be an object");
+		const double t0 =
+		    get_num(req(tc, "reference_c", name, T), name, T + "reference_c", false);
+		const Eigen::Vector3d kb = vec3(tc, "bias_tempco", name, T),
+		                      ks = vec3(tc, "scale_tempco", name, T);
+		check_range(mpcal_calib_check_temperature(gyro, unit, t0, kb.data(), ks.data(),
+		                                          which.c_str(), msg, sizeof msg),
+		            msg, name);
+	}
 	return t;
 }
 
@@ -268,12 +307,16 @@ Calibration Calibration::from_json(const json &j, const std::string &name)
 	if (!f.is_string() || f.get<std::string>() != "mpcal-calibration")
 		bad(name, "\"format\" must be \"mpcal-calibration\"");
 	const json &v = req(j, "version", name, "");
-	if (!v.is_number_integer())
-		bad(name, "\"version\" must be an integer");
-	if (v.get<int>() != 1)
-		throw InputError(name + ": calibration file version " +
-		                 std::to_string(v.get<int>()) +
+	if (!v.is_number())
+		bad(name, "\"version\" must be the number 1");
+	if (v.get<double>() != 1.0) { // 1.0 is 1: the grammar compares numbers as numbers
+		char b[40];
+		std::snprintf(b, sizeof b, "%.17g", v.get<double>());
+		throw InputError(name + ": calibration file version " + b +
 		                 " is not supported by this mpcal (it reads version 1)");
+	}
+	if (!j.contains("accelerometer") && !j.contains("gyroscope"))
+		bad(name, "neither \"accelerometer\" nor \"gyroscope\" present");
 	const json &cr = req(j, "created", name, "");
 	if (!cr.is_string())
 		bad(name, "\"created\" must be an ISO-8601 string");
@@ -282,12 +325,24 @@ Calibration Calibration::from_json(const json &j, const std::string &name)
 	if (!c.sensor.is_object())
 		bad(name, "\"sensor\" must be an object");
 	if (j.contains("accelerometer"))
-		c.accelerometer = triad_from(j["accelerometer"], name, "accelerometer", "eq10");
+		c.accelerometer = triad_from(j["accelerometer"], name, "accelerometer", false);
 	if (j.contains("gyroscope"))
-		c.gyroscope = triad_from(j["gyroscope"], name, "gyroscope", "eq1");
-	if (!c.accelerometer && !c.gyroscope)
-		bad(name, "neither \"accelerometer\" nor \"gyroscope\" present");
+		c.gyroscope = triad_from(j["gyroscope"], name, "gyroscope", true);
 	return c;
+}
+
+Calibration Calibration::parse(std::string_view text, const std::string &name)
+{
+	try {
+		return from_json(parse_calibration_json(text, name), name);
+	} catch (const Error &) {
+		throw;
+	} catch (const std::bad_alloc &) {
+		throw;
+	} catch (const std::exception &e) {
+		// a json type or range error the checks above did not foresee: still the file's
+		throw InputError(name + ": not a valid mpcal calibration file: " + e.what());
+	}
 }
 
 void Calibration::save(const std::string &path) const
@@ -313,15 +368,15 @@ Calibration Calibration::load(const std::string &path)
 	std::ifstream in(path, std::ios::binary);
 	if (!in)
 		throw Error(kExitNoInput, path + ": " + std::strerror(errno));
-	std::stringstream ss;
-	ss << in.rdbuf();
-	json j;
-	try {
-		j = json::parse(ss.str());
-	} catch (const json::parse_error &e) {
-		throw InputError(path + ": not JSON: " + e.what());
-	}
-	return from_json(j, path);
+	// one byte more than the grammar allows, to tell a file that is too long
+	std::string text(static_cast<size_t>(MPCAL_CALIB_MAX_FILE_BYTES), '\0');
+	in.read(text.data(), static_cast<std::streamsize>(text.size()));
+	if (in.bad())
+		throw Error(kExitNoInput, path + ": read failed");
+	text.resize(static_cast<size_t>(in.gcount()));
+	if (text.empty())
+		bad(path, "the file is empty");
+	return parse(text, path);
 }
 
 namespace

@@ -11,6 +11,7 @@
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace mpcal
@@ -55,9 +56,14 @@ struct Calibration {
 	                            const GyroCalResult *gyro,
 	                            const std::vector<double> &plate_rates_dps);
 
-	// Strict: every required key, the right sizes and finite numbers. Throw InputError
-	// (Error(kExitNoInput) for a file that cannot be opened).
+	// The calibration grammar (common/formats/README.md, "Calibration file"), as
+	// adisd reads it: every required key, the sizes, the ranges of
+	// mpcal/calib_grammar.h. Throw InputError naming the file and what is wrong, and
+	// nothing else but std::bad_alloc; load: Error(kExitNoInput) for a file that cannot
+	// be opened. from_json checks the fields of a document already read; parse and
+	// load read the text first (parse_calibration_json: its structure).
 	static Calibration from_json(const nlohmann::ordered_json &j, const std::string &name);
+	static Calibration parse(std::string_view text, const std::string &name);
 	static Calibration load(const std::string &path);
 
 	nlohmann::ordered_json to_json() const;

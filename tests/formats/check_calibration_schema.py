@@ -1,8 +1,10 @@
 #!/usr/bin/env python3
 """Checks calibration files against the grammar: the JSON Schema
 (common/formats/calibration.schema.json) plus the rules JSON Schema cannot express
-(no byte-order mark, NUL, invalid UTF-8, duplicate key, escaped key, number beyond a
-double, nesting over 16 levels, more than 1024 values and keys).
+(shorter than 256 KiB; no byte-order mark, NUL, invalid UTF-8, lone surrogate escape,
+duplicate key, escaped key, number longer than 63 characters or beyond a double,
+nesting over 16 levels, more than 1024 values and keys), with the limits read from
+common/include/mpcal/calib_grammar.h, the header both readers use.
 
 usage: check_calibration_schema.py SCHEMA [--valid FILE|DIR]... [--invalid FILE|DIR]...
 Every --valid file must conform and every --invalid file must not; exit 1 otherwise."""
@@ -14,10 +16,22 @@ import sys
 
 import jsonschema
 
-MAX_DEPTH, MAX_VALUES = 16, 1024
+HEADER = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "common",
+                      "include", "mpcal", "calib_grammar.h")
+
+
+def grammar_limit(name):
+    m = re.search(r"#define MPCAL_CALIB_" + name + r"\s+\(?([0-9 *]+)\)?", open(HEADER).read())
+    return eval(m.group(1))  # a whole number or a product of them
+
+
+MAX_BYTES, MAX_DEPTH = grammar_limit("MAX_FILE_BYTES"), grammar_limit("MAX_DEPTH")
+MAX_VALUES, MAX_NUMBER_CHARS = grammar_limit("MAX_NODES"), grammar_limit("MAX_NUMBER_CHARS")
 
 
 def grammar_error(raw):
+    if len(raw) >= MAX_BYTES:
+        return f"{len(raw)} bytes, not shorter than {MAX_BYTES}"
     if raw.startswith(b"\xef\xbb\xbf"):
         return "UTF-8 byte-order mark"
     if b"\0" in raw:
@@ -37,6 +51,8 @@ def grammar_error(raw):
         return dict(items)
 
     def number(s):
+        if len(s) > MAX_NUMBER_CHARS:
+            raise ValueError(f"number longer than {MAX_NUMBER_CHARS} characters")
         v = float(s)
         if not math.isfinite(v):
             raise ValueError(f"number {s} does not fit a double")
@@ -47,6 +63,7 @@ def grammar_error(raw):
 
     try:
         doc = json.loads(text, object_pairs_hook=pairs, parse_float=number,
+                         parse_int=lambda s: int(number(s)) if len(s) <= 20 else number(s),
                          parse_constant=constant)
     except ValueError as e:
         return str(e)
@@ -57,6 +74,12 @@ def grammar_error(raw):
     def walk(v, depth):
         nonlocal count
         count += 1 + (len(v) if isinstance(v, dict) else 0)
+        # a \\u escape of a lone surrogate decodes to a string UTF-8 cannot hold
+        for s in ([v] if isinstance(v, str) else v.keys() if isinstance(v, dict) else ()):
+            try:
+                s.encode("utf-8")
+            except UnicodeEncodeError:
+                raise ValueError("a \\u escape of a lone UTF-16 surrogate")
         if isinstance(v, (dict, list)) and depth > MAX_DEPTH:
             raise ValueError(f"nested deeper than {MAX_DEPTH} levels")
         for c in (v.values() if isinstance(v, dict) else v if isinstance(v, list) else ()):

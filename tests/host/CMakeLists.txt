@@ -19,3 +19,6 @@ mpcal_add_gtest(mpcal_host_cli SOURCES test_cli.cpp LIBS mpcal_core LABELS host)
 target_compile_definitions(mpcal_host_cli PRIVATE MPCAL_EXE="$<TARGET_FILE:mpcal>")
 target_compile_options(mpcal_host_cli PRIVATE ${MPCAL_HOST_DEBUG_OPT})
 add_dependencies(mpcal_host_cli mpcal)
+
+# mpcal's calibration reader and the calibration grammar (common/formats/README.md).
+mpcal_add_gtest(mpcal_host_calibration SOURCES test_calibration.cpp LIBS mpcal_core LABELS host)

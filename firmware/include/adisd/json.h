@@ -1,7 +1,9 @@
 /* A small strict JSON reader (RFC 8259) for the calibration file: parses a
- * buffer into a fixed pool of nodes, no allocation. Grammar errors, duplicate
- * keys, nesting deeper than ADISD_JSON_MAX_DEPTH and pools that run out are
- * reported with line and column. */
+ * buffer into a fixed pool of nodes, no allocation. Grammar errors, a byte-order
+ * mark, NUL, invalid UTF-8, a \u escape of a lone surrogate, duplicate or escaped
+ * keys, numbers longer than the grammar's or beyond a double, nesting deeper than
+ * ADISD_JSON_MAX_DEPTH and pools that run out are reported with line and column
+ * (the grammar: mpcal/calib_grammar.h, common/formats/README.md). */
 #ifndef ADISD_JSON_H
 #define ADISD_JSON_H
 
@@ -13,8 +15,11 @@
 extern "C" {
 #endif
 
-#define ADISD_JSON_MAX_NODES 1024
-#define ADISD_JSON_MAX_DEPTH 16
+#include "mpcal/calib_grammar.h"
+
+/* the calibration grammar's limits: every value and every key takes one node */
+#define ADISD_JSON_MAX_NODES MPCAL_CALIB_MAX_NODES
+#define ADISD_JSON_MAX_DEPTH MPCAL_CALIB_MAX_DEPTH
 
 enum adisd_json_type {
 	ADISD_JSON_NULL,
@@ -49,9 +54,9 @@ int adisd_json_parse(struct adisd_json *j, const char *text, size_t len, char *e
 int32_t adisd_json_get(const struct adisd_json *j, int32_t obj, const char *key);
 /* i-th element of an array, or -1. */
 int32_t adisd_json_at(const struct adisd_json *j, int32_t arr, uint32_t i);
-/* String node equals s (no escapes in the node). */
+/* String node, its escapes decoded, equals s. */
 bool adisd_json_str_eq(const struct adisd_json *j, int32_t node, const char *s);
-/* Copies a string node (escapes other than \uXXXX decoded; \u kept as '?') into out. */
+/* Copies a string node, escapes decoded (UTF-8), into out; cut at a character. */
 void adisd_json_str_copy(const struct adisd_json *j, int32_t node, char *out, size_t outlen);
 
 #ifdef __cplusplus

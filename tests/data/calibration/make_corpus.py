@@ -63,6 +63,9 @@ def nest(depth):
     return v
 
 
+b_escaped_values = text(base).replace('"mpcal-calibration"', '"mpcal\\u002dcalibration"').replace(
+    '"input_unit": "deg/s"', '"input_unit": "deg\\/s"').replace('"model": "eq10"', '"model": "\\u0065q10"', 1)
+
 valid = {
     "base": text(base),
     "accelerometer_only": changed(delp(["gyroscope"])),
@@ -90,10 +93,35 @@ valid = {
         "reference_c": 25.0, "bias_tempco": [0.004, -0.002, 0.001],
         "scale_tempco": [1e-4, 0.0, -5e-5]})),
     "utf8_in_a_string": changed(setp(["sensor", "site"], "Università della Calabria, Rende")),
+    # string values are compared with their escapes decoded; keys have none
+    "escapes_in_strings": b_escaped_values,
+    "surrogate_pair_escape": changed(setp(["sensor", "site"], "\U0001F30D")).replace(
+        "\U0001F30D", "\\ud83c\\udf0d"),
+    "poses_written_39.0": changed(setp(["accelerometer", "fit", "poses"], 39.0)),
+    "number_63_characters": changed(setp(["sensor", "long"], 0)).replace(
+        '"long": 0', '"long": 0.' + "1" * 61),
+    "bias_at_5_g_in_m_s2": changed(lambda d: (to_ms2(d),
+                                              d["accelerometer"]["bias"].__setitem__(0, 5 * G0))),
+    "scale_just_above_minus_0.5": changed(setp(["accelerometer", "scale", 0], -0.4999999999999)),
+    "temperature_at_the_limits": changed(setp(["gyroscope", "temperature"], {
+        "reference_c": -200.0, "bias_tempco": [1.0, -1.0, 0.5],
+        "scale_tempco": [0.1, -0.1, 0.0]})),
 }
 
 b = text(base)
 invalid = {
+    "lone_surrogate_escape": changed(setp(["sensor", "site"], "X")).replace('"X"', '"\\ud83c"'),
+    "number_64_characters": changed(setp(["sensor", "long"], 0)).replace(
+        '"long": 0', '"long": 0.' + "1" * 62),
+    "bias_beyond_5_g_by_1_ulp_in_m_s2": changed(lambda d: (
+        to_ms2(d), d["accelerometer"]["bias"].__setitem__(0, -49.03325))),
+    "reference_c_beyond_200": changed(setp(["gyroscope", "temperature"], {
+        "reference_c": 200.5, "bias_tempco": [0.0, 0.0, 0.0], "scale_tempco": [0.0, 0.0, 0.0]})),
+    "bias_tempco_beyond_1": changed(setp(["accelerometer", "temperature"], {
+        "reference_c": 25.0, "bias_tempco": [0.0, 1.5, 0.0], "scale_tempco": [0.0, 0.0, 0.0]})),
+    "scale_tempco_beyond_0.1": changed(setp(["accelerometer", "temperature"], {
+        "reference_c": 25.0, "bias_tempco": [0.0, 0.0, 0.0], "scale_tempco": [0.0, 0.0, 0.11]})),
+    "temperature_not_an_object": changed(setp(["accelerometer", "temperature"], [25.0])),
     "empty": "",
     "not_json": "calibration: yes\n",
     "top_level_array": "[" + b + "]",
