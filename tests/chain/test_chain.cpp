@@ -4,6 +4,7 @@
 // check. The fitted parameters must lie within the uncertainty mpcal reports of the
 // emulated unit's truth, and the stream adisd calibrates with that file must have
 // static norms equal to local gravity.
+#include "calib_schema.hpp"
 #include "run_command.hpp"
 
 #include <gtest/gtest.h>
@@ -35,6 +36,14 @@ nlohmann::json load(const std::string &path)
 	std::ifstream in(path);
 	EXPECT_TRUE(in.good()) << path;
 	return nlohmann::json::parse(in);
+}
+
+// A calibration file mpcal wrote: it conforms to the calibration grammar.
+nlohmann::json load_calibration(const std::string &path)
+{
+	const testcmd::Result schema = testcmd::check_calibration_schema(path);
+	EXPECT_EQ(schema.code, 0) << schema.out;
+	return load(path);
 }
 
 // The nine eq. 10 numbers of a calibration file's triad or of the emulator truth's
@@ -106,7 +115,7 @@ TEST_F(Chain, FitRecoversTheEmulatedUnitAndAdisdAppliesIt)
 	          0)
 	    << "see " << path("fit.out");
 
-	const auto cal = load(path("calibration.json"));
+	const auto cal = load_calibration(path("calibration.json"));
 	const auto truth = load(path("truth.json"));
 	ASSERT_EQ(cal.at("format"), "mpcal-calibration");
 	ASSERT_EQ(cal.at("version"), 1);
@@ -150,7 +159,7 @@ TEST_F(Chain, GyroOnTheRotationPlateFitsAndAdisdAppliesIt)
 	              path("gyro_cal.json") + "'" + log("fit_gyro")),
 	          0)
 	    << "see " << path("fit_gyro.out");
-	const auto cal = load(path("gyro_cal.json"));
+	const auto cal = load_calibration(path("gyro_cal.json"));
 	ASSERT_TRUE(cal.contains("gyroscope")) << "see " << path("fit_gyro.out");
 	const auto &g = cal.at("gyroscope");
 	const auto plate_truth = load(path("plate_truth.json"));
@@ -183,7 +192,7 @@ TEST_F(Chain, GyroOnTheRotationPlateFitsAndAdisdAppliesIt)
 	              log("fit_plate_only")),
 	          0)
 	    << "see " << path("fit_plate_only.out");
-	const auto only = load(path("plate_only.json"));
+	const auto only = load_calibration(path("plate_only.json"));
 	EXPECT_FALSE(only.contains("accelerometer"));
 	ASSERT_TRUE(only.contains("gyroscope"));
 	const auto alone = params9(only.at("gyroscope")), with_poses = params9(g);

@@ -22,3 +22,8 @@ add_dependencies(mpcal_host_cli mpcal)
 
 # mpcal's calibration reader and the calibration grammar (common/formats/README.md).
 mpcal_add_gtest(mpcal_host_calibration SOURCES test_calibration.cpp LIBS mpcal_core LABELS host)
+# Both calibration readers on the same inputs: adisd's (adisd_core) and mpcal's.
+if(TARGET adisd_core)
+  mpcal_add_gtest(mpcal_host_calib_differential SOURCES test_calib_differential.cpp
+                  LIBS mpcal_core adisd_core LABELS host)
+endif()

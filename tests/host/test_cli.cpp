@@ -1,6 +1,8 @@
 // The mpcal command line end to end: exit codes and messages for good and bad
 // sessions, the calibration file's exact shape, apply/check, history, imu_tk's
 // raw-count layout.
+#include "calib_corpus.hpp"
+#include "calib_schema.hpp"
 #include "core/calibration.hpp"
 #include "core/model.hpp"
 #include "run_command.hpp"
@@ -124,8 +126,10 @@ TEST(Cli, FitWritesTheCalibrationFileInExactlyTheDocumentedShape)
 	for (int k = 0; k < 9; ++k)
 		EXPECT_LT(std::fabs(v[k] - t[k]), 5 * a["sigma"][k].get<double>())
 		    << mpcal::kParamNames[k];
-	// the strict reader accepts what the writer wrote
+	// the strict reader accepts what the writer wrote, and so does the grammar
 	EXPECT_NO_THROW(mpcal::Calibration::load(out));
+	const Result schema = testcmd::check_calibration_schema(out);
+	EXPECT_EQ(schema.code, 0) << schema.out;
 	// history: one row per iteration plus the start, 12 columns
 	std::ifstream h(hist);
 	std::string line;
@@ -261,6 +265,8 @@ TEST(Cli, ImuTkTextLayoutWithRawCountsAt100Hz)
 	              tmp("imutk.json"));
 	ASSERT_EQ(r.code, 0) << r.out;
 	const mpcal::Calibration c = mpcal::Calibration::load(tmp("imutk.json"));
+	const Result schema = testcmd::check_calibration_schema(tmp("imutk.json"));
+	EXPECT_EQ(schema.code, 0) << schema.out;
 	ASSERT_TRUE(c.accelerometer);
 	for (int k = 0; k < 9; ++k)
 		EXPECT_LT(std::fabs(c.accelerometer->p[k] - synth::table1()[k]),
@@ -323,4 +329,34 @@ TEST(Cli, CaptureSkipsWithoutSocketCan)
 	    run_mpcal("capture --can vcan0 -o " + tmp("cap.candump") + " --duration 1");
 	// with PF_CAN but no vcan0 the error is clear; with vcan0 it records nothing in 1 s
 	EXPECT_TRUE(r.code == 0 || r.code == 69) << r.out;
+}
+
+// Every file of the calibration conformance corpus through apply and check: an
+// invalid one is bad input (65) named in the message, never an internal error (70).
+TEST(Cli, CheckAndApplyClassifyTheCalibrationCorpus)
+{
+	synth::SessionSpec sp;
+	const std::string in = write_session("corpus_session.csv", sp);
+	for (const auto &f : calib_corpus::files("invalid"))
+		for (const std::string &cmd :
+		     {"check '" + f + "' " + in,
+		      "apply '" + f + "' " + in + " -o " + tmp("corpus.csv")}) {
+			const Result r = run_mpcal(cmd);
+			EXPECT_EQ(r.code, 65) << cmd << "\n" << r.out;
+			EXPECT_TRUE(contains(r.out, f + ": not a valid mpcal calibration file") ||
+			            contains(r.out, f + ": calibration file version"))
+			    << r.out;
+		}
+	for (const auto &f : calib_corpus::files("valid"))
+		for (const std::string &cmd :
+		     {"check '" + f + "' " + in,
+		      "apply '" + f + "' " + in + " -o " + tmp("corpus.csv")}) {
+			const Result r = run_mpcal(cmd);
+			// the session may not fit the file (its units, its numbers): 65 then, or
+			// 3 for a check whose norms disagree; the file itself is read
+			EXPECT_TRUE(r.code == 0 || r.code == 3 || r.code == 65) << cmd << "\n"
+			                                                        << r.out;
+			EXPECT_FALSE(contains(r.out, "not a valid mpcal calibration file"))
+			    << r.out;
+		}
 }
