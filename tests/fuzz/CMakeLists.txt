@@ -20,6 +20,12 @@ mpcal_fuzz_target(fuzz_spitrace SOURCES fuzz_spitrace.c LIBS mpcal_spitrace)
 mpcal_fuzz_target(fuzz_scenario SOURCES fuzz_scenario.c LIBS mpcal_emu)
 mpcal_fuzz_target(fuzz_config SOURCES fuzz_config.c LIBS adisd_core)
 mpcal_fuzz_target(fuzz_calib_adisd SOURCES fuzz_calib_adisd.c LIBS adisd_core)
+if(TARGET mpcal_core)
+  mpcal_fuzz_target(fuzz_text SOURCES fuzz_text.cpp LIBS mpcal_core)
+  mpcal_fuzz_target(fuzz_calib_mpcal SOURCES fuzz_calib_mpcal.cpp LIBS mpcal_core)
+  mpcal_fuzz_target(fuzz_calib_differential SOURCES fuzz_calib_differential.cpp
+                    LIBS mpcal_core adisd_core)
+endif()
 
 get_property(_targets GLOBAL PROPERTY MPCAL_FUZZ_TARGETS)
 add_custom_target(fuzz_all DEPENDS ${_targets})
