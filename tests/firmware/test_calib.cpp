@@ -12,6 +12,7 @@
 #include <unistd.h>
 #include <vector>
 
+#include "calib_corpus.hpp"
 #include "calib_json.hpp"
 
 extern "C" {
@@ -284,27 +285,11 @@ TEST(Json, ParsesNestingAndReportsPositions)
 
 } // namespace
 
-namespace
-{
-
-std::vector<std::string> corpus(const char *kind)
-{
-	std::vector<std::string> files;
-	const std::string dir = std::string(MPCAL_TEST_DATA_DIR) + "/calibration/" + kind;
-	for (const auto &e : std::filesystem::directory_iterator(dir))
-		if (e.path().extension() == ".json")
-			files.push_back(e.path().string());
-	std::sort(files.begin(), files.end());
-	return files;
-}
-
-} // namespace
-
 // The conformance corpus (tests/data/calibration, made by make_corpus.py): adisd
 // takes every valid file and refuses every invalid one with a message, as mpcal does.
 TEST(Calib, ConformanceCorpusIsClassifiedAsTheGrammarSays)
 {
-	const auto valid = corpus("valid"), invalid = corpus("invalid");
+	const auto valid = calib_corpus::files("valid"), invalid = calib_corpus::files("invalid");
 	ASSERT_GE(valid.size(), 20u);
 	ASSERT_GE(invalid.size(), 40u);
 	for (const auto &f : valid) {
