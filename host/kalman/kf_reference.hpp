@@ -105,7 +105,7 @@ class KfReference
 class KfAxisReference
 {
       public:
-	KfAxisReference(const KfConfig &c, double dt) : dt_(dt), r_(c.r), q_(c.q)
+	KfAxisReference(const KfConfig &c, double dt) : r_(c.r), q_(c.q)
 	{
 		validate(c, dt);
 		P_.setZero();
@@ -145,7 +145,7 @@ class KfAxisReference
 	}
 
       private:
-	double dt_, r_, q_;
+	double r_, q_; // dt is in F_
 	Eigen::Matrix3d F_, P_, x_;
 	Eigen::Vector3d K_;
 };
