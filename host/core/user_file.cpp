@@ -1,4 +1,5 @@
 #include "core/user_file.hpp"
+#include <algorithm>
 
 #include "core/errors.hpp"
 
@@ -86,21 +87,23 @@ UniqueFile fopen_user_input(const std::string &path, bool allow_stream)
 	return to_file(open_user_input(path, allow_stream), "rb", path, kExitNoInput);
 }
 
-std::string read_user_file(const std::string &path)
+std::string read_user_file(const std::string &path, size_t max_bytes)
 {
 	const UniqueFd fd = open_user_input(path, false);
 	std::string text;
 	char buf[1 << 16];
-	for (;;) {
-		const ssize_t r = ::read(fd.get(), buf, sizeof buf);
+	while (text.size() < max_bytes) {
+		const ssize_t r =
+		    ::read(fd.get(), buf, std::min(sizeof buf, max_bytes - text.size()));
 		if (r < 0 && errno == EINTR)
 			continue;
 		if (r < 0)
 			throw Error(kExitNoInput, path + ": read: " + errno_text());
 		if (r == 0)
-			return text;
+			break;
 		text.append(buf, static_cast<size_t>(r));
 	}
+	return text;
 }
 
 UniqueFile fopen_user_output(const std::string &path)

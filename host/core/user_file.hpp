@@ -57,7 +57,7 @@ class UniqueFd
 UniqueFd open_user_input(const std::string &path, bool allow_stream);
 UniqueFile fopen_user_input(const std::string &path, bool allow_stream);
 // The whole of a regular file (a calibration file).
-std::string read_user_file(const std::string &path);
+std::string read_user_file(const std::string &path, size_t max_bytes = SIZE_MAX);
 
 // Opens an output for writing (see above). Throws Error(kExitCantCreate).
 UniqueFile fopen_user_output(const std::string &path);
