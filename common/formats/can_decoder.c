@@ -37,7 +37,12 @@ void mpcal_can_decoder_init(struct mpcal_can_decoder *d, const struct mpcal_can_
 		mpcal_can_config_default(&d->cfg);
 	d->period_given = nominal_period_ns != 0;
 	d->nominal_period_ns = nominal_period_ns ? nominal_period_ns : DEFAULT_PERIOD_NS;
-	d->period_ns_q16 = d->nominal_period_ns << 16;
+	if (d->nominal_period_ns > UINT64_MAX >> 16) {
+		d->period_ns_q16 = UINT64_MAX; /* 2^48 ns (3.3 days) or more */
+		d->stats.time_saturated++;
+	} else {
+		d->period_ns_q16 = d->nominal_period_ns << 16;
+	}
 }
 
 void mpcal_can_decoder_set_sens_avg(struct mpcal_can_decoder *d, uint16_t sens_avg)
@@ -146,8 +151,7 @@ static void finalize(struct mpcal_can_decoder *d, struct mpcal_can_decoder_slot 
 		s.flags |= MPCAL_SF_CAN_GAP; /* a discontinuity of unknown size */
 		d->stats.gaps++;
 		d->restart_pending = false;
-	}
-	if (d->have_emitted) {
+	} else if (d->have_emitted) {
 		int32_t dd = mpcal_can_seq_diff(s.seq, d->next_seq);
 		if (dd > 0) {
 			gap = (uint32_t)dd;
@@ -160,14 +164,18 @@ static void finalize(struct mpcal_can_decoder *d, struct mpcal_can_decoder_slot 
 	d->have_emitted = true;
 	sl->used = false;
 
-	if (sl->have & MPCAL_CAN_DEC_HAVE_FD) {
-		mpcal_can_dec_ready_push(d, &s, gap); /* carries its own time */
-	} else if (d->anchored && d->have_time && !mpcal_can_dec_needs_period(d, &s) &&
-	           d->hold_count == 0 && !d->rej_valid) {
-		s.t_ns = mpcal_can_dec_time_of(d, &s);
+	/* One queue order for all: a sample goes out directly only when nothing
+	 * is held before it. An FD sample carries its own time; a classic one
+	 * waits while its time is not known. */
+	bool own_time = (sl->have & MPCAL_CAN_DEC_HAVE_FD) != 0;
+	if (d->hold_count == 0 &&
+	    (own_time || (d->anchored && d->have_time && !mpcal_can_dec_needs_period(d, &s) &&
+	                  !d->rej_valid))) {
+		if (!own_time)
+			s.t_ns = mpcal_can_dec_time_of(d, &s);
 		mpcal_can_dec_ready_push(d, &s, gap);
 	} else {
-		mpcal_can_dec_hold_push(d, &s, gap);
+		mpcal_can_dec_hold_push(d, &s, gap, own_time);
 	}
 }
 
@@ -487,7 +495,7 @@ int mpcal_can_decoder_push(struct mpcal_can_decoder *d, const struct mpcal_can_f
 		return 0;
 	struct mpcal_can_decoder_slot *sl = slot_for(d, seq);
 	const uint8_t bit = kinds[k].have;
-	if (sl->have & bit) {
+	if (sl->have & (bit | MPCAL_CAN_DEC_HAVE_FD)) { /* an FD frame is the whole sample */
 		d->stats.duplicates++;
 		return 0;
 	}

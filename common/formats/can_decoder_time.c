@@ -29,39 +29,76 @@ void mpcal_can_dec_ready_push(struct mpcal_can_decoder *d, const struct mpcal_sa
 		d->stats.no_time++;
 }
 
-uint64_t mpcal_can_dec_time_of(const struct mpcal_can_decoder *d, const struct mpcal_sample *s)
+/* ref + k * p_q16 / 2^16 ns, rounded half away from zero, saturated to
+ * 0..2^64-1 (counted). |k| <= 2^31 and p_q16 < 2^64: the whole and the
+ * fractional nanoseconds are multiplied apart, so no product overflows. */
+static uint64_t offset_time(struct mpcal_can_decoder *d, uint64_t ref, int32_t k, uint64_t p_q16)
 {
-	int64_t k = mpcal_can_seq_diff(s->seq, d->ref_seq);
+	uint64_t n = k < 0 ? (uint64_t)(-(int64_t)k) : (uint64_t)k;
+	uint64_t whole = p_q16 >> 16;
+	uint64_t frac = (n * (p_q16 & 0xFFFFu) + 0x8000u) >> 16;
+	bool fits = n == 0 || whole <= (UINT64_MAX - frac) / n;
+	uint64_t offset = fits ? n * whole + frac : UINT64_MAX;
+	if (k >= 0 && offset <= UINT64_MAX - ref)
+		return ref + offset;
+	if (k < 0 && offset <= ref)
+		return ref - offset;
+	d->stats.time_saturated++;
+	return k >= 0 ? UINT64_MAX : 0;
+}
+
+uint64_t mpcal_can_dec_time_of(struct mpcal_can_decoder *d, const struct mpcal_sample *s)
+{
 	uint64_t p = d->period_ns_q16;
 	if (!d->have_period && !d->period_given && !(s->flags & MPCAL_SF_RESAMPLED) &&
 	    d->native_period_ns_q16)
 		p = d->native_period_ns_q16;
-	/* p is ns * 2^16; split into whole and fractional ns so k * p cannot
-	 * overflow for any sequence distance. */
-	int64_t whole = k * (int64_t)(p >> 16);
-	int64_t frac = (k * (int64_t)(p & 0xFFFFu) + (k >= 0 ? 0x8000 : -0x8000)) / 65536;
-	return (uint64_t)((int64_t)d->ref_t_ns + whole + frac);
+	return offset_time(d, d->ref_t_ns, mpcal_can_seq_diff(s->seq, d->ref_seq), p);
+}
+
+void mpcal_can_dec_set_period(struct mpcal_can_decoder *d, uint64_t elapsed_ns, uint32_t samples)
+{
+	/* (elapsed << 16) / samples, in two parts so the shift cannot overflow;
+	 * a period of 2^48 ns (3.3 days) or more saturates. */
+	uint64_t q = elapsed_ns / samples, r = elapsed_ns % samples;
+	if (q > UINT64_MAX >> 16) {
+		d->period_ns_q16 = UINT64_MAX;
+		d->stats.time_saturated++;
+	} else {
+		d->period_ns_q16 = (q << 16) + (r << 16) / samples;
+	}
+}
+
+/* A sample that leaves the hold: a classic one gets its time now, an FD one
+ * has its own. */
+static void release_one(struct mpcal_can_decoder *d, bool without_time)
+{
+	struct mpcal_sample s = d->hold[d->hold_head];
+	uint32_t gap = d->hold_gap[d->hold_head];
+	bool own_time = d->hold_own_time[d->hold_head];
+	d->hold_head = (d->hold_head + 1) % MPCAL_CAN_DEC_HOLD;
+	d->hold_count--;
+	if (own_time) {
+		/* nothing to add */
+	} else if (without_time || !d->have_time) {
+		s.flags |= MPCAL_SF_NO_TIME;
+		s.t_ns = 0;
+	} else {
+		s.t_ns = mpcal_can_dec_time_of(d, &s);
+	}
+	if (!d->anchored)
+		d->relative_out = true;
+	mpcal_can_dec_ready_push(d, &s, gap);
 }
 
 void mpcal_can_dec_hold_release(struct mpcal_can_decoder *d, bool without_time)
 {
-	while (d->hold_count) {
-		struct mpcal_sample s = d->hold[d->hold_head];
-		uint32_t gap = d->hold_gap[d->hold_head];
-		d->hold_head = (d->hold_head + 1) % MPCAL_CAN_DEC_HOLD;
-		d->hold_count--;
-		if (without_time || !d->have_time) {
-			s.flags |= MPCAL_SF_NO_TIME;
-			s.t_ns = 0;
-		} else {
-			s.t_ns = mpcal_can_dec_time_of(d, &s);
-		}
-		mpcal_can_dec_ready_push(d, &s, gap);
-	}
+	while (d->hold_count)
+		release_one(d, without_time);
 }
 
 void mpcal_can_dec_hold_push(struct mpcal_can_decoder *d, const struct mpcal_sample *s,
-                             uint32_t gap)
+                             uint32_t gap, bool own_time)
 {
 	if (d->hold_count == MPCAL_CAN_DEC_HOLD) {
 		/* A whole hold buffer without the reference (or the period) it waits
@@ -69,10 +106,15 @@ void mpcal_can_dec_hold_push(struct mpcal_can_decoder *d, const struct mpcal_sam
 		 * with a reference the times use the period estimate there is,
 		 * without one they are flagged. */
 		mpcal_can_dec_hold_release(d, !(d->anchored && d->have_time));
+		if (own_time) {
+			mpcal_can_dec_ready_push(d, s, gap); /* nothing left to wait behind */
+			return;
+		}
 	}
 	uint32_t i = (d->hold_head + d->hold_count) % MPCAL_CAN_DEC_HOLD;
 	d->hold[i] = *s;
 	d->hold_gap[i] = gap;
+	d->hold_own_time[i] = own_time;
 	d->hold_count++;
 }
 
@@ -87,17 +129,36 @@ static void try_release_hold(struct mpcal_can_decoder *d)
 {
 	if (!d->anchored || !d->have_time)
 		return;
-	for (uint32_t k = 0; k < d->hold_count; k++)
-		if (mpcal_can_dec_needs_period(d,
-		                               &d->hold[(d->hold_head + k) % MPCAL_CAN_DEC_HOLD]))
+	for (uint32_t k = 0; k < d->hold_count; k++) {
+		uint32_t i = (d->hold_head + k) % MPCAL_CAN_DEC_HOLD;
+		if (!d->hold_own_time[i] && mpcal_can_dec_needs_period(d, &d->hold[i]))
 			return;
+	}
 	mpcal_can_dec_hold_release(d, false);
 }
 
+void mpcal_can_dec_mark_discontinuity(struct mpcal_can_decoder *d)
+{
+	if (d->hold_count == 0) {
+		d->restart_pending = true; /* finalize marks the next sample */
+		return;
+	}
+	struct mpcal_sample *head = &d->hold[d->hold_head];
+	d->stats.missing -= d->hold_gap[d->hold_head];
+	d->hold_gap[d->hold_head] = 0;
+	if (!(head->flags & MPCAL_SF_CAN_GAP))
+		d->stats.gaps++;
+	head->flags |= MPCAL_SF_CAN_GAP;
+}
+
 /* Moves every sequence number the decoder holds by delta (relative -> absolute
- * numbering, or a correction after a resync). */
+ * numbering, or a correction after a resync). Samples that already went out
+ * with relative numbers stay as they are: the next one starts a new count. */
 void mpcal_can_dec_shift_seqs(struct mpcal_can_decoder *d, uint32_t delta)
 {
+	if (d->relative_out && delta != 0)
+		mpcal_can_dec_mark_discontinuity(d);
+	d->relative_out = false;
 	for (unsigned i = 0; i < MPCAL_CAN_DEC_WINDOW; i++)
 		if (d->open[i].used)
 			d->open[i].s.seq += delta;
@@ -154,13 +215,7 @@ void mpcal_can_dec_use_reference(struct mpcal_can_decoder *d, uint32_t rel, uint
 			d->ref_t_ns = d->rej_t_ns;
 			d->have_period = false;
 			d->anchored = false;
-			if (d->hold_count) {
-				d->hold_gap[d->hold_head] = 0;
-				d->hold[d->hold_head].flags |= MPCAL_SF_CAN_GAP;
-				d->stats.gaps++;
-			} else {
-				d->restart_pending = true;
-			}
+			mpcal_can_dec_mark_discontinuity(d);
 			d->stats.resyncs++;
 		}
 	}
@@ -182,7 +237,7 @@ void mpcal_can_dec_use_reference(struct mpcal_can_decoder *d, uint32_t rel, uint
 	if (d->have_time) {
 		int32_t k = mpcal_can_seq_diff(seq, d->ref_seq);
 		if (k > 0 && t_ns > d->ref_t_ns) {
-			d->period_ns_q16 = ((t_ns - d->ref_t_ns) << 16) / (uint64_t)k;
+			mpcal_can_dec_set_period(d, t_ns - d->ref_t_ns, (uint32_t)k);
 			d->have_period = true;
 		}
 	}
@@ -221,9 +276,9 @@ void mpcal_can_dec_resolve_pending(struct mpcal_can_decoder *d)
 	else if (ds > (1 << 23))
 		seq -= 1u << 24;
 	uint64_t t = (d->ref_t_ns & 0xFFFFFFFF00000000ull) | d->pend_t_lo;
-	if (t + 0x80000000ull < d->ref_t_ns)
+	if (t < d->ref_t_ns && d->ref_t_ns - t > 0x80000000ull && t <= UINT64_MAX - 0x100000000ull)
 		t += 0x100000000ull;
-	else if (t > d->ref_t_ns + 0x80000000ull && t >= 0x100000000ull)
+	else if (t > d->ref_t_ns && t - d->ref_t_ns > 0x80000000ull && t >= 0x100000000ull)
 		t -= 0x100000000ull;
 	mpcal_can_dec_use_reference(d, d->pend_rel, seq, t);
 }

@@ -246,20 +246,22 @@ int mpcal_can_load_table_row(size_t row, unsigned rate_hz, double health_pages_p
 #define MPCAL_CAN_DEC_HOLD   512 /* samples held until the time is known */
 
 struct mpcal_can_decoder_stats {
-	uint64_t frames;     /* frames pushed */
-	uint64_t foreign;    /* other ids, other nodes, RTR/error frames: ignored */
-	uint64_t malformed;  /* our id but wrong length / frame type / page */
-	uint64_t duplicates; /* a frame already received for that sample */
-	uint64_t late;       /* a frame for a sample already emitted */
-	uint64_t samples;    /* samples emitted */
-	uint64_t incomplete; /* samples emitted with frames missing */
-	uint64_t gaps;       /* discontinuities in the sequence */
-	uint64_t missing;    /* samples never seen, summed over the gaps */
-	uint64_t timerefs;   /* time references used (TIMEREF + EPOCH) */
-	uint64_t resyncs;    /* a time reference disagreed with the counter-derived sequence */
-	uint64_t no_time;    /* samples emitted without a time reference (MPCAL_SF_NO_TIME) */
-	uint64_t overflow;   /* ready samples dropped because the caller did not pop */
-	uint64_t bad_refs;   /* time references that disagreed with the previous one */
+	uint64_t frames;         /* frames pushed */
+	uint64_t foreign;        /* other ids, other nodes, RTR/error frames: ignored */
+	uint64_t malformed;      /* our id but wrong length / frame type / page */
+	uint64_t duplicates;     /* a frame already received for that sample */
+	uint64_t late;           /* a frame for a sample already emitted */
+	uint64_t samples;        /* samples emitted */
+	uint64_t incomplete;     /* samples emitted with frames missing */
+	uint64_t gaps;           /* discontinuities in the sequence */
+	uint64_t missing;        /* samples never seen, summed over the gaps */
+	uint64_t timerefs;       /* time references used (TIMEREF + EPOCH) */
+	uint64_t resyncs;        /* a time reference disagreed with the counter-derived sequence */
+	uint64_t no_time;        /* samples emitted without a time reference (MPCAL_SF_NO_TIME) */
+	uint64_t overflow;       /* ready samples dropped because the caller did not pop */
+	uint64_t bad_refs;       /* time references that disagreed with the previous one */
+	uint64_t time_saturated; /* sample times beyond 0..2^64-1 ns and periods beyond
+	                          * 2^48 ns, saturated there */
 };
 
 struct mpcal_can_decoder_slot {
@@ -314,6 +316,8 @@ struct mpcal_can_decoder {
 	uint32_t hold_head, hold_count; /* complete samples waiting for the first anchor */
 	struct mpcal_sample hold[MPCAL_CAN_DEC_HOLD];
 	uint32_t hold_gap[MPCAL_CAN_DEC_HOLD];
+	bool hold_own_time[MPCAL_CAN_DEC_HOLD]; /* an FD sample: it carries its time */
+	bool relative_out; /* samples with relative numbers went out (no reference) */
 	uint32_t ready_head, ready_count;
 	struct mpcal_sample ready[MPCAL_CAN_DEC_READY_MAX];
 	uint32_t ready_gap[MPCAL_CAN_DEC_READY_MAX];
