@@ -9,6 +9,7 @@ endif()
 mpcal_add_gtest(test_formats
   SOURCES test_can_pack.cpp test_can_decoder.cpp test_dbc.cpp test_candump.cpp test_recording.cpp
           test_robustness.cpp test_can_decoder_order.cpp
+          test_can_decoder_time.cpp
   LIBS mpcal_formats
   LABELS formats)
 target_compile_definitions(test_formats PRIVATE MPCAL_FORMATS_HOST_TOOLS=${_fmt_host_tools}
