@@ -196,6 +196,14 @@ void mpcal_can_dec_use_reference(struct mpcal_can_decoder *d, uint32_t rel, uint
 		if (!d->have_period && !d->period_given && d->native_period_ns_q16)
 			p = d->native_period_ns_q16;
 		bool m = d->have_period || d->period_given;
+		if (seq == d->ref_seq && t_ns == d->ref_t_ns) {
+			d->stats.duplicates++; /* the reference in use, repeated */
+			return;
+		}
+		if (refs_consistent(seq, t_ns, d->ref_seq, d->ref_t_ns, p, m)) {
+			d->stats.late++; /* an earlier reference, overtaken by this one */
+			return;
+		}
 		if (!refs_consistent(d->ref_seq, d->ref_t_ns, seq, t_ns, p, m)) {
 			/* A reference that does not follow from the last one is either
 			 * damaged or the start of a new stream (daemon restart): take it

@@ -253,8 +253,10 @@ TEST(CanDecoder, DuplicatedFramesAreIgnored)
 	}
 	dec.flush();
 	expect_as_sent(dec, st.samples, true);
-	// Data frames of an emitted sample are "late", others "duplicates"
-	EXPECT_EQ(dec.stats().duplicates + dec.stats().late, 300u * 3u);
+	// Data frames of an emitted sample are "late", others "duplicates"; so is
+	// the reference at 200 (the one at 0 was not in use when it repeated)
+	EXPECT_EQ(dec.stats().duplicates + dec.stats().late, 300u * 3u + 1u);
+	EXPECT_EQ(dec.stats().bad_refs, 0u);
 	EXPECT_EQ(dec.stats().gaps, 0u);
 	EXPECT_EQ(dec.stats().incomplete, 0u);
 }
