@@ -266,3 +266,34 @@ TEST(CanDecoderOrder, RandomMixesOfFdAndClassicFramesKeepTheGuarantee)
 	EXPECT_GT(late_missing, 5000u);
 	EXPECT_GT(timely_total, 300u * 300u);
 }
+
+TEST(CanDecoderOrder, AFullHoldAndAWindowOfFdSamplesFitTheReadyQueue)
+{
+	// 512 native samples wait for the period; FD samples 513..516 wait for the
+	// lost 512; FD 517 pushes 513 out of the window, which releases the hold,
+	// and 514..517 follow: 517 samples become ready on one push.
+	Lcg rng(8);
+	Dec dec(cfg_of(MPCAL_CAN_CLASSIC));
+	mpcal_can_config classic = cfg_of(MPCAL_CAN_CLASSIC);
+	mpcal_can_frame ref[2];
+	ASSERT_EQ(mpcal_can_pack_timeref(0, 1000000000ull, 0, &classic, ref, 2), 2u);
+	dec.push(ref[0]);
+	dec.push(ref[1]);
+	for (uint32_t s = 0; s < MPCAL_CAN_DEC_HOLD; s++)
+		for (auto &f : pack(s, MPCAL_CAN_CLASSIC, rng))
+			if (f.id != MPCAL_CAN_ID_TIMEREF + 1 && f.id != MPCAL_CAN_ID_HEALTH + 1)
+				dec.push(f);
+	ASSERT_EQ(dec.out.samples.size(), 0u);
+	for (uint32_t s = MPCAL_CAN_DEC_HOLD + 1; s <= MPCAL_CAN_DEC_HOLD + 4; s++)
+		dec.push(pack(s, MPCAL_CAN_FDMODE, rng)[0]);
+	ASSERT_EQ(dec.out.samples.size(), 0u);
+	mpcal_can_decoder_push(dec.d.get(),
+	                       &pack(MPCAL_CAN_DEC_HOLD + 5, MPCAL_CAN_FDMODE, rng)[0]);
+	EXPECT_EQ(dec.d->ready_count, MPCAL_CAN_DEC_HOLD + 5u);
+	EXPECT_EQ(dec.stats().overflow, 0u);
+	dec.flush();
+	ASSERT_EQ(dec.out.samples.size(), MPCAL_CAN_DEC_HOLD + 5u);
+	for (uint32_t i = 0; i < dec.out.samples.size(); i++)
+		ASSERT_EQ(dec.out.samples[i].seq, i < MPCAL_CAN_DEC_HOLD ? i : i + 1) << i;
+	EXPECT_EQ(dec.out.gaps[MPCAL_CAN_DEC_HOLD], 1u);
+}

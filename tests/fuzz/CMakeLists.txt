@@ -15,6 +15,7 @@ function(mpcal_fuzz_target name)
 endfunction()
 
 mpcal_fuzz_target(fuzz_candump SOURCES fuzz_candump.c LIBS mpcal_formats)
+mpcal_fuzz_target(fuzz_can_frames SOURCES fuzz_can_frames.c LIBS mpcal_formats)
 mpcal_fuzz_target(fuzz_recording SOURCES fuzz_recording.c LIBS mpcal_formats)
 mpcal_fuzz_target(fuzz_spitrace SOURCES fuzz_spitrace.c LIBS mpcal_spitrace)
 mpcal_fuzz_target(fuzz_scenario SOURCES fuzz_scenario.c LIBS mpcal_emu)

@@ -241,7 +241,8 @@ int mpcal_can_load_table_row(size_t row, unsigned rate_hz, double health_pages_p
                              size_t size);
 
 /* ---- Decoder / reassembler (host side). Frames in, samples out, in sequence
- * order. Fixed-size state, no allocation. */
+ * order (common/formats/README.md, "Order guarantee", says exactly what it
+ * promises). Fixed-size state, bounded work per frame, no allocation. */
 #define MPCAL_CAN_DEC_WINDOW 4   /* samples kept open for late/reordered frames */
 #define MPCAL_CAN_DEC_HOLD   512 /* samples held until the time is known */
 
@@ -279,9 +280,11 @@ struct mpcal_can_decoder_slot {
 #define MPCAL_CAN_DEC_HAVE_KF_VEL 0x10u
 #define MPCAL_CAN_DEC_HAVE_KF_POS 0x20u
 #define MPCAL_CAN_DEC_HAVE_FD     0x40u
-#define MPCAL_CAN_DEC_READY_MAX   (MPCAL_CAN_DEC_WINDOW + MPCAL_CAN_DEC_HOLD)
+/* The most one push can make ready: a whole hold queue released, the sample
+ * the window made room for and the samples still open. */
+#define MPCAL_CAN_DEC_READY_MAX (MPCAL_CAN_DEC_HOLD + 1 + MPCAL_CAN_DEC_WINDOW)
 
-/* The whole state (about 110 KiB): allocate it statically or on the heap;
+/* The whole state (about 118 KiB): allocate it statically or on the heap;
  * treat it as opaque. */
 struct mpcal_can_decoder {
 	struct mpcal_can_config cfg;
@@ -336,7 +339,8 @@ int mpcal_can_decoder_push(struct mpcal_can_decoder *d, const struct mpcal_can_f
 /* End of stream: every open or held sample becomes ready. */
 void mpcal_can_decoder_flush(struct mpcal_can_decoder *d);
 /* Next ready sample, in sequence order: 1 and *out filled (and *missing_before
- * the number of samples lost just before it, may be NULL), or 0 if none. */
+ * the number of sequence numbers between it and the sample before that never
+ * come out, may be NULL), or 0 if none. */
 int mpcal_can_decoder_pop(struct mpcal_can_decoder *d, struct mpcal_sample *out,
                           uint32_t *missing_before);
 /* Gyro range (SENS_AVG register value) for rebuilding raw gyro words from
