@@ -14,6 +14,15 @@
 namespace fmt_test
 {
 
+// adisd's default CAN configuration (node 1), classic or FD.
+inline mpcal_can_config can_config(uint8_t mode = MPCAL_CAN_CLASSIC)
+{
+	mpcal_can_config c;
+	mpcal_can_config_default(&c);
+	c.mode = mode;
+	return c;
+}
+
 struct Stream {
 	std::vector<mpcal_sample> samples;
 	std::vector<mpcal_can_frame> frames;

@@ -12,6 +12,7 @@
 #include "mpcal/can_layout.h"
 #include "util.hpp"
 
+using fmt_test::can_config;
 using fmt_test::Dec;
 using fmt_test::Lcg;
 using fmt_test::make_stream;
@@ -19,13 +20,6 @@ using fmt_test::Stream;
 
 namespace
 {
-
-mpcal_can_config default_cfg()
-{
-	mpcal_can_config c;
-	mpcal_can_config_default(&c);
-	return c;
-}
 
 // What the decoder should give back for a native nominal sample: everything
 // the wire carries, raw words rebuilt (ND/EA bits are not on the wire).
@@ -75,7 +69,7 @@ void expect_as_sent(const Dec &dec, const std::vector<mpcal_sample> &sent, bool 
 
 TEST(CanDecoder, RoundTripExactOnTheGrid)
 {
-	mpcal_can_config cfg = default_cfg();
+	mpcal_can_config cfg = can_config();
 	Stream st = make_stream(0, 1000, cfg);
 	Dec dec(cfg);
 	mpcal_can_decoder_set_sens_avg(dec.d.get(), 0x0402);
@@ -91,7 +85,7 @@ TEST(CanDecoder, RoundTripExactOnTheGrid)
 
 TEST(CanDecoder, WithoutGyroRangeKeepsWireValues)
 {
-	mpcal_can_config cfg = default_cfg();
+	mpcal_can_config cfg = can_config();
 	Stream st = make_stream(0, 50, cfg);
 	Dec dec(cfg);
 	dec.decode(st.frames);
@@ -100,7 +94,7 @@ TEST(CanDecoder, WithoutGyroRangeKeepsWireValues)
 
 TEST(CanDecoder, HealthConfigPageGivesTheGyroRange)
 {
-	mpcal_can_config cfg = default_cfg();
+	mpcal_can_config cfg = can_config();
 	Lcg rng(5);
 	Dec dec(cfg, 5000000); // period given: native samples come out at once
 	mpcal_can_health h;
@@ -132,7 +126,7 @@ TEST(CanDecoder, HealthConfigPageGivesTheGyroRange)
 
 TEST(CanDecoder, CalibratedAndResampledValuesAreNotRebuilt)
 {
-	mpcal_can_config cfg = default_cfg();
+	mpcal_can_config cfg = can_config();
 	Dec dec(cfg, 5000000); // period given: native samples come out at once
 	mpcal_can_decoder_set_sens_avg(dec.d.get(), 0x0402);
 	mpcal_sample s;
@@ -163,7 +157,7 @@ TEST(CanDecoder, CalibratedAndResampledValuesAreNotRebuilt)
 
 TEST(CanDecoder, StartsMidStreamAndHoldsUntilTheTimeReference)
 {
-	mpcal_can_config cfg = default_cfg();
+	mpcal_can_config cfg = can_config();
 	Stream st = make_stream(1000, 600, cfg); // references at 1000, 1200, 1400
 	Dec dec(cfg);
 	size_t first = 0;
@@ -185,7 +179,7 @@ TEST(CanDecoder, StartsMidStreamAndHoldsUntilTheTimeReference)
 
 TEST(CanDecoder, NoTimeReferenceAtAllIsFlagged)
 {
-	mpcal_can_config cfg = default_cfg();
+	mpcal_can_config cfg = can_config();
 	Stream st = make_stream(1, 150, cfg); // 1..150: no reference
 	Dec dec(cfg);
 	for (auto &f : st.frames)
@@ -204,7 +198,7 @@ TEST(CanDecoder, NoTimeReferenceAtAllIsFlagged)
 
 TEST(CanDecoder, MissingWholeSamplesAreReportedAsAGap)
 {
-	mpcal_can_config cfg = default_cfg();
+	mpcal_can_config cfg = can_config();
 	Stream st = make_stream(0, 400, cfg);
 	Dec dec(cfg);
 	dec.decode_only(
@@ -222,7 +216,7 @@ TEST(CanDecoder, MissingWholeSamplesAreReportedAsAGap)
 
 TEST(CanDecoder, MissingFrameMakesAnIncompleteSample)
 {
-	mpcal_can_config cfg = default_cfg();
+	mpcal_can_config cfg = can_config();
 	Stream st = make_stream(0, 20, cfg);
 	Dec dec(cfg);
 	dec.decode_only(st, [](uint32_t seq, const mpcal_can_frame &f) {
@@ -243,7 +237,7 @@ TEST(CanDecoder, MissingFrameMakesAnIncompleteSample)
 
 TEST(CanDecoder, DuplicatedFramesAreIgnored)
 {
-	mpcal_can_config cfg = default_cfg();
+	mpcal_can_config cfg = can_config();
 	Stream st = make_stream(0, 300, cfg);
 	Dec dec(cfg);
 	mpcal_can_decoder_set_sens_avg(dec.d.get(), 0x0402);
@@ -263,7 +257,7 @@ TEST(CanDecoder, DuplicatedFramesAreIgnored)
 
 TEST(CanDecoder, ReorderedFramesWithinAndAcrossSamples)
 {
-	mpcal_can_config cfg = default_cfg();
+	mpcal_can_config cfg = can_config();
 	Stream st = make_stream(0, 100, cfg);
 	// Swap ACCEL and GYRO of each sample, and move the GYRO of sample 50
 	// after the ACCEL of sample 52.
@@ -299,7 +293,7 @@ TEST(CanDecoder, ReorderedFramesWithinAndAcrossSamples)
 
 TEST(CanDecoder, SequenceWrapsAt32Bits)
 {
-	mpcal_can_config cfg = default_cfg();
+	mpcal_can_config cfg = can_config();
 	cfg.timeref_every = 100;
 	// References fall where seq % 100 == 0, which is irregular across the
 	// wrap (2^32 % 100 = 96): spacing 96 there, still under 255.
@@ -318,7 +312,7 @@ TEST(CanDecoder, SequenceWrapsAt32Bits)
 
 TEST(CanDecoder, Sequence24BitBoundaryAndLostEpochPages)
 {
-	mpcal_can_config cfg = default_cfg();
+	mpcal_can_config cfg = can_config();
 	uint32_t seq0 = (0x00FFFF00u / 200u) * 200u - 600u;
 	ASSERT_EQ(seq0 % 200u, 0u);
 	Stream st = make_stream(seq0, 2000, cfg, 0xFFFF0000ull); // time crosses 2^32 ns too
@@ -347,7 +341,7 @@ TEST(CanDecoder, NativeRatePeriodFromTheReferences)
 {
 	// 204.8 Hz: period 4882812.5 ns. Time stamps t0 + floor(k * P); the
 	// decoder measures the period between references and interpolates.
-	mpcal_can_config cfg = default_cfg();
+	mpcal_can_config cfg = can_config();
 	Lcg rng(3);
 	Dec dec(cfg); // no period given: native samples wait for the measured one
 	std::vector<uint64_t> truth;
@@ -375,7 +369,7 @@ TEST(CanDecoder, NativeStreamEndingBeforeTheSecondReferenceUsesTheSensorPeriod)
 	// 150 native samples, one reference: the period cannot be measured, so
 	// the HEALTH CONFIG page's SMPL_PRD (0x07: 8 base periods of 0.61035 ms)
 	// gives it.
-	mpcal_can_config cfg = default_cfg();
+	mpcal_can_config cfg = can_config();
 	Lcg rng(8);
 	Dec dec(cfg);
 	mpcal_can_health h;
@@ -410,7 +404,7 @@ TEST(CanDecoder, NativeStreamEndingBeforeTheSecondReferenceUsesTheSensorPeriod)
 
 TEST(CanDecoder, LongOutageIsResynchronisedByTheNextReference)
 {
-	mpcal_can_config cfg = default_cfg();
+	mpcal_can_config cfg = can_config();
 	Stream st = make_stream(0, 1000, cfg);
 	Dec dec(cfg);
 	// 300 samples lost
@@ -431,7 +425,7 @@ TEST(CanDecoder, LongOutageIsResynchronisedByTheNextReference)
 
 TEST(CanDecoder, FdStream)
 {
-	mpcal_can_config cfg = default_cfg();
+	mpcal_can_config cfg = can_config();
 	cfg.mode = MPCAL_CAN_FDMODE;
 	Lcg rng(11);
 	Dec dec(cfg);
@@ -475,7 +469,7 @@ TEST(CanDecoder, FdStream)
 
 TEST(CanDecoder, ForeignAndMalformedFrames)
 {
-	mpcal_can_config cfg = default_cfg();
+	mpcal_can_config cfg = can_config();
 	Dec dec(cfg);
 	mpcal_can_frame f;
 	std::memset(&f, 0, sizeof(f));
@@ -514,7 +508,7 @@ TEST(CanDecoder, RoundTripExtremesThroughTheWire)
 {
 	// Calibrated values at and beyond the int16 range: clamped values come
 	// back at the range limit with MPCAL_SF_WIRE_SAT.
-	mpcal_can_config cfg = default_cfg();
+	mpcal_can_config cfg = can_config();
 	cfg.send_kf = true;
 	Dec dec(cfg, 5000000); // period given: native samples come out at once
 	const int32_t vals[] = {INT32_MIN, -16383500, -16383750, -1,       0,        1,
@@ -557,10 +551,10 @@ TEST(CanDecoder, RoundTripExtremesThroughTheWire)
 
 TEST(CanDecoder, NodeIdZeroLearnsTheNode)
 {
-	mpcal_can_config cfg = default_cfg();
+	mpcal_can_config cfg = can_config();
 	cfg.node_id = 7;
 	Stream st = make_stream(0, 450, cfg);
-	mpcal_can_config any = default_cfg();
+	mpcal_can_config any = can_config();
 	any.node_id = 0;
 	Dec dec(any);
 	// another node's TPDO4 before ours must not be taken for adisd
@@ -584,7 +578,7 @@ TEST(CanDecoder, NodeIdZeroLearnsTheNode)
 
 TEST(CanDecoder, DamagedTimeReferenceIsRejected)
 {
-	mpcal_can_config cfg = default_cfg();
+	mpcal_can_config cfg = can_config();
 	Stream st = make_stream(0, 1000, cfg);
 	for (size_t i = 0; i < st.frames.size(); i++)
 		if (st.frame_seq[i] == 400 && st.frames[i].id == 0x481)
@@ -606,7 +600,7 @@ TEST(CanDecoder, DamagedTimeReferenceIsRejected)
 TEST(CanDecoder, DaemonRestartIsFollowed)
 {
 	// adisd restarts: the sequence starts again at 0, the board clock goes on.
-	mpcal_can_config cfg = default_cfg();
+	mpcal_can_config cfg = can_config();
 	Stream a = make_stream(0, 1000, cfg, 1000000000ull);
 	Stream b = make_stream(0, 1000, cfg, 1000000000ull + 1000 * 5000000ull + 3000000000ull,
 	                       5000000ull, 2);

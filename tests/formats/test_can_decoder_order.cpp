@@ -5,46 +5,48 @@
 #include <algorithm>
 #include <cstdlib>
 #include <cstring>
+#include <initializer_list>
+#include <utility>
 #include <vector>
 
 #include "can_stream.hpp"
 #include "mpcal/can_layout.h"
 #include "util.hpp"
 
+using fmt_test::can_config;
 using fmt_test::Dec;
 using fmt_test::Lcg;
 
 namespace
 {
 
-mpcal_can_config cfg_of(uint8_t mode)
-{
-	mpcal_can_config c;
-	mpcal_can_config_default(&c);
-	c.mode = mode;
-	return c;
-}
-
 std::vector<mpcal_can_frame> pack(uint32_t seq, uint8_t mode, Lcg &rng)
 {
 	mpcal_sample s = fmt_test::native_sample(seq, 1000000000ull + 5000000ull * seq, rng);
-	mpcal_can_config c = cfg_of(mode);
+	mpcal_can_config c = can_config(mode);
 	mpcal_can_frame f[MPCAL_CAN_MAX_FRAMES_PER_SAMPLE];
 	size_t n = mpcal_can_pack_sample(&s, &c, f, MPCAL_CAN_MAX_FRAMES_PER_SAMPLE);
 	return std::vector<mpcal_can_frame>(f, f + n);
+}
+
+// Samples (sequence number, mode) pushed in this order, then the end.
+Dec decode_samples(std::initializer_list<std::pair<uint32_t, uint8_t>> samples)
+{
+	Lcg rng(1);
+	Dec dec(can_config(), 5000000);
+	for (const auto &sm : samples)
+		for (auto &f : pack(sm.first, sm.second, rng))
+			dec.push(f);
+	dec.flush();
+	return dec;
 }
 
 } // namespace
 
 TEST(CanDecoderOrder, FdSampleAfterAHeldClassicSampleWaitsItsTurn)
 {
-	Lcg rng(1);
-	Dec dec(cfg_of(MPCAL_CAN_CLASSIC), 5000000);
-	for (auto &f : pack(1, MPCAL_CAN_CLASSIC, rng))
-		dec.push(f);
-	for (auto &f : pack(4, MPCAL_CAN_FDMODE, rng))
-		dec.push(f);
-	dec.flush();
+	// Classic 1 waits for a reference; FD 4 must not overtake it.
+	Dec dec = decode_samples({{1, MPCAL_CAN_CLASSIC}, {4, MPCAL_CAN_FDMODE}});
 	ASSERT_EQ(dec.out.samples.size(), 2u);
 	EXPECT_EQ(dec.out.samples[0].seq, 1u);
 	EXPECT_EQ(dec.out.gaps[0], 0u);
@@ -54,16 +56,10 @@ TEST(CanDecoderOrder, FdSampleAfterAHeldClassicSampleWaitsItsTurn)
 
 TEST(CanDecoderOrder, ClassicSamplesWithinTheWindowOfAnFdSampleComeOut)
 {
-	Lcg rng(1);
-	Dec dec(cfg_of(MPCAL_CAN_CLASSIC), 5000000);
-	for (auto &f : pack(1, MPCAL_CAN_CLASSIC, rng))
-		dec.push(f);
-	for (auto &f : pack(4, MPCAL_CAN_FDMODE, rng))
-		dec.push(f);
-	for (uint32_t s = 2; s <= 3; s++)
-		for (auto &f : pack(s, MPCAL_CAN_CLASSIC, rng))
-			dec.push(f);
-	dec.flush();
+	Dec dec = decode_samples({{1, MPCAL_CAN_CLASSIC},
+	                          {4, MPCAL_CAN_FDMODE},
+	                          {2, MPCAL_CAN_CLASSIC},
+	                          {3, MPCAL_CAN_CLASSIC}});
 	ASSERT_EQ(dec.out.samples.size(), 4u);
 	for (uint32_t i = 0; i < 4; i++) {
 		EXPECT_EQ(dec.out.samples[i].seq, i + 1) << i;
@@ -76,7 +72,7 @@ TEST(CanDecoderOrder, FramesLaterThanTheWindowAreLateAndTheirSampleMissing)
 	// Sample 3's classic frames come after FD samples 4..8: its place was
 	// passed (4 samples ahead), so it never comes out; sample 4 counts it.
 	Lcg rng(2);
-	Dec dec(cfg_of(MPCAL_CAN_CLASSIC), 5000000);
+	Dec dec(can_config(MPCAL_CAN_CLASSIC), 5000000);
 	for (uint32_t s = 0; s <= 2; s++)
 		for (auto &f : pack(s, MPCAL_CAN_FDMODE, rng))
 			dec.push(f);
@@ -124,11 +120,11 @@ Trial make_trial(uint64_t seed, uint32_t n)
 	Lcg rng(seed);
 	Trial t;
 	const uint32_t starts[] = {0u, 0xFFFFFF00u, 0x00FFFF80u, rng.next()};
-	mpcal_can_config classic = cfg_of(MPCAL_CAN_CLASSIC);
+	mpcal_can_config classic = can_config(MPCAL_CAN_CLASSIC);
 	const uint16_t every[] = {1, 7, 50, 200};
 	classic.timeref_every = every[rng.next() % 4];
 	classic.temp_every = static_cast<uint16_t>(rng.next() % 3);
-	mpcal_can_config fd = cfg_of(MPCAL_CAN_FDMODE);
+	mpcal_can_config fd = can_config(MPCAL_CAN_FDMODE);
 	bool first_fd = rng.next() % 2;
 	t.seq0 = starts[rng.next() % 4];
 	if (!first_fd) // a classic first sample carries the first reference
@@ -208,7 +204,7 @@ TEST(CanDecoderOrder, RandomMixesOfFdAndClassicFramesKeepTheGuarantee)
 	for (uint64_t seed = 1; seed <= 300; seed++) {
 		SCOPED_TRACE(seed);
 		Trial t = make_trial(seed, 400);
-		Dec dec(cfg_of(MPCAL_CAN_CLASSIC));
+		Dec dec(can_config(MPCAL_CAN_CLASSIC));
 		for (const Wire &w : t.wire)
 			dec.push(w.f);
 		dec.flush();
@@ -273,8 +269,8 @@ TEST(CanDecoderOrder, AFullHoldAndAWindowOfFdSamplesFitTheReadyQueue)
 	// lost 512; FD 517 pushes 513 out of the window, which releases the hold,
 	// and 514..517 follow: 517 samples become ready on one push.
 	Lcg rng(8);
-	Dec dec(cfg_of(MPCAL_CAN_CLASSIC));
-	mpcal_can_config classic = cfg_of(MPCAL_CAN_CLASSIC);
+	Dec dec(can_config(MPCAL_CAN_CLASSIC));
+	mpcal_can_config classic = can_config(MPCAL_CAN_CLASSIC);
 	mpcal_can_frame ref[2];
 	ASSERT_EQ(mpcal_can_pack_timeref(0, 1000000000ull, 0, &classic, ref, 2), 2u);
 	dec.push(ref[0]);

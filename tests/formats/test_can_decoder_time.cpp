@@ -11,6 +11,7 @@
 #include "mpcal/can_layout.h"
 #include "util.hpp"
 
+using fmt_test::can_config;
 using fmt_test::Dec;
 using fmt_test::Lcg;
 
@@ -19,17 +20,10 @@ namespace
 
 constexpr uint64_t kMax = UINT64_MAX;
 
-mpcal_can_config classic_cfg()
-{
-	mpcal_can_config c;
-	mpcal_can_config_default(&c);
-	return c;
-}
-
 // TIMEREF + EPOCH naming sequence seq at board time t_ns.
 void push_reference(Dec &dec, uint32_t seq, uint64_t t_ns, bool with_epoch = true)
 {
-	mpcal_can_config cfg = classic_cfg();
+	mpcal_can_config cfg = can_config();
 	mpcal_can_frame f[2];
 	ASSERT_EQ(mpcal_can_pack_timeref(seq, t_ns, 0, &cfg, f, 2), 2u);
 	dec.push(f[0]);
@@ -41,7 +35,7 @@ void push_reference(Dec &dec, uint32_t seq, uint64_t t_ns, bool with_epoch = tru
 // wire; the decoder derives it from the reference).
 void push_sample(Dec &dec, uint32_t seq, Lcg &rng)
 {
-	mpcal_can_config cfg = classic_cfg();
+	mpcal_can_config cfg = can_config();
 	mpcal_sample s = fmt_test::native_sample(seq, 0, rng);
 	mpcal_can_frame f[MPCAL_CAN_MAX_FRAMES_PER_SAMPLE];
 	size_t n = mpcal_can_pack_sample(&s, &cfg, f, MPCAL_CAN_MAX_FRAMES_PER_SAMPLE);
@@ -57,7 +51,7 @@ TEST(CanDecoderTime, ReferenceAtOrAbove2To63ThenASampleBeforeIt)
 	for (uint64_t t_ref : {1ull << 63, (1ull << 63) + 1000000ull, kMax - 4000000ull}) {
 		SCOPED_TRACE(t_ref);
 		Lcg rng(3);
-		Dec dec(classic_cfg(), 5000000);
+		Dec dec(can_config(), 5000000);
 		push_reference(dec, 100, t_ref);
 		push_sample(dec, 99, rng);
 		push_sample(dec, 100, rng);
@@ -77,7 +71,7 @@ TEST(CanDecoderTime, ReferenceAtOrAbove2To63ThenASampleBeforeIt)
 TEST(CanDecoderTime, TimesBeyondTheRangeSaturateAndAreCounted)
 {
 	Lcg rng(4);
-	Dec low(classic_cfg(), 5000000);
+	Dec low(can_config(), 5000000);
 	push_reference(low, 10, 1000);
 	push_sample(low, 9, rng); // 4999000 ns before 0
 	push_sample(low, 10, rng);
@@ -87,7 +81,7 @@ TEST(CanDecoderTime, TimesBeyondTheRangeSaturateAndAreCounted)
 	EXPECT_EQ(low.out.samples[1].t_ns, 1000u);
 	EXPECT_EQ(low.stats().time_saturated, 1u);
 
-	Dec high(classic_cfg(), 5000000);
+	Dec high(can_config(), 5000000);
 	push_reference(high, 10, kMax - 1000);
 	push_sample(high, 10, rng);
 	push_sample(high, 11, rng);
@@ -126,7 +120,7 @@ TEST(CanDecoderTime, EveryReferencePeriodAndDistanceAgainstWideArithmetic)
 					SCOPED_TRACE(testing::Message()
 					             << "seq " << ref_seq << " ref " << t_ref
 					             << " period " << period << " k " << k);
-					Dec dec(classic_cfg(), period);
+					Dec dec(can_config(), period);
 					push_reference(dec, ref_seq, t_ref);
 					uint32_t seq = ref_seq + static_cast<uint32_t>(k);
 					push_sample(dec, seq, rng);
@@ -161,7 +155,7 @@ TEST(CanDecoderTime, PeriodMeasuredOverDaysBetweenReferences)
 	// measured period is exact, however far the references lie apart.
 	const uint64_t period = 1ull << 42, t0 = 1ull << 62;
 	Lcg rng(5);
-	Dec dec(classic_cfg(), period);
+	Dec dec(can_config(), period);
 	push_reference(dec, 0, t0);
 	for (uint32_t s = 0; s < 256; s++)
 		push_sample(dec, s, rng);
@@ -178,7 +172,7 @@ TEST(CanDecoderTime, PeriodMeasuredOverDaysBetweenReferences)
 	EXPECT_EQ(dec.d->period_ns_q16, period << 16);
 
 	// 2^49 ns over 2 samples: 2^48 ns per sample saturates the period.
-	Dec far(classic_cfg(), (1ull << 48) - 1);
+	Dec far(can_config(), (1ull << 48) - 1);
 	push_reference(far, 0, 0);
 	push_sample(far, 0, rng);
 	push_sample(far, 1, rng);
@@ -199,7 +193,7 @@ TEST(CanDecoderTime, LostEpochPageBridgedNearTheTopOfTheRange)
 	// follow from the first one, also where the next 2^32 would not fit.
 	const uint64_t t0 = kMax - (1ull << 30);
 	Lcg rng(6);
-	Dec dec(classic_cfg(), 5000000);
+	Dec dec(can_config(), 5000000);
 	push_reference(dec, 1000, t0);
 	for (uint32_t s = 1000; s < 1100; s++)
 		push_sample(dec, s, rng);
