@@ -242,25 +242,28 @@ int mpcal_can_load_table_row(size_t row, unsigned rate_hz, double health_pages_p
                              size_t size);
 
 /* ---- Decoder / reassembler (host side). Frames in, samples out, in sequence
- * order. Fixed-size state, no allocation. */
+ * order (common/formats/README.md, "Order guarantee", says exactly what it
+ * promises). Fixed-size state, bounded work per frame, no allocation. */
 #define MPCAL_CAN_DEC_WINDOW 4   /* samples kept open for late/reordered frames */
 #define MPCAL_CAN_DEC_HOLD   512 /* samples held until the time is known */
 
 struct mpcal_can_decoder_stats {
-	uint64_t frames;     /* frames pushed */
-	uint64_t foreign;    /* other ids, other nodes, RTR/error frames: ignored */
-	uint64_t malformed;  /* our id but wrong length / frame type / page */
-	uint64_t duplicates; /* a frame already received for that sample */
-	uint64_t late;       /* a frame for a sample already emitted */
-	uint64_t samples;    /* samples emitted */
-	uint64_t incomplete; /* samples emitted with frames missing */
-	uint64_t gaps;       /* discontinuities in the sequence */
-	uint64_t missing;    /* samples never seen, summed over the gaps */
-	uint64_t timerefs;   /* time references used (TIMEREF + EPOCH) */
-	uint64_t resyncs;    /* a time reference disagreed with the counter-derived sequence */
-	uint64_t no_time;    /* samples emitted without a time reference (MPCAL_SF_NO_TIME) */
-	uint64_t overflow;   /* ready samples dropped because the caller did not pop */
-	uint64_t bad_refs;   /* time references that disagreed with the previous one */
+	uint64_t frames;         /* frames pushed */
+	uint64_t foreign;        /* other ids, other nodes, RTR/error frames: ignored */
+	uint64_t malformed;      /* our id but wrong length / frame type / page */
+	uint64_t duplicates;     /* a frame already received for that sample */
+	uint64_t late;           /* a frame for a sample already emitted */
+	uint64_t samples;        /* samples emitted */
+	uint64_t incomplete;     /* samples emitted with frames missing */
+	uint64_t gaps;           /* discontinuities in the sequence */
+	uint64_t missing;        /* samples never seen, summed over the gaps */
+	uint64_t timerefs;       /* time references used (TIMEREF + EPOCH) */
+	uint64_t resyncs;        /* a time reference disagreed with the counter-derived sequence */
+	uint64_t no_time;        /* samples emitted without a time reference (MPCAL_SF_NO_TIME) */
+	uint64_t overflow;       /* ready samples dropped because the caller did not pop */
+	uint64_t bad_refs;       /* time references that disagreed with the previous one */
+	uint64_t time_saturated; /* sample times beyond 0..2^64-1 ns and periods beyond
+	                          * 2^48 ns, saturated there */
 };
 
 struct mpcal_can_decoder_slot {
@@ -278,9 +281,11 @@ struct mpcal_can_decoder_slot {
 #define MPCAL_CAN_DEC_HAVE_KF_VEL 0x10u
 #define MPCAL_CAN_DEC_HAVE_KF_POS 0x20u
 #define MPCAL_CAN_DEC_HAVE_FD     0x40u
-#define MPCAL_CAN_DEC_READY_MAX   (MPCAL_CAN_DEC_WINDOW + MPCAL_CAN_DEC_HOLD)
+/* The most one push can make ready: a whole hold queue released, the sample
+ * the window made room for and the samples still open. */
+#define MPCAL_CAN_DEC_READY_MAX (MPCAL_CAN_DEC_HOLD + 1 + MPCAL_CAN_DEC_WINDOW)
 
-/* The whole state (about 110 KiB): allocate it statically or on the heap;
+/* The whole state (about 118 KiB): allocate it statically or on the heap;
  * treat it as opaque. */
 struct mpcal_can_decoder {
 	struct mpcal_can_config cfg;
@@ -315,6 +320,8 @@ struct mpcal_can_decoder {
 	uint32_t hold_head, hold_count; /* complete samples waiting for the first anchor */
 	struct mpcal_sample hold[MPCAL_CAN_DEC_HOLD];
 	uint32_t hold_gap[MPCAL_CAN_DEC_HOLD];
+	bool hold_own_time[MPCAL_CAN_DEC_HOLD]; /* an FD sample: it carries its time */
+	bool relative_out; /* samples with relative numbers went out (no reference) */
 	uint32_t ready_head, ready_count;
 	struct mpcal_sample ready[MPCAL_CAN_DEC_READY_MAX];
 	uint32_t ready_gap[MPCAL_CAN_DEC_READY_MAX];
@@ -333,7 +340,8 @@ int mpcal_can_decoder_push(struct mpcal_can_decoder *d, const struct mpcal_can_f
 /* End of stream: every open or held sample becomes ready. */
 void mpcal_can_decoder_flush(struct mpcal_can_decoder *d);
 /* Next ready sample, in sequence order: 1 and *out filled (and *missing_before
- * the number of samples lost just before it, may be NULL), or 0 if none. */
+ * the number of sequence numbers between it and the sample before that never
+ * come out, may be NULL), or 0 if none. */
 int mpcal_can_decoder_pop(struct mpcal_can_decoder *d, struct mpcal_sample *out,
                           uint32_t *missing_before);
 /* Gyro range (SENS_AVG register value) for rebuilding raw gyro words from
