@@ -39,7 +39,7 @@ pkgs_cross_armhf=(gcc-arm-linux-gnueabihf g++-arm-linux-gnueabihf pkgconf:armhf
 missing_packages() {
 	local p
 	for p in "$@"; do
-		dpkg-query -W -f='${Status}\n' "$p" 2>/dev/null | grep -q '^install ok installed$' || echo "$p"
+		[ "$(dpkg-query -W -f='${Status}' "$p" 2>/dev/null)" = "install ok installed" ] || echo "$p"
 	done
 }
 
@@ -50,7 +50,7 @@ ensure_packages() {
 	log "installing Debian packages: ${missing[*]}"
 	local arch
 	for arch in $(printf '%s\n' "${missing[@]}" | sed -n 's/.*:\(arm64\|armhf\)$/\1/p' | sort -u); do
-		dpkg --print-foreign-architectures | grep -qx "$arch" || as_root dpkg --add-architecture "$arch"
+		grep -qx "$arch" <<<"$(dpkg --print-foreign-architectures)" || as_root dpkg --add-architecture "$arch"
 	done
 	# Another apt-get (an unattended upgrade, a second setup) may hold the locks:
 	# wait for them, and retry a failed download, instead of giving up.

@@ -83,7 +83,7 @@ need apt-get apt
 need dpkg-deb dpkg
 need make make
 need gcc-12 gcc-12
-[ -x /bin/busybox ] && file -b /bin/busybox 2>/dev/null | grep -q dynamic && missing+=(busybox-static)
+[ -x /bin/busybox ] && grep -q dynamic <<<"$(file -b /bin/busybox 2>/dev/null)" && missing+=(busybox-static)
 if [ ${#missing[@]} -gt 0 ]; then
 	skip "host packages missing: apt-get install --no-install-recommends $(printf '%s\n' "${missing[@]}" | sort -u | tr '\n' ' ')"
 fi
