@@ -57,7 +57,9 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 	try {
 		mpcal::parse_text(reinterpret_cast<const char *>(data) + 1, size - 1, "fuzz.csv",
 		                  o.text, mpcal::resolve_units(o.units));
-	} catch (const mpcal::InputError &) {
+	} catch (const mpcal::Error &) {
+		// bad input (65) or a usage error such as a session without time column or
+		// --rate (64): the messages mpcal prints; anything else escaping is a finding
 	}
 	return 0;
 }
