@@ -8,6 +8,7 @@
 #include <time.h>
 
 #include "mpcal/adis16350_emu.h"
+#include "mpcal/cpu_time.h"
 #include "mpcal/sample.h"
 
 static void usage(FILE *f)
@@ -45,19 +46,6 @@ static int parse_u16(const char *s, uint16_t *out)
 		return -1;
 	*out = (uint16_t)v;
 	return 0;
-}
-
-static double cpu_seconds(void)
-{
-	struct timespec ts;
-	clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
-	return (double)ts.tv_sec + (double)ts.tv_nsec * 1e-9;
-}
-
-static int cmp_double(const void *a, const void *b)
-{
-	const double x = *(const double *)a, y = *(const double *)b;
-	return x < y ? -1 : x > y;
 }
 
 int main(int argc, char **argv)
@@ -176,17 +164,17 @@ int main(int argc, char **argv)
 			struct adis_emu *e = adis_emu_create(sc, seed + (uint64_t)r);
 			struct adis_emu_sample s;
 			uint64_t k = 0, sink = 0;
-			const double t0 = cpu_seconds();
+			const double t0 = mpcal_cpu_seconds();
 			while (adis_emu_next_sample(e, &s) == 1) {
 				sink += s.out[ADIS_EMU_OUT_ZACCL];
 				k++;
 			}
-			const double dt = cpu_seconds() - t0;
+			const double dt = mpcal_cpu_seconds() - t0;
 			rates[r] = (double)k / dt;
 			n = k + (sink & 0);
 			adis_emu_destroy(e);
 		}
-		qsort(rates, (size_t)bench, sizeof rates[0], cmp_double);
+		qsort(rates, (size_t)bench, sizeof rates[0], mpcal_compare_doubles);
 		printf(
 		    "adis-emu bench: %s, %llu samples per run, %d runs: median %.0f samples/s CPU "
 		    "(min %.0f, max %.0f)\n",

@@ -7,19 +7,7 @@
 #include <time.h>
 
 #include "mpcal/adis16350_emu.h"
-
-static double cpu_s(void)
-{
-	struct timespec ts;
-	clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
-	return (double)ts.tv_sec + (double)ts.tv_nsec * 1e-9;
-}
-
-static int cmp(const void *a, const void *b)
-{
-	const double x = *(const double *)a, y = *(const double *)b;
-	return x < y ? -1 : x > y;
-}
+#include "mpcal/cpu_time.h"
 
 int main(int argc, char **argv)
 {
@@ -45,17 +33,17 @@ int main(int argc, char **argv)
 		struct adis_emu *e = adis_emu_create(sc, (uint64_t)r + 1);
 		struct adis_emu_sample s;
 		n = 0;
-		double t0 = cpu_s();
+		double t0 = mpcal_cpu_seconds();
 		while (adis_emu_next_sample(e, &s) == 1) {
 			sink += s.out[ADIS_EMU_OUT_ZACCL];
 			n++;
 		}
-		fast[r] = (double)n / (cpu_s() - t0);
+		fast[r] = (double)n / (mpcal_cpu_seconds() - t0);
 		adis_emu_destroy(e);
 
 		e = adis_emu_create(sc, (uint64_t)r + 1);
 		uint64_t t = 0, edge, k = 0;
-		t0 = cpu_s();
+		t0 = mpcal_cpu_seconds();
 		while (adis_emu_drdy_next_edge(e, t, &edge) == 0) {
 			t = edge + 10000;
 			for (int i = 0; i <= ADIS_EMU_OUT_COUNT; i++) {
@@ -66,11 +54,11 @@ int main(int argc, char **argv)
 			}
 			k++;
 		}
-		spi[r] = (double)k / (cpu_s() - t0);
+		spi[r] = (double)k / (mpcal_cpu_seconds() - t0);
 		adis_emu_destroy(e);
 	}
-	qsort(fast, (size_t)runs, sizeof fast[0], cmp);
-	qsort(spi, (size_t)runs, sizeof spi[0], cmp);
+	qsort(fast, (size_t)runs, sizeof fast[0], mpcal_compare_doubles);
+	qsort(spi, (size_t)runs, sizeof spi[0], mpcal_compare_doubles);
 	printf("scenario %s: %llu samples per run, %d runs\n", sc->name, n, runs);
 	printf("physics path: median %.0f samples/s CPU (min %.0f, max %.0f)\n", fast[runs / 2],
 	       fast[0], fast[runs - 1]);
