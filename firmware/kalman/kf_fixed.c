@@ -433,47 +433,74 @@ void kf_fixed_update(struct kf_fixed *kf, const int32_t accel_in[3], struct kf_f
 	}
 }
 
+/* One of the two 62-bit conversions (vel, pos), its constants copied out of the
+ * filter: the stores of the results could alias the filter's members as far as
+ * the compiler knows, which would reload every constant for every axis. */
+struct si_conv {
+	int64_t lim, mul;
+#ifdef MPCAL_FX_NATIVE_I128
+	mpcal_fx_n128 rnd;
+#else
+	struct mpcal_i128 rnd;
+#endif
+	unsigned pre, shift;
+};
+
+static inline struct si_conv si_conv_of(const struct kf_fixed *kf, int j)
+{
+	struct si_conv c;
+	c.lim = kf->si_lim[j];
+	c.mul = kf->par.si_mul[j];
+#ifdef MPCAL_FX_NATIVE_I128
+	c.rnd =
+	    (mpcal_fx_n128)(((mpcal_fx_u128)(uint64_t)kf->si_rnd_hi[j] << 64) | kf->si_rnd_lo[j]);
+#else
+	c.rnd.lo = kf->si_rnd_lo[j];
+	c.rnd.hi = kf->si_rnd_hi[j];
+#endif
+	c.pre = kf->par.si_pre[j];
+	c.shift = kf->par.si_shift[j];
+	return c;
+}
+
 /* round(x * 2^pre * mul / 2^(64 + sh)) saturated to int32, ties up: the high
  * word of the product plus the rounding constant, shifted (see struct
- * kf_params; lim and the constant from si_setup) */
-static inline int32_t hi_word_sat32(const struct kf_fixed *kf, int j, int64_t x, uint32_t *sat)
+ * kf_params; lim and the constant from si_setup); *sat set when saturated */
+static inline int32_t hi_word_sat32(const struct si_conv *c, int64_t x, uint32_t *sat)
 {
-	if (x >= kf->si_lim[j] || x <= -kf->si_lim[j]) {
+	if (x >= c->lim || x <= -c->lim) {
 		/* beyond 2^31 by far: f >= 2^(pre - 3) */
-		mpcal_fx_note_sat(sat);
+		*sat = 1;
 		return x < 0 ? INT32_MIN : INT32_MAX;
 	}
-	const int64_t xs = x * (INT64_C(1) << kf->par.si_pre[j]); /* |xs| < 2^62 */
+	const int64_t xs = x * (INT64_C(1) << c->pre); /* |xs| < 2^62 */
 	int64_t hi;
 #ifdef MPCAL_FX_NATIVE_I128
-	const mpcal_fx_n128 p =
-	    (mpcal_fx_n128)xs * kf->par.si_mul[j] +
-	    (mpcal_fx_n128)(((mpcal_fx_u128)(uint64_t)kf->si_rnd_hi[j] << 64) | kf->si_rnd_lo[j]);
-	hi = (int64_t)(p >> 64);
+	hi = (int64_t)(((mpcal_fx_n128)xs * c->mul + c->rnd) >> 64);
 #else
-	struct mpcal_i128 p = mpcal_i128_mul64(xs, kf->par.si_mul[j]);
-	struct mpcal_i128 rnd;
-	rnd.lo = kf->si_rnd_lo[j];
-	rnd.hi = kf->si_rnd_hi[j];
-	p = mpcal_i128_add_bounded(p, rnd); /* |p| < 2^124 */
-	hi = p.hi;
+	hi = mpcal_i128_add_bounded(mpcal_i128_mul64(xs, c->mul), c->rnd).hi; /* |p| < 2^124 */
 #endif
-	return mpcal_fx_sat32(hi >> kf->par.si_shift[j], sat); /* |hi| < 2^61 */
+	return mpcal_fx_sat32(hi >> c->shift, sat); /* |hi| < 2^61 */
 }
 
 static inline uint32_t micro_si(const struct kf_fixed *kf, const int32_t acc_q4[3],
                                 const int64_t v[3], const int64_t x[3], int32_t acc[3],
                                 int32_t vel[3], int32_t pos[3])
 {
+	const struct si_conv cv = si_conv_of(kf, 0), cp = si_conv_of(kf, 1);
+	const int32_t am = kf->par.si_acc_mul;
+	const unsigned as = kf->par.si_acc_shift;
 	uint32_t flags = 0;
 	for (int i = 0; i < 3; i++) {
 		uint32_t s0 = 0, s1 = 0, s2 = 0;
-		acc[i] = mpcal_fx_mul32x32_sat32(acc_q4[i], kf->par.si_acc_mul,
-		                                 kf->par.si_acc_shift, &s0);
-		vel[i] = hi_word_sat32(kf, 0, v[i], &s1);
-		pos[i] = hi_word_sat32(kf, 1, x[i], &s2);
-		flags |= (s0 ? KF_FLAG_ACC(i) : 0u) | (s1 ? KF_FLAG_VEL(i) : 0u) |
-		         (s2 ? KF_FLAG_POS(i) : 0u);
+		const int32_t a = mpcal_fx_mul32x32_sat32(acc_q4[i], am, as, &s0);
+		const int32_t ve = hi_word_sat32(&cv, v[i], &s1);
+		const int32_t po = hi_word_sat32(&cp, x[i], &s2);
+		acc[i] = a;
+		vel[i] = ve;
+		pos[i] = po;
+		flags |= ((s0 != 0) * KF_FLAG_ACC(i)) | ((s1 != 0) * KF_FLAG_VEL(i)) |
+		         ((s2 != 0) * KF_FLAG_POS(i));
 	}
 	return flags;
 }

@@ -31,11 +31,28 @@ static void triad_nominal(struct adisd_calib_triad *t, int32_t units_per_lsb)
 	}
 }
 
+/* What the samples get until the temperature terms are first evaluated: the
+ * calibration as loaded; the temperature filter starts anew. */
+static void start_terms(struct adisd_calib *c)
+{
+	memcpy(c->accel.bias_now, c->accel.bias_units, sizeof(c->accel.bias_now));
+	memcpy(c->accel.minv_now_q30, c->accel.minv_q30, sizeof(c->accel.minv_now_q30));
+	memcpy(c->gyro.bias_now, c->gyro.bias_units, sizeof(c->gyro.bias_now));
+	memcpy(c->gyro.minv_now_q30, c->gyro.minv_q30, sizeof(c->gyro.minv_now_q30));
+	memcpy(c->gyro_frame.kinv_now_q30, c->gyro_frame.kinv_q30,
+	       sizeof(c->gyro_frame.kinv_now_q30));
+	c->temp_primed = false;
+	c->temp_countdown = 0;
+	c->temp_out = false;
+	c->temp_sat = 0;
+}
+
 void adisd_calib_nominal(struct adisd_calib *c, int32_t gyro_units_per_lsb)
 {
 	memset(c, 0, sizeof(*c));
 	triad_nominal(&c->accel, MPCAL_ACCEL_UNITS_PER_LSB);
 	triad_nominal(&c->gyro, gyro_units_per_lsb);
+	start_terms(c);
 }
 
 static int get_vec(const struct adisd_json *j, int32_t obj, const char *key, double out[3],
@@ -457,10 +474,10 @@ struct temp_dt {
 	int64_t dt2[3];
 };
 
-/* The temperature terms' share of d_j, kb dT + kb2 dT^2, in sample units: the products
+/* The temperature terms' share of b_j, kb dT + kb2 dT^2, in sample units: the products
  * stay below 2^52 (|kb_q12| < 2^29.2, |kb2_q20| < 2^28 by the grammar's limits), so
  * the cheap rounding shift applies. */
-static inline int64_t temp_bias(const struct adisd_calib_triad *t, int j, const struct temp_dt *x)
+static int64_t temp_bias(const struct adisd_calib_triad *t, int j, const struct temp_dt *x)
 {
 	int64_t b = (int64_t)t->kb_q12[j] * x->dt[j]; /* Q20 */
 	if (t->temp_quadratic)
@@ -468,58 +485,61 @@ static inline int64_t temp_bias(const struct adisd_calib_triad *t, int j, const 
 	return mpcal_fx_rshift_round62(b, 20);
 }
 
-/* f (1 - (ks dT + ks2 dT^2)/(1+s)): the relative term in Q24 (|ks_q36 dT| < 2^51,
- * |ks2_q44 dT^2| < 2^61), held within +-32 (far beyond any plausible file) so that
- * its product with f (|f| < 2^32.6 from |d| < 2^30 and |M^-1| < 2 in Q30, or K^-1's
- * rows) stays below 2^62. */
-static inline int64_t temp_scale(const struct adisd_calib_triad *t, int i, const struct temp_dt *x,
-                                 int64_t f, uint32_t *sat)
+/* The relative scale term of output axis i, (ks dT + ks2 dT^2)/(1+s) in Q24
+ * (|ks_q36 dT| < 2^51, |ks2_q44 dT^2| < 2^61), held within +-32 (far beyond any
+ * plausible file) so that its product with a Q30 matrix entry stays below 2^60. */
+static int64_t temp_scale_q24(const struct adisd_calib_triad *t, int i, const struct temp_dt *x,
+                              uint32_t *sat)
 {
 	int64_t e = (int64_t)t->ks_q36[i] * x->dt[i]; /* Q44 */
 	if (t->temp_quadratic)
 		e += mpcal_fx_rshift_round62((int64_t)t->ks2_q44[i] * x->dt2[i], 8);
-	e = mpcal_fx_clamp64(mpcal_fx_rshift_round62(e, 20), -(INT64_C(1) << 29), INT64_C(1) << 29,
-	                     sat);
-	return f - mpcal_fx_rshift_round62(f * e, 24);
+	return mpcal_fx_clamp64(mpcal_fx_rshift_round62(e, 20), -(INT64_C(1) << 29),
+	                        INT64_C(1) << 29, sat);
 }
 
-/* d_j less its temperature term, held within 2^30 (as the load limits hold d without
- * one), so that the row sums of M^-1 or K^-1 keep their bound. */
-static inline int64_t temp_d(const struct adisd_calib_triad *t, int j, const struct temp_dt *x,
-                             int64_t d, uint32_t *sat)
+/* b(T) and the matrix with its rows scaled by 1 - e_i: m is the triad's M^-1 or the
+ * gyro frame's K^-1, m_now what the samples get. b(T) is held within the grammar's
+ * bias limit (bias_limit, sample units) as b is at load time, and each entry within
+ * int32 as the Q30 matrix is: the bounds of the per-sample products are those of the
+ * calibration without temperature terms. */
+static void temp_terms(struct adisd_calib_triad *t, const struct temp_dt *x, int64_t bias_limit,
+                       const int32_t m[3][3], int32_t m_now[3][3], uint32_t *sat)
 {
-	return mpcal_fx_clamp64(d - temp_bias(t, j, x), -(INT64_C(1) << 30), INT64_C(1) << 30, sat);
+	for (int j = 0; j < 3; j++)
+		t->bias_now[j] = mpcal_fx_clamp64(t->bias_units[j] + temp_bias(t, j, x),
+		                                  -bias_limit, bias_limit, sat);
+	for (int i = 0; i < 3; i++) {
+		const int64_t e = temp_scale_q24(t, i, x, sat);
+		for (int k = 0; k < 3; k++)
+			m_now[i][k] = mpcal_fx_sat32(
+			    m[i][k] - mpcal_fx_rshift_round62((int64_t)m[i][k] * e, 24), sat);
+	}
 }
 
 /* |raw * units_per_lsb| < 2^30 and |b| <= 300 deg/s as for the triad, |G f| <= 10 deg/s
  * per g times 10 g = 1e8 < 2^27 units, so |d| < 1.13 * 2^30; |K^-1| < 2 in Q30: a
- * row sum stays below 2^62.8 and the rounding shift cannot overflow. With the
- * temperature terms (x not NULL) d is clamped to 2^30. */
+ * row sum stays below 2^62.8 and the rounding shift cannot overflow. */
 static void apply_gyro_frame(const struct adisd_calib_triad *t,
                              const struct adisd_calib_gyro_frame *f, const uint16_t *raw3,
-                             const int32_t accel[3], const struct temp_dt *x, int32_t out[3],
-                             uint32_t *sat)
+                             const int32_t accel[3], int32_t out[3], uint32_t *sat)
 {
 	int64_t d[3];
 	for (int j = 0; j < 3; j++) {
-		d[j] = (int64_t)mpcal_raw14(raw3[j]) * t->units_per_lsb - t->bias_units[j];
-		if (x)
-			d[j] = temp_d(t, j, x, d[j], sat);
+		d[j] = (int64_t)mpcal_raw14(raw3[j]) * t->units_per_lsb - t->bias_now[j];
 		if (f->g_sens)
 			d[j] -= mpcal_fx_rshift_round62((int64_t)f->g_q26[j][0] * accel[0] +
 			                                    (int64_t)f->g_q26[j][1] * accel[1] +
 			                                    (int64_t)f->g_q26[j][2] * accel[2],
 			                                26);
 	}
-	for (int i = 0; i < 3; i++) {
-		int64_t v = mpcal_fx_rshift_round62((int64_t)f->kinv_q30[i][0] * d[0] +
-		                                        (int64_t)f->kinv_q30[i][1] * d[1] +
-		                                        (int64_t)f->kinv_q30[i][2] * d[2],
-		                                    30);
-		if (x)
-			v = temp_scale(t, i, x, v, sat);
-		out[i] = mpcal_fx_sat32(v, sat);
-	}
+	for (int i = 0; i < 3; i++)
+		out[i] = mpcal_fx_sat32(
+		    mpcal_fx_rshift_round62((int64_t)f->kinv_now_q30[i][0] * d[0] +
+		                                (int64_t)f->kinv_now_q30[i][1] * d[1] +
+		                                (int64_t)f->kinv_now_q30[i][2] * d[2],
+		                            30),
+		    sat);
 }
 
 int adisd_calib_parse(const char *text, size_t len, const char *name, int32_t gyro_units_per_lsb,
@@ -596,6 +616,7 @@ int adisd_calib_parse(const char *text, size_t len, const char *name, int32_t gy
 	adisd_json_str_copy(&j, adisd_json_get(&j, root, "created"), created, sizeof(created));
 	snprintf(nc.id, sizeof(nc.id), "%s/%08x", created[0] ? created : "undated",
 	         (unsigned)mpcal_crc32(text, len));
+	start_terms(&nc);
 	*c = nc;
 	return 0;
 }
@@ -642,28 +663,23 @@ int adisd_calib_load(const char *path, int32_t gyro_units_per_lsb, struct adisd_
 }
 
 /* |d| < 2^30 (14-bit count times at most 73260 units, bias below 300 deg/s or
- * 5 g by the load limits; with the temperature terms clamped to it) and |Minv| < 2^31
- * in Q30, so a row sum stays below 2^62.6: the cheap rounding shift by 30 cannot
- * overflow (it needs v + 2^29 < 2^63). */
-static void apply_triad(const struct adisd_calib_triad *t, const uint16_t *raw3,
-                        const struct temp_dt *x, int32_t out[3], uint32_t *sat)
+ * 5 g by the load limits, with the temperature terms too) and |Minv| < 2^31 in Q30,
+ * so a row sum stays below 2^62.6: the cheap rounding shift by 30 cannot overflow
+ * (it needs v + 2^29 < 2^63). */
+static void apply_triad(const struct adisd_calib_triad *t, const uint16_t *raw3, int32_t out[3],
+                        uint32_t *sat)
 {
 	int64_t d[3];
-	for (int j = 0; j < 3; j++) {
-		d[j] = (int64_t)mpcal_raw14(raw3[j]) * t->units_per_lsb - t->bias_units[j];
-		if (x)
-			d[j] = temp_d(t, j, x, d[j], sat);
-	}
-	int64_t f[3];
-	f[0] = mpcal_fx_rshift_round62((int64_t)t->minv_q30[0][0] * d[0], 30);
-	f[1] = mpcal_fx_rshift_round62(
-	    (int64_t)t->minv_q30[1][0] * d[0] + (int64_t)t->minv_q30[1][1] * d[1], 30);
-	f[2] = mpcal_fx_rshift_round62((int64_t)t->minv_q30[2][0] * d[0] +
-	                                   (int64_t)t->minv_q30[2][1] * d[1] +
-	                                   (int64_t)t->minv_q30[2][2] * d[2],
-	                               30);
-	for (int i = 0; i < 3; i++)
-		out[i] = mpcal_fx_sat32(x ? temp_scale(t, i, x, f[i], sat) : f[i], sat);
+	for (int j = 0; j < 3; j++)
+		d[j] = (int64_t)mpcal_raw14(raw3[j]) * t->units_per_lsb - t->bias_now[j];
+	const int32_t(*m)[3] = t->minv_now_q30;
+	out[0] = mpcal_fx_sat32(mpcal_fx_rshift_round62((int64_t)m[0][0] * d[0], 30), sat);
+	out[1] = mpcal_fx_sat32(
+	    mpcal_fx_rshift_round62((int64_t)m[1][0] * d[0] + (int64_t)m[1][1] * d[1], 30), sat);
+	out[2] = mpcal_fx_sat32(
+	    mpcal_fx_rshift_round62(
+	        (int64_t)m[2][0] * d[0] + (int64_t)m[2][1] * d[1] + (int64_t)m[2][2] * d[2], 30),
+	    sat);
 }
 
 /* The triad's dT per axis from the filtered temperatures (Q16 LSB; mean: their mean):
@@ -686,6 +702,32 @@ static bool triad_dt(const struct adisd_calib_triad *t, const int32_t temp_q16[3
 	return out;
 }
 
+/* The temperature terms of both triads from the filtered temperatures. */
+static void evaluate_temperature(struct adisd_calib *c)
+{
+	const int32_t mean =
+	    (int32_t)(((int64_t)c->temp_q16[0] + c->temp_q16[1] + c->temp_q16[2]) / 3);
+	uint32_t sat = 0;
+	bool out = false;
+	struct temp_dt x;
+	if (c->accel.temp) {
+		out |= triad_dt(&c->accel, c->temp_q16, mean, &x);
+		temp_terms(&c->accel, &x, (int64_t)(MPCAL_CALIB_MAX_ABS_BIAS_G * 1e6),
+		           c->accel.minv_q30, c->accel.minv_now_q30, &sat);
+	}
+	if (c->gyro.temp) {
+		out |= triad_dt(&c->gyro, c->temp_q16, mean, &x);
+		if (c->gyro_frame.full)
+			temp_terms(&c->gyro, &x, (int64_t)(MPCAL_CALIB_MAX_ABS_BIAS_DPS * 1e6),
+			           c->gyro_frame.kinv_q30, c->gyro_frame.kinv_now_q30, &sat);
+		else
+			temp_terms(&c->gyro, &x, (int64_t)(MPCAL_CALIB_MAX_ABS_BIAS_DPS * 1e6),
+			           c->gyro.minv_q30, c->gyro.minv_now_q30, &sat);
+	}
+	c->temp_out = out;
+	c->temp_sat = sat;
+}
+
 void adisd_calib_apply(struct adisd_calib *c, struct mpcal_sample *s, uint32_t *sat)
 {
 	uint32_t before = *sat;
@@ -701,31 +743,30 @@ void adisd_calib_apply(struct adisd_calib *c, struct mpcal_sample *s, uint32_t *
 			    c->temp_primed ? c->temp_q16[k] + (x - c->temp_q16[k]) / 64 : x;
 		}
 	c->temp_primed |= temp_ok;
-	struct temp_dt dta, dtg;
-	const bool at = c->accel.temp && c->temp_primed, gt = c->gyro.temp && c->temp_primed;
-	bool out = false;
-	if (at || gt) {
-		const int32_t mean =
-		    (int32_t)(((int64_t)c->temp_q16[0] + c->temp_q16[1] + c->temp_q16[2]) / 3);
-		if (at)
-			out |= triad_dt(&c->accel, c->temp_q16, mean, &dta);
-		if (gt)
-			out |= triad_dt(&c->gyro, c->temp_q16, mean, &dtg);
+	const bool live = (c->accel.temp || c->gyro.temp) && c->temp_primed;
+	if (live) {
+		if (c->temp_countdown == 0) {
+			evaluate_temperature(c);
+			c->temp_countdown = ADISD_CALIB_TEMP_EVERY;
+		}
+		c->temp_countdown--;
+		if (c->temp_sat)
+			*sat = *sat > UINT32_MAX - c->temp_sat ? UINT32_MAX : *sat + c->temp_sat;
 	}
-	apply_triad(&c->accel, &s->raw[MPCAL_RAW_ACCEL_X], at ? &dta : NULL, s->accel, sat);
+	apply_triad(&c->accel, &s->raw[MPCAL_RAW_ACCEL_X], s->accel, sat);
 	if (c->gyro_frame.full)
 		apply_gyro_frame(&c->gyro, &c->gyro_frame, &s->raw[MPCAL_RAW_GYRO_X], s->accel,
-		                 gt ? &dtg : NULL, s->gyro, sat);
+		                 s->gyro, sat);
 	else
-		apply_triad(&c->gyro, &s->raw[MPCAL_RAW_GYRO_X], gt ? &dtg : NULL, s->gyro, sat);
+		apply_triad(&c->gyro, &s->raw[MPCAL_RAW_GYRO_X], s->gyro, sat);
 	s->present |= MPCAL_P_ACCEL | MPCAL_P_GYRO;
 	if (c->accel.calibrated)
 		s->flags |= MPCAL_SF_ACCEL_CAL;
 	if (c->gyro.calibrated)
 		s->flags |= MPCAL_SF_GYRO_CAL;
-	if (at || gt)
+	if (live)
 		s->flags |= MPCAL_SF_TEMP_COMP;
-	if (out)
+	if (live && c->temp_out)
 		s->flags |= MPCAL_SF_TEMP_RANGE;
 	if (*sat != before)
 		s->flags |= MPCAL_SF_CAL_SAT;

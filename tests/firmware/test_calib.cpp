@@ -319,6 +319,73 @@ TEST(Calib, TemperatureModelMeanSensorQuadraticFilteredAndRange)
 	expect_at(smp, 25 + 110 * ADIS_TEMP_C_PER_LSB);
 }
 
+// The temperature terms are evaluated on the first sample with temperatures and then
+// every ADISD_CALIB_TEMP_EVERY samples: between evaluations a sample gets the terms of
+// the latest one, whatever the temperature words do meanwhile.
+TEST(Calib, TemperatureTermsAreEvaluatedEveryFewSamples)
+{
+	const std::string t =
+	    ",\n \"temperature\": {\"reference_c\": 25.0, \"bias_tempco\": [0.004, 0.004, 0.004],"
+	    " \"scale_tempco\": [1e-4, 1e-4, 1e-4]}";
+	adisd_calib c;
+	std::string err;
+	ASSERT_EQ(parse(calib_json(t), &c, &err), 0) << err;
+	auto sample = [&](unsigned word) {
+		mpcal_sample smp;
+		std::memset(&smp, 0, sizeof(smp));
+		for (int i = 0; i < 3; i++) {
+			smp.raw[MPCAL_RAW_ACCEL_X + i] = word14(100);
+			smp.raw[MPCAL_RAW_TEMP_X + i] = (uint16_t)(ADIS_OUT_ND | word);
+		}
+		smp.present = MPCAL_P_RAW_ALL;
+		uint32_t sat = 0;
+		adisd_calib_apply(&c, &smp, &sat);
+		EXPECT_EQ(sat, 0u);
+		return smp.accel[0];
+	};
+	const int32_t at25 = sample(0); // evaluated: the filter starts at the first word
+	// +10 C from the second sample on: held until the next evaluation
+	for (unsigned k = 1; k < ADISD_CALIB_TEMP_EVERY; k++)
+		EXPECT_EQ(sample(69), at25) << "sample " << k;
+	const int32_t next = sample(69);
+	// the filter's output after ADISD_CALIB_TEMP_EVERY samples of +10 C, 4 mg/C
+	const double dT =
+	    69 * ADIS_TEMP_C_PER_LSB * (1 - std::pow(63.0 / 64.0, ADISD_CALIB_TEMP_EVERY));
+	EXPECT_NEAR(at25 - next, 0.004 * dT * 1e6 / 1.011, 0.02 * 0.004 * dT * 1e6 + 2);
+	for (unsigned k = 1; k < ADISD_CALIB_TEMP_EVERY; k++)
+		EXPECT_EQ(sample(69), next) << "sample " << k;
+	EXPECT_LT(sample(69), next);
+	// a reload starts the filter and the schedule anew
+	ASSERT_EQ(parse(calib_json(t), &c, &err), 0) << err;
+	EXPECT_EQ(sample(0), at25);
+}
+
+// A bias that the temperature terms carry beyond the grammar's 5 g limit is held at
+// it: counted as a saturation in every sample that gets it, and flagged.
+TEST(Calib, TemperatureBiasBeyondTheLimitIsHeldAndCounted)
+{
+	std::string text = calib_json(",\n \"temperature\": {\"reference_c\": 25.0, "
+	                              "\"bias_tempco\": [0.9, 0, 0], \"scale_tempco\": [0, 0, 0]}");
+	const std::string b0 = "\"bias\": [0.0123";
+	text.replace(text.find(b0), b0.size(), "\"bias\": [4.9");
+	adisd_calib c;
+	std::string err;
+	ASSERT_EQ(parse(text, &c, &err), 0) << err;
+	for (int n = 0; n < 3; n++) {
+		mpcal_sample smp;
+		std::memset(&smp, 0, sizeof(smp));
+		for (int i = 0; i < 3; i++)
+			smp.raw[MPCAL_RAW_TEMP_X + i] = (uint16_t)(ADIS_OUT_ND | 69u); // +10 C
+		smp.present = MPCAL_P_RAW_ALL;
+		uint32_t sat = 0;
+		adisd_calib_apply(&c, &smp, &sat);
+		EXPECT_GE(sat, 1u) << "sample " << n;
+		EXPECT_TRUE(smp.flags & MPCAL_SF_CAL_SAT) << "sample " << n;
+		// raw 0: f_x = -(5 g) / (1 + s_x)
+		EXPECT_NEAR(smp.accel[0], -5e6 / 1.011, 2.0) << "sample " << n;
+	}
+}
+
 TEST(Calib, GyroModelIsEq1AsMpcalWritesIt)
 {
 	// mpcal names the gyro's model "eq1" (eq. 1 in the eq. 10 form); adisd takes it
