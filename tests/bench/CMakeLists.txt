@@ -45,4 +45,8 @@ if(MPCAL_BUILD_HOST)
   mpcal_add_benchmark(host mpcal_make_long_session SOURCES host/make_long_session.cpp
                       LIBS mpcal_core mpcal_formats)
   target_include_directories(mpcal_make_long_session PRIVATE ${PROJECT_SOURCE_DIR}/tests/host)
+  # The session of the gyro-from-motions benchmark against imu_tk, and both results'
+  # errors against its truth.
+  mpcal_add_benchmark(host mpcal_imutk_session SOURCES host/imutk_session.cpp LIBS mpcal_core)
+  target_include_directories(mpcal_imutk_session PRIVATE ${PROJECT_SOURCE_DIR}/tests/host)
 endif()
