@@ -205,57 +205,86 @@ struct Problem {
 		return v / 3.0;
 	}
 
-	// Integrates the motion with the parameters p: the rotation C (end frame to start
+	// The calibrated accelerometer samples of each motion (for the g-sensitivity term):
+	// they depend on the accelerometer's parameters only, fixed during the fit.
+	std::vector<std::vector<Vector3d>> motion_f;
+	void calibrate_motion_accel()
+	{
+		motion_f.assign(motions.size(), {});
+		if (!g)
+			return;
+		for (size_t k = 0; k < motions.size(); ++k) {
+			const auto &smp = motions[k].m->samples;
+			motion_f[k].reserve(smp.size());
+			for (const MotionSample &s : smp)
+				motion_f[k].push_back(
+				    calibrate(pa, Vector3d(s.acc[0], s.acc[1], s.acc[2])));
+		}
+	}
+
+	// Integrates motion k with the parameters p: the rotation C (end frame to start
 	// frame), the plain integral Phi of the rates (rad), and their derivatives S (of
 	// the rotation vector, in the start frame: C = C0 exp([C^T S dp]x)) and Sphi.
-	void integrate(const MotionRef &mr, const VectorXd &p, Matrix3d &C, Vector3d &Phi,
-	               MatrixXd &S, MatrixXd &Sphi) const
+	// On interval i, d th_i / dp = -ur dt_i Ki [I | E_j w_i | E_rc fm_i], and the
+	// rotation's derivative takes it through A_i = C_i Jr_i (the turns' plain integral
+	// through I). Ki is the same on every interval, so the pass sums only the 3 x 3
+	// moments of A_i dt_i weighted by 1, by each w_i component and by each fm_i
+	// component, and multiplies them by Ki's columns once at the end.
+	void integrate(size_t k, const VectorXd &p, Matrix3d &C, Vector3d &Phi, MatrixXd &S,
+	               MatrixXd &Sphi) const
 	{
 		const Matrix3d Ki = K(p).inverse(), Gm = G(p);
 		const Vector3d b = p.head<3>();
-		const auto &smp = mr.m->samples;
+		const auto &smp = motions[k].m->samples;
+		const bool turns = o.method == GyroMethod::Turns;
+		const Vector3d *f = g ? motion_f[k].data() : nullptr;
 		C.setIdentity();
 		Phi.setZero();
-		S.setZero(3, n);
-		Sphi.setZero(3, n);
-		const auto raw = [&](const MotionSample &s, Vector3d &l, Vector3d &f) {
-			l = Vector3d(s.gyr[0], s.gyr[1], s.gyr[2]);
-			f = g ? calibrate(pa, Vector3d(s.acc[0], s.acc[1], s.acc[2]))
-			      : Vector3d::Zero();
-		};
-		Vector3d l0, f0, l1, f1;
-		raw(smp[0], l0, f0);
-		Matrix3d R, Jr;
+		Matrix3d m0 = Matrix3d::Zero(), mw[3], mf[3];
+		for (int c = 0; c < 3; ++c) {
+			mw[c].setZero();
+			mf[c].setZero();
+		}
+		Vector3d l0(smp[0].gyr[0], smp[0].gyr[1], smp[0].gyr[2]);
+		Matrix3d R, Jr, A;
 		for (size_t i = 0; i + 1 < smp.size(); ++i) {
-			raw(smp[i + 1], l1, f1);
-			const double dt = smp[i + 1].t - smp[i].t;
-			const Vector3d fm = 0.5 * (f0 + f1);
+			const MotionSample &s1 = smp[i + 1];
+			const Vector3d l1(s1.gyr[0], s1.gyr[1], s1.gyr[2]);
+			const double dt = s1.t - smp[i].t;
+			const Vector3d fm =
+			    g ? Vector3d(0.5 * (f[i] + f[i + 1])) : Vector3d::Zero();
 			const Vector3d m = 0.5 * (l0 + l1) - b - Gm * fm;
 			const Vector3d w = Ki * m; // gyro unit
 			const Vector3d th = w * (ur * dt);
-			exp_and_jacobian(th, R, &Jr);
+			exp_and_jacobian(th, R, turns ? nullptr : &Jr);
 			C = C * R;
 			Phi += th;
-			// d th / dp = ur dt (-Ki) [I | E_j w | E_rc f]
-			const Matrix3d Bphi = Ki * (-ur * dt);
-			const Matrix3d Brot = o.method == GyroMethod::Turns ? Bphi : C * Jr * Bphi;
-			// only the derivative the method's residual uses
-			const int first = o.method == GyroMethod::Turns ? 1 : 0;
-			for (int side = first; side < first + 1; ++side) {
-				const Matrix3d &B = side ? Bphi : Brot;
-				MatrixXd &T = side ? Sphi : S;
-				T.leftCols<3>() += B;
-				for (int j = 0; j < 9; ++j)
-					T.col(3 + j) += kK[j].sign * B.col(kK[j].r) * w[kK[j].c];
-				if (g)
-					for (int k = 0; k < 9; ++k)
-						T.col(kMotionParams + k) +=
-						    B.col(k / 3) * fm[k % 3];
-			}
+			if (turns)
+				A = Matrix3d::Identity() * dt;
+			else
+				A.noalias() = (C * Jr) * dt;
+			m0 += A;
+			for (int c = 0; c < 3; ++c)
+				mw[c] += A * w[c];
+			if (g)
+				for (int c = 0; c < 3; ++c)
+					mf[c] += A * fm[c];
 			l0 = l1;
-			f0 = f1;
 		}
+		// only the derivative the method's residual uses
+		MatrixXd &T = turns ? Sphi : S;
+		S.setZero(3, n);
+		Sphi.setZero(3, n);
+		T.leftCols<3>() = (-ur) * m0 * Ki;
+		for (int j = 0; j < 9; ++j)
+			T.col(3 + j) = (kK[j].sign * -ur) * (mw[kK[j].c] * Ki.col(kK[j].r));
+		if (g)
+			for (int q = 0; q < 9; ++q)
+				T.col(kMotionParams + q) = (-ur) * (mf[q % 3] * Ki.col(q / 3));
 	}
+
+	// The unwhitened motion residuals of the last evaluation, rad.
+	std::vector<double> motion_sq;
 
 	void evaluate(const VectorXd &p, bool with_accel)
 	{
@@ -290,13 +319,16 @@ struct Problem {
 		Matrix3d C;
 		Vector3d Phi;
 		MatrixXd S, Sphi;
-		for (const MotionRef &mr : motions) {
+		motion_sq.assign(motions.size(), 0.0);
+		for (size_t k = 0; k < motions.size(); ++k) {
+			const MotionRef &mr = motions[k];
 			const Rest &A = rests[mr.a], &B = rests[mr.b];
-			integrate(mr, p, C, Phi, S, Sphi);
+			integrate(k, p, C, Phi, S, Sphi);
 			const double q =
 			    0.5 * (A.q + B.q) * mr.T + wander_var(mr.T) * ur * ur * mr.T * mr.T;
 			if (o.method == GyroMethod::Turns) {
 				const Vector3d raw = Phi - turn * mr.sign * A.u;
+				motion_sq[k] = raw.squaredNorm();
 				const Matrix3d cov =
 				    q * Matrix3d::Identity() + turn * turn * A.cov_u;
 				const Matrix3d Li =
@@ -310,6 +342,7 @@ struct Problem {
 				continue;
 			}
 			const Vector3d v = C.transpose() * A.u;
+			motion_sq[k] = (v - B.u).squaredNorm();
 			const Eigen::Matrix<double, 3, 2> E = tangent_basis(B.u);
 			const Eigen::Vector2d raw = E.transpose() * (v - B.u);
 			const Eigen::Matrix2d cov =
@@ -593,6 +626,8 @@ MotionCalResult calibrate_gyro_motions(const std::vector<Detection> &dets,
 			p.tail<9>() = x.tail<9>();
 	}
 
+	P.calibrate_motion_accel();
+
 	// Levenberg-Marquardt
 	P.evaluate(p, false);
 	double cost = 0.5 * P.r.squaredNorm(), lambda = 1e-3;
@@ -696,19 +731,9 @@ MotionCalResult calibrate_gyro_motions(const std::vector<Detection> &dets,
 		res.residual_sigmas.push_back(std::sqrt(P.r.segment(row, len).squaredNorm() / len));
 		nr += len;
 	}
-	// unwhitened motion residual, rad
-	{
-		Matrix3d C;
-		Vector3d Phi;
-		MatrixXd S, Sphi;
-		for (const MotionRef &mr : P.motions) {
-			P.integrate(mr, p, C, Phi, S, Sphi);
-			const Rest &Ra = P.rests[mr.a], &Rb = P.rests[mr.b];
-			ss += o.method == GyroMethod::Turns
-			          ? (Phi - P.turn * mr.sign * Ra.u).squaredNorm()
-			          : (C.transpose() * Ra.u - Rb.u).squaredNorm();
-		}
-	}
+	// unwhitened motion residual, rad, of the evaluation at the solution
+	for (double sq : P.motion_sq)
+		ss += sq;
 	res.rms_rad = nr ? std::sqrt(ss / nr) : 0;
 	for (const MotionRef &mr : P.motions)
 		res.used.push_back(mr.label);
