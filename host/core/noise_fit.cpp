@@ -287,14 +287,26 @@ Candidate fit_model(std::vector<AllanPoint> &p, size_t k0, bool gm, bool rw,
 		// that the estimate is not held to the grid's 9 % steps.
 		if (gm && at > 0 && at + 1 < grid.size()) {
 			const double r = (std::sqrt(5.0) - 1.0) / 2.0;
+			// The inner point kept by each step is the next step's other inner point:
+			// one new fit per step.
 			double lo = std::log(grid[at - 1]), hi = std::log(grid[at + 1]);
+			double x1 = hi - r * (hi - lo), x2 = lo + r * (hi - lo);
+			double c1 = fit_linear(p, k0, w, std::exp(x1), allowed).cost;
+			double c2 = fit_linear(p, k0, w, std::exp(x2), allowed).cost;
 			for (int i = 0; i < 30; ++i) {
-				const double x1 = hi - r * (hi - lo), x2 = lo + r * (hi - lo);
-				if (fit_linear(p, k0, w, std::exp(x1), allowed).cost <
-				    fit_linear(p, k0, w, std::exp(x2), allowed).cost)
+				if (c1 < c2) {
 					hi = x2;
-				else
+					x2 = x1;
+					c2 = c1;
+					x1 = hi - r * (hi - lo);
+					c1 = fit_linear(p, k0, w, std::exp(x1), allowed).cost;
+				} else {
 					lo = x1;
+					x1 = x2;
+					c1 = c2;
+					x2 = lo + r * (hi - lo);
+					c2 = fit_linear(p, k0, w, std::exp(x2), allowed).cost;
+				}
 			}
 			Fitted f = fit_linear(p, k0, w, std::exp(0.5 * (lo + hi)), allowed);
 			if (f.cost < best.cost)
