@@ -285,6 +285,14 @@ struct Problem {
 
 	// The unwhitened motion residuals of the last evaluation, rad.
 	std::vector<double> motion_sq;
+	// The last evaluation's integrations and the parameters they were made with.
+	struct Integrated {
+		Matrix3d C;
+		Vector3d Phi;
+		MatrixXd S, Sphi;
+	};
+	std::vector<Integrated> integrated;
+	VectorXd integrated_p;
 
 	void evaluate(const VectorXd &p, bool with_accel)
 	{
@@ -316,14 +324,21 @@ struct Problem {
 				Ja.block<3, 9>(row, 0) = -Li * Gm * R.df_dpa;
 			row += 3;
 		}
-		Matrix3d C;
-		Vector3d Phi;
-		MatrixXd S, Sphi;
+		// The last accepted step of the fit is evaluated again with the accelerometer's
+		// derivatives: its integrations are the ones kept from that step.
+		const bool same_p = integrated_p.size() == p.size() && integrated_p == p;
+		integrated.resize(motions.size());
+		integrated_p = p;
 		motion_sq.assign(motions.size(), 0.0);
 		for (size_t k = 0; k < motions.size(); ++k) {
 			const MotionRef &mr = motions[k];
 			const Rest &A = rests[mr.a], &B = rests[mr.b];
-			integrate(k, p, C, Phi, S, Sphi);
+			Integrated &I = integrated[k];
+			if (!same_p)
+				integrate(k, p, I.C, I.Phi, I.S, I.Sphi);
+			const Matrix3d &C = I.C;
+			const Vector3d &Phi = I.Phi;
+			const MatrixXd &S = I.S, &Sphi = I.Sphi;
 			const double q =
 			    0.5 * (A.q + B.q) * mr.T + wander_var(mr.T) * ur * ur * mr.T * mr.T;
 			if (o.method == GyroMethod::Turns) {
