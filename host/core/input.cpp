@@ -83,6 +83,12 @@ class HeadKeeper : public SampleSink
       public:
 	HeadKeeper(SampleSink &next, Series &head) : next_(next), head_(head)
 	{
+		// Reserved, not grown: growing copies the columns and touches twice their
+		// pages; the pages of a head the session does not fill are never touched.
+		head_.t.reserve(DetectedInput::kHeadSamples);
+		head_.acc.reserve(DetectedInput::kHeadSamples);
+		head_.gyr.reserve(DetectedInput::kHeadSamples);
+		head_.temp.reserve(DetectedInput::kHeadSamples);
 	}
 	void add(const SessionSample &x) override
 	{
