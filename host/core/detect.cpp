@@ -331,8 +331,15 @@ struct StreamDetector::Impl {
 	const Series *meta = nullptr;
 	bool seen = false;
 
-	// the current motion's samples since the end of the last committed still run
+	// the current motion's samples since the end of the last committed still run:
+	// mbuf from mbuf_head on (trimming moves the head; the samples before it are
+	// dropped once they are half the buffer, so a trim costs no copy of the rest)
 	std::vector<MotionSample> mbuf;
+	size_t mbuf_head = 0;
+	size_t mbuf_len() const
+	{
+		return mbuf.size() - mbuf_head;
+	}
 	bool mbuf_gap = false;
 	size_t mbuf_n = 0, motion_total = 0;
 	long prev_rest = -1; // interval index of the last committed still run
@@ -341,10 +348,10 @@ struct StreamDetector::Impl {
 	{
 		if (prev_rest < 0)
 			return; // before the first pose: no motion between two rests yet
-		if (!mbuf.empty() && x.t - mbuf.back().t > gap_thr)
+		if (mbuf_len() > 0 && x.t - mbuf.back().t > gap_thr)
 			mbuf_gap = true;
 		++mbuf_n;
-		if (mbuf.size() >= Detection::kMaxMotionSamples)
+		if (mbuf_len() >= Detection::kMaxMotionSamples)
 			return; // counted in mbuf_n: the motion is listed as too long
 		MotionSample m;
 		m.t = x.t;
@@ -365,10 +372,10 @@ struct StreamDetector::Impl {
 			mo.from = static_cast<size_t>(prev_rest);
 			mo.to = to;
 			size_t end = 0;
-			while (end < mbuf.size() && mbuf[end].t <= t_first)
+			while (end < mbuf_len() && mbuf[mbuf_head + end].t <= t_first)
 				++end;
-			mo.n = mbuf_n - (mbuf.size() - end);
-			if (mbuf_n > mbuf.size() && mo.n > end)
+			mo.n = mbuf_n - (mbuf_len() - end);
+			if (mbuf_n > mbuf_len() && mo.n > end)
 				mo.unusable = "longer than " +
 				              std::to_string(Detection::kMaxMotionSamples) +
 				              " samples (the cap kept per motion)";
@@ -381,13 +388,14 @@ struct StreamDetector::Impl {
 				              std::to_string(Detection::kMaxMotionTotal) +
 				              " motion samples kept for one session";
 			if (mo.unusable.empty()) {
-				mo.samples.assign(mbuf.begin(),
-				                  mbuf.begin() + static_cast<long>(end));
+				const auto first = mbuf.begin() + static_cast<long>(mbuf_head);
+				mo.samples.assign(first, first + static_cast<long>(end));
 				motion_total += end;
 			}
 			D.motions.push_back(std::move(mo));
 		}
 		mbuf.clear();
+		mbuf_head = 0;
 		mbuf_gap = false;
 		mbuf_n = 0;
 		prev_rest = static_cast<long>(to);
@@ -398,11 +406,16 @@ struct StreamDetector::Impl {
 	void motion_trim()
 	{
 		size_t k = 0;
-		while (k < mbuf.size() && mbuf[k].t < t_last)
+		while (k < mbuf_len() && mbuf[mbuf_head + k].t < t_last)
 			++k;
 		if (k) {
-			mbuf.erase(mbuf.begin(), mbuf.begin() + static_cast<long>(k));
+			mbuf_head += k;
 			mbuf_n -= k;
+			if (2 * mbuf_head >= mbuf.size()) {
+				mbuf.erase(mbuf.begin(),
+				           mbuf.begin() + static_cast<long>(mbuf_head));
+				mbuf_head = 0;
+			}
 		}
 		mbuf_gap = false;
 	}
