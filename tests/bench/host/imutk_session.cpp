@@ -25,7 +25,6 @@
 #include "synth.hpp"
 
 #include "mpcal/adis16350_regs.h"
-#include "mpcal/physics.h"
 
 #include <Eigen/Dense>
 #include <nlohmann/json.hpp>
@@ -201,15 +200,21 @@ RawMap imutk_map(const char *path)
 
 constexpr double kRadPerDeg = M_PI / 180.0;
 
+void usage(const char *self)
+{
+	std::fprintf(stderr,
+	             "usage: %s write ACC GYR [minutes] [rest_s]\n"
+	             "       %s mpcal CALIB.json\n"
+	             "       %s imutk ACC.calib GYRO.calib\n",
+	             self, self, self);
+}
+
 } // namespace
 
 int main(int argc, char **argv)
 {
-	const char *usage = "usage: %s write ACC GYR [minutes] [rest_s]\n"
-	                    "       %s mpcal CALIB.json\n"
-	                    "       %s imutk ACC.calib GYRO.calib\n";
 	if (argc < 3) {
-		std::fprintf(stderr, usage, argv[0], argv[0], argv[0]);
+		usage(argv[0]);
 		return 64;
 	}
 	try {
@@ -232,7 +237,7 @@ int main(int argc, char **argv)
 			acc_unit = kImuTkGravity;
 			gyr_unit = kRadPerDeg;
 		} else {
-			std::fprintf(stderr, usage, argv[0], argv[0], argv[0]);
+			usage(argv[0]);
 			return 64;
 		}
 		const RawMap acc_truth = truth_map(sp.accel, acc_lsb, acc_unit);
