@@ -663,8 +663,29 @@ double rest_gyro_bias(const Loaded &L)
 // no longer raw), else the raw errors this calibration measured (the fitted bias,
 // scale error and angles, worst axis); after it their sigma with the white noise of
 // the initial rest.
-void drift_errors(const Loaded &L, const AccelCalResult &acc, const GyroCalResult *gyro,
-                  const std::optional<NoiseModel> &noise, DriftErrors &before, DriftErrors &after)
+// The gyro fit behind the budget's gyro bias term: the plate's or the motions'.
+struct GyroBiasFit {
+	Eigen::Vector3d bias, sigma;
+	const char *method;
+};
+
+std::optional<GyroBiasFit> gyro_bias_fit(const std::optional<GyroCalResult> &plate,
+                                         const std::optional<MotionCalResult> &motion)
+{
+	if (plate)
+		return GyroBiasFit{plate->fit.p.segment<3>(BX), plate->fit.sigma.segment<3>(BX),
+		                   "the plate fit"};
+	if (motion)
+		return GyroBiasFit{motion->p.head<3>(), motion->sigma.head<3>(),
+		                   motion->method == GyroMethod::Turns
+		                       ? "the fit from the turns"
+		                       : "the fit from the motions"};
+	return std::nullopt;
+}
+
+void drift_errors(const Loaded &L, const AccelCalResult &acc,
+                  const std::optional<GyroBiasFit> &gyro, const std::optional<NoiseModel> &noise,
+                  DriftErrors &before, DriftErrors &after)
 {
 	const Series &s = L.series[0];
 	const double ka = accel_to_mps2(s.accel_unit), kg = gyro_to_radps(s.gyro_unit);
@@ -676,9 +697,9 @@ void drift_errors(const Loaded &L, const AccelCalResult &acc, const GyroCalResul
 	after.misalignment_rad = max_abs(acc.fit.sigma, TYZ);
 	std::string gyro_what;
 	if (gyro) {
-		before.gyro_bias_radps = max_abs(gyro->fit.p, BX) * kg;
-		after.gyro_bias_radps = max_abs(gyro->fit.sigma, BX) * kg;
-		gyro_what = "gyro bias from the gyro fit";
+		before.gyro_bias_radps = gyro->bias.cwiseAbs().maxCoeff() * kg;
+		after.gyro_bias_radps = gyro->sigma.cwiseAbs().maxCoeff() * kg;
+		gyro_what = std::string("gyro bias from ") + gyro->method;
 	} else if (std::isfinite(rest_gyro_bias(L))) {
 		before.gyro_bias_radps = after.gyro_bias_radps = rest_gyro_bias(L) * kg;
 		gyro_what = "gyro bias as measured on the initial rest, not calibrated (no --gyro)";
@@ -936,6 +957,7 @@ int run_fit(FitArgs &a)
 	if (!a.history.empty())
 		write_history_csv(a.history, acc.fit);
 	std::optional<GyroCalResult> gyro;
+	std::optional<MotionCalResult> gyro_motion;
 	// The report, when asked for, also of a fit that did not converge.
 	auto report = [&] {
 		if (a.report.empty())
@@ -971,8 +993,8 @@ int run_fit(FitArgs &a)
 		in.kf = report_kf(L, rest.model, in.kf_absent);
 		if (!a.gyro_only) {
 			in.drift = true;
-			drift_errors(L, acc, gyro ? &*gyro : nullptr, rest.model, in.drift_before,
-			             in.drift_after);
+			drift_errors(L, acc, gyro_bias_fit(gyro, gyro_motion), rest.model,
+			             in.drift_before, in.drift_after);
 		}
 		in.gravity_mps2 = L.gravity.mps2;
 		write_user_file(a.report, render_html_report(in, chartjs));
@@ -987,7 +1009,6 @@ int run_fit(FitArgs &a)
 		return kExitUntrusted;
 	}
 
-	std::optional<MotionCalResult> gyro_motion;
 	std::string method_why;
 	const GyroMethod method = a.gyro ? choose_gyro_method(a, L, method_why) : GyroMethod::Plate;
 	if (a.gyro)
@@ -1022,7 +1043,7 @@ int run_fit(FitArgs &a)
 	}
 	if (!a.gyro_only) {
 		DriftErrors before, after;
-		drift_errors(L, acc, gyro ? &*gyro : nullptr, rest.model, before, after);
+		drift_errors(L, acc, gyro_bias_fit(gyro, gyro_motion), rest.model, before, after);
 		o << drift_table(before, after, L.gravity.mps2);
 	}
 	if (a.report_only) {

@@ -109,6 +109,9 @@ TEST(GyroChain, Paper39AloneCalibratesBothAndAdisdAppliesTheGyroFromTheMotions)
 	          std::string::npos)
 	    << fit.out;
 	EXPECT_NE(fit.out.find("Gyroscope calibration from"), std::string::npos) << fit.out;
+	// the drift budget's gyro bias is this fit's, not the initial rest's
+	EXPECT_NE(fit.out.find("gyro bias from the fit from the motions"), std::string::npos)
+	    << fit.out;
 	const nlohmann::json cal = load_json(path("cal.json"));
 	EXPECT_EQ(cal["version"], 2);
 	ASSERT_TRUE(cal["gyroscope"].contains("cross_axis"));
