@@ -56,12 +56,61 @@ namespace
 
 const std::string kScn = std::string(MPCAL_SOURCE_DIR) + "/common/scenarios/";
 // 400 seeds for the 93-97 % cases, 200 for the drift; MPCAL_MC_SEEDS in the
-// environment sets another count for both (the coverage limits are for these).
+// environment sets another count for both (the coverage limits are for these), and
+// MPCAL_MC_FIRST_SEED the first seed (1), so that runs over disjoint seeds can be
+// pooled.
 int seeds(int fallback)
 {
 	return std::getenv("MPCAL_MC_SEEDS") ? std::atoi(std::getenv("MPCAL_MC_SEEDS")) : fallback;
 }
+int first_seed()
+{
+	return std::getenv("MPCAL_MC_FIRST_SEED") ? std::atoi(std::getenv("MPCAL_MC_FIRST_SEED"))
+	                                          : 1;
+}
 constexpr int kSeedsCoverage = 400, kSeedsDrift = 200;
+
+// MPCAL_MC_LOG=PREFIX writes each case's seeds to PREFIX_<case>.txt, one line a seed:
+// the seed, the number of poses fitted, the nine errors (fit - truth), the nine
+// reported sigmas and the 81 elements of the bound's covariance (row-major), for the
+// distribution of the errors beyond what the test checks.
+class SeedLog
+{
+      public:
+	explicit SeedLog(const std::string &name)
+	{
+		if (const char *prefix = std::getenv("MPCAL_MC_LOG")) {
+			const std::string path = std::string(prefix) + "_" + name + ".txt";
+			file_ = std::fopen(path.c_str(), "w");
+			EXPECT_NE(file_, nullptr) << path;
+		}
+	}
+	~SeedLog()
+	{
+		if (file_)
+			std::fclose(file_);
+	}
+	SeedLog(const SeedLog &) = delete;
+	SeedLog &operator=(const SeedLog &) = delete;
+	void write(int seed, size_t poses, const FitResult &f, const Vec9 &truth, const Mat9 &bound)
+	{
+		if (!file_)
+			return;
+		std::fprintf(file_, "%d %zu", seed, poses);
+		const Vec9 e = f.p - truth;
+		for (int k = 0; k < 9; ++k)
+			std::fprintf(file_, " %.9g", e[k]);
+		for (int k = 0; k < 9; ++k)
+			std::fprintf(file_, " %.9g", f.sigma[k]);
+		for (int k = 0; k < 81; ++k)
+			std::fprintf(file_, " %.9g", bound(k / 9, k % 9));
+		std::fputc('\n', file_);
+		std::fflush(file_);
+	}
+
+      private:
+	std::FILE *file_ = nullptr;
+};
 constexpr double kLatitude = 39.36, kHeight = 200; // the scenarios' site
 
 std::string work_dir()
@@ -124,10 +173,17 @@ Mat9 gls_bound(const std::vector<BoundRow> &rows, const AxisNoise &wander)
 struct Tally {
 	Vec9 sq = Vec9::Zero(), bound = Vec9::Zero(), reported = Vec9::Zero();
 	Vec9 covered = Vec9::Zero(), covered_white = Vec9::Zero(), covered_jack = Vec9::Zero();
+	// the errors' second moments and the bound's, element by element, and the sum of
+	// each seed's e^T bound^-1 e (chi-square with 9 degrees of freedom under the model)
+	Mat9 errors_cov = Mat9::Zero(), bound_cov = Mat9::Zero();
+	double mahalanobis = 0;
 	int n = 0;
 	void add(const FitResult &f, const Vec9 &truth, const Mat9 &crb)
 	{
 		const Vec9 e = f.p - truth;
+		errors_cov += e * e.transpose();
+		bound_cov += crb;
+		mahalanobis += e.dot(crb.ldlt().solve(e));
 		sq += e.cwiseAbs2();
 		bound += crb.diagonal();
 		reported += f.sigma.cwiseAbs2();
@@ -138,13 +194,13 @@ struct Tally {
 		}
 		++n;
 	}
-	// The nine pooled inside [min_cov, max_cov]; each parameter within two binomial
-	// standard deviations of its estimate from n seeds of that (2.2 % at 400).
-	void check(double min_cov, double max_cov, bool rms_to_bound) const
+	// The nine pooled inside [min_cov, max_cov]; each parameter within tolerance_sd
+	// binomial standard deviations of its estimate from n seeds of that.
+	void check(double min_cov, double max_cov, double tolerance_sd, bool rms_to_bound) const
 	{
 		std::printf(
 		    "  parameter  rms/bound  rms/sigma  coverage: reported  white  jackknife\n");
-		const double sd = 2.0 * std::sqrt(0.95 * 0.05 / n);
+		const double sd = tolerance_sd * std::sqrt(0.95 * 0.05 / n);
 		double pooled = 0;
 		for (int k = 0; k < 9; ++k) {
 			const double ratio = std::sqrt(sq[k] / bound[k]);
@@ -160,6 +216,24 @@ struct Tally {
 			}
 		}
 		std::printf("  pooled coverage %.4f over %d seeds\n", pooled, n);
+		// The errors' covariance against the bound's: its diagonal is rms/bound
+		// squared; off it, the correlations of the errors against those of the bound
+		// (standard error about 1/sqrt(n) for weak correlations).
+		const Vec9 e_sd = errors_cov.diagonal().cwiseSqrt(),
+		           b_sd = bound_cov.diagonal().cwiseSqrt();
+		const Mat9 e_corr = e_sd.cwiseInverse().asDiagonal() * errors_cov *
+		                    e_sd.cwiseInverse().asDiagonal();
+		const Mat9 b_corr =
+		    b_sd.cwiseInverse().asDiagonal() * bound_cov * b_sd.cwiseInverse().asDiagonal();
+		Eigen::Index worst_i = 0, worst_j = 0;
+		const double worst = (e_corr - b_corr).cwiseAbs().maxCoeff(&worst_i, &worst_j);
+		std::printf("  correlation of the errors vs the bound's: largest difference %.3f "
+		            "(%s-%s: %.3f vs %.3f, standard error %.3f)\n",
+		            worst, kParamNames[static_cast<size_t>(worst_i)],
+		            kParamNames[static_cast<size_t>(worst_j)], e_corr(worst_i, worst_j),
+		            b_corr(worst_i, worst_j), 1.0 / std::sqrt(n));
+		std::printf("  mean e^T bound^-1 e %.3f (9 under the model, standard error %.3f)\n",
+		            mahalanobis / n, std::sqrt(18.0 / n));
 		EXPECT_GE(pooled, min_cov);
 		EXPECT_LE(pooled, max_cov);
 	}
@@ -187,8 +261,9 @@ double white_of_dwell(double density, double lsb, double T)
 	return density * density / (2.0 * T) + lsb * lsb / 12.0 / (T * fs);
 }
 
-void accelerometer_monte_carlo(const std::string &scenario, int n_seeds, double min_cov,
-                               double max_cov, bool rms_to_bound)
+void accelerometer_monte_carlo(const std::string &scenario, const std::string &name, int n_seeds,
+                               double min_cov, double max_cov, double tolerance_sd,
+                               bool rms_to_bound)
 {
 	auto sc = emu::load(scenario);
 	const Vec9 truth = emu::accel_truth(*sc);
@@ -198,7 +273,8 @@ void accelerometer_monte_carlo(const std::string &scenario, int n_seeds, double 
 	model.bias_tau_s = sc->accel_noise.bias_tau_s;
 	model.random_walk = sc->accel_noise.random_walk;
 	Tally tally;
-	for (int seed = 1; seed <= n_seeds; ++seed) {
+	SeedLog log(name);
+	for (int seed = first_seed(), end = seed + n_seeds; seed < end; ++seed) {
 		const Series s = through_adisd(scenario, seed);
 		const Detection d = detect(s, DetectOptions{});
 		AccelCalOptions o;
@@ -225,16 +301,19 @@ void accelerometer_monte_carlo(const std::string &scenario, int n_seeds, double 
 			          white_of_dwell(sc->accel_noise.density, ADIS_ACCEL_G_PER_LSB, T);
 			rows.push_back(b);
 		}
-		tally.add(r.fit, truth, gls_bound(rows, model));
+		const Mat9 bound = gls_bound(rows, model);
+		tally.add(r.fit, truth, bound);
+		log.write(seed, r.obs.size(), r.fit, truth, bound);
 	}
-	tally.check(min_cov, max_cov, rms_to_bound);
+	tally.check(min_cov, max_cov, tolerance_sd, rms_to_bound);
 }
 
 } // namespace
 
 TEST(NoiseMonteCarlo, AccelerometerOnPaper39ThroughAdisdCoversAndReachesTheColouredBound)
 {
-	accelerometer_monte_carlo(kScn + "paper39.scn", seeds(kSeedsCoverage), 0.93, 0.97, true);
+	accelerometer_monte_carlo(kScn + "paper39.scn", "paper39", seeds(kSeedsCoverage), 0.93,
+	                          0.97, 2.0, true);
 }
 
 // paper39.scn with a linear bias drift of 1 mg per axis across the session, centred
@@ -251,7 +330,7 @@ TEST(NoiseMonteCarlo, AccelerometerWithALinearBiasDriftStillCovers)
 	    << "temperature axis_offset 0 0 0\ntemperature warmup 0 30\n"
 	    << "temperature ambient_at 0 24.5\ntemperature ambient_at 579 25.5\n";
 	out.close();
-	accelerometer_monte_carlo(path, seeds(kSeedsDrift), 0.90, 1.0, false);
+	accelerometer_monte_carlo(path, "paper39_drift", seeds(kSeedsDrift), 0.90, 1.0, 2.0, false);
 }
 
 TEST(NoiseMonteCarlo, GyroOnTheRotationPlateThroughAdisdCoversAndReachesTheColouredBound)
@@ -269,7 +348,8 @@ TEST(NoiseMonteCarlo, GyroOnTheRotationPlateThroughAdisdCoversAndReachesTheColou
 	go.fit.wander = adis16350_datasheet_noise(AccelUnit::G, GyroUnit::DPS).gyro;
 	const double lsb = ADIS_GYRO_DPS_PER_LSB_300;
 	Tally tally;
-	for (int seed = 1, n = seeds(kSeedsCoverage); seed <= n; ++seed) {
+	SeedLog log("rate_plate");
+	for (int seed = first_seed(), end = seed + seeds(kSeedsCoverage); seed < end; ++seed) {
 		const Series s = through_adisd(scenario, seed);
 		const Detection d = detect(s, DetectOptions{});
 		const GyroCalResult r = calibrate_gyroscope({d}, go);
@@ -305,7 +385,9 @@ TEST(NoiseMonteCarlo, GyroOnTheRotationPlateThroughAdisdCoversAndReachesTheColou
 			b.white = white_of_dwell(sc->gyro_noise.density, lsb, dwell_of(s, iv));
 			rows.push_back(b);
 		}
-		tally.add(r.fit, truth, gls_bound(rows, model));
+		const Mat9 bound = gls_bound(rows, model);
+		tally.add(r.fit, truth, bound);
+		log.write(seed, r.obs.size(), r.fit, truth, bound);
 	}
-	tally.check(0.93, 0.97, true);
+	tally.check(0.93, 0.97, 2.0, true);
 }
