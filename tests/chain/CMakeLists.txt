@@ -18,10 +18,10 @@ mpcal_add_gtest(test_noise_chain SOURCES test_noise_chain.cpp LIBS nlohmann_json
 target_compile_definitions(test_noise_chain PRIVATE
   ADISD_EXE="$<TARGET_FILE:adisd>" MPCAL_EXE="$<TARGET_FILE:mpcal>")
 add_dependencies(test_noise_chain adisd mpcal)
-# The reported sigma under the emulated unit's bias instability, 400 seeds (200 for the drift) through adisd
-# per case (about 0.5 s of CPU a seed).
+# The reported sigma under the emulated unit's bias instability, 1500 seeds (200 for the drift) through adisd
+# per case (about 0.33 s of CPU a seed on paper39).
 mpcal_add_gtest(test_noise_montecarlo SOURCES test_noise_montecarlo.cpp LIBS mpcal_core mpcal_emu
-                LABELS chain montecarlo long TIMEOUT 1500)
+                LABELS chain montecarlo long TIMEOUT 3600)
 target_include_directories(test_noise_montecarlo PRIVATE ${PROJECT_SOURCE_DIR}/tests/host)
 target_compile_definitions(test_noise_montecarlo PRIVATE ADISD_EXE="$<TARGET_FILE:adisd>")
 target_compile_options(test_noise_montecarlo PRIVATE ${MPCAL_HOST_DEBUG_OPT})

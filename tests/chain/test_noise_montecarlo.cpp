@@ -2,10 +2,10 @@
 // paper39.scn (accelerometer) and rate_plate.scn (gyro), with the emulated unit's
 // bias instability on, through adisd as a process (its CAN log), read, detected and
 // fitted by mpcal's library exactly as `mpcal fit` does for an adisd stream (the data
-// sheet's noise model). The 95 % interval from the reported sigma must cover the
-// truth in 93-97 % of 400 seeds pooled over the nine parameters, per parameter within
-// two binomial standard deviations (2.2 %) of that, and the RMS error must stay within
-// 1.2 times the bound for the same poses under the same coloured noise:
+// sheet's noise model). Over 1500 seeds the 95 % interval from the reported sigma must
+// cover the truth in 93-97 % of the sessions for every one of the nine parameters, and
+// the RMS error must stay within 1.2 times the bound for the same poses under the same
+// coloured noise:
 //
 //   the Cramer-Rao bound of generalised least squares, (J^T C^-1 J)^-1, J the
 //   residuals' Jacobian at the truth, C = D + sum_a P_a K_a P_a^T the residuals'
@@ -17,17 +17,20 @@
 //
 // And a session whose bias drifts linearly by 1 mg per axis over the session (a
 // bias temperature coefficient on a 1 C ambient ramp, no warm-up), which no noise
-// model term has: coverage >= 90 % per parameter (200 seeds).
+// model term has: coverage >= 90 % pooled, per parameter within two binomial
+// standard deviations (3.1 %) of that (200 seeds).
 //
-// Why 400 seeds: at 200 the binomial standard deviation of a 95 % coverage is 1.5 %,
-// as wide as the window's half width (on paper39 theta_yz covered 92.5-93.0 % with
-// rms/sigma 1.02 and rms/bound 1.03; at 400 seeds 93.5 %). At 400 it is 1.1 %; paper39
-// then has by at 92.2 % (rms/sigma 1.05) and sy at 97.8 % (0.92), both with the
-// reported sigma equal to the bound: the errors, not the sigma, stray from the
-// configured noise model there.
+// Why 1500 seeds: the coverage of one parameter over n seeds has the binomial
+// standard deviation sqrt(0.0475 / n) about its true 95 %: 1.1 % at 400 seeds, where
+// a parameter falls outside 93-97 % with probability 5 % and one of nine with up to
+// 45 % (paper39's seeds 1-400 put by at 92.2 % and sy at 97.8 %, which 2000 seeds
+// show to be that spread: 94.2 % and 96.0 %). At 1500 seeds (0.56 %) one parameter
+// falls outside with probability 0.035 %, so an estimator whose intervals cover 95 %
+// passes all nine with probability at least 99.68 % (the union bound; 94.7 % if every
+// parameter's true coverage were 94.5 %).
 //
-// Long (labels montecarlo, long): about 0.5 s of CPU per seed (user + system, adisd
-// included).
+// Long (labels montecarlo, long): about 0.33 s of CPU per seed on paper39 and 0.29 s
+// on rate_plate.scn (user + system, adisd included), 500 s and 430 s for 1500 seeds.
 #include "core/calibrate.hpp"
 #include "core/detect.hpp"
 #include "core/input.hpp"
@@ -55,7 +58,7 @@ namespace
 {
 
 const std::string kScn = std::string(MPCAL_SOURCE_DIR) + "/common/scenarios/";
-// 400 seeds for the 93-97 % cases, 200 for the drift; MPCAL_MC_SEEDS in the
+// 1500 seeds for the 93-97 % cases, 200 for the drift; MPCAL_MC_SEEDS in the
 // environment sets another count for both (the coverage limits are for these), and
 // MPCAL_MC_FIRST_SEED the first seed (1), so that runs over disjoint seeds can be
 // pooled.
@@ -68,7 +71,7 @@ int first_seed()
 	return std::getenv("MPCAL_MC_FIRST_SEED") ? std::atoi(std::getenv("MPCAL_MC_FIRST_SEED"))
 	                                          : 1;
 }
-constexpr int kSeedsCoverage = 400, kSeedsDrift = 200;
+constexpr int kSeedsCoverage = 1500, kSeedsDrift = 200;
 
 // MPCAL_MC_LOG=PREFIX writes each case's seeds to PREFIX_<case>.txt, one line a seed:
 // the seed, the number of poses fitted, the nine errors (fit - truth), the nine
@@ -313,7 +316,7 @@ void accelerometer_monte_carlo(const std::string &scenario, const std::string &n
 TEST(NoiseMonteCarlo, AccelerometerOnPaper39ThroughAdisdCoversAndReachesTheColouredBound)
 {
 	accelerometer_monte_carlo(kScn + "paper39.scn", "paper39", seeds(kSeedsCoverage), 0.93,
-	                          0.97, 2.0, true);
+	                          0.97, 0.0, true);
 }
 
 // paper39.scn with a linear bias drift of 1 mg per axis across the session, centred
@@ -389,5 +392,5 @@ TEST(NoiseMonteCarlo, GyroOnTheRotationPlateThroughAdisdCoversAndReachesTheColou
 		tally.add(r.fit, truth, bound);
 		log.write(seed, r.obs.size(), r.fit, truth, bound);
 	}
-	tally.check(0.93, 0.97, 2.0, true);
+	tally.check(0.93, 0.97, 0.0, true);
 }
