@@ -29,8 +29,8 @@
 // passes all nine with probability at least 99.68 % (the union bound; 94.7 % if every
 // parameter's true coverage were 94.5 %).
 //
-// Long (labels montecarlo, long): about 0.33 s of CPU per seed on paper39 and 0.29 s
-// on rate_plate.scn (user + system, adisd included), 500 s and 430 s for 1500 seeds.
+// Long (labels montecarlo, long): about 0.33 s of CPU per seed on paper39 and 0.28 s
+// on rate_plate.scn (user + system, adisd included), 500 s and 420 s for 1500 seeds.
 #include "core/calibrate.hpp"
 #include "core/detect.hpp"
 #include "core/input.hpp"
