@@ -52,6 +52,29 @@ double median(std::vector<double> v)
 	return *m;
 }
 
+// Named outliers removed and the fit repeated while it names more: at most a quarter of
+// the observations first fitted (as the naming itself), never fewer than min_left kept;
+// each removed one listed with its studentized residual. refit() fits R.obs again into
+// R.fit; the vectors in `parallel` are kept in step with R.obs.
+template <class Result, class Refit, class... Parallel>
+void drop_named_outliers(Result &R, size_t min_left, Refit refit, Parallel &...parallel)
+{
+	const size_t first_count = R.obs.size();
+	while (!R.fit.outliers.empty() &&
+	       R.dropped.size() + R.fit.outliers.size() <= first_count / 4 &&
+	       R.obs.size() - R.fit.outliers.size() >= min_left) {
+		std::vector<size_t> out = R.fit.outliers;
+		std::sort(out.rbegin(), out.rend());
+		for (size_t i : out) {
+			R.dropped.emplace_back(R.obs[i].label, R.fit.studentized[i]);
+			const auto at = static_cast<std::ptrdiff_t>(i);
+			R.obs.erase(R.obs.begin() + at);
+			(parallel.erase(parallel.begin() + at), ...);
+		}
+		refit();
+	}
+}
+
 } // namespace
 
 void add_session_wander(FitResult &fit, const std::vector<Observation> &obs, const FitOptions &opt,
@@ -330,23 +353,8 @@ AccelCalResult calibrate_accelerometer(const std::vector<Detection> &dets, doubl
 		}
 	};
 	fit_once();
-	// Named outliers removed and the fit repeated, when asked, until none is named (at
-	// most a quarter of the poses, as the naming itself).
-	const size_t first_count = R.obs.size();
-	while (o.drop_outliers && !R.fit.outliers.empty() &&
-	       R.dropped.size() + R.fit.outliers.size() <= first_count / 4 &&
-	       R.obs.size() - R.fit.outliers.size() >= nf + 1) {
-		std::vector<size_t> out = R.fit.outliers;
-		std::sort(out.rbegin(), out.rend());
-		for (size_t i : out) {
-			R.dropped.emplace_back(R.obs[i].label, R.fit.studentized[i]);
-			const auto at = static_cast<std::ptrdiff_t>(i);
-			R.obs.erase(R.obs.begin() + at);
-			R.refs.erase(R.refs.begin() + at);
-			R.numbers.erase(R.numbers.begin() + at);
-		}
-		fit_once();
-	}
+	if (o.drop_outliers)
+		drop_named_outliers(R, nf + 1, fit_once, R.refs, R.numbers);
 	if (R.fit.dof > 0) {
 		double ss = 0, sig2 = 0;
 		for (size_t i = 0; i < R.obs.size(); ++i) {
@@ -644,22 +652,8 @@ GyroCalResult calibrate_gyroscope(const std::vector<Detection> &dets, const Gyro
 			R.wander = *fo.wander;
 	};
 	fit_once();
-	// As the accelerometer's: named segments removed and the fit repeated while it names
-	// more, at most a quarter of the segments, never below the segments it needs.
-	const size_t first_count = R.obs.size();
-	while (o.drop_outliers && !R.fit.outliers.empty() &&
-	       R.dropped.size() + R.fit.outliers.size() <= first_count / 4 &&
-	       R.obs.size() - R.fit.outliers.size() >= o.min_segments) {
-		std::vector<size_t> out = R.fit.outliers;
-		std::sort(out.rbegin(), out.rend());
-		for (size_t i : out) {
-			R.dropped.emplace_back(R.obs[i].label, R.fit.studentized[i]);
-			const auto at = static_cast<std::ptrdiff_t>(i);
-			R.obs.erase(R.obs.begin() + at);
-			R.refs.erase(R.refs.begin() + at);
-		}
-		fit_once();
-	}
+	if (o.drop_outliers)
+		drop_named_outliers(R, o.min_segments, fit_once, R.refs);
 	return R;
 }
 
