@@ -44,5 +44,7 @@ if ! "$mpcal" "${fit[@]}" --format candump "$log" >"$out/fit.txt" 2>&1; then
 fi
 echo "fit-check: mpcal fit $input"
 cat "$out/fit.txt"
-"$compare" "$truth" "$out/calib.json" | tee "$out/fit_compare.txt"
-exit "${PIPESTATUS[0]}"
+if ! "$compare" "$truth" "$out/calib.json" | tee "$out/fit_compare.txt"; then
+	echo "fit-check: FAILED: the calibration against the emulator's truth"
+	exit 1
+fi

@@ -48,8 +48,11 @@ set -e
 
 log="$out/share/candump.log"
 echo "session $name: checking $log"
-"$check" "$log" "${check_args[@]}" | tee "$out/candump_check.txt"
-rc=${PIPESTATUS[0]}
-[ "$rc" -eq 0 ] || { echo "session $name: FAILED: candump log check"; exit 1; }
+# under pipefail the pipeline fails with the check; tested here, not left to set -e,
+# so that the failure says what failed
+if ! "$check" "$log" "${check_args[@]}" | tee "$out/candump_check.txt"; then
+	echo "session $name: FAILED: candump log check"
+	exit 1
+fi
 
 echo "session $name: passed (VM $(cat "$out/boot-seconds") s)"
