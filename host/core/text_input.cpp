@@ -1,15 +1,18 @@
 // Text / CSV sessions (host/README.md, Input). One line parser: blanks trimmed,
 // comment and empty lines skipped, the first other line a header when its first field
 // is not a number, every data line split into fields and each field a column uses
-// converted where it starts: a plain decimal of up to 19 digits by one exact division
-// (parse_number), anything else by fast_float::from_chars, which rounds correctly
-// (the value strtod gives), needs no locale, and takes a fifth fewer instructions than
-// libstdc++'s std::from_chars; skipped fields are passed over unread, text or not. The file comes
-// through a 1 MiB window (the longest line accepted), so pipes work as well as regular
-// files, and the samples go to a sink as they are read.
+// converted where it starts. A line of plain decimals and one separator between fields
+// (what loggers write) takes the short path of core/plain_line.hpp, eight characters at
+// a time; any other line the general one: a plain decimal of up to 19 digits by one
+// exact division (parse_number), anything else by fast_float::from_chars, which rounds
+// correctly (the value strtod gives), needs no locale, and takes a fifth fewer
+// instructions than libstdc++'s std::from_chars; skipped fields are passed over unread,
+// text or not. The file comes through a 1 MiB window (the longest line accepted), so
+// pipes work as well as regular files, and the samples go to a sink as they are read.
 #include "core/text_input.hpp"
 
 #include "core/errors.hpp"
+#include "core/plain_line.hpp"
 #include "core/quote.hpp"
 #include "core/user_file.hpp"
 
@@ -385,42 +388,15 @@ template <class F> int split_fields(const char *b, const char *e, bool delimited
 	return r.ptr;
 }
 
-// Exact powers of ten: 10^22 is the largest a double holds exactly.
-constexpr double kPow10[] = {1e0,  1e1,  1e2,  1e3,  1e4,  1e5,  1e6,  1e7,  1e8,  1e9,  1e10, 1e11,
-                             1e12, 1e13, 1e14, 1e15, 1e16, 1e17, 1e18, 1e19, 1e20, 1e21, 1e22};
-
-// The same number, for the plain decimals a logger writes ([+|-]digits[.digits], at
-// most 19 digits, no exponent) by Clinger's fast path: a mantissa below 2^53 and a
-// power of ten up to 10^22 are both exact doubles, so their one correctly rounded
-// quotient is the correctly rounded value, the one fast_float (whose first path
-// this is) and strtod give, bit for bit. Anything else goes to the general
-// conversion; the fast path only saves fast_float's set-up, most of the cost of a
-// short number.
+// The same number: a plain decimal by the short path (core/plain_line.hpp), whose
+// value fast_float (whose first path it is) and strtod give too, bit for bit; anything
+// else by the general conversion. The short path only saves fast_float's set-up, most
+// of the cost of a short number.
 inline const char *parse_number(const char *p, const char *e, double &out)
 {
-	const char *q = p;
-	const bool neg = q < e && *q == '-';
-	if (q < e && (*q == '-' || *q == '+'))
-		++q;
-	uint64_t m = 0;
-	const auto digit = [](const char *c) {
-		return static_cast<unsigned>(static_cast<unsigned char>(*c)) - '0';
-	};
-	const char *const int0 = q;
-	for (unsigned d; q < e && (d = digit(q)) < 10; ++q)
-		m = m * 10 + d;
-	ptrdiff_t digits = q - int0, frac = 0;
-	if (q < e && *q == '.') {
-		const char *const frac0 = ++q;
-		for (unsigned d; q < e && (d = digit(q)) < 10; ++q)
-			m = m * 10 + d;
-		frac = q - frac0;
-		digits += frac;
-	}
-	if (digits == 0 || digits > 19 || m > (uint64_t{1} << 53) || (q < e && !is_sep(*q)))
+	const char *const q = parse_plain_decimal(p, e, e, out);
+	if (!q || (q < e && !is_sep(*q)))
 		return parse_number_general(p, e, out);
-	const double v = static_cast<double>(m) / kPow10[frac];
-	out = neg ? -v : v;
 	return q;
 }
 
@@ -438,7 +414,8 @@ struct Parser {
 	double t0 = 0, t0_ns = 0, index0 = 0, time_scale = 1.0;
 	double prev_t = -INFINITY;
 	size_t prev_t_line = 0;
-	std::vector<int> role; // per field: the Column it fills, -1 skipped
+	std::vector<int> role;              // per field: the Column it fills, -1 skipped
+	const char *readable_end = nullptr; // of the text being parsed (lines)
 
 	Parser(const TextInputOptions &o, const ResolvedUnits &u, Series &series, SampleSink &out)
 	    : opt(o), units(u), s(series), sink(out)
@@ -516,6 +493,11 @@ struct Parser {
 		// passed over.
 		double v[kColumnRoles];
 		const int want = have_layout ? static_cast<int>(layout.cols.size()) : -1;
+		if (want > 0 &&
+		    parse_plain_line(b, e, readable_end, role.data(), want, delimited, v)) {
+			store(v);
+			return;
+		}
 		const auto role_of = [&](int k) {
 			return want < 0 ? (k < 4 ? k : -1)
 			                : (k < want ? role[static_cast<size_t>(k)] : -1);
@@ -711,6 +693,7 @@ struct Parser {
 	// last line without a newline too. Returns where the unparsed rest starts.
 	const char *lines(const char *b, const char *end, bool eof)
 	{
+		readable_end = end;
 		const char *p = b;
 		while (const char *nl = static_cast<const char *>(
 		           std::memchr(p, '\n', static_cast<size_t>(end - p)))) {

@@ -2,10 +2,12 @@
 // every kind of malformed input with its message.
 #include "core/errors.hpp"
 #include "core/input.hpp"
+#include "core/plain_line.hpp"
 #include "core/quote.hpp"
 #include "core/text_input.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <gtest/gtest.h>
@@ -579,6 +581,162 @@ TEST(NumberGrammar, PlainDecimalsOfEveryLengthHaveStrtodsValue)
 	for (size_t i = 0; i < want.size(); ++i)
 		ASSERT_EQ(std::memcmp(&s.acc[i][0], &want[i], sizeof(double)), 0)
 		    << "line " << i + 1 << ": " << s.acc[i][0] << " vs " << want[i];
+}
+
+// The reader's short path for plain lines (core/plain_line.hpp) against its general
+// path: each line also written with a blank after every comma, which only the general
+// path takes, over random numbers of every form the grammar accepts (signs, a leading
+// '+', '.5', '5.', exponents, mantissas of up to 30 digits, CRLF ends). Both give the
+// same samples bit for bit, each strtod's value, and the short path takes the lines of
+// plain decimals.
+TEST(NumberGrammar, ShortPathGivesTheGeneralPathsValues)
+{
+	std::mt19937_64 rng(11);
+	std::uniform_real_distribution<double> U(0, 1);
+	const auto digits = [&](int n) {
+		std::string d;
+		for (int k = 0; k < n; ++k)
+			d += static_cast<char>('0' + rng() % 10);
+		return d;
+	};
+	const auto number = [&](int kind) {
+		const char *sign[] = {"", "-", "+"};
+		char b[64];
+		const double v = U(rng) * std::pow(10.0, static_cast<int>(rng() % 9) - 4);
+		switch (kind) {
+		case 0: // what loggers write
+			std::snprintf(b, sizeof b, "%.*f", static_cast<int>(rng() % 10), v);
+			return sign[rng() % 3] + std::string(b);
+		case 1: { // the point anywhere, leading zeros, up to 20 digits
+			std::string d = digits(1 + static_cast<int>(rng() % 20));
+			d.insert(rng() % (d.size() + 1), ".");
+			return sign[rng() % 3] + (d == "." ? std::string("0.") : d);
+		}
+		case 2: // a point first or last
+			return sign[rng() % 3] +
+			       (rng() % 2 ? "." + digits(1 + static_cast<int>(rng() % 9))
+			                  : digits(1 + static_cast<int>(rng() % 9)) + ".");
+		case 3: // exponents
+			std::snprintf(b, sizeof b, rng() % 2 ? "%.9e" : "%.3E", v);
+			return sign[rng() % 3] + std::string(b);
+		case 4: // more digits than a double holds
+			return sign[rng() % 3] + digits(1 + static_cast<int>(rng() % 3)) + "." +
+			       digits(15 + static_cast<int>(rng() % 15));
+		default:
+			std::snprintf(b, sizeof b, "%.17g", v);
+			return sign[rng() % 3] + std::string(b);
+		}
+	};
+	std::string plain = "t,ax,ay,az\n", spaced = plain;
+	std::vector<double> want;
+	size_t short_path = 0, plain_lines = 0;
+	for (int i = 0; i < 6000; ++i) {
+		char t[32];
+		std::snprintf(t, sizeof t, "%.6f", 100.0 + i * 0.005);
+		std::string f[3];
+		bool all_plain = true;
+		for (auto &x : f) {
+			const int kind = rng() % 2 ? 0 : static_cast<int>(rng() % 6);
+			x = number(kind);
+			all_plain &= kind == 0 || kind == 2;
+			want.push_back(std::strtod(x.c_str(), nullptr));
+		}
+		const char *end = i % 3 == 0 ? "\r\n" : "\n";
+		const std::string line = std::string(t) + "," + f[0] + "," + f[1] + "," + f[2];
+		plain += line + end;
+		spaced += std::string(t) + ", " + f[0] + ", " + f[1] + ", " + f[2] + end;
+		// the short path on the line alone, in a padded buffer as the reader's window
+		const std::string buf = line + end + std::string(16, '5');
+		const int role[] = {0, 1, 2, 3};
+		double v[kColumnRoles];
+		const bool took = parse_plain_line(buf.data(), buf.data() + line.size(),
+		                                   buf.data() + buf.size(), role, 4, true, v);
+		short_path += took;
+		plain_lines += all_plain;
+		if (all_plain) {
+			EXPECT_TRUE(took) << line;
+		}
+		if (took) {
+			for (int k = 0; k < 3; ++k)
+				ASSERT_EQ(std::memcmp(&v[k + 1], &want[want.size() - 3 + k],
+				                      sizeof(double)),
+				          0)
+				    << line;
+		}
+	}
+	EXPECT_GT(plain_lines, 1000u);
+	EXPECT_GE(short_path, plain_lines);
+	const Outcome a = parse_ref(plain), b = parse_ref(spaced);
+	ASSERT_EQ(a.error, "");
+	ASSERT_EQ(b.error, "");
+	ASSERT_EQ(a.s.size(), 6000u);
+	EXPECT_TRUE(same_bits(a.s.t, b.s.t));
+	EXPECT_TRUE(same_bits(a.s.acc, b.s.acc));
+	for (size_t i = 0; i < a.s.size(); ++i)
+		for (int k = 0; k < 3; ++k)
+			ASSERT_EQ(std::memcmp(&a.s.acc[i][k], &want[3 * i + static_cast<size_t>(k)],
+			                      sizeof(double)),
+			          0)
+			    << "line " << i + 2;
+	// the file reader, through its window, the same
+	expect_same(plain);
+	// numbers that are not finite are refused by either path with the same message
+	for (const char *bad : {"nan", "inf", "-inf", "+infinity", "NaN", "1e999", "-1e400"}) {
+		const std::string p = "t,ax,ay,az\n" + lines(20) + "0.5,0.25," + bad + ",1\n",
+		                  q = "t,ax,ay,az\n" + lines(20) + "0.5, 0.25, " + bad + ", 1\n";
+		const std::string ea = parse_ref(p).error, eb = parse_ref(q).error;
+		EXPECT_NE(ea.find("is not a finite number"), std::string::npos)
+		    << bad << ": " << ea;
+		EXPECT_EQ(ea, eb);
+	}
+}
+
+// What the short path takes and what it leaves to the general path.
+TEST(NumberGrammar, ShortPathTakesOnlyPlainLines)
+{
+	const auto take = [](const std::string &line, bool delimited = true, int fields = 4,
+	                     std::vector<int> role = {0, 1, 2, 3}) {
+		double v[kColumnRoles];
+		for (const bool padded : {false, true}) {
+			const std::string buf = line + "\n" + (padded ? std::string(16, '7') : "");
+			const bool took =
+			    parse_plain_line(buf.data(), buf.data() + line.size(),
+			                     buf.data() + (padded ? buf.size() : line.size()),
+			                     role.data(), fields, delimited, v);
+			if (!took)
+				return false;
+		}
+		return true;
+	};
+	EXPECT_TRUE(take("0.005000,-0.378122,0.008256,0.889997"));
+	EXPECT_TRUE(take("1;-2.;+.5;3"));
+	EXPECT_TRUE(take("1 2\t3,4", false));
+	EXPECT_TRUE(take("1,abc,2,3,4", true, 5, {0, -1, 1, 2, 3}));
+	EXPECT_TRUE(take("12345678.1234567,123456789012345,0.000000000000000001,9007199254740992"));
+	for (const char *line : {"1,2,3",
+	                         "1,2,3,4,5",
+	                         "1,2,3,4,",
+	                         ",1,2,3,4",
+	                         "1,,2,3",
+	                         "1 ,2,3,4",
+	                         "1, 2,3,4",
+	                         "1 2 3 4",
+	                         "1,2,3,4e0",
+	                         "1,2,3,\"4\"",
+	                         "1,2,3,4x",
+	                         "1,2,3,-",
+	                         "1,2,3,.",
+	                         "1,2,3,nan",
+	                         "1,2,3,inf",
+	                         "1,2,3,12345678901234567890",
+	                         "1,2,3,9007199254740993",
+	                         "1,2,3,1.5.2",
+	                         "1,2,3,+-1",
+	                         "1,2,3,4\r5"})
+		EXPECT_FALSE(take(line)) << line;
+	EXPECT_FALSE(take("1,a b,2,3,4", true, 5, {0, -1, 1, 2, 3}));
+	EXPECT_FALSE(take("1,\"a\",2,3,4", true, 5, {0, -1, 1, 2, 3}));
+	EXPECT_FALSE(take("1  2 3 4", false)); // two blanks: the general path's
 }
 
 TEST(NumberGrammar, WhatIsNotANumber)
