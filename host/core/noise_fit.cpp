@@ -62,14 +62,16 @@ struct Fitted {
 
 // Weighted non-negative least squares of (a, s2, c, q) at a fixed T over the terms in
 // allowed (bit j: term j): the feasible unconstrained solution of least cost over the
-// subsets of active terms (q may have either sign).
+// subsets of active terms (q may have either sign). Only a fit that costs less than
+// beat is wanted (the best of a search so far): when none can, the cost returned is
+// infinite or at least beat, and the subsets that cannot are not solved.
 // At most one point per octave of the accumulator: the matrices live on the stack
 // (the fit solves thousands of these small systems per channel).
 using PointMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, 64, 4>;
 using PointVector = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, 64, 1>;
 
 Fitted fit_linear(const std::vector<AllanPoint> &p, size_t k0, const std::vector<double> &w,
-                  double T, int allowed)
+                  double T, int allowed, double beat = INFINITY)
 {
 	const size_t n = p.size() - k0;
 	if (n > 64)
@@ -141,11 +143,18 @@ Fitted fit_linear(const std::vector<AllanPoint> &p, size_t k0, const std::vector
 	// subset costs at least what any of its supersets' least squares costs, feasible or
 	// not, so one whose superset already costs more than a feasible subset found (by
 	// more than the rounding of the costs) cannot be the one, and is not solved; the
-	// larger subsets are solved first for that.
+	// larger subsets are solved first for that. Against beat the same: a subset whose
+	// superset costs more than beat cannot be wanted, and when the allowed set itself
+	// does, none is.
 	solve(allowed);
 	const double margin = 1e-12 * (c.squaredNorm() + outside);
+	const auto above = [&](double cost, double than) {
+		return cost > than + 1e-9 * than + margin;
+	};
 	if (!(sub[allowed].solved && sub[allowed].feasible)) {
-		double found = INFINITY;
+		if (sub[allowed].solved && above(sub[allowed].cost, beat))
+			return Fitted{};
+		double found = beat;
 		for (int terms = 3; terms >= 1; --terms)
 			for (int mask = 1; mask < 16; ++mask) {
 				if ((mask & ~allowed) || mask == allowed ||
@@ -155,7 +164,7 @@ Fitted fit_linear(const std::vector<AllanPoint> &p, size_t k0, const std::vector
 				for (int sup = mask + 1; sup < 16; ++sup)
 					if ((sup & mask) == mask && sub[sup].solved)
 						bound = std::max(bound, sub[sup].cost);
-				if (bound > found + 1e-9 * found + margin)
+				if (above(bound, found))
 					continue;
 				solve(mask);
 				if (sub[mask].solved && sub[mask].feasible)
@@ -277,26 +286,45 @@ Candidate fit_model(std::vector<AllanPoint> &p, size_t k0, bool gm, bool rw,
 		best = Fitted{};
 		size_t at = 0;
 		for (size_t i = 0; i < grid.size(); ++i) {
-			Fitted f = fit_linear(p, k0, w, grid[i], allowed);
+			Fitted f = fit_linear(p, k0, w, grid[i], allowed, best.cost);
 			if (f.cost < best.cost) {
 				best = f;
 				at = i;
 			}
 		}
 		// Between the grid's neighbours of the best: golden-section search in ln T, so
-		// that the estimate is not held to the grid's 9 % steps.
+		// that the estimate is not held to the grid's 9 % steps. Each step keeps one of
+		// its two inner points, and its cost, as an inner point of the next.
 		if (gm && at > 0 && at + 1 < grid.size()) {
 			const double r = (std::sqrt(5.0) - 1.0) / 2.0;
 			double lo = std::log(grid[at - 1]), hi = std::log(grid[at + 1]);
-			for (int i = 0; i < 30; ++i) {
-				const double x1 = hi - r * (hi - lo), x2 = lo + r * (hi - lo);
-				if (fit_linear(p, k0, w, std::exp(x1), allowed).cost <
-				    fit_linear(p, k0, w, std::exp(x2), allowed).cost)
+			const auto cost_at = [&](double x) {
+				return fit_linear(p, k0, w, std::exp(x), allowed).cost;
+			};
+			double x1 = hi - r * (hi - lo), x2 = lo + r * (hi - lo);
+			double c1 = cost_at(x1), c2 = cost_at(x2);
+			for (int i = 0;; ++i) { // 30 steps
+				const bool left = c1 < c2;
+				if (left) {
 					hi = x2;
-				else
+					x2 = x1;
+					c2 = c1;
+					x1 = hi - r * (hi - lo);
+				} else {
 					lo = x1;
+					x1 = x2;
+					c1 = c2;
+					x2 = lo + r * (hi - lo);
+				}
+				if (i == 29)
+					break;
+				if (left)
+					c1 = cost_at(x1);
+				else
+					c2 = cost_at(x2);
 			}
-			Fitted f = fit_linear(p, k0, w, std::exp(0.5 * (lo + hi)), allowed);
+			Fitted f =
+			    fit_linear(p, k0, w, std::exp(0.5 * (lo + hi)), allowed, best.cost);
 			if (f.cost < best.cost)
 				best = f;
 		}
