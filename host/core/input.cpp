@@ -77,27 +77,45 @@ Series read_input(const std::string &path, const InputOptions &o)
 namespace
 {
 
-// Passes every sample to the detector and keeps the first ones.
+// Passes every sample to the detector and keeps the first ones, of the columns the
+// session has (known by its first sample, as the detector knows them).
 class HeadKeeper : public SampleSink
 {
       public:
-	HeadKeeper(SampleSink &next, Series &head) : next_(next), head_(head)
+	HeadKeeper(SampleSink &next, const Series &meta, Series &head)
+	    : next_(next), meta_(meta), head_(head)
 	{
 	}
 	void add(const SessionSample &x) override
 	{
 		if (head_.t.size() < DetectedInput::kHeadSamples) {
+			if (head_.t.empty()) {
+				gyro_ = meta_.has_gyro();
+				temp_ = meta_.has_temp();
+				// The head's whole length at once: no copies as it grows, and the
+				// pages a short session never reaches are never touched.
+				head_.t.reserve(DetectedInput::kHeadSamples);
+				head_.acc.reserve(DetectedInput::kHeadSamples);
+				if (gyro_)
+					head_.gyr.reserve(DetectedInput::kHeadSamples);
+				if (temp_)
+					head_.temp.reserve(DetectedInput::kHeadSamples);
+			}
 			head_.t.push_back(x.t);
 			head_.acc.push_back(x.acc);
-			head_.gyr.push_back(x.gyr);
-			head_.temp.push_back(x.temp);
+			if (gyro_)
+				head_.gyr.push_back(x.gyr);
+			if (temp_)
+				head_.temp.push_back(x.temp);
 		}
 		next_.add(x);
 	}
 
       private:
 	SampleSink &next_;
+	const Series &meta_;
 	Series &head_;
+	bool gyro_ = false, temp_ = false;
 };
 
 // The head as a Series of its own: the session's metadata, its first samples, the
@@ -122,7 +140,7 @@ DetectedInput detect_input(const std::string &path, const InputOptions &o, const
 	const InputFormat f = o.format == InputFormat::Auto ? sniff_format(path) : o.format;
 	DetectedInput r;
 	StreamDetector det(r.series, d);
-	HeadKeeper keep(det, r.head);
+	HeadKeeper keep(det, r.series, r.head);
 	double rate = 0;
 	switch (f) {
 	case InputFormat::Recording:
@@ -148,7 +166,7 @@ DetectedInput detect_input_pair(const std::string &accel_path, const std::string
 {
 	DetectedInput r;
 	StreamDetector det(r.series, d);
-	HeadKeeper keep(det, r.head);
+	HeadKeeper keep(det, r.series, r.head);
 	stream_text_pair(accel_path, gyro_path, o.text, resolve_units(o.units), r.series, keep);
 	finish_time(r.series, det.time_base(), o.text.rate_hz);
 	r.detection = det.finish();

@@ -15,7 +15,6 @@ extern "C" {
 #include <cmath>
 #include <cstdio>
 #include <functional>
-#include <future>
 #include <sstream>
 
 namespace mpcal
@@ -707,24 +706,15 @@ void NoiseStream::finish(const std::string &what)
 		for (int k = 0; k < 3; ++k)
 			m_.channels.push_back(
 			    {std::string("temp_") + kAxis[k], "C", acc_->points(c++, m_.rate_hz)});
-	// The axes' fits share nothing but the accumulator, which they only read (its
-	// chi-squared memo is per thread): all but the first run on their own threads,
-	// which on a machine with a core to spare takes most of the fits off the wall
-	// time, with the same results as one after the other.
-	std::vector<std::pair<AxisNoiseFit *, std::vector<AllanPoint> *>> fits;
+	// One axis after the other: threads would take most of the fits off the wall time
+	// on a machine with a core to spare, but cost CPU time of their own (their start,
+	// and each its own chi-squared memo, which the axes share when they run in turn).
 	for (int k = 0; k < 3; ++k) {
-		fits.emplace_back(&m_.accel[k], &m_.channels[static_cast<size_t>(k)].points);
+		m_.accel[k] = fit_axis_noise(m_.channels[static_cast<size_t>(k)].points, *acc_);
 		if (gyro_)
-			fits.emplace_back(&m_.gyro[k],
-			                  &m_.channels[3 + static_cast<size_t>(k)].points);
+			m_.gyro[k] =
+			    fit_axis_noise(m_.channels[3 + static_cast<size_t>(k)].points, *acc_);
 	}
-	std::vector<std::future<AxisNoiseFit>> rest;
-	for (size_t i = 1; i < fits.size(); ++i)
-		rest.push_back(std::async(std::launch::async, fit_axis_noise,
-		                          std::ref(*fits[i].second), std::cref(*acc_)));
-	*fits[0].first = fit_axis_noise(*fits[0].second, *acc_);
-	for (size_t i = 1; i < fits.size(); ++i)
-		*fits[i].first = rest[i - 1].get();
 	// Temperatures get no model: the noise type of each point from the measured slope.
 	for (ChannelAllan &ch : m_.channels)
 		if (ch.unit == "C")

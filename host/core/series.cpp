@@ -20,6 +20,10 @@ void TimeTracker::add(double t)
 {
 	if (stamps_++ == 0) {
 		first_ = prev_ = t;
+		// The prefix's whole length at once: no copies as it grows, and the pages a
+		// short session never reaches are never touched.
+		prefix_t_.reserve(kPrefixSteps);
+		prefix_d_.reserve(kPrefixSteps);
 		return;
 	}
 	const double d = t - prev_;
