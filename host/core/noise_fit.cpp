@@ -154,21 +154,21 @@ Fitted fit_linear(const std::vector<AllanPoint> &p, size_t k0, const std::vector
 		if (sub[allowed].solved && above(sub[allowed].cost, beat))
 			return Fitted{};
 		double found = beat;
-		for (int terms = 3; terms >= 1; --terms)
-			for (int mask = 1; mask < 16; ++mask) {
-				if ((mask & ~allowed) || mask == allowed ||
-				    __builtin_popcount(static_cast<unsigned>(mask)) != terms)
-					continue;
-				double bound = 0;
-				for (int sup = mask + 1; sup < 16; ++sup)
-					if ((sup & mask) == mask && sub[sup].solved)
-						bound = std::max(bound, sub[sup].cost);
-				if (above(bound, found))
-					continue;
-				solve(mask);
-				if (sub[mask].solved && sub[mask].feasible)
-					found = std::min(found, sub[mask].cost);
-			}
+		// the subsets of three terms, then of two, then one, each in increasing order
+		static constexpr int kByTerms[] = {7, 11, 13, 14, 3, 5, 6, 9, 10, 12, 1, 2, 4, 8};
+		for (const int mask : kByTerms) {
+			if ((mask & ~allowed) || mask == allowed)
+				continue;
+			double bound = 0;
+			for (int sup = mask + 1; sup < 16; ++sup)
+				if ((sup & mask) == mask && sub[sup].solved)
+					bound = std::max(bound, sub[sup].cost);
+			if (above(bound, found))
+				continue;
+			solve(mask);
+			if (sub[mask].solved && sub[mask].feasible)
+				found = std::min(found, sub[mask].cost);
+		}
 	}
 	Fitted best;
 	for (int kk = 0; kk < 16; ++kk) {

@@ -24,21 +24,27 @@ constexpr double kExactPow10[] = {1e0,  1e1,  1e2,  1e3,  1e4,  1e5,  1e6,  1e7,
 constexpr uint64_t kPow10Int[] = {1, 10, 100, 1000, 10000, 100000, 1000000, 10000000, 100000000};
 
 #if defined(__BYTE_ORDER__) && __BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__
-// Eight characters at once (the first in the lowest byte): their number of leading
-// digits (8: all are), and the value of those digits.
-struct DigitWord {
-	unsigned count;
-	uint32_t value;
-};
-inline DigitWord digit_word(const char *q)
+// Eight characters at once, the first in the lowest byte, each less '0' (a digit's
+// byte holds its value).
+inline uint64_t char_word(const char *q)
 {
 	uint64_t w;
 	std::memcpy(&w, q, 8);
-	const uint64_t x = w ^ 0x3030303030303030u; // a digit's byte holds its value
+	return w ^ 0x3030303030303030u;
+}
+
+// The number of leading digits of a char_word (8: all are).
+inline unsigned leading_digits(uint64_t x)
+{
 	// a byte is no digit when it or it + 6 is above 15; a carry out of a byte only
 	// reaches bytes after the first that is no digit
 	const uint64_t not_digit = ((x + 0x0606060606060606u) | x) & 0xF0F0F0F0F0F0F0F0u;
-	const unsigned n = not_digit ? static_cast<unsigned>(__builtin_ctzll(not_digit)) >> 3 : 8;
+	return not_digit ? static_cast<unsigned>(__builtin_ctzll(not_digit)) >> 3 : 8;
+}
+
+// The value of the first n (up to 8) digits of a char_word.
+inline uint32_t digits_value(uint64_t x, unsigned n)
+{
 	// the n digits into the top bytes, zeros (leading zeros) below them; two shifts,
 	// as n = 0 shifts by all 64 bits
 	const unsigned half_shift = 32 - 4 * n;
@@ -47,7 +53,7 @@ inline DigitWord digit_word(const char *q)
 	d = (((d & 0x000000FF000000FFu) * (100 + (uint64_t{1000000} << 32))) +
 	     (((d >> 16) & 0x000000FF000000FFu) * (1 + (uint64_t{10000} << 32)))) >>
 	    32;
-	return {n, static_cast<uint32_t>(d)};
+	return static_cast<uint32_t>(d);
 }
 #endif
 
@@ -75,25 +81,40 @@ inline const char *parse_plain_decimal(const char *p, const char *e, const char 
 #if defined(__BYTE_ORDER__) && __BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__
 	// Up to seven digits, a point and up to seven more, eight characters at a time:
 	// the mantissa is then below 10^14, exact. The byte at e is no digit and no point,
-	// so neither run passes it.
+	// so no run passes it.
 	if (readable - q >= 16) {
-		const DigitWord a = digit_word(q);
-		if (a.count < 8) {
-			if (q[a.count] != '.') {
-				if (a.count == 0)
+		const uint64_t x = char_word(q);
+		const unsigned i = leading_digits(x);
+		if (i < 8 && q[i] != '.') {
+			if (i == 0)
+				return nullptr;
+			const double v = digits_value(x, i);
+			out = neg ? -v : v;
+			return q + i;
+		}
+		if (i < 8) {
+			// The digits after the point in its place: up to seven of them in one word
+			// with the integer part, one conversion.
+			const uint64_t low = (uint64_t{1} << (8 * i)) - 1;
+			const uint64_t joined = (x & low) | (char_word(q + 1) & ~low);
+			const unsigned n = leading_digits(joined);
+			if (n < 8) {
+				if (n == 0)
 					return nullptr;
-				out = neg ? -static_cast<double>(a.value)
-				          : static_cast<double>(a.value);
-				return q + a.count;
-			}
-			const DigitWord b = digit_word(q + a.count + 1);
-			if (b.count < 8) {
-				if (a.count + b.count == 0)
-					return nullptr;
-				const uint64_t m = a.value * kPow10Int[b.count] + b.value;
-				const double v = static_cast<double>(m) / kExactPow10[b.count];
+				const double v = static_cast<double>(digits_value(joined, n)) /
+				                 kExactPow10[n - i];
 				out = neg ? -v : v;
-				return q + a.count + 1 + b.count;
+				return q + n + 1;
+			}
+			// More digits: the integer part's and the fraction's words apart.
+			const uint64_t f = char_word(q + i + 1);
+			const unsigned nf = leading_digits(f);
+			if (nf < 8) {
+				const uint64_t m =
+				    digits_value(x, i) * kPow10Int[nf] + digits_value(f, nf);
+				const double v = static_cast<double>(m) / kExactPow10[nf];
+				out = neg ? -v : v;
+				return q + i + 1 + nf;
 			}
 		}
 	}
