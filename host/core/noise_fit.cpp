@@ -281,16 +281,25 @@ Candidate fit_model(std::vector<AllanPoint> &p, size_t k0, bool gm, bool rw,
 		w[k] = p[k].edf / (2.0 * p[k].avar * p[k].avar);
 	}
 	Fitted best;
+	size_t last_at = 0;
 	for (int iter = 0; iter < 4; ++iter) {
 		best = Fitted{};
 		size_t at = 0;
-		for (size_t i = 0; i < grid.size(); ++i) {
+		// The grid's least cost, the first point among equal ones. The last round's
+		// best first: its cost, near the least, lets the fits that cannot beat it stop
+		// early; the order of the others then makes no difference.
+		const auto consider = [&](size_t i) {
 			Fitted f = fit_linear(p, k0, w, grid[i], allowed, best.cost);
-			if (f.cost < best.cost) {
+			if (f.cost < best.cost || (f.cost == best.cost && i < at)) {
 				best = f;
 				at = i;
 			}
-		}
+		};
+		consider(last_at);
+		for (size_t i = 0; i < grid.size(); ++i)
+			if (i != last_at)
+				consider(i);
+		last_at = at;
 		// Between the grid's neighbours of the best: golden-section search in ln T, so
 		// that the estimate is not held to the grid's 9 % steps. Each step keeps one of
 		// its two inner points, and its cost, as an inner point of the next.
