@@ -138,16 +138,16 @@ inline const char *parse_plain_decimal(const char *p, const char *e, const char 
 	return q;
 }
 
-// A line of plain fields: [b, e) trimmed of blanks at both ends (the bytes before
-// readable >= e may be read; the byte at e, when e < readable, is a blank or a newline), fields
-// separated by one
-// ',' or ';' (delimited) or by one of those or one blank or tab (not delimited, the
-// layout of blank-separated files). role[k] of each of the fields fields: the slot of
-// v it fills, or -1 for a skipped column, whose field is then any run of characters
-// other than separators, blanks and quotes. True with v filled when the line is such
-// a line of exactly fields fields; false otherwise (v partly written).
-inline bool parse_plain_line(const char *b, const char *e, const char *readable, const int *role,
-                             int fields, bool delimited, double *v)
+// The plain fields from b, before e (the bytes before readable >= e may be read; the
+// byte at e, when e < readable, is no digit and no point): fields fields separated by
+// one ',' or ';' (delimited) or by one of those or one blank or tab (not delimited, the
+// layout of blank-separated files). role[k] of each field: the slot of v it fills, or
+// -1 for a skipped column, whose field is then any run of characters other than
+// separators, blanks, quotes and line ends. Returns the end of the last field with v
+// filled, or nullptr when the text from b does not start with such fields (v partly
+// written); what follows them is the caller's to check.
+inline const char *parse_plain_fields(const char *b, const char *e, const char *readable,
+                                      const int *role, int fields, bool delimited, double *v)
 {
 	const auto is_separator = [delimited](char c) {
 		return c == ',' || c == ';' || (!delimited && (c == ' ' || c == '\t'));
@@ -156,24 +156,32 @@ inline bool parse_plain_line(const char *b, const char *e, const char *readable,
 	for (int k = 0; k < fields; ++k) {
 		if (k > 0) {
 			if (p == e || !is_separator(*p))
-				return false;
+				return nullptr;
 			++p;
 		}
 		const int r = role[k];
 		if (r >= 0) {
 			p = parse_plain_decimal(p, e, readable, v[r]);
 			if (!p)
-				return false;
+				return nullptr;
 		} else {
 			const char *const start = p;
 			while (p < e && *p != ',' && *p != ';' && *p != ' ' && *p != '\t' &&
-			       *p != '\r' && *p != '"')
+			       *p != '\r' && *p != '\n' && *p != '"')
 				++p;
 			if (p == start)
-				return false;
+				return nullptr;
 		}
 	}
-	return p == e;
+	return p;
+}
+
+// A line [b, e) trimmed of blanks at both ends (the byte at e, when e < readable, a
+// blank or a newline) that is exactly such fields: true with v filled.
+inline bool parse_plain_line(const char *b, const char *e, const char *readable, const int *role,
+                             int fields, bool delimited, double *v)
+{
+	return parse_plain_fields(b, e, readable, role, fields, delimited, v) == e;
 }
 
 } // namespace mpcal

@@ -689,14 +689,45 @@ struct Parser {
 		data_line(b, e);
 	}
 
+	// After the first data line, a line of plain fields that starts at p and ends in a
+	// newline (or CRLF) is parsed where it starts, its end found by its fields without
+	// a search for the newline, and stored: returns the next line's start, or nullptr
+	// for any other line (a comment, blanks, the last line without a newline...), which
+	// line() takes. Such a line is one line() gives the short path too, with the same
+	// values.
+	const char *plain_line_at(const char *p, const char *end)
+	{
+		if (first_data || !have_layout || p == end || *p == '#' || *p == '%' || *p == '/')
+			return nullptr;
+		double v[kColumnRoles];
+		const char *q = parse_plain_fields(
+		    p, end, end, role.data(), static_cast<int>(layout.cols.size()), delimited, v);
+		if (!q || q == end)
+			return nullptr;
+		if (*q == '\r' && end - q >= 2 && q[1] == '\n')
+			++q;
+		if (*q != '\n')
+			return nullptr;
+		++line_no;
+		store(v);
+		return q + 1;
+	}
+
 	// Parses the complete lines of [b, end), and at the end of the input (eof) the
 	// last line without a newline too. Returns where the unparsed rest starts.
 	const char *lines(const char *b, const char *end, bool eof)
 	{
 		readable_end = end;
 		const char *p = b;
-		while (const char *nl = static_cast<const char *>(
-		           std::memchr(p, '\n', static_cast<size_t>(end - p)))) {
+		for (;;) {
+			if (const char *next = plain_line_at(p, end)) {
+				p = next;
+				continue;
+			}
+			const char *const nl = static_cast<const char *>(
+			    std::memchr(p, '\n', static_cast<size_t>(end - p)));
+			if (!nl)
+				break;
 			line(p, nl);
 			p = nl + 1;
 		}

@@ -691,6 +691,43 @@ TEST(NumberGrammar, ShortPathGivesTheGeneralPathsValues)
 	}
 }
 
+// Lines the reader takes at their start (plain fields, then a newline or CRLF) among
+// the lines it leaves to the general path: comments, empty lines, trailing blanks, a
+// doubled CR, a text column first. The same samples as the session with a blank after
+// every comma, and the same line numbers in messages.
+TEST(NumberGrammar, PlainLinesAmongOthers)
+{
+	const char *tails[] = {"\n",   "\r\n",       " \n",        "\t\r\n",      "\r\r\n",
+	                       "\n\n", "\n# note\n", "\n% note\n", "\n// note\n", "\n   \n"};
+	std::string plain = "name,t,ax,ay,az\n", spaced = plain;
+	for (int i = 0; i < 400; ++i) {
+		char l[128], m[128];
+		std::snprintf(l, sizeof l, "s%d,%.6f,%.6f,-%.6f,%.5f", i % 7, 100 + i * 0.005,
+		              0.001 * i, 0.5 + 0.0003 * i, 1.0 - 0.0001 * i);
+		std::snprintf(m, sizeof m, "s%d, %.6f, %.6f, -%.6f, %.5f", i % 7, 100 + i * 0.005,
+		              0.001 * i, 0.5 + 0.0003 * i, 1.0 - 0.0001 * i);
+		plain += std::string(l) + tails[i % 10];
+		spaced += std::string(m) + tails[i % 10];
+	}
+	TextInputOptions t;
+	t.columns = "_,t,ax,ay,az";
+	const Outcome a = parse_ref(plain, t), b = parse_ref(spaced, t);
+	ASSERT_EQ(a.error, "");
+	ASSERT_EQ(b.error, "");
+	ASSERT_EQ(a.s.size(), 400u);
+	EXPECT_TRUE(same_bits(a.s.t, b.s.t));
+	EXPECT_TRUE(same_bits(a.s.acc, b.s.acc));
+	expect_same(plain, t);
+	// a time that goes back, on a plain line after a comment: the same line number
+	const std::string back = plain + "s1,100.5,0.1,0.2,0.3\n";
+	const std::string e = parse_ref(back, t).error;
+	EXPECT_NE(
+	    e.find(":" + std::to_string(std::count(back.begin(), back.end(), '\n')) + ": time"),
+	    std::string::npos)
+	    << e;
+	EXPECT_EQ(e, parse_ref(spaced + "s1, 100.5, 0.1, 0.2, 0.3\n", t).error);
+}
+
 // What the short path takes and what it leaves to the general path.
 TEST(NumberGrammar, ShortPathTakesOnlyPlainLines)
 {
