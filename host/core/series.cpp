@@ -23,19 +23,24 @@ void TimeTracker::add(double t)
 		// The prefix's whole length at once: no copies as it grows, and the pages a
 		// short session never reaches are never touched.
 		prefix_t_.reserve(kPrefixSteps);
-		prefix_d_.reserve(kPrefixSteps);
+		return;
+	}
+	if (!settled_) {
+		// its steps are the differences of its stamps, taken again when needed
+		prev_ = t;
+		prefix_t_.push_back(t);
+		if (prefix_t_.size() >= kPrefixSteps)
+			period();
 		return;
 	}
 	const double d = t - prev_;
 	prev_ = t;
-	if (!settled_) {
-		prefix_t_.push_back(t);
-		prefix_d_.push_back(d);
-		if (prefix_d_.size() >= kPrefixSteps)
-			period();
-		return;
-	}
 	step(t, d);
+}
+
+double TimeTracker::prefix_step(size_t i) const
+{
+	return prefix_t_[i] - (i ? prefix_t_[i - 1] : first_);
 }
 
 void TimeTracker::step(double t, double d)
@@ -53,9 +58,11 @@ void TimeTracker::step(double t, double d)
 
 double TimeTracker::period()
 {
-	if (settled_ || prefix_d_.empty())
+	if (settled_ || prefix_t_.empty())
 		return period_;
-	std::vector<double> d = prefix_d_;
+	std::vector<double> d(prefix_t_.size());
+	for (size_t i = 0; i < d.size(); ++i)
+		d[i] = prefix_step(i);
 	const auto mid = d.begin() + static_cast<std::ptrdiff_t>((d.size() - 1) / 2);
 	std::nth_element(d.begin(), mid, d.end());
 	period_ = *mid;
@@ -65,10 +72,9 @@ double TimeTracker::period()
 	jitter_ = 1.4826 * *mid;
 	threshold_ = gap_threshold_s(period_);
 	settled_ = true;
-	for (size_t i = 0; i < prefix_d_.size(); ++i)
-		step(prefix_t_[i], prefix_d_[i]);
+	for (size_t i = 0; i < prefix_t_.size(); ++i)
+		step(prefix_t_[i], prefix_step(i));
 	std::vector<double>().swap(prefix_t_);
-	std::vector<double>().swap(prefix_d_);
 	return period_;
 }
 

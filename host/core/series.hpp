@@ -125,7 +125,8 @@ class TimeTracker
 
       private:
 	void step(double t, double d);
-	std::vector<double> prefix_t_, prefix_d_;
+	double prefix_step(size_t i) const; // the step to the prefix's stamp i
+	std::vector<double> prefix_t_;
 	bool settled_ = false;
 	double period_ = 0, jitter_ = 0, threshold_ = 0;
 	double first_ = 0, prev_ = 0, min_step_ = INFINITY, max_step_ = 0, gap_time_ = 0;
