@@ -92,8 +92,9 @@ class HeadKeeper : public SampleSink
 			if (head_.t.empty()) {
 				gyro_ = meta_.has_gyro();
 				temp_ = meta_.has_temp();
-				// The head's whole length at once: no copies as it grows, and the
-				// pages a short session never reaches are never touched.
+				// Reserved, not grown: growing copies the columns and touches twice
+				// their pages; the pages of a head the session does not fill are
+				// never touched.
 				head_.t.reserve(DetectedInput::kHeadSamples);
 				head_.acc.reserve(DetectedInput::kHeadSamples);
 				if (gyro_)
