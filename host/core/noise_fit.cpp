@@ -14,8 +14,6 @@ extern "C" {
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <functional>
-#include <future>
 #include <sstream>
 
 namespace mpcal
@@ -62,14 +60,16 @@ struct Fitted {
 
 // Weighted non-negative least squares of (a, s2, c, q) at a fixed T over the terms in
 // allowed (bit j: term j): the feasible unconstrained solution of least cost over the
-// subsets of active terms (q may have either sign).
+// subsets of active terms (q may have either sign). Only a fit that costs less than
+// beat is wanted (the best of a search so far): when none can, the cost returned is
+// infinite or at least beat, and the subsets that cannot are not solved.
 // At most one point per octave of the accumulator: the matrices live on the stack
 // (the fit solves thousands of these small systems per channel).
 using PointMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, 64, 4>;
 using PointVector = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, 64, 1>;
 
 Fitted fit_linear(const std::vector<AllanPoint> &p, size_t k0, const std::vector<double> &w,
-                  double T, int allowed)
+                  double T, int allowed, double beat = INFINITY)
 {
 	const size_t n = p.size() - k0;
 	if (n > 64)
@@ -141,26 +141,33 @@ Fitted fit_linear(const std::vector<AllanPoint> &p, size_t k0, const std::vector
 	// subset costs at least what any of its supersets' least squares costs, feasible or
 	// not, so one whose superset already costs more than a feasible subset found (by
 	// more than the rounding of the costs) cannot be the one, and is not solved; the
-	// larger subsets are solved first for that.
+	// larger subsets are solved first for that. Against beat the same: a subset whose
+	// superset costs more than beat cannot be wanted, and when the allowed set itself
+	// does, none is.
 	solve(allowed);
 	const double margin = 1e-12 * (c.squaredNorm() + outside);
+	const auto above = [&](double cost, double than) {
+		return cost > than + 1e-9 * than + margin;
+	};
 	if (!(sub[allowed].solved && sub[allowed].feasible)) {
-		double found = INFINITY;
-		for (int terms = 3; terms >= 1; --terms)
-			for (int mask = 1; mask < 16; ++mask) {
-				if ((mask & ~allowed) || mask == allowed ||
-				    __builtin_popcount(static_cast<unsigned>(mask)) != terms)
-					continue;
-				double bound = 0;
-				for (int sup = mask + 1; sup < 16; ++sup)
-					if ((sup & mask) == mask && sub[sup].solved)
-						bound = std::max(bound, sub[sup].cost);
-				if (bound > found + 1e-9 * found + margin)
-					continue;
-				solve(mask);
-				if (sub[mask].solved && sub[mask].feasible)
-					found = std::min(found, sub[mask].cost);
-			}
+		if (sub[allowed].solved && above(sub[allowed].cost, beat))
+			return Fitted{};
+		double found = beat;
+		// the subsets of three terms, then of two, then one, each in increasing order
+		static constexpr int kByTerms[] = {7, 11, 13, 14, 3, 5, 6, 9, 10, 12, 1, 2, 4, 8};
+		for (const int mask : kByTerms) {
+			if ((mask & ~allowed) || mask == allowed)
+				continue;
+			double bound = 0;
+			for (int sup = mask + 1; sup < 16; ++sup)
+				if ((sup & mask) == mask && sub[sup].solved)
+					bound = std::max(bound, sub[sup].cost);
+			if (above(bound, found))
+				continue;
+			solve(mask);
+			if (sub[mask].solved && sub[mask].feasible)
+				found = std::min(found, sub[mask].cost);
+		}
 	}
 	Fitted best;
 	for (int kk = 0; kk < 16; ++kk) {
@@ -273,42 +280,58 @@ Candidate fit_model(std::vector<AllanPoint> &p, size_t k0, bool gm, bool rw,
 		w[k] = p[k].edf / (2.0 * p[k].avar * p[k].avar);
 	}
 	Fitted best;
+	size_t last_at = 0;
 	for (int iter = 0; iter < 4; ++iter) {
 		best = Fitted{};
 		size_t at = 0;
-		for (size_t i = 0; i < grid.size(); ++i) {
-			Fitted f = fit_linear(p, k0, w, grid[i], allowed);
-			if (f.cost < best.cost) {
+		// The grid's least cost, the first point among equal ones. The last round's
+		// best first: its cost, near the least, lets the fits that cannot beat it stop
+		// early; the order of the others then makes no difference.
+		const auto consider = [&](size_t i) {
+			Fitted f = fit_linear(p, k0, w, grid[i], allowed, best.cost);
+			if (f.cost < best.cost || (f.cost == best.cost && i < at)) {
 				best = f;
 				at = i;
 			}
-		}
+		};
+		consider(last_at);
+		for (size_t i = 0; i < grid.size(); ++i)
+			if (i != last_at)
+				consider(i);
+		last_at = at;
 		// Between the grid's neighbours of the best: golden-section search in ln T, so
-		// that the estimate is not held to the grid's 9 % steps.
+		// that the estimate is not held to the grid's 9 % steps. Each step keeps one of
+		// its two inner points, and its cost, as an inner point of the next.
 		if (gm && at > 0 && at + 1 < grid.size()) {
 			const double r = (std::sqrt(5.0) - 1.0) / 2.0;
-			// The inner point kept by each step is the next step's other inner point:
-			// one new fit per step.
 			double lo = std::log(grid[at - 1]), hi = std::log(grid[at + 1]);
+			const auto cost_at = [&](double x) {
+				return fit_linear(p, k0, w, std::exp(x), allowed).cost;
+			};
 			double x1 = hi - r * (hi - lo), x2 = lo + r * (hi - lo);
-			double c1 = fit_linear(p, k0, w, std::exp(x1), allowed).cost;
-			double c2 = fit_linear(p, k0, w, std::exp(x2), allowed).cost;
-			for (int i = 0; i < 30; ++i) {
-				if (c1 < c2) {
+			double c1 = cost_at(x1), c2 = cost_at(x2);
+			for (int i = 0;; ++i) { // 30 steps
+				const bool left = c1 < c2;
+				if (left) {
 					hi = x2;
 					x2 = x1;
 					c2 = c1;
 					x1 = hi - r * (hi - lo);
-					c1 = fit_linear(p, k0, w, std::exp(x1), allowed).cost;
 				} else {
 					lo = x1;
 					x1 = x2;
 					c1 = c2;
 					x2 = lo + r * (hi - lo);
-					c2 = fit_linear(p, k0, w, std::exp(x2), allowed).cost;
 				}
+				if (i == 29)
+					break;
+				if (left)
+					c1 = cost_at(x1);
+				else
+					c2 = cost_at(x2);
 			}
-			Fitted f = fit_linear(p, k0, w, std::exp(0.5 * (lo + hi)), allowed);
+			Fitted f =
+			    fit_linear(p, k0, w, std::exp(0.5 * (lo + hi)), allowed, best.cost);
 			if (f.cost < best.cost)
 				best = f;
 		}
@@ -691,24 +714,15 @@ void NoiseStream::finish(const std::string &what)
 		for (int k = 0; k < 3; ++k)
 			m_.channels.push_back(
 			    {std::string("temp_") + kAxis[k], "C", acc_->points(c++, m_.rate_hz)});
-	// The axes' fits share nothing but the accumulator, which they only read (its
-	// chi-squared memo is per thread): all but the first run on their own threads,
-	// which on a machine with a core to spare takes most of the fits off the wall
-	// time, with the same results as one after the other.
-	std::vector<std::pair<AxisNoiseFit *, std::vector<AllanPoint> *>> fits;
+	// One axis after the other: threads would take most of the fits off the wall time
+	// on a machine with a core to spare, but cost CPU time of their own (their start,
+	// and each its own chi-squared memo, which the axes share when they run in turn).
 	for (int k = 0; k < 3; ++k) {
-		fits.emplace_back(&m_.accel[k], &m_.channels[static_cast<size_t>(k)].points);
+		m_.accel[k] = fit_axis_noise(m_.channels[static_cast<size_t>(k)].points, *acc_);
 		if (gyro_)
-			fits.emplace_back(&m_.gyro[k],
-			                  &m_.channels[3 + static_cast<size_t>(k)].points);
+			m_.gyro[k] =
+			    fit_axis_noise(m_.channels[3 + static_cast<size_t>(k)].points, *acc_);
 	}
-	std::vector<std::future<AxisNoiseFit>> rest;
-	for (size_t i = 1; i < fits.size(); ++i)
-		rest.push_back(std::async(std::launch::async, fit_axis_noise,
-		                          std::ref(*fits[i].second), std::cref(*acc_)));
-	*fits[0].first = fit_axis_noise(*fits[0].second, *acc_);
-	for (size_t i = 1; i < fits.size(); ++i)
-		*fits[i].first = rest[i - 1].get();
 	// Temperatures get no model: the noise type of each point from the measured slope.
 	for (ChannelAllan &ch : m_.channels)
 		if (ch.unit == "C")
