@@ -120,6 +120,16 @@ struct Rest {
 	double t0 = 0, t1 = 0;
 	double q = 0; // angle variance rate of the gyro's white noise, rad^2/s (per axis)
 	size_t number = 0;
+	// The rests a session's usable motions link share one heading: chain numbers them,
+	// C0 is the attitude (this rest's frame to the chain's first rest's frame).
+	int chain = 0;
+	Matrix3d C0 = Matrix3d::Identity();
+};
+
+// A motion between two rests of one chain, turn or not: it carries the heading on.
+struct Link {
+	const Motion *m = nullptr;
+	size_t a = 0, b = 0;
 };
 
 struct MotionRef {
@@ -158,6 +168,12 @@ struct Problem {
 	Mat9 cov_a = Mat9::Zero();
 	std::vector<Rest> rests;
 	std::vector<MotionRef> motions;
+	std::vector<Link> links;
+	// The Earth rate's horizontal part, heading unknown: two parameters per chain after
+	// the gyro's n (its components across the chain's first up direction, gyro unit),
+	// when the latitude is known.
+	std::vector<Eigen::Matrix<double, 3, 2>> chain_basis;
+	int nh = 0;
 	int n = kMotionParams;
 	bool g = false;
 	double ur = 1;       // gyro unit to rad/s
@@ -180,6 +196,38 @@ struct Problem {
 	int rows() const
 	{
 		return rest_rows() + motion_dim() * static_cast<int>(motions.size());
+	}
+	int cols() const
+	{
+		return n + nh;
+	}
+
+	// The horizontal Earth rate of chain c in a frame whose attitude to the chain's
+	// first frame is C0, and its derivative by the chain's two parameters.
+	Eigen::Matrix<double, 3, 2> earth_horizontal_basis(const Rest &R) const
+	{
+		return R.C0.transpose() * chain_basis[static_cast<size_t>(R.chain)];
+	}
+	Vector3d earth_horizontal(const Rest &R, const VectorXd &p) const
+	{
+		if (!nh)
+			return Vector3d::Zero();
+		return earth_horizontal_basis(R) * p.segment<2>(n + 2 * R.chain);
+	}
+
+	// Every chain's attitudes from the motions integrated with the parameters p (a
+	// heading needs far less than the fit's accuracy: the Earth rate times the angle).
+	void chain_attitudes(const VectorXd &p)
+	{
+		Matrix3d C, Mh;
+		Vector3d Phi;
+		MatrixXd S, Sphi;
+		for (const Link &l : links) {
+			MotionRef mr;
+			mr.m = l.m;
+			integrate(mr, p, C, Phi, S, Sphi, Mh);
+			rests[l.b].C0 = rests[l.a].C0 * C;
+		}
 	}
 
 	Matrix3d K(const VectorXd &p) const
@@ -208,14 +256,17 @@ struct Problem {
 	// Integrates the motion with the parameters p: the rotation C (end frame to start
 	// frame), the plain integral Phi of the rates (rad), and their derivatives S (of
 	// the rotation vector, in the start frame: C = C0 exp([C^T S dp]x)) and Sphi.
+	// Mh: the sum of C^T dt, which takes a rate fixed in the start frame (the Earth's)
+	// to its integral in the body frame.
 	void integrate(const MotionRef &mr, const VectorXd &p, Matrix3d &C, Vector3d &Phi,
-	               MatrixXd &S, MatrixXd &Sphi) const
+	               MatrixXd &S, MatrixXd &Sphi, Matrix3d &Mh) const
 	{
 		const Matrix3d Ki = K(p).inverse(), Gm = G(p);
 		const Vector3d b = p.head<3>();
 		const auto &smp = mr.m->samples;
 		C.setIdentity();
 		Phi.setZero();
+		Mh.setZero();
 		S.setZero(3, n);
 		Sphi.setZero(3, n);
 		const auto raw = [&](const MotionSample &s, Vector3d &l, Vector3d &f) {
@@ -234,7 +285,9 @@ struct Problem {
 			const Vector3d w = Ki * m; // gyro unit
 			const Vector3d th = w * (ur * dt);
 			exp_and_jacobian(th, R, &Jr);
+			Mh += (0.5 * dt) * C.transpose();
 			C = C * R;
+			Mh += (0.5 * dt) * C.transpose();
 			Phi += th;
 			// d th / dp = ur dt (-Ki) [I | E_j w | E_rc f]
 			const Matrix3d Bphi = Ki * (-ur * dt);
@@ -261,7 +314,7 @@ struct Problem {
 	{
 		const int m = rows();
 		r.setZero(m);
-		J.setZero(m, n);
+		J.setZero(m, cols());
 		if (with_accel)
 			Ja.setZero(m, 9);
 		blocks.clear();
@@ -273,8 +326,11 @@ struct Problem {
 			cov.diagonal().array() += wander_var(R.t1 - R.t0);
 			const Matrix3d Li =
 			    Eigen::LLT<Matrix3d>(cov).matrixL().solve(Matrix3d::Identity());
-			const Vector3d e = earth_up * R.u;
+			const Vector3d e = earth_up * R.u + earth_horizontal(R, p);
 			r.segment<3>(row) = Li * (R.g - b - Gm * R.f - Kp * e);
+			if (nh)
+				J.block<3, 2>(row, n + 2 * R.chain) =
+				    -Li * Kp * earth_horizontal_basis(R);
 			J.block<3, 3>(row, 0) = -Li;
 			for (int j = 0; j < 9; ++j)
 				J.block<3, 1>(row, 3 + j) =
@@ -287,22 +343,29 @@ struct Problem {
 				Ja.block<3, 9>(row, 0) = -Li * Gm * R.df_dpa;
 			row += 3;
 		}
-		Matrix3d C;
+		Matrix3d C, Mh;
 		Vector3d Phi;
 		MatrixXd S, Sphi;
 		for (const MotionRef &mr : motions) {
 			const Rest &A = rests[mr.a], &B = rests[mr.b];
-			integrate(mr, p, C, Phi, S, Sphi);
+			integrate(mr, p, C, Phi, S, Sphi, Mh);
 			const double q =
 			    0.5 * (A.q + B.q) * mr.T + wander_var(mr.T) * ur * ur * mr.T * mr.T;
 			if (o.method == GyroMethod::Turns) {
-				const Vector3d raw = Phi - turn * mr.sign * A.u;
+				// the integrated rate holds the Earth's: its vertical part stays on
+				// the turn's axis, the horizontal part turns with the unit
+				const Vector3d raw =
+				    Phi - turn * mr.sign * A.u -
+				    ur * (earth_up * mr.T * A.u + Mh * earth_horizontal(A, p));
 				const Matrix3d cov =
 				    q * Matrix3d::Identity() + turn * turn * A.cov_u;
 				const Matrix3d Li =
 				    Eigen::LLT<Matrix3d>(cov).matrixL().solve(Matrix3d::Identity());
 				r.segment<3>(row) = Li * raw;
 				J.block(row, 0, 3, n) = Li * Sphi;
+				if (nh)
+					J.block<3, 2>(row, n + 2 * A.chain) =
+					    -ur * Li * Mh * earth_horizontal_basis(A);
 				if (with_accel)
 					Ja.block<3, 9>(row, 0) = -Li * (turn * mr.sign) * A.du_dpa;
 				blocks.emplace_back(row, 3);
@@ -492,6 +555,9 @@ MotionCalResult calibrate_gyro_motions(const std::vector<Detection> &dets,
 				res.not_used.push_back(label + ": a rest without gyro data");
 				continue;
 			}
+			if (m.samples.size() >= 2)
+				P.links.push_back(
+				    {&m, static_cast<size_t>(a), static_cast<size_t>(b)});
 			MotionRef mr;
 			mr.m = &m;
 			mr.a = static_cast<size_t>(a);
@@ -573,8 +639,34 @@ MotionCalResult calibrate_gyro_motions(const std::vector<Detection> &dets,
 	res.g_fitted = P.g;
 	res.n = P.n;
 
+	// The rests the motions link keep one heading, the rest of them their own: the
+	// horizontal Earth rate (0.0032 deg/s at 39 deg N, as large as the noise of a rest's
+	// mean and fixed in the Earth) is one unknown vector per chain, carried to every
+	// rest of it by the integrated attitude.
+	std::vector<int> chain_of(P.rests.size(), -1);
+	int chains = 0;
+	for (const Link &l : P.links) {
+		if (chain_of[l.a] < 0)
+			chain_of[l.a] = chains++;
+		chain_of[l.b] = chain_of[l.a];
+	}
+	for (int &c : chain_of)
+		if (c < 0)
+			c = chains++;
+	P.chain_basis.assign(static_cast<size_t>(chains), Eigen::Matrix<double, 3, 2>::Zero());
+	std::vector<bool> rooted(static_cast<size_t>(chains), false);
+	for (size_t k = 0; k < P.rests.size(); ++k) {
+		Rest &R = P.rests[k];
+		R.chain = chain_of[k];
+		if (!rooted[static_cast<size_t>(R.chain)]) {
+			rooted[static_cast<size_t>(R.chain)] = true;
+			P.chain_basis[static_cast<size_t>(R.chain)] = tangent_basis(R.u);
+		}
+	}
+	P.nh = o.latitude_deg ? 2 * chains : 0;
+
 	// start: K = I, the bias (and G) from the rests alone
-	VectorXd p = VectorXd::Zero(P.n);
+	VectorXd p = VectorXd::Zero(P.cols());
 	{
 		const int nb = P.g ? 12 : 3;
 		MatrixXd A = MatrixXd::Zero(3 * static_cast<int>(P.rests.size()), nb);
@@ -593,52 +685,64 @@ MotionCalResult calibrate_gyro_motions(const std::vector<Detection> &dets,
 			p.tail<9>() = x.tail<9>();
 	}
 
-	// Levenberg-Marquardt
-	P.evaluate(p, false);
-	double cost = 0.5 * P.r.squaredNorm(), lambda = 1e-3;
-	res.history.push_back({0, p, cost, 0});
-	for (int it = 1; it <= o.max_iterations; ++it) {
-		const MatrixXd A = P.J.transpose() * P.J;
-		const VectorXd gr = P.J.transpose() * P.r;
-		bool accepted = false;
-		VectorXd step;
-		for (int tries = 0; tries < 12 && !accepted; ++tries) {
-			MatrixXd Ad = A;
-			// a floor on the damping keeps an undetermined direction (zero column)
-			// from making the system singular: the observability check names it
-			Ad.diagonal() +=
-			    lambda * A.diagonal().cwiseMax(1e-12 * A.diagonal().maxCoeff());
-			step = Ad.ldlt().solve(-gr);
-			const VectorXd pn = p + step;
-			const VectorXd r_old = P.r;
-			const MatrixXd J_old = P.J;
-			P.evaluate(pn, false);
-			const double c = 0.5 * P.r.squaredNorm();
-			if (std::isfinite(c) && c <= cost) {
-				accepted = true;
-				const double drop = cost - c;
-				p = pn;
-				cost = c;
-				lambda = std::max(lambda / 10.0, 1e-12);
-				res.history.push_back({it, p, cost, lambda});
-				res.iterations = it;
-				if (drop <= 1e-12 * std::max(1.0, cost))
-					res.converged = true;
-			} else {
-				P.r = r_old;
-				P.J = J_old;
-				lambda *= 10.0;
+	// Levenberg-Marquardt, twice: the chains' attitudes from the starting values, then
+	// again from the first solution's
+	int it = 0;
+	for (int pass = 0; pass < (P.nh ? 2 : 1); ++pass) {
+		if (P.nh)
+			P.chain_attitudes(p);
+		res.converged = false;
+		P.evaluate(p, false);
+		double cost = 0.5 * P.r.squaredNorm(), lambda = 1e-3;
+		if (pass == 0)
+			res.history.push_back({0, p.head(P.n), cost, 0});
+		for (int pass_it = 1; pass_it <= o.max_iterations; ++pass_it) {
+			++it;
+			const MatrixXd A = P.J.transpose() * P.J;
+			const VectorXd gr = P.J.transpose() * P.r;
+			bool accepted = false;
+			VectorXd step;
+			for (int tries = 0; tries < 12 && !accepted; ++tries) {
+				MatrixXd Ad = A;
+				// a floor on the damping keeps an undetermined direction (zero
+				// column) from making the system singular: the observability check
+				// names it
+				Ad.diagonal() +=
+				    lambda * A.diagonal().cwiseMax(1e-12 * A.diagonal().maxCoeff());
+				step = Ad.ldlt().solve(-gr);
+				const VectorXd pn = p + step;
+				const VectorXd r_old = P.r;
+				const MatrixXd J_old = P.J;
+				P.evaluate(pn, false);
+				const double c = 0.5 * P.r.squaredNorm();
+				if (std::isfinite(c) && c <= cost) {
+					accepted = true;
+					const double drop = cost - c;
+					p = pn;
+					cost = c;
+					lambda = std::max(lambda / 10.0, 1e-12);
+					res.history.push_back({it, p.head(P.n), cost, lambda});
+					res.iterations = it;
+					if (drop <= 1e-12 * std::max(1.0, cost))
+						res.converged = true;
+				} else {
+					P.r = r_old;
+					P.J = J_old;
+					lambda *= 10.0;
+				}
 			}
-		}
-		if (!accepted) {
-			res.converged = true; // no step lowers the cost: at the minimum to rounding
-			break;
-		}
-		// a step far below every parameter's uncertainty: converged
-		const VectorXd sd = A.diagonal().cwiseMax(1e-300).cwiseInverse().cwiseSqrt();
-		if (res.converged || (step.cwiseAbs().array() <= 1e-8 * sd.array()).all()) {
-			res.converged = true;
-			break;
+			if (!accepted) {
+				res.converged =
+				    true; // no step lowers the cost: at the minimum to rounding
+				break;
+			}
+			// a step far below every parameter's uncertainty: converged
+			const VectorXd sd =
+			    A.diagonal().cwiseMax(1e-300).cwiseInverse().cwiseSqrt();
+			if (res.converged || (step.cwiseAbs().array() <= 1e-8 * sd.array()).all()) {
+				res.converged = true;
+				break;
+			}
 		}
 	}
 	P.evaluate(p, true);
@@ -651,19 +755,20 @@ MotionCalResult calibrate_gyro_motions(const std::vector<Detection> &dets,
 		scale.head<3>().setConstant(P.ur);
 		if (P.g)
 			scale.tail<9>().setConstant(P.ur * (accel.target > 0 ? accel.target : 1.0));
+		const int cols = P.cols();
 		const VectorXd dA = A.diagonal().cwiseMax(1e-300).cwiseSqrt();
 		const MatrixXd An =
 		    dA.cwiseInverse().asDiagonal() * A * dA.cwiseInverse().asDiagonal();
 		Eigen::SelfAdjointEigenSolver<MatrixXd> es(An);
 		std::vector<int> bad;
 		const double emax = es.eigenvalues().maxCoeff();
-		for (int k = 0; k < P.n; ++k)
+		for (int k = 0; k < cols; ++k)
 			if (es.eigenvalues()[k] < 1e-10 * emax)
 				for (int j = 0; j < P.n; ++j)
 					if (std::fabs(es.eigenvectors()(j, k)) > 0.3)
 						bad.push_back(j);
 		if (bad.empty()) {
-			const MatrixXd Ai = A.ldlt().solve(MatrixXd::Identity(P.n, P.n));
+			const MatrixXd Ai = A.ldlt().solve(MatrixXd::Identity(cols, cols));
 			for (int j = 0; j < P.n; ++j)
 				if (!(std::sqrt(std::max(0.0, Ai(j, j))) * scale[j] <= o.max_sigma))
 					bad.push_back(j);
@@ -681,15 +786,17 @@ MotionCalResult calibrate_gyro_motions(const std::vector<Detection> &dets,
 		}
 	}
 
-	res.p = p;
-	res.cov_white = A.ldlt().solve(MatrixXd::Identity(P.n, P.n));
+	// the gyro's parameters with the Earth rate's marginalised out
+	res.p = p.head(P.n);
+	const MatrixXd cov_all = A.ldlt().solve(MatrixXd::Identity(P.cols(), P.cols()));
+	res.cov_white = cov_all.topLeftCorner(P.n, P.n);
 	// the accelerometer calibration's error moves the gravity directions
-	const MatrixXd Sa = -res.cov_white * P.J.transpose() * P.Ja;
+	const MatrixXd Sa = -(cov_all * P.J.transpose() * P.Ja).topRows(P.n);
 	res.cov = res.cov_white + Sa * P.cov_a * Sa.transpose();
 	res.sigma = res.cov.diagonal().cwiseMax(0).cwiseSqrt();
 	res.sigma_white = res.cov_white.diagonal().cwiseMax(0).cwiseSqrt();
 	res.chi2 = P.r.squaredNorm();
-	res.dof = P.rows() - P.n;
+	res.dof = P.rows() - P.cols();
 	double ss = 0;
 	int nr = 0;
 	for (const auto &[row, len] : P.blocks) {
@@ -698,14 +805,16 @@ MotionCalResult calibrate_gyro_motions(const std::vector<Detection> &dets,
 	}
 	// unwhitened motion residual, rad
 	{
-		Matrix3d C;
+		Matrix3d C, Mh;
 		Vector3d Phi;
 		MatrixXd S, Sphi;
 		for (const MotionRef &mr : P.motions) {
-			P.integrate(mr, p, C, Phi, S, Sphi);
+			P.integrate(mr, p, C, Phi, S, Sphi, Mh);
 			const Rest &Ra = P.rests[mr.a], &Rb = P.rests[mr.b];
+			const Vector3d earth =
+			    P.ur * (P.earth_up * mr.T * Ra.u + Mh * P.earth_horizontal(Ra, p));
 			ss += o.method == GyroMethod::Turns
-			          ? (Phi - P.turn * mr.sign * Ra.u).squaredNorm()
+			          ? (Phi - P.turn * mr.sign * Ra.u - earth).squaredNorm()
 			          : (C.transpose() * Ra.u - Rb.u).squaredNorm();
 		}
 	}
@@ -725,7 +834,7 @@ MotionCalResult calibrate_gyro_motions(const std::vector<Detection> &dets,
 			const VectorXd rm = P.r.segment(row, len);
 			const MatrixXd Am = A - Jm.transpose() * Jm;
 			const VectorXd d = Am.ldlt().solve(-(gr - Jm.transpose() * rm));
-			est.push_back(p + d);
+			est.push_back((p + d).head(P.n));
 			mean += est.back() / static_cast<double>(P.blocks.size());
 		}
 		VectorXd var = VectorXd::Zero(P.n);
