@@ -1000,6 +1000,8 @@ struct StreamDetector::Impl {
 		const auto is_pose = [](const Interval &iv) {
 			return iv.kept && iv.kind == IntervalKind::Static;
 		};
+		D.t_first = tt.first();
+		D.t_last = tt.last();
 		for (Motion &mo : D.motions) {
 			const Interval &a = D.intervals[mo.from], &b = D.intervals[mo.to];
 			if (!mo.unusable.empty() || (is_pose(a) && is_pose(b)))

@@ -104,6 +104,8 @@ struct Detection {
 	// (core/temperature.hpp).
 	double temp_t0 = NAN;
 	std::vector<double> temp_seconds;
+	// The first and last sample's time (seconds, the series' time axis).
+	double t_first = NAN, t_last = NAN;
 	size_t kept_static() const;
 	size_t kept_rotation() const;
 };

@@ -134,7 +134,8 @@ struct Link {
 
 struct MotionRef {
 	const Motion *m = nullptr;
-	size_t a = 0, b = 0; // rests
+	size_t i0 = 0, i1 = 0; // the samples [i0, i1) of the motion integrated
+	size_t a = 0, b = 0;   // rests
 	std::string label;
 	double T = 0, sign = 1;
 };
@@ -225,6 +226,7 @@ struct Problem {
 		for (const Link &l : links) {
 			MotionRef mr;
 			mr.m = l.m;
+			mr.i1 = l.m->samples.size();
 			integrate(mr, p, C, Phi, S, Sphi, Mh);
 			rests[l.b].C0 = rests[l.a].C0 * C;
 		}
@@ -275,9 +277,9 @@ struct Problem {
 			      : Vector3d::Zero();
 		};
 		Vector3d l0, f0, l1, f1;
-		raw(smp[0], l0, f0);
+		raw(smp[mr.i0], l0, f0);
 		Matrix3d R, Jr;
-		for (size_t i = 0; i + 1 < smp.size(); ++i) {
+		for (size_t i = mr.i0; i + 1 < mr.i1; ++i) {
 			raw(smp[i + 1], l1, f1);
 			const double dt = smp[i + 1].t - smp[i].t;
 			const Vector3d fm = 0.5 * (f0 + f1);
@@ -538,68 +540,149 @@ MotionCalResult calibrate_gyro_motions(const std::vector<Detection> &dets,
 	for (const Rest &R : P.rests)
 		b0 += R.g / static_cast<double>(P.rests.size());
 	Vector3d turned = Vector3d::Zero(); // rad about each axis, nominal
-	size_t mnum = 0;
+	// A motion's samples [i0, i1) as a motion or turn of the fit, or listed as not used.
+	const auto take = [&](const std::string &label, const Motion &m, size_t a, size_t b,
+	                      size_t i0, size_t i1) {
+		MotionRef mr;
+		mr.m = &m;
+		mr.i0 = i0;
+		mr.i1 = i1;
+		mr.a = a;
+		mr.b = b;
+		mr.T = m.samples[i1 - 1].t - m.samples[i0].t;
+		Vector3d phi = Vector3d::Zero();
+		for (size_t i = i0; i + 1 < i1; ++i)
+			for (int k = 0; k < 3; ++k)
+				phi[k] += (0.5 * (m.samples[i].gyr[k] + m.samples[i + 1].gyr[k]) -
+				           b0[k]) *
+				          P.ur * (m.samples[i + 1].t - m.samples[i].t);
+		if (o.method == GyroMethod::Turns) {
+			const Vector3d &u = P.rests[mr.a].u;
+			const double ang = phi.norm();
+			if (std::fabs(ang - P.turn) > o.turn_tolerance * P.turn) {
+				res.not_used.push_back(
+				    label + ": turned " + fmt(ang / MPCAL_DEG2RAD, 1) +
+				    " deg, not the --turn-angle " + fmt(o.turn_angle_deg, 1));
+				return;
+			}
+			const double c = std::fabs(phi.dot(u)) / ang;
+			if (c < std::cos(20.0 * MPCAL_DEG2RAD)) {
+				res.not_used.push_back(
+				    label + ": not about the vertical (" +
+				    fmt(std::acos(std::min(1.0, c)) / MPCAL_DEG2RAD, 1) +
+				    " deg from it)");
+				return;
+			}
+			mr.sign = phi.dot(u) >= 0 ? 1.0 : -1.0;
+		}
+		// the rotation about each axis that the gravity directions can see
+		const Vector3d up = P.rests[mr.a].u;
+		for (int k = 0; k < 3; ++k)
+			turned[k] += std::fabs(phi[k]) *
+			             (o.method == GyroMethod::Turns
+			                  ? 1.0
+			                  : std::sqrt(std::max(0.0, 1.0 - up[k] * up[k])));
+		mr.label = label;
+		P.motions.push_back(mr);
+	};
+	// Every usable motion links its two rests' headings.
 	for (size_t d = 0; d < dets.size(); ++d)
 		for (const Motion &m : dets[d].motions) {
-			++mnum;
 			const long a = rest_of[d][m.from], b = rest_of[d][m.to];
-			const Interval &A = dets[d].intervals[m.from], &B = dets[d].intervals[m.to];
-			std::string label = (o.method == GyroMethod::Turns ? "turn " : "motion ") +
-			                    std::to_string(mnum) + " (" + fmt(A.t1, 1) + "-" +
-			                    fmt(B.t0, 1) + " s)";
-			if (!m.unusable.empty()) {
-				res.not_used.push_back(label + ": " + m.unusable);
+			if (m.unusable.empty() && a >= 0 && b >= 0 && m.samples.size() >= 2)
+				P.links.push_back(
+				    {&m, static_cast<size_t>(a), static_cast<size_t>(b)});
+		}
+	if (o.method == GyroMethod::Turns && !o.turn_intervals.empty()) {
+		std::vector<TurnInterval> given = o.turn_intervals;
+		for (size_t k = 0; k < given.size(); ++k) {
+			const TurnInterval &ti = given[k];
+			const std::string where =
+			    (dets.size() > 1 ? "input " + std::to_string(ti.input + 1) + " " : "") +
+			    fmt(ti.t0, 2) + "-" + fmt(ti.t1, 2) + " s";
+			const std::string label =
+			    "turn " + std::to_string(k + 1) + " (" + where + ")";
+			const std::string given_s = "--turns: the turn " + where;
+			if (ti.input >= dets.size())
+				throw UsageError(
+				    given_s + ": " +
+				    (dets.size() == 1
+				         ? std::string("there is one input")
+				         : "there are " + std::to_string(dets.size()) + " inputs"));
+			const Detection &D = dets[ti.input];
+			if (!(ti.t1 > ti.t0))
+				throw UsageError(given_s + " ends before it starts");
+			if (!(ti.t0 >= D.t_first && ti.t1 <= D.t_last))
+				throw UsageError(given_s + " is outside the session (" +
+				                 fmt(D.t_first, 2) + "-" + fmt(D.t_last, 2) +
+				                 " s)");
+			for (size_t j = 0; j < k; ++j)
+				if (given[j].input == ti.input && given[j].t0 < ti.t1 &&
+				    ti.t0 < given[j].t1)
+					throw UsageError(given_s + " overlaps the turn " +
+					                 fmt(given[j].t0, 2) + "-" +
+					                 fmt(given[j].t1, 2) + " s");
+			for (const Interval &iv : D.intervals)
+				if (iv.kept && iv.kind == IntervalKind::Static && iv.t0 < ti.t1 &&
+				    ti.t0 < iv.t1)
+					throw UsageError(given_s + " overlaps the pose at " +
+					                 fmt(iv.t0, 2) + "-" + fmt(iv.t1, 2) +
+					                 " s");
+			const Motion *m = nullptr;
+			for (const Motion &c : D.motions)
+				if (D.intervals[c.from].t1 <= ti.t0 &&
+				    ti.t1 <= D.intervals[c.to].t0)
+					m = &c;
+			if (!m)
+				throw UsageError(given_s +
+				                 " does not lie between two rests (a turn "
+				                 "starts after one pose and ends before the next)");
+			const long a = rest_of[ti.input][m->from], b = rest_of[ti.input][m->to];
+			if (!m->unusable.empty()) {
+				res.not_used.push_back(label + ": " + m->unusable);
 				continue;
 			}
 			if (a < 0 || b < 0) {
 				res.not_used.push_back(label + ": a rest without gyro data");
 				continue;
 			}
-			if (m.samples.size() >= 2)
-				P.links.push_back(
-				    {&m, static_cast<size_t>(a), static_cast<size_t>(b)});
-			MotionRef mr;
-			mr.m = &m;
-			mr.a = static_cast<size_t>(a);
-			mr.b = static_cast<size_t>(b);
-			mr.T = m.samples.back().t - m.samples.front().t;
-			Vector3d phi = Vector3d::Zero();
-			for (size_t i = 0; i + 1 < m.samples.size(); ++i)
-				for (int k = 0; k < 3; ++k)
-					phi[k] +=
-					    (0.5 * (m.samples[i].gyr[k] + m.samples[i + 1].gyr[k]) -
-					     b0[k]) *
-					    P.ur * (m.samples[i + 1].t - m.samples[i].t);
-			if (o.method == GyroMethod::Turns) {
-				const Vector3d &u = P.rests[mr.a].u;
-				const double ang = phi.norm();
-				if (std::fabs(ang - P.turn) > o.turn_tolerance * P.turn) {
-					res.not_used.push_back(label + ": turned " +
-					                       fmt(ang / MPCAL_DEG2RAD, 1) +
-					                       " deg, not the --turn-angle " +
-					                       fmt(o.turn_angle_deg, 1));
-					continue;
-				}
-				const double c = std::fabs(phi.dot(u)) / ang;
-				if (c < std::cos(20.0 * MPCAL_DEG2RAD)) {
-					res.not_used.push_back(
-					    label + ": not about the vertical (" +
-					    fmt(std::acos(std::min(1.0, c)) / MPCAL_DEG2RAD, 1) +
-					    " deg from it)");
-					continue;
-				}
-				mr.sign = phi.dot(u) >= 0 ? 1.0 : -1.0;
+			size_t i0 = 0, i1 = 0;
+			while (i0 < m->samples.size() && m->samples[i0].t < ti.t0)
+				++i0;
+			i1 = i0;
+			while (i1 < m->samples.size() && m->samples[i1].t <= ti.t1)
+				++i1;
+			if (i1 < i0 + 2) {
+				res.not_used.push_back(label + ": fewer than two samples");
+				continue;
 			}
-			// the rotation about each axis that the gravity directions can see
-			const Vector3d up = P.rests[mr.a].u;
-			for (int k = 0; k < 3; ++k)
-				turned[k] += std::fabs(phi[k]) *
-				             (o.method == GyroMethod::Turns
-				                  ? 1.0
-				                  : std::sqrt(std::max(0.0, 1.0 - up[k] * up[k])));
-			mr.label = label;
-			P.motions.push_back(mr);
+			take(label, *m, static_cast<size_t>(a), static_cast<size_t>(b), i0, i1);
 		}
+	} else {
+		size_t mnum = 0;
+		for (size_t d = 0; d < dets.size(); ++d)
+			for (const Motion &m : dets[d].motions) {
+				++mnum;
+				const long a = rest_of[d][m.from], b = rest_of[d][m.to];
+				const Interval &A = dets[d].intervals[m.from],
+				               &B = dets[d].intervals[m.to];
+				const std::string label =
+				    (o.method == GyroMethod::Turns ? "turn " : "motion ") +
+				    std::to_string(mnum) + " (" + fmt(A.t1, 1) + "-" +
+				    fmt(B.t0, 1) + " s)";
+				if (!m.unusable.empty()) {
+					res.not_used.push_back(label + ": " + m.unusable);
+					continue;
+				}
+				if (a < 0 || b < 0) {
+					res.not_used.push_back(label +
+					                       ": a rest without gyro data");
+					continue;
+				}
+				take(label, m, static_cast<size_t>(a), static_cast<size_t>(b), 0,
+				     m.samples.size());
+			}
+	}
 	const std::string turned_s = " (rotation seen about x, y, z: " + fmt(turned[0], 1) + ", " +
 	                             fmt(turned[1], 1) + ", " + fmt(turned[2], 1) + " rad)";
 	const std::string what = o.method == GyroMethod::Turns ? "turns" : "motions between poses";

@@ -41,10 +41,20 @@ extern const std::array<const char *, kMotionParamsG> kMotionParamNames;
 // K of the parameters (the first twelve of p).
 Eigen::Matrix3d motion_gyro_matrix(const Eigen::VectorXd &p);
 
+// A turn given by time: [t0, t1] seconds on the time axis of input number input
+// (0-based in the detections), lying between two rests.
+struct TurnInterval {
+	size_t input = 0;
+	double t0 = 0, t1 = 0;
+};
+
 struct MotionCalOptions {
 	GyroMethod method = GyroMethod::Poses;
 	double turn_angle_deg = 0;    // Turns: the known angle of every turn
 	double turn_tolerance = 0.15; // relative: turns farther from it are not used
+	// Turns: the turns given by time; empty: every motion between two rests whose
+	// angle is within turn_tolerance of turn_angle_deg about the vertical.
+	std::vector<TurnInterval> turn_intervals;
 	GSensitivity g_sensitivity = GSensitivity::Auto;
 	std::optional<double> latitude_deg; // the Earth rate's vertical part at the rests
 	GyroUnit unit = GyroUnit::DPS;

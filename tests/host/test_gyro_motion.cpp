@@ -14,6 +14,7 @@
 #include <cmath>
 #include <fstream>
 #include <random>
+#include <sstream>
 #include <string>
 
 using namespace mpcal;
@@ -284,4 +285,89 @@ TEST(GyroObservability, TurnsAboutTheVerticalZOnlyAskForXAndYVertical)
 		scn += std::string("turn z ") + (k % 2 ? "-" : "") + "360 4\nrest 4\n";
 	const std::string m = fit_error(scn, GyroMethod::Turns);
 	EXPECT_NE(m.find("add turns with x and y vertical"), std::string::npos) << m;
+}
+
+// turns.scn's twelve turns as a stopwatch gives them: the scripted starts and ends
+// (30 s rest, twelve 9 s poses, then per face a 9 s pose, turn, 6 s rest, turn, 6 s
+// rest) widened by 0.2 s into the motion on each side (the detector's poses end about
+// 0.4 s inside the scripted rests).
+std::vector<TurnInterval> turns_scn_intervals()
+{
+	std::vector<TurnInterval> v;
+	for (int face = 0; face < 6; ++face)
+		for (int k = 0; k < 2; ++k) {
+			const double t0 = 147.0 + 29.0 * face + 10.0 * k;
+			v.push_back({0, t0 - 0.2, t0 + 4.2});
+		}
+	return v;
+}
+
+TEST(GyroTurns, TurnsGivenByTimeRecoverTheTruth)
+{
+	const emu::Scenario sc = white("turns.scn");
+	const Session S = detect_and_fit_accel(sc, 2);
+	MotionCalOptions o;
+	o.method = GyroMethod::Turns;
+	o.turn_angle_deg = 360;
+	o.latitude_deg = sc->latitude_deg;
+	o.turn_intervals = turns_scn_intervals();
+	const MotionCalResult r = calibrate_gyro_motions({S.det}, S.acc, o);
+	EXPECT_TRUE(r.converged);
+	EXPECT_EQ(r.used.size(), 12u);
+	// the moves between the poses are no turns: not listed
+	EXPECT_TRUE(r.not_used.empty()) << r.not_used[0];
+	expect_truth(r, motion_truth(*sc, true));
+	// the same turns as the ones found between the rests, integrated over 0.4 s less of
+	// their still ends (another draw of those samples' noise): the same fit within
+	// 1.5 sigma
+	o.turn_intervals.clear();
+	const MotionCalResult found = calibrate_gyro_motions({S.det}, S.acc, o);
+	for (int k = 0; k < r.n; ++k)
+		EXPECT_LT(std::fabs(r.p[k] - found.p[k]), 1.5 * found.sigma[k])
+		    << kMotionParamNames[static_cast<size_t>(k)];
+}
+
+// The error for a turn given by time, empty when the fit takes it.
+std::string turn_interval_error(const std::string &extra, TurnInterval bad)
+{
+	std::ifstream in(kScn + "turns.scn");
+	std::stringstream text;
+	text << in.rdbuf() << extra;
+	emu::Scenario sc = emu::load(scenario_file("turns_extra.scn", text.str()));
+	sc->gyro_noise.bias_instability = 0;
+	sc->accel_noise.bias_instability = 0;
+	const Session S = detect_and_fit_accel(sc, 2);
+	MotionCalOptions o;
+	o.method = GyroMethod::Turns;
+	o.turn_angle_deg = 360;
+	o.latitude_deg = sc->latitude_deg;
+	o.turn_intervals = turns_scn_intervals();
+	if (bad.t0 < 0) // from the session's end
+		bad.t0 += S.det.t_last, bad.t1 += S.det.t_last;
+	o.turn_intervals.push_back(bad);
+	try {
+		calibrate_gyro_motions({S.det}, S.acc, o);
+	} catch (const UsageError &e) {
+		return e.what();
+	}
+	return "";
+}
+
+TEST(GyroTurns, ATurnGivenByTimeMustLieBetweenTwoRests)
+{
+	std::string m = turn_interval_error("", {0, 141.0, 146.0});
+	EXPECT_NE(m.find("--turns: the turn 141.00-146.00 s overlaps the pose at 141."),
+	          std::string::npos)
+	    << m;
+	m = turn_interval_error("", {0, 900.0, 904.0});
+	EXPECT_NE(m.find("900.00-904.00 s is outside the session ("), std::string::npos) << m;
+	m = turn_interval_error("", {0, 157.0, 155.0});
+	EXPECT_NE(m.find("ends before it starts"), std::string::npos) << m;
+	m = turn_interval_error("", {0, 156.0, 162.0});
+	EXPECT_NE(m.find("overlaps the turn 156.80-161.20 s"), std::string::npos) << m;
+	m = turn_interval_error("", {1, 156.0, 162.0});
+	EXPECT_NE(m.find("there is one input"), std::string::npos) << m;
+	// a turn after the last rest: the session ends turning
+	m = turn_interval_error("turn z 360 4\n", {0, -3.9, -0.1});
+	EXPECT_NE(m.find("does not lie between two rests"), std::string::npos) << m;
 }
