@@ -58,6 +58,7 @@ struct FitArgs {
 	std::vector<double> plate_rates;
 	std::string gyro_method, g_sensitivity = "auto";
 	double turn_angle = 0;
+	std::string turns_file; // --turns: the turns given by time
 	std::string temperature_model = "auto";
 	double max_tempco_sigma = 2e-4, max_gyro_tempco_sigma = 0.005;
 };
@@ -428,7 +429,14 @@ GyroMethod choose_gyro_method(const FitArgs &a, const Loaded &L, std::string &wh
 {
 	if (!a.gyro_method.empty()) {
 		why = "--gyro-method " + a.gyro_method;
-		return parse_gyro_method(a.gyro_method);
+		const GyroMethod m = parse_gyro_method(a.gyro_method);
+		if (!a.turns_file.empty() && m != GyroMethod::Turns)
+			throw UsageError("--turns is for --gyro-method turns");
+		return m;
+	}
+	if (!a.turns_file.empty()) {
+		why = "--turns";
+		return GyroMethod::Turns;
 	}
 	size_t plate = 0;
 	for (const auto &d : L.dets)
@@ -448,6 +456,9 @@ MotionCalResult fit_gyro_motions(const FitArgs &a, const Loaded &L, const AccelC
 	MotionCalOptions mo;
 	mo.method = method;
 	mo.turn_angle_deg = a.turn_angle;
+	if (!a.turns_file.empty())
+		mo.turn_intervals = parse_turn_intervals(
+		    read_user_file(a.turns_file, size_t(1) << 20), a.turns_file, L.dets.size());
 	mo.g_sensitivity = parse_g_sensitivity(a.g_sensitivity);
 	mo.latitude_deg = a.ia.gravity_options().latitude_deg;
 	mo.unit = L.series[0].gyro_unit;
@@ -875,6 +886,9 @@ int run_fit(FitArgs &a)
 			    "for the accelerometer fit (--gyro-history is the gyro's)");
 	}
 
+	if (!a.gyro && !a.turns_file.empty())
+		throw UsageError("--turns is for the gyro: add --gyro");
+
 	AccelCalResult acc;
 	if (!a.gyro_only)
 		acc = fit_accelerometer(a, L, ao, unit);
@@ -1209,6 +1223,13 @@ void add_fit_options(CLI::App *fit, const std::shared_ptr<FitArgs> &fa)
 	                "The known angle of every turn in degrees (--gyro-method turns), e.g. 360")
 	    ->group(Gy)
 	    ->check(CLI::Range(1.0, 3600.0));
+	fit->add_option("--turns", fa->turns_file,
+	                "The turns given by time (--gyro-method turns, the default with it): a "
+	                "file of one turn a line, START END in seconds on the input's time axis "
+	                "(as mpcal detect prints it), or INPUT START END with several inputs "
+	                "(INPUT 1 for the first); each a turn of --turn-angle between two rests, "
+	                "its sense from the rates")
+	    ->group(Gy);
 	fit->add_option("--gyro-g-sensitivity", fa->g_sensitivity,
 	                "Fit the gyro's g-sensitivity with poses or turns: auto (where the rests' "
 	                "gravity directions span three axes), on, off")

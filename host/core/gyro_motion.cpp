@@ -3,6 +3,7 @@
 #include "core/errors.hpp"
 #include "core/fit.hpp"
 #include "core/model.hpp"
+#include "core/quote.hpp"
 
 #include "mpcal/physics.h"
 
@@ -10,8 +11,11 @@
 #include <Eigen/Eigenvalues>
 #include <Eigen/LU>
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <cstdio>
+#include <fast_float/fast_float.h>
+#include <system_error>
 
 namespace mpcal
 {
@@ -438,6 +442,69 @@ std::string missing_what(const std::vector<int> &bad, GyroMethod method, const V
 }
 
 } // namespace
+
+std::vector<TurnInterval> parse_turn_intervals(const std::string &text, const std::string &source,
+                                               size_t inputs)
+{
+	std::vector<TurnInterval> v;
+	size_t line_no = 0, pos = 0;
+	while (pos < text.size()) {
+		size_t end = text.find('\n', pos);
+		if (end == std::string::npos)
+			end = text.size();
+		std::string line = text.substr(pos, end - pos);
+		pos = end + 1;
+		++line_no;
+		line = line.substr(0, line.find('#'));
+		const std::string at = source + ":" + std::to_string(line_no) + ": ";
+		std::vector<double> num;
+		const auto sep = [](char c) {
+			return std::isspace(static_cast<unsigned char>(c)) || c == ',';
+		};
+		const char *p = line.data(), *e = line.data() + line.size();
+		while (p < e) {
+			if (sep(*p)) {
+				++p;
+				continue;
+			}
+			double x = 0;
+			const auto r = fast_float::from_chars(p, e, x);
+			if (r.ec != std::errc() || !std::isfinite(x) || (r.ptr < e && !sep(*r.ptr)))
+				throw UsageError(
+				    at + "not a number: '" +
+				    quote(std::string_view(
+				        p, static_cast<size_t>(std::find_if(p, e, sep) - p))) +
+				    "'");
+			num.push_back(x);
+			p = r.ptr;
+		}
+		if (num.empty())
+			continue;
+		TurnInterval t;
+		if (num.size() == 2) {
+			if (inputs > 1)
+				throw UsageError(
+				    at + "with " + std::to_string(inputs) +
+				    " inputs a turn is INPUT START END (INPUT 1 for the "
+				    "first)");
+			t.t0 = num[0];
+			t.t1 = num[1];
+		} else if (num.size() == 3) {
+			if (!(num[0] >= 1 && num[0] <= static_cast<double>(inputs) &&
+			      num[0] == std::floor(num[0])))
+				throw UsageError(at + "the input's number must be 1 to " +
+				                 std::to_string(inputs));
+			t.input = static_cast<size_t>(num[0]) - 1;
+			t.t0 = num[1];
+			t.t1 = num[2];
+		} else
+			throw UsageError(at + "a turn is START END or INPUT START END (seconds)");
+		v.push_back(t);
+	}
+	if (v.empty())
+		throw UsageError(source + ": no turns (one a line: START END in seconds)");
+	return v;
+}
 
 Matrix3d motion_gyro_matrix(const VectorXd &p)
 {

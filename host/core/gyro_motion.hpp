@@ -102,6 +102,13 @@ struct MotionCalResult {
 	Eigen::Matrix3d g_matrix() const; // zero when not fitted
 };
 
+// The turns file of `mpcal fit --turns`: one turn a line, `START END` (seconds on the
+// input's time axis, as mpcal detect prints it) or `INPUT START END` (INPUT the input's
+// number, 1 for the first; needed when there are several); `#` starts a comment.
+// Throws UsageError naming source and line.
+std::vector<TurnInterval> parse_turn_intervals(const std::string &text, const std::string &source,
+                                               size_t inputs);
+
 // Needs the accelerometer's calibration (the gravity directions and their
 // covariance). Throws FitError naming what to add (motions, rotation axes, rests)
 // when the data do not determine the gyro.

@@ -8,6 +8,7 @@
 #include "core/input.hpp"
 #include "emu_session.hpp"
 #include "run_command.hpp"
+#include "synth.hpp"
 
 #include <Eigen/Geometry>
 #include <gtest/gtest.h>
@@ -205,4 +206,91 @@ TEST(GyroChain, ImuTkTwoFilesInCountsAt100HzRecoverTheTruth)
 		          3 * g["cross_axis"]["sigma"][k].get<double>())
 		    << "u" << k;
 	}
+}
+
+namespace
+{
+
+// The turns of a session as `mpcal fit --turns` takes them, from the motions mpcal's
+// detector finds in the input as mpcal reads it: turns.scn's turns last 4 s, its moves
+// from one pose to the next 3 s, so a gap between two poses of more than 4.2 s is a
+// turn; each given 0.1 s inside the gap.
+std::string turn_lines(const std::string &input, int number)
+{
+	DetectOptions d;
+	d.keep_motions = true;
+	const Detection det = detect(read_input(input, {}), d);
+	std::string lines;
+	int turns = 0;
+	char b[80];
+	for (const Motion &m : det.motions) {
+		const double t0 = det.intervals[m.from].t1, t1 = det.intervals[m.to].t0;
+		if (t1 - t0 < 4.2)
+			continue;
+		std::snprintf(b, sizeof b, "%d %.3f %.3f  # a turn\n", number, t0 + 0.1, t1 - 0.1);
+		lines += b;
+		++turns;
+	}
+	EXPECT_EQ(turns, 12) << input;
+	return lines;
+}
+
+} // namespace
+
+TEST(GyroChain, TurnsGivenByTimeInAnAdisdLogAndATextFile)
+{
+	const std::string scn = path("turns_white.scn");
+	{
+		std::ifstream in(kScn + "turns.scn");
+		std::ofstream out(scn);
+		out << in.rdbuf() << "gyro bias_instability 0 100\naccel bias_instability 0 100\n";
+	}
+	ASSERT_EQ(testcmd::run(std::string(ADISD_EXE) + " --sensor emu:" + scn +
+	                       " --seed 3 --can-log '" + path("turns.log") + "' >/dev/null 2>&1")
+	              .code,
+	          0);
+	const emu::Scenario sc = emu::load(scn);
+	synth::write_text(path("turns.csv"), emu::run(*sc, 4));
+	std::ofstream(path("turns.txt"))
+	    << "# input start end (s)\n"
+	    << turn_lines(path("turns.log"), 1) << turn_lines(path("turns.csv"), 2);
+	const std::string fit = std::string(MPCAL_EXE) + " fit '" + path("turns.log") + "' '" +
+	                        path("turns.csv") +
+	                        "' --latitude 39.36 --height 200 --gyro --turn-angle 360 -o '" +
+	                        path("turns.json") + "' --turns ";
+	testcmd::Result r = testcmd::run(fit + "'" + path("turns.txt") + "'");
+	ASSERT_EQ(r.code, 0) << r.out;
+	EXPECT_NE(r.out.find("gyro method: turns (--turns)"), std::string::npos) << r.out;
+	EXPECT_NE(r.out.find("from 24 known-angle turns"), std::string::npos) << r.out;
+	const nlohmann::json g = load_json(path("turns.json"))["gyroscope"];
+	EXPECT_EQ(g["cross_axis"]["method"], "turns");
+	const mpcal::Vec9 truth = emu::gyro_truth(*sc);
+	for (int k = 0; k < 3; ++k)
+		EXPECT_LT(std::fabs(g["scale"][k].get<double>() - truth[3 + k]),
+		          4 * g["sigma"][3 + k].get<double>())
+		    << "s" << k;
+
+	// with two inputs every line names its input
+	std::ofstream(path("turns_bare.txt")) << "140.5 144.5\n";
+	r = testcmd::run(fit + "'" + path("turns_bare.txt") + "'");
+	EXPECT_EQ(r.code, 64) << r.out;
+	EXPECT_NE(r.out.find("turns_bare.txt:1: with 2 inputs a turn is INPUT START END"),
+	          std::string::npos)
+	    << r.out;
+	// a turn over a pose
+	std::ofstream(path("turns_pose.txt")) << "2 10 20\n";
+	r = testcmd::run(fit + "'" + path("turns_pose.txt") + "'");
+	EXPECT_EQ(r.code, 64) << r.out;
+	EXPECT_NE(r.out.find("--turns: the turn input 2 10.00-20.00 s overlaps the pose at"),
+	          std::string::npos)
+	    << r.out;
+	// not a number
+	std::ofstream(path("turns_text.txt")) << "1 140 14x\n";
+	r = testcmd::run(fit + "'" + path("turns_text.txt") + "'");
+	EXPECT_EQ(r.code, 64) << r.out;
+	EXPECT_NE(r.out.find("turns_text.txt:1: not a number: '14x'"), std::string::npos) << r.out;
+	// the turns are for the turns method
+	r = testcmd::run(fit + "'" + path("turns.txt") + "' --gyro-method poses");
+	EXPECT_EQ(r.code, 64) << r.out;
+	EXPECT_NE(r.out.find("--turns is for --gyro-method turns"), std::string::npos) << r.out;
 }
