@@ -249,16 +249,6 @@ struct Problem {
 		return m;
 	}
 
-	double wander_var(double T) const
-	{
-		if (!o.wander)
-			return 0;
-		double v = 0;
-		for (int a = 0; a < 3; ++a)
-			v += wander_dwell_variance(*o.wander, Vector3d::Unit(a), T);
-		return v / 3.0;
-	}
-
 	// Integrates the motion with the parameters p: the rotation C (end frame to start
 	// frame), the plain integral Phi of the rates (rad), and their derivatives S (of
 	// the rotation vector, in the start frame: C = C0 exp([C^T S dp]x)) and Sphi.
@@ -316,37 +306,67 @@ struct Problem {
 		}
 	}
 
+	// The covariance of the wander's means over two spans of time, per gyro axis (the
+	// white noise is in the blocks' own covariance).
+	Vector3d wander_cov(const std::pair<double, double> &x,
+	                    const std::pair<double, double> &y) const
+	{
+		Vector3d c;
+		for (int a = 0; a < 3; ++a) {
+			AxisNoise ax = o.wander->axis[a];
+			ax.white = NAN;
+			if (x == y)
+				c[a] = dwell_mean_variance(ax, x.first, x.second);
+			else if (x.second <= y.first)
+				c[a] =
+				    dwell_mean_covariance(ax, x.first, x.second, y.first, y.second);
+			else
+				c[a] =
+				    dwell_mean_covariance(ax, y.first, y.second, x.first, x.second);
+		}
+		return c;
+	}
+
+	// The residuals, their Jacobian and covariance, then whitened together: a rest's
+	// direction noise enters both motions next to it (and a turn's), and the bias
+	// wander every rest and motion, correlated over the session as the noise model
+	// says; both would be counted twice if each block were whitened alone.
 	void evaluate(const VectorXd &p, bool with_accel)
 	{
 		const int m = rows();
-		r.setZero(m);
-		J.setZero(m, cols());
+		VectorXd rr = VectorXd::Zero(m);
+		MatrixXd Jr = MatrixXd::Zero(m, cols()), Jar;
 		if (with_accel)
-			Ja.setZero(m, 9);
+			Jar.setZero(m, 9);
+		MatrixXd cov = MatrixXd::Zero(m, m);
 		blocks.clear();
+		// every block: its rows, its span of time, and its sensitivity to the rests'
+		// up directions (rest, matrix)
+		struct Block {
+			int row, len;
+			std::pair<double, double> span;
+			std::vector<std::pair<size_t, MatrixXd>> dir;
+		};
+		std::vector<Block> all;
 		const Matrix3d Kp = K(p), Gm = G(p);
 		const Vector3d b = p.head<3>();
 		int row = 0;
 		for (const Rest &R : rests) {
-			Matrix3d cov = R.gcov;
-			cov.diagonal().array() += wander_var(R.t1 - R.t0);
-			const Matrix3d Li =
-			    Eigen::LLT<Matrix3d>(cov).matrixL().solve(Matrix3d::Identity());
 			const Vector3d e = earth_up * R.u + earth_horizontal(R, p);
-			r.segment<3>(row) = Li * (R.g - b - Gm * R.f - Kp * e);
+			rr.segment<3>(row) = R.g - b - Gm * R.f - Kp * e;
 			if (nh)
-				J.block<3, 2>(row, n + 2 * R.chain) =
-				    -Li * Kp * earth_horizontal_basis(R);
-			J.block<3, 3>(row, 0) = -Li;
+				Jr.block<3, 2>(row, n + 2 * R.chain) =
+				    -Kp * earth_horizontal_basis(R);
+			Jr.block<3, 3>(row, 0) = -Matrix3d::Identity();
 			for (int j = 0; j < 9; ++j)
-				J.block<3, 1>(row, 3 + j) =
-				    -kK[j].sign * Li.col(kK[j].r) * e[kK[j].c];
+				Jr(row + kK[j].r, 3 + j) = -kK[j].sign * e[kK[j].c];
 			if (g)
 				for (int k = 0; k < 9; ++k)
-					J.block<3, 1>(row, kMotionParams + k) =
-					    -Li.col(k / 3) * R.f[k % 3];
+					Jr(row + k / 3, kMotionParams + k) = -R.f[k % 3];
 			if (with_accel)
-				Ja.block<3, 9>(row, 0) = -Li * Gm * R.df_dpa;
+				Jar.block<3, 9>(row, 0) = -Gm * R.df_dpa;
+			cov.block<3, 3>(row, row) = R.gcov;
+			all.push_back({row, 3, {R.t0, R.t1}, {}});
 			row += 3;
 		}
 		Matrix3d C, Mh;
@@ -355,45 +375,72 @@ struct Problem {
 		for (const MotionRef &mr : motions) {
 			const Rest &A = rests[mr.a], &B = rests[mr.b];
 			integrate(mr, p, C, Phi, S, Sphi, Mh);
-			const double q =
-			    0.5 * (A.q + B.q) * mr.T + wander_var(mr.T) * ur * ur * mr.T * mr.T;
+			const double q = 0.5 * (A.q + B.q) * mr.T;
+			const std::pair<double, double> span = {mr.m->samples[mr.i0].t,
+			                                        mr.m->samples[mr.i1 - 1].t};
 			if (o.method == GyroMethod::Turns) {
 				// the integrated rate holds the Earth's: its vertical part stays on
 				// the turn's axis, the horizontal part turns with the unit
-				const Vector3d raw =
+				rr.segment<3>(row) =
 				    Phi - turn * mr.sign * A.u -
 				    ur * (earth_up * mr.T * A.u + Mh * earth_horizontal(A, p));
-				const Matrix3d cov =
-				    q * Matrix3d::Identity() + turn * turn * A.cov_u;
-				const Matrix3d Li =
-				    Eigen::LLT<Matrix3d>(cov).matrixL().solve(Matrix3d::Identity());
-				r.segment<3>(row) = Li * raw;
-				J.block(row, 0, 3, n) = Li * Sphi;
+				Jr.block(row, 0, 3, n) = Sphi;
 				if (nh)
-					J.block<3, 2>(row, n + 2 * A.chain) =
-					    -ur * Li * Mh * earth_horizontal_basis(A);
+					Jr.block<3, 2>(row, n + 2 * A.chain) =
+					    -ur * Mh * earth_horizontal_basis(A);
 				if (with_accel)
-					Ja.block<3, 9>(row, 0) = -Li * (turn * mr.sign) * A.du_dpa;
+					Jar.block<3, 9>(row, 0) = -(turn * mr.sign) * A.du_dpa;
+				cov.block<3, 3>(row, row) = q * Matrix3d::Identity();
+				all.push_back({row,
+				               3,
+				               span,
+				               {{mr.a, -(turn * mr.sign) * Matrix3d::Identity()}}});
 				blocks.emplace_back(row, 3);
 				row += 3;
 				continue;
 			}
 			const Vector3d v = C.transpose() * A.u;
 			const Eigen::Matrix<double, 3, 2> E = tangent_basis(B.u);
-			const Eigen::Vector2d raw = E.transpose() * (v - B.u);
-			const Eigen::Matrix2d cov =
-			    E.transpose() * (C.transpose() * A.cov_u * C + B.cov_u) * E +
-			    q * Eigen::Matrix2d::Identity();
-			const Eigen::Matrix2d Li = Eigen::LLT<Eigen::Matrix2d>(cov).matrixL().solve(
-			    Eigen::Matrix2d::Identity());
-			r.segment<2>(row) = Li * raw;
-			J.block(row, 0, 2, n) = Li * E.transpose() * skew(v) * C.transpose() * S;
+			rr.segment<2>(row) = E.transpose() * (v - B.u);
+			Jr.block(row, 0, 2, n) = E.transpose() * skew(v) * C.transpose() * S;
 			if (with_accel)
-				Ja.block<2, 9>(row, 0) =
-				    Li * E.transpose() * (C.transpose() * A.du_dpa - B.du_dpa);
+				Jar.block<2, 9>(row, 0) =
+				    E.transpose() * (C.transpose() * A.du_dpa - B.du_dpa);
+			cov.block<2, 2>(row, row) = q * Eigen::Matrix2d::Identity();
+			all.push_back(
+			    {row,
+			     2,
+			     span,
+			     {{mr.a, E.transpose() * C.transpose()}, {mr.b, -E.transpose()}}});
 			blocks.emplace_back(row, 2);
 			row += 2;
 		}
+		// the rests' direction noise, through every block that sees it
+		std::vector<std::vector<std::pair<const Block *, const MatrixXd *>>> seen(
+		    rests.size());
+		for (const Block &bl : all)
+			for (const auto &[rest, D] : bl.dir)
+				seen[rest].emplace_back(&bl, &D);
+		for (size_t k = 0; k < rests.size(); ++k)
+			for (const auto &[bi, Di] : seen[k])
+				for (const auto &[bj, Dj] : seen[k])
+					cov.block(bi->row, bj->row, bi->len, bj->len) +=
+					    *Di * rests[k].cov_u * Dj->transpose();
+		// the bias wander: a block moves by minus its bias derivative times the
+		// wander's mean over its span
+		if (o.wander)
+			for (const Block &bi : all)
+				for (const Block &bj : all) {
+					const Vector3d c = wander_cov(bi.span, bj.span);
+					cov.block(bi.row, bj.row, bi.len, bj.len) +=
+					    Jr.block(bi.row, 0, bi.len, 3) * c.asDiagonal() *
+					    Jr.block(bj.row, 0, bj.len, 3).transpose();
+				}
+		const Eigen::LLT<MatrixXd> llt(cov);
+		r = llt.matrixL().solve(rr);
+		J = llt.matrixL().solve(Jr);
+		if (with_accel)
+			Ja = llt.matrixL().solve(Jar);
 	}
 };
 
