@@ -4,19 +4,24 @@
 // run by adisd as a process, its CAN log read, detected and fitted by mpcal's library
 // as `mpcal fit --gyro` does.
 //
-// The bound is the Cramer-Rao bound of the joint problem at the truth, computed here
-// and not taken from the fit: the residuals are re-implemented in this file (the
-// accelerometer's norm residual of every rest, the rest's gyro mean against
-// b + G f + K times the Earth rate, each motion's or turn's attitude or integrated rate,
-// the horizontal Earth rate an unknown vector per chain of linked rests), their
-// Jacobians by central differences in the parameters (the gyro's 21, the Earth rate's
-// two, the accelerometer's nine) and in every noise source (each rest's accelerometer
-// and gyro means, each motion's integrated white gyro noise), the sources' variances
-// the emulator's configured noise densities over the rests' and motions' durations.
-// The residuals' covariance is then the noise's carried through that Jacobian, with
-// every correlation (a rest's direction in both of its motions and in the
-// accelerometer's fit), and the bound is the gyro block of the inverse Fisher
-// information, averaged over the seeds.
+// The bound is computed here, not taken from the fit: the residuals are
+// re-implemented in this file (the accelerometer's norm residual of every rest, the
+// rest's gyro mean against b + G f + K times the Earth rate, each motion's or turn's
+// attitude or integrated rate, the horizontal Earth rate an unknown vector per chain of
+// linked rests), their Jacobians by central differences at the truth in the parameters
+// (the gyro's 21, the Earth rate's two, the accelerometer's nine) and in every noise
+// source (each rest's accelerometer and gyro means, each motion's integrated white gyro
+// noise), the sources' variances the emulator's configured noise densities over the
+// rests' and motions' durations. The residuals' covariance is the noise's carried
+// through that Jacobian, with every correlation (a rest's direction in both of its
+// motions and in the accelerometer's fit). mpcal fits in two steps, the accelerometer
+// and then the gyro with its result, so the bound checked is that of the best two-step
+// estimator: each step weighted by its rows' exact covariance, its error linear in the
+// noise sources, the accelerometer's error carried into the gyro's; the joint problem's
+// Cramer-Rao bound (the inverse Fisher information of all rows and parameters) is
+// printed beside it (the gyro's angles reach about 1.1 times it on handheld.scn: the
+// motions would also refine the accelerometer's angles). Both are averaged over the
+// seeds.
 //
 // Over 200 seeds, with the emulated unit's bias instability off: every parameter's RMS
 // error within 1.2 times its bound; the 95 % interval from the fit's reported sigma
