@@ -26,13 +26,12 @@
 // Over 200 seeds, with the emulated unit's bias instability off: every parameter's RMS
 // error within 1.2 times its bound; the 95 % interval from the fit's reported sigma
 // covers the truth in 93-97 % of the cases pooled over the parameters, and per
-// parameter within the binomial band of 200 draws (0.90-0.99: 93-97 % is only 1.3 of
-// its standard deviations wide, 0.015). MPCAL_MC_SEEDS sets fewer seeds (no checks
-// then); MPCAL_MC_BIAS_INSTABILITY=1 keeps the scenario's bias instability (the fit
-// then weights with the data sheet's noise model, as for adisd's streams; printed, not
-// checked).
+// parameter in 177-199 of 200 seeds (coverage_band). MPCAL_MC_SEEDS sets fewer seeds
+// (no checks then); MPCAL_MC_BIAS_INSTABILITY=1 keeps the scenario's bias instability
+// (the fits then weight with the data sheet's noise model, as for adisd's streams;
+// printed, not checked: the bound is the white noise's).
 //
-// Long (labels montecarlo, long): about 0.5 s per seed, adisd and the bound.
+// Long (labels montecarlo, long): about 1 s per seed, adisd and the bound.
 #include "core/calibrate.hpp"
 #include "core/detect.hpp"
 #include "core/gyro_motion.hpp"
@@ -399,6 +398,28 @@ std::optional<NoiseModel> data_sheet_noise()
 	return adis16350_datasheet_noise(AccelUnit::G, GyroUnit::DPS);
 }
 
+// The counts of seeds inside a true 95 % interval that all 42 parameters' checks (two
+// scenarios) leave together with probability 0.99: each count is binomial (seeds,
+// 0.95), each tail 0.01 / 84 (Bonferroni). For 200 seeds 177 to 199 (0.885-0.995): the
+// 93-97 % of the pooled check is only 1.3 of a single parameter's standard deviations
+// (0.015) wide.
+std::pair<int, int> coverage_band(int seeds)
+{
+	const double tail = 0.01 / 84;
+	std::vector<double> pmf(static_cast<size_t>(seeds) + 1);
+	for (int k = 0; k <= seeds; ++k)
+		pmf[static_cast<size_t>(k)] = std::exp(
+		    std::lgamma(seeds + 1.0) - std::lgamma(k + 1.0) - std::lgamma(seeds - k + 1.0) +
+		    k * std::log(0.95) + (seeds - k) * std::log(0.05));
+	// lo: the fewest inside that a tail of at most `tail` lies below; hi likewise
+	int lo = 0, hi = seeds;
+	for (double c = 0; lo < seeds && c + pmf[static_cast<size_t>(lo)] <= tail;)
+		c += pmf[static_cast<size_t>(lo++)];
+	for (double c = 0; hi > 0 && c + pmf[static_cast<size_t>(hi)] <= tail;)
+		c += pmf[static_cast<size_t>(hi--)];
+	return {lo, hi};
+}
+
 void gyro_monte_carlo(const std::string &name, GyroMethod method, size_t min_used)
 {
 	const std::string scenario = scenario_copy(name);
@@ -452,6 +473,10 @@ void gyro_monte_carlo(const std::string &name, GyroMethod method, size_t min_use
 			crb[k] += B(k, k);
 			crb_joint[k] += joint(k, k);
 			inside[static_cast<size_t>(k)] += std::fabs(e) <= 1.959964 * r.sigma[k];
+			if (std::fabs(e) > 3.5 * r.sigma[k]) // 1 in 2000 for a normal error
+				std::printf("  seed %d: %s off by %.1f sigma\n", seed,
+				            kMotionParamNames[static_cast<size_t>(k)],
+				            e / r.sigma[k]);
 		}
 	}
 	int pooled = 0;
@@ -460,6 +485,9 @@ void gyro_monte_carlo(const std::string &name, GyroMethod method, size_t min_use
 	const double coverage = static_cast<double>(pooled) / (static_cast<double>(n) * kSeeds);
 	std::printf("%s, %d seeds%s: 95 %% coverage %.4f pooled over %d parameters\n", name.c_str(),
 	            kSeeds, kInstability ? ", bias instability on" : "", coverage, n);
+	const std::pair<int, int> band = coverage_band(kSeeds);
+	std::printf("  per parameter: %d to %d of %d seeds inside\n", band.first, band.second,
+	            kSeeds);
 	std::printf("  parameter    RMS error       bound   ratio  mean/bound  coverage  "
 	            "joint CRB ratio\n");
 	for (int k = 0; k < n; ++k) {
@@ -472,8 +500,8 @@ void gyro_monte_carlo(const std::string &name, GyroMethod method, size_t min_use
 		            rms / joint_bound);
 		if (kSeeds >= 200 && !kInstability) {
 			EXPECT_LE(rms, 1.2 * bound) << pname;
-			EXPECT_GE(cov_k, 0.90) << pname;
-			EXPECT_LE(cov_k, 0.99) << pname;
+			EXPECT_GE(inside[static_cast<size_t>(k)], band.first) << pname;
+			EXPECT_LE(inside[static_cast<size_t>(k)], band.second) << pname;
 		}
 	}
 	if (kSeeds >= 200 && !kInstability) {
