@@ -307,16 +307,20 @@ struct Problem {
 	}
 
 	// The covariance of the wander's means over two spans of time, per gyro axis (the
-	// white noise is in the blocks' own covariance).
+	// white noise is in the blocks' own covariance): the Gauss-Markov bias correlated
+	// as it is; of the random walk only its part within a span, on the diagonal (what
+	// it accumulated before is common to the neighbouring spans, as the bias is).
 	Vector3d wander_cov(const std::pair<double, double> &x,
 	                    const std::pair<double, double> &y) const
 	{
 		Vector3d c;
 		for (int a = 0; a < 3; ++a) {
 			AxisNoise ax = o.wander->axis[a];
-			ax.white = NAN;
+			const double rw = ax.has_random_walk() ? ax.random_walk : 0.0;
+			ax.white = ax.random_walk = NAN;
 			if (x == y)
-				c[a] = dwell_mean_variance(ax, x.first, x.second);
+				c[a] = dwell_mean_variance(ax, x.first, x.second) +
+				       rw * rw * (x.second - x.first) / 3.0;
 			else if (x.second <= y.first)
 				c[a] =
 				    dwell_mean_covariance(ax, x.first, x.second, y.first, y.second);
