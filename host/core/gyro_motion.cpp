@@ -3,6 +3,7 @@
 #include "core/errors.hpp"
 #include "core/fit.hpp"
 #include "core/model.hpp"
+#include "core/quote.hpp"
 
 #include "mpcal/physics.h"
 
@@ -10,8 +11,11 @@
 #include <Eigen/Eigenvalues>
 #include <Eigen/LU>
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <cstdio>
+#include <fast_float/fast_float.h>
+#include <system_error>
 
 namespace mpcal
 {
@@ -120,11 +124,22 @@ struct Rest {
 	double t0 = 0, t1 = 0;
 	double q = 0; // angle variance rate of the gyro's white noise, rad^2/s (per axis)
 	size_t number = 0;
+	// The rests a session's usable motions link share one heading: chain numbers them,
+	// C0 is the attitude (this rest's frame to the chain's first rest's frame).
+	int chain = 0;
+	Matrix3d C0 = Matrix3d::Identity();
+};
+
+// A motion between two rests of one chain, turn or not: it carries the heading on.
+struct Link {
+	const Motion *m = nullptr;
+	size_t a = 0, b = 0;
 };
 
 struct MotionRef {
 	const Motion *m = nullptr;
-	size_t a = 0, b = 0; // rests
+	size_t i0 = 0, i1 = 0; // the samples [i0, i1) of the motion integrated
+	size_t a = 0, b = 0;   // rests
 	std::string label;
 	double T = 0, sign = 1;
 };
@@ -158,6 +173,12 @@ struct Problem {
 	Mat9 cov_a = Mat9::Zero();
 	std::vector<Rest> rests;
 	std::vector<MotionRef> motions;
+	std::vector<Link> links;
+	// The Earth rate's horizontal part, heading unknown: two parameters per chain after
+	// the gyro's n (its components across the chain's first up direction, gyro unit),
+	// when the latitude is known.
+	std::vector<Eigen::Matrix<double, 3, 2>> chain_basis;
+	int nh = 0;
 	int n = kMotionParams;
 	bool g = false;
 	double ur = 1;       // gyro unit to rad/s
@@ -181,6 +202,39 @@ struct Problem {
 	{
 		return rest_rows() + motion_dim() * static_cast<int>(motions.size());
 	}
+	int cols() const
+	{
+		return n + nh;
+	}
+
+	// The horizontal Earth rate of chain c in a frame whose attitude to the chain's
+	// first frame is C0, and its derivative by the chain's two parameters.
+	Eigen::Matrix<double, 3, 2> earth_horizontal_basis(const Rest &R) const
+	{
+		return R.C0.transpose() * chain_basis[static_cast<size_t>(R.chain)];
+	}
+	Vector3d earth_horizontal(const Rest &R, const VectorXd &p) const
+	{
+		if (!nh)
+			return Vector3d::Zero();
+		return earth_horizontal_basis(R) * p.segment<2>(n + 2 * R.chain);
+	}
+
+	// Every chain's attitudes from the motions integrated with the parameters p (a
+	// heading needs far less than the fit's accuracy: the Earth rate times the angle).
+	void chain_attitudes(const VectorXd &p)
+	{
+		Matrix3d C, Mh;
+		Vector3d Phi;
+		MatrixXd S, Sphi;
+		for (const Link &l : links) {
+			MotionRef mr;
+			mr.m = l.m;
+			mr.i1 = l.m->samples.size();
+			integrate(mr, p, C, Phi, S, Sphi, Mh);
+			rests[l.b].C0 = rests[l.a].C0 * C;
+		}
+	}
 
 	Matrix3d K(const VectorXd &p) const
 	{
@@ -195,184 +249,202 @@ struct Problem {
 		return m;
 	}
 
-	double wander_var(double T) const
-	{
-		if (!o.wander)
-			return 0;
-		double v = 0;
-		for (int a = 0; a < 3; ++a)
-			v += wander_dwell_variance(*o.wander, Vector3d::Unit(a), T);
-		return v / 3.0;
-	}
-
-	// The calibrated accelerometer samples of each motion (for the g-sensitivity term):
-	// they depend on the accelerometer's parameters only, fixed during the fit.
-	std::vector<std::vector<Vector3d>> motion_f;
-	void calibrate_motion_accel()
-	{
-		motion_f.assign(motions.size(), {});
-		if (!g)
-			return;
-		for (size_t k = 0; k < motions.size(); ++k) {
-			const auto &smp = motions[k].m->samples;
-			motion_f[k].reserve(smp.size());
-			for (const MotionSample &s : smp)
-				motion_f[k].push_back(
-				    calibrate(pa, Vector3d(s.acc[0], s.acc[1], s.acc[2])));
-		}
-	}
-
-	// Integrates motion k with the parameters p: the rotation C (end frame to start
+	// Integrates the motion with the parameters p: the rotation C (end frame to start
 	// frame), the plain integral Phi of the rates (rad), and their derivatives S (of
 	// the rotation vector, in the start frame: C = C0 exp([C^T S dp]x)) and Sphi.
-	// On interval i, d th_i / dp = -ur dt_i Ki [I | E_j w_i | E_rc fm_i], and the
-	// rotation's derivative takes it through A_i = C_i Jr_i (the turns' plain integral
-	// through I). Ki is the same on every interval, so the pass sums only the 3 x 3
-	// moments of A_i dt_i weighted by 1, by each w_i component and by each fm_i
-	// component, and multiplies them by Ki's columns once at the end.
-	void integrate(size_t k, const VectorXd &p, Matrix3d &C, Vector3d &Phi, MatrixXd &S,
-	               MatrixXd &Sphi) const
+	// Mh: the sum of C^T dt, which takes a rate fixed in the start frame (the Earth's)
+	// to its integral in the body frame.
+	void integrate(const MotionRef &mr, const VectorXd &p, Matrix3d &C, Vector3d &Phi,
+	               MatrixXd &S, MatrixXd &Sphi, Matrix3d &Mh) const
 	{
 		const Matrix3d Ki = K(p).inverse(), Gm = G(p);
 		const Vector3d b = p.head<3>();
-		const auto &smp = motions[k].m->samples;
-		const bool turns = o.method == GyroMethod::Turns;
-		const Vector3d *f = g ? motion_f[k].data() : nullptr;
+		const auto &smp = mr.m->samples;
 		C.setIdentity();
 		Phi.setZero();
-		Matrix3d m0 = Matrix3d::Zero(), mw[3], mf[3];
-		for (int c = 0; c < 3; ++c) {
-			mw[c].setZero();
-			mf[c].setZero();
-		}
-		Vector3d l0(smp[0].gyr[0], smp[0].gyr[1], smp[0].gyr[2]);
-		Matrix3d R, Jr, A;
-		for (size_t i = 0; i + 1 < smp.size(); ++i) {
-			const MotionSample &s1 = smp[i + 1];
-			const Vector3d l1(s1.gyr[0], s1.gyr[1], s1.gyr[2]);
-			const double dt = s1.t - smp[i].t;
-			const Vector3d fm =
-			    g ? Vector3d(0.5 * (f[i] + f[i + 1])) : Vector3d::Zero();
+		Mh.setZero();
+		S.setZero(3, n);
+		Sphi.setZero(3, n);
+		const auto raw = [&](const MotionSample &s, Vector3d &l, Vector3d &f) {
+			l = Vector3d(s.gyr[0], s.gyr[1], s.gyr[2]);
+			f = g ? calibrate(pa, Vector3d(s.acc[0], s.acc[1], s.acc[2]))
+			      : Vector3d::Zero();
+		};
+		Vector3d l0, f0, l1, f1;
+		raw(smp[mr.i0], l0, f0);
+		Matrix3d R, Jr;
+		for (size_t i = mr.i0; i + 1 < mr.i1; ++i) {
+			raw(smp[i + 1], l1, f1);
+			const double dt = smp[i + 1].t - smp[i].t;
+			const Vector3d fm = 0.5 * (f0 + f1);
 			const Vector3d m = 0.5 * (l0 + l1) - b - Gm * fm;
 			const Vector3d w = Ki * m; // gyro unit
 			const Vector3d th = w * (ur * dt);
-			exp_and_jacobian(th, R, turns ? nullptr : &Jr);
+			exp_and_jacobian(th, R, &Jr);
+			Mh += (0.5 * dt) * C.transpose();
 			C = C * R;
+			Mh += (0.5 * dt) * C.transpose();
 			Phi += th;
-			if (turns)
-				A = Matrix3d::Identity() * dt;
-			else
-				A.noalias() = (C * Jr) * dt;
-			m0 += A;
-			for (int c = 0; c < 3; ++c)
-				mw[c] += A * w[c];
-			if (g)
-				for (int c = 0; c < 3; ++c)
-					mf[c] += A * fm[c];
+			// d th / dp = ur dt (-Ki) [I | E_j w | E_rc f]
+			const Matrix3d Bphi = Ki * (-ur * dt);
+			const Matrix3d Brot = o.method == GyroMethod::Turns ? Bphi : C * Jr * Bphi;
+			// only the derivative the method's residual uses
+			const int first = o.method == GyroMethod::Turns ? 1 : 0;
+			for (int side = first; side < first + 1; ++side) {
+				const Matrix3d &B = side ? Bphi : Brot;
+				MatrixXd &T = side ? Sphi : S;
+				T.leftCols<3>() += B;
+				for (int j = 0; j < 9; ++j)
+					T.col(3 + j) += kK[j].sign * B.col(kK[j].r) * w[kK[j].c];
+				if (g)
+					for (int k = 0; k < 9; ++k)
+						T.col(kMotionParams + k) +=
+						    B.col(k / 3) * fm[k % 3];
+			}
 			l0 = l1;
+			f0 = f1;
 		}
-		// only the derivative the method's residual uses
-		MatrixXd &T = turns ? Sphi : S;
-		S.setZero(3, n);
-		Sphi.setZero(3, n);
-		T.leftCols<3>() = (-ur) * m0 * Ki;
-		for (int j = 0; j < 9; ++j)
-			T.col(3 + j) = (kK[j].sign * -ur) * (mw[kK[j].c] * Ki.col(kK[j].r));
-		if (g)
-			for (int q = 0; q < 9; ++q)
-				T.col(kMotionParams + q) = (-ur) * (mf[q % 3] * Ki.col(q / 3));
 	}
 
-	// The unwhitened motion residuals of the last evaluation, rad.
-	std::vector<double> motion_sq;
-	// The last evaluation's integrations and the parameters they were made with.
-	struct Integrated {
-		Matrix3d C;
-		Vector3d Phi;
-		MatrixXd S, Sphi;
-	};
-	std::vector<Integrated> integrated;
-	VectorXd integrated_p;
+	// The covariance of the wander's means over two spans of time, per gyro axis (the
+	// white noise is in the blocks' own covariance): the Gauss-Markov bias correlated
+	// as it is; of the random walk only its part within a span, on the diagonal (what
+	// it accumulated before is common to the neighbouring spans, as the bias is).
+	Vector3d wander_cov(const std::pair<double, double> &x,
+	                    const std::pair<double, double> &y) const
+	{
+		Vector3d c;
+		for (int a = 0; a < 3; ++a) {
+			AxisNoise ax = o.wander->axis[a];
+			const double rw = ax.has_random_walk() ? ax.random_walk : 0.0;
+			ax.white = ax.random_walk = NAN;
+			if (x == y)
+				c[a] = dwell_mean_variance(ax, x.first, x.second) +
+				       rw * rw * (x.second - x.first) / 3.0;
+			else if (x.second <= y.first)
+				c[a] =
+				    dwell_mean_covariance(ax, x.first, x.second, y.first, y.second);
+			else
+				c[a] =
+				    dwell_mean_covariance(ax, y.first, y.second, x.first, x.second);
+		}
+		return c;
+	}
 
+	// The residuals, their Jacobian and covariance, then whitened together: a rest's
+	// direction noise enters both motions next to it (and a turn's), and the bias
+	// wander every rest and motion, correlated over the session as the noise model
+	// says; both would be counted twice if each block were whitened alone.
 	void evaluate(const VectorXd &p, bool with_accel)
 	{
 		const int m = rows();
-		r.setZero(m);
-		J.setZero(m, n);
+		VectorXd rr = VectorXd::Zero(m);
+		MatrixXd Jr = MatrixXd::Zero(m, cols()), Jar;
 		if (with_accel)
-			Ja.setZero(m, 9);
+			Jar.setZero(m, 9);
+		MatrixXd cov = MatrixXd::Zero(m, m);
 		blocks.clear();
+		// every block: its rows, its span of time, and its sensitivity to the rests'
+		// up directions (rest, matrix)
+		struct Block {
+			int row, len;
+			std::pair<double, double> span;
+			std::vector<std::pair<size_t, MatrixXd>> dir;
+		};
+		std::vector<Block> all;
 		const Matrix3d Kp = K(p), Gm = G(p);
 		const Vector3d b = p.head<3>();
 		int row = 0;
 		for (const Rest &R : rests) {
-			Matrix3d cov = R.gcov;
-			cov.diagonal().array() += wander_var(R.t1 - R.t0);
-			const Matrix3d Li =
-			    Eigen::LLT<Matrix3d>(cov).matrixL().solve(Matrix3d::Identity());
-			const Vector3d e = earth_up * R.u;
-			r.segment<3>(row) = Li * (R.g - b - Gm * R.f - Kp * e);
-			J.block<3, 3>(row, 0) = -Li;
+			const Vector3d e = earth_up * R.u + earth_horizontal(R, p);
+			rr.segment<3>(row) = R.g - b - Gm * R.f - Kp * e;
+			if (nh)
+				Jr.block<3, 2>(row, n + 2 * R.chain) =
+				    -Kp * earth_horizontal_basis(R);
+			Jr.block<3, 3>(row, 0) = -Matrix3d::Identity();
 			for (int j = 0; j < 9; ++j)
-				J.block<3, 1>(row, 3 + j) =
-				    -kK[j].sign * Li.col(kK[j].r) * e[kK[j].c];
+				Jr(row + kK[j].r, 3 + j) = -kK[j].sign * e[kK[j].c];
 			if (g)
 				for (int k = 0; k < 9; ++k)
-					J.block<3, 1>(row, kMotionParams + k) =
-					    -Li.col(k / 3) * R.f[k % 3];
+					Jr(row + k / 3, kMotionParams + k) = -R.f[k % 3];
 			if (with_accel)
-				Ja.block<3, 9>(row, 0) = -Li * Gm * R.df_dpa;
+				Jar.block<3, 9>(row, 0) = -Gm * R.df_dpa;
+			cov.block<3, 3>(row, row) = R.gcov;
+			all.push_back({row, 3, {R.t0, R.t1}, {}});
 			row += 3;
 		}
-		// The last accepted step of the fit is evaluated again with the accelerometer's
-		// derivatives: its integrations are the ones kept from that step.
-		const bool same_p = integrated_p.size() == p.size() && integrated_p == p;
-		integrated.resize(motions.size());
-		integrated_p = p;
-		motion_sq.assign(motions.size(), 0.0);
-		for (size_t k = 0; k < motions.size(); ++k) {
-			const MotionRef &mr = motions[k];
+		Matrix3d C, Mh;
+		Vector3d Phi;
+		MatrixXd S, Sphi;
+		for (const MotionRef &mr : motions) {
 			const Rest &A = rests[mr.a], &B = rests[mr.b];
-			Integrated &I = integrated[k];
-			if (!same_p)
-				integrate(k, p, I.C, I.Phi, I.S, I.Sphi);
-			const Matrix3d &C = I.C;
-			const Vector3d &Phi = I.Phi;
-			const MatrixXd &S = I.S, &Sphi = I.Sphi;
-			const double q =
-			    0.5 * (A.q + B.q) * mr.T + wander_var(mr.T) * ur * ur * mr.T * mr.T;
+			integrate(mr, p, C, Phi, S, Sphi, Mh);
+			const double q = 0.5 * (A.q + B.q) * mr.T;
+			const std::pair<double, double> span = {mr.m->samples[mr.i0].t,
+			                                        mr.m->samples[mr.i1 - 1].t};
 			if (o.method == GyroMethod::Turns) {
-				const Vector3d raw = Phi - turn * mr.sign * A.u;
-				motion_sq[k] = raw.squaredNorm();
-				const Matrix3d cov =
-				    q * Matrix3d::Identity() + turn * turn * A.cov_u;
-				const Matrix3d Li =
-				    Eigen::LLT<Matrix3d>(cov).matrixL().solve(Matrix3d::Identity());
-				r.segment<3>(row) = Li * raw;
-				J.block(row, 0, 3, n) = Li * Sphi;
+				// the integrated rate holds the Earth's: its vertical part stays on
+				// the turn's axis, the horizontal part turns with the unit
+				rr.segment<3>(row) =
+				    Phi - turn * mr.sign * A.u -
+				    ur * (earth_up * mr.T * A.u + Mh * earth_horizontal(A, p));
+				Jr.block(row, 0, 3, n) = Sphi;
+				if (nh)
+					Jr.block<3, 2>(row, n + 2 * A.chain) =
+					    -ur * Mh * earth_horizontal_basis(A);
 				if (with_accel)
-					Ja.block<3, 9>(row, 0) = -Li * (turn * mr.sign) * A.du_dpa;
+					Jar.block<3, 9>(row, 0) = -(turn * mr.sign) * A.du_dpa;
+				cov.block<3, 3>(row, row) = q * Matrix3d::Identity();
+				all.push_back({row,
+				               3,
+				               span,
+				               {{mr.a, -(turn * mr.sign) * Matrix3d::Identity()}}});
 				blocks.emplace_back(row, 3);
 				row += 3;
 				continue;
 			}
 			const Vector3d v = C.transpose() * A.u;
-			motion_sq[k] = (v - B.u).squaredNorm();
 			const Eigen::Matrix<double, 3, 2> E = tangent_basis(B.u);
-			const Eigen::Vector2d raw = E.transpose() * (v - B.u);
-			const Eigen::Matrix2d cov =
-			    E.transpose() * (C.transpose() * A.cov_u * C + B.cov_u) * E +
-			    q * Eigen::Matrix2d::Identity();
-			const Eigen::Matrix2d Li = Eigen::LLT<Eigen::Matrix2d>(cov).matrixL().solve(
-			    Eigen::Matrix2d::Identity());
-			r.segment<2>(row) = Li * raw;
-			J.block(row, 0, 2, n) = Li * E.transpose() * skew(v) * C.transpose() * S;
+			rr.segment<2>(row) = E.transpose() * (v - B.u);
+			Jr.block(row, 0, 2, n) = E.transpose() * skew(v) * C.transpose() * S;
 			if (with_accel)
-				Ja.block<2, 9>(row, 0) =
-				    Li * E.transpose() * (C.transpose() * A.du_dpa - B.du_dpa);
+				Jar.block<2, 9>(row, 0) =
+				    E.transpose() * (C.transpose() * A.du_dpa - B.du_dpa);
+			cov.block<2, 2>(row, row) = q * Eigen::Matrix2d::Identity();
+			all.push_back(
+			    {row,
+			     2,
+			     span,
+			     {{mr.a, E.transpose() * C.transpose()}, {mr.b, -E.transpose()}}});
 			blocks.emplace_back(row, 2);
 			row += 2;
 		}
+		// the rests' direction noise, through every block that sees it
+		std::vector<std::vector<std::pair<const Block *, const MatrixXd *>>> seen(
+		    rests.size());
+		for (const Block &bl : all)
+			for (const auto &[rest, D] : bl.dir)
+				seen[rest].emplace_back(&bl, &D);
+		for (size_t k = 0; k < rests.size(); ++k)
+			for (const auto &[bi, Di] : seen[k])
+				for (const auto &[bj, Dj] : seen[k])
+					cov.block(bi->row, bj->row, bi->len, bj->len) +=
+					    *Di * rests[k].cov_u * Dj->transpose();
+		// the bias wander: a block moves by minus its bias derivative times the
+		// wander's mean over its span
+		if (o.wander)
+			for (const Block &bi : all)
+				for (const Block &bj : all) {
+					const Vector3d c = wander_cov(bi.span, bj.span);
+					cov.block(bi.row, bj.row, bi.len, bj.len) +=
+					    Jr.block(bi.row, 0, bi.len, 3) * c.asDiagonal() *
+					    Jr.block(bj.row, 0, bj.len, 3).transpose();
+				}
+		const Eigen::LLT<MatrixXd> llt(cov);
+		r = llt.matrixL().solve(rr);
+		J = llt.matrixL().solve(Jr);
+		if (with_accel)
+			Ja = llt.matrixL().solve(Jar);
 	}
 };
 
@@ -421,6 +493,69 @@ std::string missing_what(const std::vector<int> &bad, GyroMethod method, const V
 }
 
 } // namespace
+
+std::vector<TurnInterval> parse_turn_intervals(const std::string &text, const std::string &source,
+                                               size_t inputs)
+{
+	std::vector<TurnInterval> v;
+	size_t line_no = 0, pos = 0;
+	while (pos < text.size()) {
+		size_t end = text.find('\n', pos);
+		if (end == std::string::npos)
+			end = text.size();
+		std::string line = text.substr(pos, end - pos);
+		pos = end + 1;
+		++line_no;
+		line = line.substr(0, line.find('#'));
+		const std::string at = source + ":" + std::to_string(line_no) + ": ";
+		std::vector<double> num;
+		const auto sep = [](char c) {
+			return std::isspace(static_cast<unsigned char>(c)) || c == ',';
+		};
+		const char *p = line.data(), *e = line.data() + line.size();
+		while (p < e) {
+			if (sep(*p)) {
+				++p;
+				continue;
+			}
+			double x = 0;
+			const auto r = fast_float::from_chars(p, e, x);
+			if (r.ec != std::errc() || !std::isfinite(x) || (r.ptr < e && !sep(*r.ptr)))
+				throw UsageError(
+				    at + "not a number: '" +
+				    quote(std::string_view(
+				        p, static_cast<size_t>(std::find_if(p, e, sep) - p))) +
+				    "'");
+			num.push_back(x);
+			p = r.ptr;
+		}
+		if (num.empty())
+			continue;
+		TurnInterval t;
+		if (num.size() == 2) {
+			if (inputs > 1)
+				throw UsageError(
+				    at + "with " + std::to_string(inputs) +
+				    " inputs a turn is INPUT START END (INPUT 1 for the "
+				    "first)");
+			t.t0 = num[0];
+			t.t1 = num[1];
+		} else if (num.size() == 3) {
+			if (!(num[0] >= 1 && num[0] <= static_cast<double>(inputs) &&
+			      num[0] == std::floor(num[0])))
+				throw UsageError(at + "the input's number must be 1 to " +
+				                 std::to_string(inputs));
+			t.input = static_cast<size_t>(num[0]) - 1;
+			t.t0 = num[1];
+			t.t1 = num[2];
+		} else
+			throw UsageError(at + "a turn is START END or INPUT START END (seconds)");
+		v.push_back(t);
+	}
+	if (v.empty())
+		throw UsageError(source + ": no turns (one a line: START END in seconds)");
+	return v;
+}
 
 Matrix3d motion_gyro_matrix(const VectorXd &p)
 {
@@ -523,65 +658,149 @@ MotionCalResult calibrate_gyro_motions(const std::vector<Detection> &dets,
 	for (const Rest &R : P.rests)
 		b0 += R.g / static_cast<double>(P.rests.size());
 	Vector3d turned = Vector3d::Zero(); // rad about each axis, nominal
-	size_t mnum = 0;
+	// A motion's samples [i0, i1) as a motion or turn of the fit, or listed as not used.
+	const auto take = [&](const std::string &label, const Motion &m, size_t a, size_t b,
+	                      size_t i0, size_t i1) {
+		MotionRef mr;
+		mr.m = &m;
+		mr.i0 = i0;
+		mr.i1 = i1;
+		mr.a = a;
+		mr.b = b;
+		mr.T = m.samples[i1 - 1].t - m.samples[i0].t;
+		Vector3d phi = Vector3d::Zero();
+		for (size_t i = i0; i + 1 < i1; ++i)
+			for (int k = 0; k < 3; ++k)
+				phi[k] += (0.5 * (m.samples[i].gyr[k] + m.samples[i + 1].gyr[k]) -
+				           b0[k]) *
+				          P.ur * (m.samples[i + 1].t - m.samples[i].t);
+		if (o.method == GyroMethod::Turns) {
+			const Vector3d &u = P.rests[mr.a].u;
+			const double ang = phi.norm();
+			if (std::fabs(ang - P.turn) > o.turn_tolerance * P.turn) {
+				res.not_used.push_back(
+				    label + ": turned " + fmt(ang / MPCAL_DEG2RAD, 1) +
+				    " deg, not the --turn-angle " + fmt(o.turn_angle_deg, 1));
+				return;
+			}
+			const double c = std::fabs(phi.dot(u)) / ang;
+			if (c < std::cos(20.0 * MPCAL_DEG2RAD)) {
+				res.not_used.push_back(
+				    label + ": not about the vertical (" +
+				    fmt(std::acos(std::min(1.0, c)) / MPCAL_DEG2RAD, 1) +
+				    " deg from it)");
+				return;
+			}
+			mr.sign = phi.dot(u) >= 0 ? 1.0 : -1.0;
+		}
+		// the rotation about each axis that the gravity directions can see
+		const Vector3d up = P.rests[mr.a].u;
+		for (int k = 0; k < 3; ++k)
+			turned[k] += std::fabs(phi[k]) *
+			             (o.method == GyroMethod::Turns
+			                  ? 1.0
+			                  : std::sqrt(std::max(0.0, 1.0 - up[k] * up[k])));
+		mr.label = label;
+		P.motions.push_back(mr);
+	};
+	// Every usable motion links its two rests' headings.
 	for (size_t d = 0; d < dets.size(); ++d)
 		for (const Motion &m : dets[d].motions) {
-			++mnum;
 			const long a = rest_of[d][m.from], b = rest_of[d][m.to];
-			const Interval &A = dets[d].intervals[m.from], &B = dets[d].intervals[m.to];
-			std::string label = (o.method == GyroMethod::Turns ? "turn " : "motion ") +
-			                    std::to_string(mnum) + " (" + fmt(A.t1, 1) + "-" +
-			                    fmt(B.t0, 1) + " s)";
-			if (!m.unusable.empty()) {
-				res.not_used.push_back(label + ": " + m.unusable);
+			if (m.unusable.empty() && a >= 0 && b >= 0 && m.samples.size() >= 2)
+				P.links.push_back(
+				    {&m, static_cast<size_t>(a), static_cast<size_t>(b)});
+		}
+	if (o.method == GyroMethod::Turns && !o.turn_intervals.empty()) {
+		std::vector<TurnInterval> given = o.turn_intervals;
+		for (size_t k = 0; k < given.size(); ++k) {
+			const TurnInterval &ti = given[k];
+			const std::string where =
+			    (dets.size() > 1 ? "input " + std::to_string(ti.input + 1) + " " : "") +
+			    fmt(ti.t0, 2) + "-" + fmt(ti.t1, 2) + " s";
+			const std::string label =
+			    "turn " + std::to_string(k + 1) + " (" + where + ")";
+			const std::string given_s = "--turns: the turn " + where;
+			if (ti.input >= dets.size())
+				throw UsageError(
+				    given_s + ": " +
+				    (dets.size() == 1
+				         ? std::string("there is one input")
+				         : "there are " + std::to_string(dets.size()) + " inputs"));
+			const Detection &D = dets[ti.input];
+			if (!(ti.t1 > ti.t0))
+				throw UsageError(given_s + " ends before it starts");
+			if (!(ti.t0 >= D.t_first && ti.t1 <= D.t_last))
+				throw UsageError(given_s + " is outside the session (" +
+				                 fmt(D.t_first, 2) + "-" + fmt(D.t_last, 2) +
+				                 " s)");
+			for (size_t j = 0; j < k; ++j)
+				if (given[j].input == ti.input && given[j].t0 < ti.t1 &&
+				    ti.t0 < given[j].t1)
+					throw UsageError(given_s + " overlaps the turn " +
+					                 fmt(given[j].t0, 2) + "-" +
+					                 fmt(given[j].t1, 2) + " s");
+			for (const Interval &iv : D.intervals)
+				if (iv.kept && iv.kind == IntervalKind::Static && iv.t0 < ti.t1 &&
+				    ti.t0 < iv.t1)
+					throw UsageError(given_s + " overlaps the pose at " +
+					                 fmt(iv.t0, 2) + "-" + fmt(iv.t1, 2) +
+					                 " s");
+			const Motion *m = nullptr;
+			for (const Motion &c : D.motions)
+				if (D.intervals[c.from].t1 <= ti.t0 &&
+				    ti.t1 <= D.intervals[c.to].t0)
+					m = &c;
+			if (!m)
+				throw UsageError(given_s +
+				                 " does not lie between two rests (a turn "
+				                 "starts after one pose and ends before the next)");
+			const long a = rest_of[ti.input][m->from], b = rest_of[ti.input][m->to];
+			if (!m->unusable.empty()) {
+				res.not_used.push_back(label + ": " + m->unusable);
 				continue;
 			}
 			if (a < 0 || b < 0) {
 				res.not_used.push_back(label + ": a rest without gyro data");
 				continue;
 			}
-			MotionRef mr;
-			mr.m = &m;
-			mr.a = static_cast<size_t>(a);
-			mr.b = static_cast<size_t>(b);
-			mr.T = m.samples.back().t - m.samples.front().t;
-			Vector3d phi = Vector3d::Zero();
-			for (size_t i = 0; i + 1 < m.samples.size(); ++i)
-				for (int k = 0; k < 3; ++k)
-					phi[k] +=
-					    (0.5 * (m.samples[i].gyr[k] + m.samples[i + 1].gyr[k]) -
-					     b0[k]) *
-					    P.ur * (m.samples[i + 1].t - m.samples[i].t);
-			if (o.method == GyroMethod::Turns) {
-				const Vector3d &u = P.rests[mr.a].u;
-				const double ang = phi.norm();
-				if (std::fabs(ang - P.turn) > o.turn_tolerance * P.turn) {
-					res.not_used.push_back(label + ": turned " +
-					                       fmt(ang / MPCAL_DEG2RAD, 1) +
-					                       " deg, not the --turn-angle " +
-					                       fmt(o.turn_angle_deg, 1));
-					continue;
-				}
-				const double c = std::fabs(phi.dot(u)) / ang;
-				if (c < std::cos(20.0 * MPCAL_DEG2RAD)) {
-					res.not_used.push_back(
-					    label + ": not about the vertical (" +
-					    fmt(std::acos(std::min(1.0, c)) / MPCAL_DEG2RAD, 1) +
-					    " deg from it)");
-					continue;
-				}
-				mr.sign = phi.dot(u) >= 0 ? 1.0 : -1.0;
+			size_t i0 = 0, i1 = 0;
+			while (i0 < m->samples.size() && m->samples[i0].t < ti.t0)
+				++i0;
+			i1 = i0;
+			while (i1 < m->samples.size() && m->samples[i1].t <= ti.t1)
+				++i1;
+			if (i1 < i0 + 2) {
+				res.not_used.push_back(label + ": fewer than two samples");
+				continue;
 			}
-			// the rotation about each axis that the gravity directions can see
-			const Vector3d up = P.rests[mr.a].u;
-			for (int k = 0; k < 3; ++k)
-				turned[k] += std::fabs(phi[k]) *
-				             (o.method == GyroMethod::Turns
-				                  ? 1.0
-				                  : std::sqrt(std::max(0.0, 1.0 - up[k] * up[k])));
-			mr.label = label;
-			P.motions.push_back(mr);
+			take(label, *m, static_cast<size_t>(a), static_cast<size_t>(b), i0, i1);
 		}
+	} else {
+		size_t mnum = 0;
+		for (size_t d = 0; d < dets.size(); ++d)
+			for (const Motion &m : dets[d].motions) {
+				++mnum;
+				const long a = rest_of[d][m.from], b = rest_of[d][m.to];
+				const Interval &A = dets[d].intervals[m.from],
+				               &B = dets[d].intervals[m.to];
+				const std::string label =
+				    (o.method == GyroMethod::Turns ? "turn " : "motion ") +
+				    std::to_string(mnum) + " (" + fmt(A.t1, 1) + "-" +
+				    fmt(B.t0, 1) + " s)";
+				if (!m.unusable.empty()) {
+					res.not_used.push_back(label + ": " + m.unusable);
+					continue;
+				}
+				if (a < 0 || b < 0) {
+					res.not_used.push_back(label +
+					                       ": a rest without gyro data");
+					continue;
+				}
+				take(label, m, static_cast<size_t>(a), static_cast<size_t>(b), 0,
+				     m.samples.size());
+			}
+	}
 	const std::string turned_s = " (rotation seen about x, y, z: " + fmt(turned[0], 1) + ", " +
 	                             fmt(turned[1], 1) + ", " + fmt(turned[2], 1) + " rad)";
 	const std::string what = o.method == GyroMethod::Turns ? "turns" : "motions between poses";
@@ -621,8 +840,34 @@ MotionCalResult calibrate_gyro_motions(const std::vector<Detection> &dets,
 	res.g_fitted = P.g;
 	res.n = P.n;
 
+	// The rests the motions link keep one heading, the rest of them their own: the
+	// horizontal Earth rate (0.0032 deg/s at 39 deg N, as large as the noise of a rest's
+	// mean and fixed in the Earth) is one unknown vector per chain, carried to every
+	// rest of it by the integrated attitude.
+	std::vector<int> chain_of(P.rests.size(), -1);
+	int chains = 0;
+	for (const Link &l : P.links) {
+		if (chain_of[l.a] < 0)
+			chain_of[l.a] = chains++;
+		chain_of[l.b] = chain_of[l.a];
+	}
+	for (int &c : chain_of)
+		if (c < 0)
+			c = chains++;
+	P.chain_basis.assign(static_cast<size_t>(chains), Eigen::Matrix<double, 3, 2>::Zero());
+	std::vector<bool> rooted(static_cast<size_t>(chains), false);
+	for (size_t k = 0; k < P.rests.size(); ++k) {
+		Rest &R = P.rests[k];
+		R.chain = chain_of[k];
+		if (!rooted[static_cast<size_t>(R.chain)]) {
+			rooted[static_cast<size_t>(R.chain)] = true;
+			P.chain_basis[static_cast<size_t>(R.chain)] = tangent_basis(R.u);
+		}
+	}
+	P.nh = o.latitude_deg ? 2 * chains : 0;
+
 	// start: K = I, the bias (and G) from the rests alone
-	VectorXd p = VectorXd::Zero(P.n);
+	VectorXd p = VectorXd::Zero(P.cols());
 	{
 		const int nb = P.g ? 12 : 3;
 		MatrixXd A = MatrixXd::Zero(3 * static_cast<int>(P.rests.size()), nb);
@@ -641,54 +886,64 @@ MotionCalResult calibrate_gyro_motions(const std::vector<Detection> &dets,
 			p.tail<9>() = x.tail<9>();
 	}
 
-	P.calibrate_motion_accel();
-
-	// Levenberg-Marquardt
-	P.evaluate(p, false);
-	double cost = 0.5 * P.r.squaredNorm(), lambda = 1e-3;
-	res.history.push_back({0, p, cost, 0});
-	for (int it = 1; it <= o.max_iterations; ++it) {
-		const MatrixXd A = P.J.transpose() * P.J;
-		const VectorXd gr = P.J.transpose() * P.r;
-		bool accepted = false;
-		VectorXd step;
-		for (int tries = 0; tries < 12 && !accepted; ++tries) {
-			MatrixXd Ad = A;
-			// a floor on the damping keeps an undetermined direction (zero column)
-			// from making the system singular: the observability check names it
-			Ad.diagonal() +=
-			    lambda * A.diagonal().cwiseMax(1e-12 * A.diagonal().maxCoeff());
-			step = Ad.ldlt().solve(-gr);
-			const VectorXd pn = p + step;
-			const VectorXd r_old = P.r;
-			const MatrixXd J_old = P.J;
-			P.evaluate(pn, false);
-			const double c = 0.5 * P.r.squaredNorm();
-			if (std::isfinite(c) && c <= cost) {
-				accepted = true;
-				const double drop = cost - c;
-				p = pn;
-				cost = c;
-				lambda = std::max(lambda / 10.0, 1e-12);
-				res.history.push_back({it, p, cost, lambda});
-				res.iterations = it;
-				if (drop <= 1e-12 * std::max(1.0, cost))
-					res.converged = true;
-			} else {
-				P.r = r_old;
-				P.J = J_old;
-				lambda *= 10.0;
+	// Levenberg-Marquardt, twice: the chains' attitudes from the starting values, then
+	// again from the first solution's
+	int it = 0;
+	for (int pass = 0; pass < (P.nh ? 2 : 1); ++pass) {
+		if (P.nh)
+			P.chain_attitudes(p);
+		res.converged = false;
+		P.evaluate(p, false);
+		double cost = 0.5 * P.r.squaredNorm(), lambda = 1e-3;
+		if (pass == 0)
+			res.history.push_back({0, p.head(P.n), cost, 0});
+		for (int pass_it = 1; pass_it <= o.max_iterations; ++pass_it) {
+			++it;
+			const MatrixXd A = P.J.transpose() * P.J;
+			const VectorXd gr = P.J.transpose() * P.r;
+			bool accepted = false;
+			VectorXd step;
+			for (int tries = 0; tries < 12 && !accepted; ++tries) {
+				MatrixXd Ad = A;
+				// a floor on the damping keeps an undetermined direction (zero
+				// column) from making the system singular: the observability check
+				// names it
+				Ad.diagonal() +=
+				    lambda * A.diagonal().cwiseMax(1e-12 * A.diagonal().maxCoeff());
+				step = Ad.ldlt().solve(-gr);
+				const VectorXd pn = p + step;
+				const VectorXd r_old = P.r;
+				const MatrixXd J_old = P.J;
+				P.evaluate(pn, false);
+				const double c = 0.5 * P.r.squaredNorm();
+				if (std::isfinite(c) && c <= cost) {
+					accepted = true;
+					const double drop = cost - c;
+					p = pn;
+					cost = c;
+					lambda = std::max(lambda / 10.0, 1e-12);
+					res.history.push_back({it, p.head(P.n), cost, lambda});
+					res.iterations = it;
+					if (drop <= 1e-12 * std::max(1.0, cost))
+						res.converged = true;
+				} else {
+					P.r = r_old;
+					P.J = J_old;
+					lambda *= 10.0;
+				}
 			}
-		}
-		if (!accepted) {
-			res.converged = true; // no step lowers the cost: at the minimum to rounding
-			break;
-		}
-		// a step far below every parameter's uncertainty: converged
-		const VectorXd sd = A.diagonal().cwiseMax(1e-300).cwiseInverse().cwiseSqrt();
-		if (res.converged || (step.cwiseAbs().array() <= 1e-8 * sd.array()).all()) {
-			res.converged = true;
-			break;
+			if (!accepted) {
+				res.converged =
+				    true; // no step lowers the cost: at the minimum to rounding
+				break;
+			}
+			// a step far below every parameter's uncertainty: converged
+			const VectorXd sd =
+			    A.diagonal().cwiseMax(1e-300).cwiseInverse().cwiseSqrt();
+			if (res.converged || (step.cwiseAbs().array() <= 1e-8 * sd.array()).all()) {
+				res.converged = true;
+				break;
+			}
 		}
 	}
 	P.evaluate(p, true);
@@ -701,19 +956,20 @@ MotionCalResult calibrate_gyro_motions(const std::vector<Detection> &dets,
 		scale.head<3>().setConstant(P.ur);
 		if (P.g)
 			scale.tail<9>().setConstant(P.ur * (accel.target > 0 ? accel.target : 1.0));
+		const int cols = P.cols();
 		const VectorXd dA = A.diagonal().cwiseMax(1e-300).cwiseSqrt();
 		const MatrixXd An =
 		    dA.cwiseInverse().asDiagonal() * A * dA.cwiseInverse().asDiagonal();
 		Eigen::SelfAdjointEigenSolver<MatrixXd> es(An);
 		std::vector<int> bad;
 		const double emax = es.eigenvalues().maxCoeff();
-		for (int k = 0; k < P.n; ++k)
+		for (int k = 0; k < cols; ++k)
 			if (es.eigenvalues()[k] < 1e-10 * emax)
 				for (int j = 0; j < P.n; ++j)
 					if (std::fabs(es.eigenvectors()(j, k)) > 0.3)
 						bad.push_back(j);
 		if (bad.empty()) {
-			const MatrixXd Ai = A.ldlt().solve(MatrixXd::Identity(P.n, P.n));
+			const MatrixXd Ai = A.ldlt().solve(MatrixXd::Identity(cols, cols));
 			for (int j = 0; j < P.n; ++j)
 				if (!(std::sqrt(std::max(0.0, Ai(j, j))) * scale[j] <= o.max_sigma))
 					bad.push_back(j);
@@ -731,24 +987,38 @@ MotionCalResult calibrate_gyro_motions(const std::vector<Detection> &dets,
 		}
 	}
 
-	res.p = p;
-	res.cov_white = A.ldlt().solve(MatrixXd::Identity(P.n, P.n));
+	// the gyro's parameters with the Earth rate's marginalised out
+	res.p = p.head(P.n);
+	const MatrixXd cov_all = A.ldlt().solve(MatrixXd::Identity(P.cols(), P.cols()));
+	res.cov_white = cov_all.topLeftCorner(P.n, P.n);
 	// the accelerometer calibration's error moves the gravity directions
-	const MatrixXd Sa = -res.cov_white * P.J.transpose() * P.Ja;
+	const MatrixXd Sa = -(cov_all * P.J.transpose() * P.Ja).topRows(P.n);
 	res.cov = res.cov_white + Sa * P.cov_a * Sa.transpose();
 	res.sigma = res.cov.diagonal().cwiseMax(0).cwiseSqrt();
 	res.sigma_white = res.cov_white.diagonal().cwiseMax(0).cwiseSqrt();
 	res.chi2 = P.r.squaredNorm();
-	res.dof = P.rows() - P.n;
+	res.dof = P.rows() - P.cols();
 	double ss = 0;
 	int nr = 0;
 	for (const auto &[row, len] : P.blocks) {
 		res.residual_sigmas.push_back(std::sqrt(P.r.segment(row, len).squaredNorm() / len));
 		nr += len;
 	}
-	// unwhitened motion residual, rad, of the evaluation at the solution
-	for (double sq : P.motion_sq)
-		ss += sq;
+	// unwhitened motion residual, rad
+	{
+		Matrix3d C, Mh;
+		Vector3d Phi;
+		MatrixXd S, Sphi;
+		for (const MotionRef &mr : P.motions) {
+			P.integrate(mr, p, C, Phi, S, Sphi, Mh);
+			const Rest &Ra = P.rests[mr.a], &Rb = P.rests[mr.b];
+			const Vector3d earth =
+			    P.ur * (P.earth_up * mr.T * Ra.u + Mh * P.earth_horizontal(Ra, p));
+			ss += o.method == GyroMethod::Turns
+			          ? (Phi - P.turn * mr.sign * Ra.u - earth).squaredNorm()
+			          : (C.transpose() * Ra.u - Rb.u).squaredNorm();
+		}
+	}
 	res.rms_rad = nr ? std::sqrt(ss / nr) : 0;
 	for (const MotionRef &mr : P.motions)
 		res.used.push_back(mr.label);
@@ -765,7 +1035,7 @@ MotionCalResult calibrate_gyro_motions(const std::vector<Detection> &dets,
 			const VectorXd rm = P.r.segment(row, len);
 			const MatrixXd Am = A - Jm.transpose() * Jm;
 			const VectorXd d = Am.ldlt().solve(-(gr - Jm.transpose() * rm));
-			est.push_back(p + d);
+			est.push_back((p + d).head(P.n));
 			mean += est.back() / static_cast<double>(P.blocks.size());
 		}
 		VectorXd var = VectorXd::Zero(P.n);
