@@ -15,6 +15,7 @@
 #include <cmath>
 #include <cstdio>
 #include <fast_float/fast_float.h>
+#include <map>
 #include <system_error>
 
 namespace mpcal
@@ -249,61 +250,91 @@ struct Problem {
 		return m;
 	}
 
+	// The calibrated accelerometer samples of each motion (for the g-sensitivity term):
+	// they depend on the accelerometer's parameters only, fixed during the fit.
+	std::map<const Motion *, std::vector<Vector3d>> motion_f;
+	void calibrate_motion_accel(const std::vector<Detection> &dets)
+	{
+		motion_f.clear();
+		if (!g)
+			return;
+		for (const Detection &d : dets)
+			for (const Motion &m : d.motions) {
+				std::vector<Vector3d> &f = motion_f[&m];
+				f.reserve(m.samples.size());
+				for (const MotionSample &s : m.samples)
+					f.push_back(calibrate(pa, Vector3d(s.acc[0], s.acc[1], s.acc[2])));
+			}
+	}
+
 	// Integrates the motion with the parameters p: the rotation C (end frame to start
 	// frame), the plain integral Phi of the rates (rad), and their derivatives S (of
 	// the rotation vector, in the start frame: C = C0 exp([C^T S dp]x)) and Sphi.
 	// Mh: the sum of C^T dt, which takes a rate fixed in the start frame (the Earth's)
-	// to its integral in the body frame.
+	// to its integral in the body frame. On interval i, d th_i / dp = -ur dt_i Ki
+	// [I | E_j w_i | E_rc fm_i], and the rotation's derivative takes it through
+	// A_i = C_i Jr_i (the turns' plain integral through I). Ki is the same on every
+	// interval, so the pass sums only the 3 x 3 moments of A_i dt_i weighted by 1, by
+	// each w_i component and by each fm_i component, and multiplies them by Ki's
+	// columns once at the end.
 	void integrate(const MotionRef &mr, const VectorXd &p, Matrix3d &C, Vector3d &Phi,
 	               MatrixXd &S, MatrixXd &Sphi, Matrix3d &Mh) const
 	{
 		const Matrix3d Ki = K(p).inverse(), Gm = G(p);
 		const Vector3d b = p.head<3>();
 		const auto &smp = mr.m->samples;
+		const bool turns = o.method == GyroMethod::Turns;
 		C.setIdentity();
 		Phi.setZero();
 		Mh.setZero();
-		S.setZero(3, n);
-		Sphi.setZero(3, n);
-		const auto raw = [&](const MotionSample &s, Vector3d &l, Vector3d &f) {
-			l = Vector3d(s.gyr[0], s.gyr[1], s.gyr[2]);
-			f = g ? calibrate(pa, Vector3d(s.acc[0], s.acc[1], s.acc[2]))
-			      : Vector3d::Zero();
+		const Vector3d *fs = g ? motion_f.at(mr.m).data() : nullptr;
+		const auto raw = [&](size_t i, Vector3d &l, Vector3d &f) {
+			l = Vector3d(smp[i].gyr[0], smp[i].gyr[1], smp[i].gyr[2]);
+			f = g ? fs[i] : Vector3d::Zero();
 		};
+		Matrix3d m0 = Matrix3d::Zero(), mw[3], mf[3];
+		for (int c = 0; c < 3; ++c) {
+			mw[c].setZero();
+			mf[c].setZero();
+		}
 		Vector3d l0, f0, l1, f1;
-		raw(smp[mr.i0], l0, f0);
-		Matrix3d R, Jr;
+		raw(mr.i0, l0, f0);
+		Matrix3d R, Jr, A;
 		for (size_t i = mr.i0; i + 1 < mr.i1; ++i) {
-			raw(smp[i + 1], l1, f1);
+			raw(i + 1, l1, f1);
 			const double dt = smp[i + 1].t - smp[i].t;
 			const Vector3d fm = 0.5 * (f0 + f1);
 			const Vector3d m = 0.5 * (l0 + l1) - b - Gm * fm;
 			const Vector3d w = Ki * m; // gyro unit
 			const Vector3d th = w * (ur * dt);
-			exp_and_jacobian(th, R, &Jr);
+			exp_and_jacobian(th, R, turns ? nullptr : &Jr);
 			Mh += (0.5 * dt) * C.transpose();
 			C = C * R;
 			Mh += (0.5 * dt) * C.transpose();
 			Phi += th;
-			// d th / dp = ur dt (-Ki) [I | E_j w | E_rc f]
-			const Matrix3d Bphi = Ki * (-ur * dt);
-			const Matrix3d Brot = o.method == GyroMethod::Turns ? Bphi : C * Jr * Bphi;
-			// only the derivative the method's residual uses
-			const int first = o.method == GyroMethod::Turns ? 1 : 0;
-			for (int side = first; side < first + 1; ++side) {
-				const Matrix3d &B = side ? Bphi : Brot;
-				MatrixXd &T = side ? Sphi : S;
-				T.leftCols<3>() += B;
-				for (int j = 0; j < 9; ++j)
-					T.col(3 + j) += kK[j].sign * B.col(kK[j].r) * w[kK[j].c];
-				if (g)
-					for (int k = 0; k < 9; ++k)
-						T.col(kMotionParams + k) +=
-						    B.col(k / 3) * fm[k % 3];
-			}
+			if (turns)
+				A = Matrix3d::Identity() * dt;
+			else
+				A.noalias() = (C * Jr) * dt;
+			m0 += A;
+			for (int c = 0; c < 3; ++c)
+				mw[c] += A * w[c];
+			if (g)
+				for (int c = 0; c < 3; ++c)
+					mf[c] += A * fm[c];
 			l0 = l1;
 			f0 = f1;
 		}
+		// only the derivative the method's residual uses
+		S.setZero(3, n);
+		Sphi.setZero(3, n);
+		MatrixXd &T = turns ? Sphi : S;
+		T.leftCols<3>() = (-ur) * m0 * Ki;
+		for (int j = 0; j < 9; ++j)
+			T.col(3 + j) = (kK[j].sign * -ur) * (mw[kK[j].c] * Ki.col(kK[j].r));
+		if (g)
+			for (int q = 0; q < 9; ++q)
+				T.col(kMotionParams + q) = (-ur) * (mf[q % 3] * Ki.col(q / 3));
 	}
 
 	// The covariance of the wander's means over two spans of time, per gyro axis (the
@@ -839,6 +870,7 @@ MotionCalResult calibrate_gyro_motions(const std::vector<Detection> &dets,
 	P.n = P.g ? kMotionParamsG : kMotionParams;
 	res.g_fitted = P.g;
 	res.n = P.n;
+	P.calibrate_motion_accel(dets);
 
 	// The rests the motions link keep one heading, the rest of them their own: the
 	// horizontal Earth rate (0.0032 deg/s at 39 deg N, as large as the noise of a rest's
