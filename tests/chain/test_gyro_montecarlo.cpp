@@ -32,6 +32,7 @@
 // printed, not checked: the bound is the white noise's).
 //
 // Long (labels montecarlo, long): about 1 s per seed, adisd and the bound.
+#include "adisd_monte_carlo.hpp"
 #include "core/calibrate.hpp"
 #include "core/detect.hpp"
 #include "core/gyro_motion.hpp"
@@ -72,11 +73,7 @@ const bool kInstability = std::getenv("MPCAL_MC_BIAS_INSTABILITY") &&
 
 std::string work_dir()
 {
-	static const std::string d =
-	    std::string(MPCAL_BINARY_DIR) + "/tests/chain/gyro_mc_" + std::to_string(getpid());
-	static const bool made = testcmd::run("mkdir -p '" + d + "'").code == 0;
-	EXPECT_TRUE(made);
-	return d;
+	return testmc::scratch_dir("gyro_mc");
 }
 
 // The shipped scenario, with the bias instability off unless asked for.
@@ -95,12 +92,7 @@ std::string scenario_copy(const std::string &name)
 
 Series through_adisd(const std::string &scenario, int seed)
 {
-	const std::string log = work_dir() + "/s.log";
-	const testcmd::Result r =
-	    testcmd::run(std::string(ADISD_EXE) + " --sensor emu:" + scenario + " --seed " +
-	                 std::to_string(seed) + " --can-log '" + log + "' >/dev/null 2>&1");
-	EXPECT_EQ(r.code, 0) << "adisd seed " << seed;
-	return read_input(log, {});
+	return testmc::through_adisd(work_dir(), scenario, seed);
 }
 
 Matrix3d skew(const Vector3d &v)

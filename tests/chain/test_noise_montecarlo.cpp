@@ -31,6 +31,7 @@
 //
 // Long (labels montecarlo, long): about 0.33 s of CPU per seed on paper39 and 0.28 s
 // on rate_plate.scn (user + system, adisd included), 500 s and 420 s for 1500 seeds.
+#include "adisd_monte_carlo.hpp"
 #include "core/calibrate.hpp"
 #include "core/detect.hpp"
 #include "core/input.hpp"
@@ -118,22 +119,12 @@ constexpr double kLatitude = 39.36, kHeight = 200; // the scenarios' site
 
 std::string work_dir()
 {
-	static const std::string d =
-	    std::string(MPCAL_BINARY_DIR) + "/tests/chain/noise_mc_" + std::to_string(getpid());
-	static const bool made = testcmd::run("mkdir -p '" + d + "'").code == 0;
-	EXPECT_TRUE(made);
-	return d;
+	return testmc::scratch_dir("noise_mc");
 }
 
-// adisd on the emulated unit, its CAN log read back as `mpcal fit` reads it.
 Series through_adisd(const std::string &scenario, int seed)
 {
-	const std::string log = work_dir() + "/s.log";
-	const testcmd::Result r =
-	    testcmd::run(std::string(ADISD_EXE) + " --sensor emu:" + scenario + " --seed " +
-	                 std::to_string(seed) + " --can-log '" + log + "' >/dev/null 2>&1");
-	EXPECT_EQ(r.code, 0) << "adisd seed " << seed;
-	return read_input(log, {});
+	return testmc::through_adisd(work_dir(), scenario, seed);
 }
 
 // Covariance of two dwell means of one axis under the configured noise, [a0, a1]
