@@ -263,7 +263,8 @@ struct Problem {
 				std::vector<Vector3d> &f = motion_f[&m];
 				f.reserve(m.samples.size());
 				for (const MotionSample &s : m.samples)
-					f.push_back(calibrate(pa, Vector3d(s.acc[0], s.acc[1], s.acc[2])));
+					f.push_back(
+					    calibrate(pa, Vector3d(s.acc[0], s.acc[1], s.acc[2])));
 			}
 	}
 
