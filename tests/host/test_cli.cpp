@@ -354,7 +354,8 @@ TEST(Cli, CaptureSkipsWithoutSocketCan)
 TEST(Cli, PathsAreOpenedWithoutBlockingAndRefusedByKind)
 {
 	// Every path from the user: a FIFO nobody writes to or reads from must not hang
-	// mpcal (the commands run under a timeout that would end them with -1).
+	// mpcal (the commands run under a timeout that would end them with 124, long enough
+	// for the sanitizer build on a busy machine: a blocked open would never return).
 	synth::SessionSpec sp;
 	sp.g = 9.80062 / 9.80665;
 	const std::string in = write_session("fifo_base.csv", sp);
@@ -363,7 +364,7 @@ TEST(Cli, PathsAreOpenedWithoutBlockingAndRefusedByKind)
 	const std::string fifo = tmp("a.fifo");
 	std::remove(fifo.c_str());
 	ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
-	const std::string mp = "timeout 20 " + std::string(MPCAL_EXE) + " ";
+	const std::string mp = "timeout 90 " + std::string(MPCAL_EXE) + " ";
 	auto run = [&](const std::string &args) { return testcmd::run(mp + args); };
 	// inputs: a calibration file must be a regular file; a session FIFO needs --format
 	for (const std::string &c :
