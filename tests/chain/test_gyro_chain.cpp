@@ -273,25 +273,22 @@ TEST(GyroChain, TurnsGivenByTimeInAnAdisdLogAndATextFile)
 		          4 * g["sigma"][3 + k].get<double>())
 		    << "s" << k;
 
+	// a turns file the fit refuses with exit 64 and the message
+	const auto refused = [&](const std::string &name, const std::string &lines,
+	                         const std::string &message) {
+		std::ofstream(path(name)) << lines;
+		const testcmd::Result e = testcmd::run(fit + "'" + path(name) + "'");
+		EXPECT_EQ(e.code, 64) << name << ": " << e.out;
+		EXPECT_NE(e.out.find(message), std::string::npos) << name << ": " << e.out;
+	};
 	// with two inputs every line names its input
-	std::ofstream(path("turns_bare.txt")) << "140.5 144.5\n";
-	r = testcmd::run(fit + "'" + path("turns_bare.txt") + "'");
-	EXPECT_EQ(r.code, 64) << r.out;
-	EXPECT_NE(r.out.find("turns_bare.txt:1: with 2 inputs a turn is INPUT START END"),
-	          std::string::npos)
-	    << r.out;
+	refused("turns_bare.txt", "140.5 144.5\n",
+	        "turns_bare.txt:1: with 2 inputs a turn is INPUT START END");
 	// a turn over a pose
-	std::ofstream(path("turns_pose.txt")) << "2 10 20\n";
-	r = testcmd::run(fit + "'" + path("turns_pose.txt") + "'");
-	EXPECT_EQ(r.code, 64) << r.out;
-	EXPECT_NE(r.out.find("--turns: the turn input 2 10.00-20.00 s overlaps the pose at"),
-	          std::string::npos)
-	    << r.out;
+	refused("turns_pose.txt", "2 10 20\n",
+	        "--turns: the turn input 2 10.00-20.00 s overlaps the pose at");
 	// not a number
-	std::ofstream(path("turns_text.txt")) << "1 140 14x\n";
-	r = testcmd::run(fit + "'" + path("turns_text.txt") + "'");
-	EXPECT_EQ(r.code, 64) << r.out;
-	EXPECT_NE(r.out.find("turns_text.txt:1: not a number: '14x'"), std::string::npos) << r.out;
+	refused("turns_text.txt", "1 140 14x\n", "turns_text.txt:1: not a number: '14x'");
 	// the turns are for the turns method
 	r = testcmd::run(fit + "'" + path("turns.txt") + "' --gyro-method poses");
 	EXPECT_EQ(r.code, 64) << r.out;

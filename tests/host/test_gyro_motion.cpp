@@ -208,14 +208,24 @@ TEST(GyroPoses, Paper39SessionAloneGivesTheGyro)
 	expect_truth(r, motion_truth(*sc, true));
 }
 
+namespace
+{
+// turns.scn's 360-degree turns at its site
+MotionCalOptions turns_options(const adis_emu_scenario &sc)
+{
+	MotionCalOptions o;
+	o.method = GyroMethod::Turns;
+	o.turn_angle_deg = 360;
+	o.latitude_deg = sc.latitude_deg;
+	return o;
+}
+} // namespace
+
 TEST(GyroTurns, KnownAngleTurnsRecoverTheTruth)
 {
 	const emu::Scenario sc = white("turns.scn");
 	const Session S = detect_and_fit_accel(sc, 2);
-	MotionCalOptions o;
-	o.method = GyroMethod::Turns;
-	o.turn_angle_deg = 360;
-	o.latitude_deg = sc->latitude_deg;
+	MotionCalOptions o = turns_options(*sc);
 	const MotionCalResult r = calibrate_gyro_motions({S.det}, S.acc, o);
 	EXPECT_TRUE(r.converged);
 	EXPECT_EQ(r.used.size(), 12u);
@@ -306,10 +316,7 @@ TEST(GyroTurns, TurnsGivenByTimeRecoverTheTruth)
 {
 	const emu::Scenario sc = white("turns.scn");
 	const Session S = detect_and_fit_accel(sc, 2);
-	MotionCalOptions o;
-	o.method = GyroMethod::Turns;
-	o.turn_angle_deg = 360;
-	o.latitude_deg = sc->latitude_deg;
+	MotionCalOptions o = turns_options(*sc);
 	o.turn_intervals = turns_scn_intervals();
 	const MotionCalResult r = calibrate_gyro_motions({S.det}, S.acc, o);
 	EXPECT_TRUE(r.converged);
@@ -337,10 +344,7 @@ std::string turn_interval_error(const std::string &extra, TurnInterval bad)
 	sc->gyro_noise.bias_instability = 0;
 	sc->accel_noise.bias_instability = 0;
 	const Session S = detect_and_fit_accel(sc, 2);
-	MotionCalOptions o;
-	o.method = GyroMethod::Turns;
-	o.turn_angle_deg = 360;
-	o.latitude_deg = sc->latitude_deg;
+	MotionCalOptions o = turns_options(*sc);
 	o.turn_intervals = turns_scn_intervals();
 	if (bad.t0 < 0) // from the session's end
 		bad.t0 += S.det.t_last, bad.t1 += S.det.t_last;
