@@ -716,13 +716,12 @@ static void evaluate_temperature(struct adisd_calib *c)
 		           c->accel.minv_q30, c->accel.minv_now_q30, &sat);
 	}
 	if (c->gyro.temp) {
+		/* the matrix the gyro samples get: the frame's K^-1 or the triad's M^-1 */
+		struct adisd_calib_gyro_frame *f = &c->gyro_frame;
 		out |= triad_dt(&c->gyro, c->temp_q16, mean, &x);
-		if (c->gyro_frame.full)
-			temp_terms(&c->gyro, &x, (int64_t)(MPCAL_CALIB_MAX_ABS_BIAS_DPS * 1e6),
-			           c->gyro_frame.kinv_q30, c->gyro_frame.kinv_now_q30, &sat);
-		else
-			temp_terms(&c->gyro, &x, (int64_t)(MPCAL_CALIB_MAX_ABS_BIAS_DPS * 1e6),
-			           c->gyro.minv_q30, c->gyro.minv_now_q30, &sat);
+		temp_terms(&c->gyro, &x, (int64_t)(MPCAL_CALIB_MAX_ABS_BIAS_DPS * 1e6),
+		           f->full ? f->kinv_q30 : c->gyro.minv_q30,
+		           f->full ? f->kinv_now_q30 : c->gyro.minv_now_q30, &sat);
 	}
 	c->temp_out = out;
 	c->temp_sat = sat;
