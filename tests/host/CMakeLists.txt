@@ -65,4 +65,4 @@ target_compile_options(mpcal_host_gyro_motion PRIVATE ${MPCAL_HOST_DEBUG_OPT})
 # warm-up; and its Monte Carlo over 200 seeds of the ramp scenario (in-process).
 mpcal_add_gtest(mpcal_host_temperature SOURCES test_temperature.cpp LIBS mpcal_core LABELS host)
 mpcal_add_gtest(mpcal_host_temperature_montecarlo SOURCES test_temperature_montecarlo.cpp
-                LIBS mpcal_core mpcal_emu LABELS host montecarlo long)
+                LIBS mpcal_core mpcal_emu LABELS host montecarlo long TIMEOUT 3600)
