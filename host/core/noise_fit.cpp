@@ -14,6 +14,7 @@ extern "C" {
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <sstream>
 
 namespace mpcal
@@ -58,65 +59,91 @@ struct Fitted {
 	bool active[4] = {false, false, false, false};
 };
 
-// Weighted non-negative least squares of (a, s2, c, q) at a fixed T over the terms in
-// allowed (bit j: term j): the feasible unconstrained solution of least cost over the
-// subsets of active terms (q may have either sign). Only a fit that costs less than
-// beat is wanted (the best of a search so far): when none can, the cost returned is
-// infinite or at least beat, and the subsets that cannot are not solved.
-// At most one point per octave of the accumulator: the matrices live on the stack
-// (the fit solves thousands of these small systems per channel).
-using PointMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, 64, 4>;
-using PointVector = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, 64, 1>;
+// The least squares on one subset of the terms (bit j: term j), feasible or not.
+// Set only when solve_subsets solves it (which it records).
+struct Subset {
+	bool feasible;
+	double cost;
+	int cols[4], nc;
+	double xs[4];
+};
 
-Fitted fit_linear(const std::vector<AllanPoint> &p, size_t k0, const std::vector<double> &w,
-                  double T, int allowed, double beat = INFINITY)
+// min |Rs x - c| for the k x nc matrix Rs of columns of unit norm (those of R, by
+// term): a Householder QR of Rs and c together and back substitution. A column that is
+// nearly a combination of the ones before it is left to a pivoted QR, which tells
+// the rank.
+void solve_small(const double (&R)[4][4], const double (&c)[4], size_t k, Subset &S)
 {
-	const size_t n = p.size() - k0;
-	if (n > 64)
-		throw std::logic_error("fit_linear: more points than octaves");
-	const auto rows = static_cast<Eigen::Index>(n);
-	PointMatrix A(rows, 4);
-	PointVector y(rows);
-	for (size_t i = 0; i < n; ++i) {
-		const AllanPoint &q = p[k0 + i];
-		const double sw = std::sqrt(w[k0 + i]);
-		const auto r = static_cast<Eigen::Index>(i);
-		A(r, 0) = sw / q.tau_s;
-		A(r, 1) = sw * gauss_markov_avar(q.tau_s / T);
-		A(r, 2) = sw * q.tau_s;
-		A(r, 3) = sw / (q.tau_s * q.tau_s);
-		y[r] = sw * q.avar;
+	const size_t nc = static_cast<size_t>(S.nc);
+	double M[5][4]; // M[column][row], the right side last
+	for (size_t j = 0; j < nc; ++j)
+		for (size_t r = 0; r < k; ++r)
+			M[j][r] = R[S.cols[j]][r];
+	for (size_t r = 0; r < k; ++r)
+		M[nc][r] = c[r];
+	constexpr double kDependent = 1e-8;
+	bool dependent = false;
+	for (size_t j = 0; j < nc && !dependent; ++j) {
+		double tail = 0;
+		for (size_t r = j + 1; r < k; ++r)
+			tail += M[j][r] * M[j][r];
+		const double c0 = M[j][j];
+		if (!(tail > std::numeric_limits<double>::min())) {
+			dependent = !(std::fabs(c0) > kDependent);
+			continue;
+		}
+		double beta = std::sqrt(c0 * c0 + tail);
+		if (c0 >= 0)
+			beta = -beta;
+		dependent = !(std::fabs(beta) > kDependent);
+		const double inv = 1.0 / (c0 - beta), t = (beta - c0) / beta;
+		for (size_t r = j + 1; r < k; ++r)
+			M[j][r] *= inv;
+		M[j][j] = beta;
+		for (size_t l = j + 1; l <= nc; ++l) {
+			double d = M[l][j];
+			for (size_t r = j + 1; r < k; ++r)
+				d += M[j][r] * M[l][r];
+			d *= t;
+			M[l][j] -= d;
+			for (size_t r = j + 1; r < k; ++r)
+				M[l][r] -= d * M[j][r];
+		}
 	}
-	// One QR of the scaled columns, A S = Q R: for any subset of the terms the least
-	// squares is then the small one on R's columns, min |R_s x - Q^T y|^2 plus the part
-	// of y outside the columns' span (the same solution and cost as a QR of the
-	// subset's own columns, without a pass over the points per subset).
-	Eigen::Matrix<double, 4, 1> scale;
-	for (int j = 0; j < 4; ++j) {
-		scale[j] = A.col(j).norm();
-		if (scale[j] > 0)
-			A.col(j) /= scale[j];
+	if (dependent) {
+		using Small = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, 4, 4>;
+		using SmallVector = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, 4, 1>;
+		const auto rows = static_cast<Eigen::Index>(k);
+		Small Rs(rows, S.nc);
+		SmallVector cs(rows);
+		for (Eigen::Index r = 0; r < rows; ++r) {
+			cs[r] = c[r];
+			for (int j = 0; j < S.nc; ++j)
+				Rs(r, j) = R[S.cols[j]][r];
+		}
+		const SmallVector x = Eigen::ColPivHouseholderQR<Small>(Rs).solve(cs);
+		for (int j = 0; j < S.nc; ++j)
+			S.xs[j] = x[j];
+		return;
 	}
-	const Eigen::HouseholderQR<PointMatrix> qr(A);
-	PointVector qty = y;
-	qty.applyOnTheLeft(qr.householderQ().adjoint());
-	const auto k = static_cast<Eigen::Index>(std::min<size_t>(n, 4));
-	const Eigen::Matrix<double, Eigen::Dynamic, 4, 0, 4, 4> R =
-	    qr.matrixQR().topRows(k).triangularView<Eigen::Upper>();
-	const Eigen::Matrix<double, Eigen::Dynamic, 1, 0, 4, 1> c = qty.head(k);
-	const double outside = qty.tail(rows - k).squaredNorm();
-	using Small = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, 4, 4>;
-	using SmallVector = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, 4, 1>;
-	// The least squares on one subset of the terms (bit j: term j), feasible or not.
-	struct Subset {
-		bool solved = false, feasible = false;
-		double cost = INFINITY;
-		int cols[4] = {0, 0, 0, 0}, nc = 0;
-		SmallVector xs;
-	};
+	for (size_t j = nc; j-- > 0;) {
+		double s = M[nc][j];
+		for (size_t l = j + 1; l < nc; ++l)
+			s -= M[l][j] * S.xs[l];
+		S.xs[j] = s / M[j][j];
+	}
+}
+
+Fitted solve_subsets(const double (&R)[4][4], const double (&c)[4], size_t k, size_t n,
+                     double c_norm2, double outside, const double (&scale)[4], double T,
+                     int allowed, double beat)
+{
 	Subset sub[16];
+	int solved[16], n_solved = 0; // the masks solved, in order
+	bool is_solved[16] = {};
 	const auto solve = [&](int mask) {
 		Subset &S = sub[mask];
+		S.nc = 0;
 		for (int j = 0; j < 4; ++j)
 			if (mask & (1 << j))
 				S.cols[S.nc++] = j;
@@ -125,15 +152,20 @@ Fitted fit_linear(const std::vector<AllanPoint> &p, size_t k0, const std::vector
 		for (int j = 0; j < S.nc; ++j)
 			if (!(scale[S.cols[j]] > 0))
 				return;
-		Small Rs(k, S.nc);
-		for (int j = 0; j < S.nc; ++j)
-			Rs.col(j) = R.col(S.cols[j]);
-		S.xs = Eigen::ColPivHouseholderQR<Small>(Rs).solve(c);
+		solve_small(R, c, k, S);
 		S.feasible = true; // q may have either sign
 		for (int j = 0; j < S.nc; ++j)
 			S.feasible &= S.cols[j] == 3 || S.xs[j] >= 0;
-		S.cost = (Rs * S.xs - c).squaredNorm() + outside;
-		S.solved = true;
+		double cost = outside;
+		for (size_t r = 0; r < k; ++r) {
+			double e = -c[r];
+			for (int j = 0; j < S.nc; ++j)
+				e += R[S.cols[j]][r] * S.xs[j];
+			cost += e * e;
+		}
+		S.cost = cost;
+		is_solved[mask] = true;
+		solved[n_solved++] = mask;
 	};
 	// The allowed set first: when its solution is feasible no subset can cost less (a
 	// subset is the same least squares with terms held at zero). Otherwise the feasible
@@ -145,12 +177,12 @@ Fitted fit_linear(const std::vector<AllanPoint> &p, size_t k0, const std::vector
 	// superset costs more than beat cannot be wanted, and when the allowed set itself
 	// does, none is.
 	solve(allowed);
-	const double margin = 1e-12 * (c.squaredNorm() + outside);
+	const double margin = 1e-12 * (c_norm2 + outside);
 	const auto above = [&](double cost, double than) {
 		return cost > than + 1e-9 * than + margin;
 	};
-	if (!(sub[allowed].solved && sub[allowed].feasible)) {
-		if (sub[allowed].solved && above(sub[allowed].cost, beat))
+	if (!(is_solved[allowed] && sub[allowed].feasible)) {
+		if (is_solved[allowed] && above(sub[allowed].cost, beat))
 			return Fitted{};
 		double found = beat;
 		// the subsets of three terms, then of two, then one, each in increasing order
@@ -159,13 +191,13 @@ Fitted fit_linear(const std::vector<AllanPoint> &p, size_t k0, const std::vector
 			if ((mask & ~allowed) || mask == allowed)
 				continue;
 			double bound = 0;
-			for (int sup = mask + 1; sup < 16; ++sup)
-				if ((sup & mask) == mask && sub[sup].solved)
-					bound = std::max(bound, sub[sup].cost);
+			for (int i = 0; i < n_solved; ++i)
+				if ((solved[i] & mask) == mask)
+					bound = std::max(bound, sub[solved[i]].cost);
 			if (above(bound, found))
 				continue;
 			solve(mask);
-			if (sub[mask].solved && sub[mask].feasible)
+			if (is_solved[mask] && sub[mask].feasible)
 				found = std::min(found, sub[mask].cost);
 		}
 	}
@@ -175,7 +207,7 @@ Fitted fit_linear(const std::vector<AllanPoint> &p, size_t k0, const std::vector
 		if ((mask & ~allowed) || (kk > 0 && mask == allowed))
 			continue;
 		const Subset &S = sub[mask];
-		if (!S.solved || !S.feasible)
+		if (!is_solved[mask] || !S.feasible)
 			continue;
 		if (S.cost < best.cost) {
 			best.cost = S.cost;
@@ -193,6 +225,158 @@ Fitted fit_linear(const std::vector<AllanPoint> &p, size_t k0, const std::vector
 			break; // the allowed set is feasible
 	}
 	return best;
+}
+
+// Weighted non-negative least squares of (a, s2, c, q) at a fixed T over the terms in
+// allowed (bit j: term j): the feasible unconstrained solution of least cost over the
+// subsets of active terms (q may have either sign). Only a fit that costs less than
+// beat is wanted (the best of a search so far): when none can, the cost returned is
+// infinite or at least beat, and the subsets that cannot are not solved.
+//
+// Of the four columns only the bias's depends on T. The weighted points are reduced
+// once per set of weights: a Householder QR of the white, random-walk and q columns
+// (scaled to unit norm: the terms differ by many orders of magnitude), applied to the
+// values too. Each T then costs its bias column, three reflections of it and one more
+// reflection of it and of the values' rest: a QR of all four columns (in the order
+// white, random walk, q, bias), A S = Q R. For any subset of the terms the least
+// squares is then the small one on R's columns, min |R_s x - Q^T y|^2 plus the part of
+// y outside the columns' span (the same solution and cost as a QR of the subset's own
+// columns, without a pass over the points per subset).
+// At most one point per octave of the accumulator: the arrays live in the object (the
+// fit solves thousands of these small systems per channel).
+class LinearFit
+{
+      public:
+	static constexpr size_t kMaxPoints = 64;
+
+	LinearFit(const std::vector<AllanPoint> &p, size_t k0, const std::vector<double> &w)
+	    : n_(p.size() - k0)
+	{
+		if (n_ > kMaxPoints)
+			throw std::logic_error("LinearFit: more points than octaves");
+		for (size_t i = 0; i < n_; ++i) {
+			const AllanPoint &q = p[k0 + i];
+			const double sw = std::sqrt(w[k0 + i]);
+			tau_[i] = q.tau_s;
+			sw_[i] = sw;
+			fixed_[0][i] = sw / q.tau_s;
+			fixed_[1][i] = sw * q.tau_s;
+			fixed_[2][i] = sw / (q.tau_s * q.tau_s);
+			qty_[i] = sw * q.avar;
+		}
+		for (int j = 0; j < 3; ++j) {
+			scale_[kFixedTerm[j]] = norm(fixed_[j], 0);
+			if (scale_[kFixedTerm[j]] > 0)
+				for (size_t i = 0; i < n_; ++i)
+					fixed_[j][i] /= scale_[kFixedTerm[j]];
+		}
+		fixed_steps_ = std::min<size_t>(n_, 3);
+		for (size_t j = 0; j < fixed_steps_; ++j) {
+			reflector_[j] = make_reflector(fixed_[j], j, beta_[j]);
+			for (size_t l = j + 1; l < 3; ++l)
+				reflect(fixed_[j], j, reflector_[j], fixed_[l]);
+			reflect(fixed_[j], j, reflector_[j], qty_);
+		}
+	}
+
+	// unit_bias: the bias term's unit Allan variance at each point's tau / T when the
+	// caller has it (the grid's, the same for every set of weights), else nullptr.
+	Fitted at(double T, const double *unit_bias, int allowed, double beat = INFINITY) const;
+
+      private:
+	// The terms of the reduced columns, in their order in the QR; the bias last.
+	static constexpr int kFixedTerm[3] = {0, 2, 3};
+	static constexpr int kBiasTerm = 1;
+
+	double norm(const double *x, size_t from) const
+	{
+		double s = 0;
+		for (size_t i = from; i < n_; ++i)
+			s += x[i] * x[i];
+		return std::sqrt(s);
+	}
+
+	// The Householder reflection H = I - t v v^T (v[j] = 1, its rest stored in x below
+	// row j) that takes x's rows j.. to beta e_j; returns t.
+	double make_reflector(double *x, size_t j, double &beta) const
+	{
+		double tail = 0;
+		for (size_t i = j + 1; i < n_; ++i)
+			tail += x[i] * x[i];
+		const double c0 = x[j];
+		if (tail <= std::numeric_limits<double>::min()) {
+			beta = c0;
+			for (size_t i = j + 1; i < n_; ++i)
+				x[i] = 0;
+			return 0;
+		}
+		beta = std::sqrt(c0 * c0 + tail);
+		if (c0 >= 0)
+			beta = -beta;
+		const double inv = 1.0 / (c0 - beta);
+		for (size_t i = j + 1; i < n_; ++i)
+			x[i] *= inv;
+		return (beta - c0) / beta;
+	}
+
+	// y <- H y for the reflection of column v at row j.
+	void reflect(const double *v, size_t j, double t, double *y) const
+	{
+		if (t == 0)
+			return;
+		double d = y[j];
+		for (size_t i = j + 1; i < n_; ++i)
+			d += v[i] * y[i];
+		d *= t;
+		y[j] -= d;
+		for (size_t i = j + 1; i < n_; ++i)
+			y[i] -= d * v[i];
+	}
+
+	size_t n_, fixed_steps_ = 0;
+	double tau_[kMaxPoints], sw_[kMaxPoints];
+	double fixed_[3][kMaxPoints]; // R's rows above the diagonal, the reflectors below
+	double qty_[kMaxPoints];      // Q^T y after the three reflections
+	double reflector_[3] = {0, 0, 0}, beta_[3] = {0, 0, 0};
+	double scale_[4] = {0, 0, 0, 0};
+};
+
+Fitted LinearFit::at(double T, const double *unit_bias, int allowed, double beat) const
+{
+	const size_t n = n_;
+	double bias[kMaxPoints], z[kMaxPoints];
+	for (size_t i = 0; i < n; ++i)
+		bias[i] = sw_[i] * (unit_bias ? unit_bias[i] : gauss_markov_avar(tau_[i] / T));
+	double scale[4] = {scale_[0], 0, scale_[2], scale_[3]};
+	scale[kBiasTerm] = norm(bias, 0);
+	if (scale[kBiasTerm] > 0)
+		for (size_t i = 0; i < n; ++i)
+			bias[i] /= scale[kBiasTerm];
+	for (size_t j = 0; j < fixed_steps_; ++j)
+		reflect(fixed_[j], j, reflector_[j], bias);
+	std::copy(qty_, qty_ + n, z);
+	double bias_beta = 0;
+	if (n > 3) {
+		const double t = make_reflector(bias, 3, bias_beta);
+		reflect(bias, 3, t, z);
+	}
+	// R (k x 4, upper triangular in the QR's order) by term, and c = the head of Q^T y.
+	const size_t k = std::min<size_t>(n, 4);
+	double R[4][4] = {}; // R[term][row]
+	for (int j = 0; j < 3; ++j)
+		for (size_t r = 0; r < k && r <= static_cast<size_t>(j); ++r)
+			R[kFixedTerm[j]][r] = r == static_cast<size_t>(j) ? beta_[j] : fixed_[j][r];
+	for (size_t r = 0; r < k; ++r)
+		R[kBiasTerm][r] = r == 3 ? bias_beta : bias[r];
+	double c[4] = {0, 0, 0, 0}, c_norm2 = 0;
+	for (size_t r = 0; r < k; ++r) {
+		c[r] = z[r];
+		c_norm2 += z[r] * z[r];
+	}
+	double outside = 0;
+	for (size_t i = k; i < n; ++i)
+		outside += z[i] * z[i];
+	return solve_subsets(R, c, k, n, c_norm2, outside, scale, T, allowed, beat);
 }
 
 // The noise type of a point from the model's local slope d ln sigma^2 / d ln tau.
@@ -275,6 +459,12 @@ Candidate fit_model(std::vector<AllanPoint> &p, size_t k0, bool gm, bool rw,
 			grid.push_back(T);
 	else
 		grid.push_back(1.0); // no bias term: T unused
+	// The bias term's shape at the grid's correlation times, for all rounds of weights.
+	const size_t n_fit = p.size() - k0;
+	std::vector<double> grid_bias(grid.size() * n_fit);
+	for (size_t i = 0; i < grid.size(); ++i)
+		for (size_t r = 0; r < n_fit; ++r)
+			grid_bias[i * n_fit + r] = gauss_markov_avar(p[k0 + r].tau_s / grid[i]);
 	for (size_t k = 0; k < p.size(); ++k) {
 		acc.set_noise_type(p[k], AllanNoiseType::WhiteFM);
 		w[k] = p[k].edf / (2.0 * p[k].avar * p[k].avar);
@@ -284,11 +474,13 @@ Candidate fit_model(std::vector<AllanPoint> &p, size_t k0, bool gm, bool rw,
 	for (int iter = 0; iter < 4; ++iter) {
 		best = Fitted{};
 		size_t at = 0;
+		const LinearFit fit(p, k0, w);
 		// The grid's least cost, the first point among equal ones. The last round's
 		// best first: its cost, near the least, lets the fits that cannot beat it stop
 		// early; the order of the others then makes no difference.
 		const auto consider = [&](size_t i) {
-			Fitted f = fit_linear(p, k0, w, grid[i], allowed, best.cost);
+			Fitted f =
+			    fit.at(grid[i], grid_bias.data() + i * n_fit, allowed, best.cost);
 			if (f.cost < best.cost || (f.cost == best.cost && i < at)) {
 				best = f;
 				at = i;
@@ -306,7 +498,7 @@ Candidate fit_model(std::vector<AllanPoint> &p, size_t k0, bool gm, bool rw,
 			const double r = (std::sqrt(5.0) - 1.0) / 2.0;
 			double lo = std::log(grid[at - 1]), hi = std::log(grid[at + 1]);
 			const auto cost_at = [&](double x) {
-				return fit_linear(p, k0, w, std::exp(x), allowed).cost;
+				return fit.at(std::exp(x), nullptr, allowed).cost;
 			};
 			double x1 = hi - r * (hi - lo), x2 = lo + r * (hi - lo);
 			double c1 = cost_at(x1), c2 = cost_at(x2);
@@ -330,8 +522,7 @@ Candidate fit_model(std::vector<AllanPoint> &p, size_t k0, bool gm, bool rw,
 				else
 					c2 = cost_at(x2);
 			}
-			Fitted f =
-			    fit_linear(p, k0, w, std::exp(0.5 * (lo + hi)), allowed, best.cost);
+			Fitted f = fit.at(std::exp(0.5 * (lo + hi)), nullptr, allowed, best.cost);
 			if (f.cost < best.cost)
 				best = f;
 		}
