@@ -22,7 +22,6 @@
 #include <cmath>
 #include <cstdint>
 #include <cstring>
-#include <deque>
 #include <fast_float/fast_float.h>
 #include <fcntl.h>
 #include <memory>
@@ -941,13 +940,30 @@ namespace
 {
 
 // Samples of one file of a pair, with their line numbers, until the other file's
-// match arrives.
+// match arrives. A file is read on only when its queue is empty, so the queue holds at
+// most one read's samples; it is emptied, not shifted, when they are all taken.
 struct QueueSink : SampleSink {
-	std::deque<std::pair<SessionSample, size_t>> q;
+	std::vector<std::pair<SessionSample, size_t>> q;
+	size_t head = 0;
 	const TextReader *reader = nullptr;
 	void add(const SessionSample &x) override
 	{
 		q.emplace_back(x, reader ? reader->line_no() : 0);
+	}
+	bool empty() const
+	{
+		return head == q.size();
+	}
+	const std::pair<SessionSample, size_t> &front() const
+	{
+		return q[head];
+	}
+	void pop()
+	{
+		if (++head == q.size()) {
+			q.clear();
+			head = 0;
+		}
 	}
 };
 
@@ -980,16 +996,14 @@ void stream_text_pair(const std::string &accel_path, const std::string &gyro_pat
 	bool a_more = true, g_more = true;
 	double prev_t = NAN;
 	for (;;) {
-		while (aq.q.empty() && a_more)
+		while (aq.empty() && a_more)
 			a_more = ar.pump();
-		while (gq.q.empty() && g_more)
+		while (gq.empty() && g_more)
 			g_more = gr.pump();
-		if (aq.q.empty() || gq.q.empty())
+		if (aq.empty() || gq.empty())
 			break;
-		auto [a, al] = aq.q.front();
-		auto [g, gl] = gq.q.front();
-		aq.q.pop_front();
-		gq.q.pop_front();
+		const auto &[a, al] = aq.front();
+		const auto &[g, gl] = gq.front();
 		const double tol = std::isfinite(prev_t) ? 0.5 * (a.t - prev_t) : 1e-3;
 		if (!(std::fabs(a.t - g.t) <= tol)) {
 			std::ostringstream o;
@@ -1002,14 +1016,16 @@ void stream_text_pair(const std::string &accel_path, const std::string &gyro_pat
 		prev_t = a.t;
 		SessionSample x = a;
 		x.gyr = g.acc;
+		aq.pop();
+		gq.pop();
 		sink.add(x);
 		++meta.samples;
 	}
-	if (!aq.q.empty() || !gq.q.empty()) {
-		const bool acc_longer = !aq.q.empty();
+	if (!aq.empty() || !gq.empty()) {
+		const bool acc_longer = !aq.empty();
 		std::ostringstream o;
 		o << (acc_longer ? accel_path : gyro_path) << ":"
-		  << (acc_longer ? aq.q.front().second : gq.q.front().second)
+		  << (acc_longer ? aq.front().second : gq.front().second)
 		  << ": a sample with no counterpart in " << (acc_longer ? gyro_path : accel_path)
 		  << ", which ends at line " << (acc_longer ? gr.line_no() : ar.line_no())
 		  << ": the two files of a session hold the same samples line by line";

@@ -319,6 +319,34 @@ TEST(Layouts, ImuTkTwoFilesFit)
 	std::remove(g.c_str());
 }
 
+TEST(Layouts, ImuTkTwoFilesOfDifferentLengthsNameTheSampleLeftOver)
+{
+	const std::string a = tmp("imu_tk_short_acc.txt"), g = tmp("imu_tk_long_gyro.txt");
+	write_imu_tk(a, g, mc39().s);
+	// the accelerometer's file loses its last line: the gyro's last has no counterpart
+	size_t lines = 0;
+	{
+		std::ifstream in(a);
+		std::string text((std::istreambuf_iterator<char>(in)),
+		                 std::istreambuf_iterator<char>());
+		for (const char c : text)
+			lines += c == '\n';
+		text.erase(text.rfind('\n', text.size() - 2) + 1);
+		std::ofstream(a) << text;
+	}
+	const testcmd::Result r =
+	    run_mpcal("fit --accel-file " + a + " --gyro-file " + g +
+	              " --accel-unit m/s2 --gyro-unit rad/s -o " + tmp("x.json"));
+	EXPECT_EQ(r.code, 65) << r.out;
+	EXPECT_NE(r.out.find(g + ":" + std::to_string(lines) +
+	                     ": a sample with no counterpart in " + a + ", which ends at line " +
+	                     std::to_string(lines - 1)),
+	          std::string::npos)
+	    << r.out;
+	std::remove(a.c_str());
+	std::remove(g.c_str());
+}
+
 TEST(Layouts, JitteredStampsAt97HzLoseNoPose)
 {
 	const std::string p = tmp("jitter.csv");
