@@ -60,6 +60,11 @@ struct Fitted {
 };
 
 // The least squares on one subset of the terms (bit j: term j), feasible or not.
+// The terms in the order of LinearFit's QR (the bias, the only column that depends on
+// T, last): a subset's columns in this order make R's columns of a leading subset
+// already triangular.
+constexpr int kTermsInQrOrder[4] = {0, 2, 3, 1};
+
 // Set only when solve_subsets solves it (which it records).
 struct Subset {
 	bool feasible;
@@ -69,9 +74,8 @@ struct Subset {
 };
 
 // min |Rs x - c| for the k x nc matrix Rs of columns of unit norm (those of R, by
-// term): a Householder QR of Rs and c together and back substitution. A column that is
-// nearly a combination of the ones before it is left to a pivoted QR, which tells
-// the rank.
+// term, in the QR's order): a Householder QR of Rs and c together and back substitution. A column
+// that is nearly a combination of the ones before it is left to a pivoted QR, which tells the rank.
 void solve_small(const double (&R)[4][4], const double (&c)[4], size_t k, Subset &S)
 {
 	const size_t nc = static_cast<size_t>(S.nc);
@@ -144,7 +148,7 @@ Fitted solve_subsets(const double (&R)[4][4], const double (&c)[4], size_t k, si
 	const auto solve = [&](int mask) {
 		Subset &S = sub[mask];
 		S.nc = 0;
-		for (int j = 0; j < 4; ++j)
+		for (const int j : kTermsInQrOrder)
 			if (mask & (1 << j))
 				S.cols[S.nc++] = j;
 		if (static_cast<size_t>(S.nc) > n)
