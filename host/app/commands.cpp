@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <iostream>
+#include <sys/resource.h>
 
 namespace mpcal
 {
@@ -16,8 +17,20 @@ namespace
 
 struct Timing {
 	const bool on = std::getenv("MPCAL_TIMING") != nullptr;
-	std::vector<std::pair<const char *, std::chrono::steady_clock::time_point>> marks;
+	struct Mark {
+		const char *phase;
+		std::chrono::steady_clock::time_point at;
+		long minor_faults; // the kernel's time in a short run is mostly these
+	};
+	std::vector<Mark> marks;
 };
+
+long minor_faults()
+{
+	rusage u{};
+	getrusage(RUSAGE_SELF, &u);
+	return u.ru_minflt;
+}
 
 Timing &timing()
 {
@@ -31,7 +44,7 @@ void timing_mark(const char *phase)
 {
 	Timing &t = timing();
 	if (t.on)
-		t.marks.emplace_back(phase, std::chrono::steady_clock::now());
+		t.marks.push_back({phase, std::chrono::steady_clock::now(), minor_faults()});
 }
 
 void timing_report()
@@ -39,16 +52,19 @@ void timing_report()
 	const Timing &t = timing();
 	if (!t.on || t.marks.size() < 2)
 		return;
-	std::fprintf(stderr, "mpcal timing (ms):");
+	std::fprintf(stderr, "mpcal timing (ms, page faults):");
 	for (size_t i = 1; i < t.marks.size(); ++i)
-		std::fprintf(stderr, " %s %.3f", t.marks[i].first,
-		             std::chrono::duration<double, std::milli>(t.marks[i].second -
-		                                                       t.marks[i - 1].second)
-		                 .count());
-	std::fprintf(stderr, " total %.3f\n",
-	             std::chrono::duration<double, std::milli>(t.marks.back().second -
-	                                                       t.marks.front().second)
-	                 .count());
+		std::fprintf(
+		    stderr, " %s %.3f %ld", t.marks[i].phase,
+		    std::chrono::duration<double, std::milli>(t.marks[i].at - t.marks[i - 1].at)
+		        .count(),
+		    t.marks[i].minor_faults - t.marks[i - 1].minor_faults);
+	std::fprintf(
+	    stderr, " total %.3f %ld (%ld before the first phase)\n",
+	    std::chrono::duration<double, std::milli>(t.marks.back().at - t.marks.front().at)
+	        .count(),
+	    t.marks.back().minor_faults - t.marks.front().minor_faults,
+	    t.marks.front().minor_faults);
 }
 
 std::string app_description()

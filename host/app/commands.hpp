@@ -24,8 +24,8 @@ struct CommandSet {
 std::string app_description();
 void register_commands(CLI::App &app, CommandSet &cmds);
 
-// With MPCAL_TIMING set in the environment, the wall time of each phase goes to stderr
-// when the command ends (the breakdown in host/README.md, Performance).
+// With MPCAL_TIMING set in the environment, the wall time and the minor page faults of each phase
+// go to stderr when the command ends (the breakdown in host/README.md, Performance).
 void timing_mark(const char *phase); // the phase that ends now
 void timing_report();
 

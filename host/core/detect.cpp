@@ -45,38 +45,39 @@ std::string fmt(double v, int prec = 3)
 // candidate intervals, each block demeaned on its own, pooled over the blocks whose
 // variance is typical: a block that straddles a pose change or slow motion would
 // otherwise pass its step off as correlation.
-double correlation_time(const std::vector<Eigen::Vector3d> &x,
-                        const std::vector<std::pair<size_t, size_t>> &ranges, size_t block)
+// The blocks are given by their first samples, each followed by block - 1 more in
+// memory; block is at least kCorrelationMinBlock.
+constexpr int kCorrelationMaxLag = 64;
+constexpr size_t kCorrelationMinBlock = 8 * kCorrelationMaxLag;
+double correlation_time(const std::vector<const Eigen::Vector3d *> &starts, size_t block)
 {
-	constexpr int kMaxLag = 64;
+	constexpr int kMaxLag = kCorrelationMaxLag;
 	constexpr size_t kMaxBlocks = 48; // about 40k samples: tau to about 1 %
-	block = std::max<size_t>(block, 8 * kMaxLag);
 	struct Block {
-		size_t s;
+		const Eigen::Vector3d *x;
 		double v;
 		Eigen::Vector3d m;
 	};
 	std::vector<Block> blocks;
 	const double inv_block = 1.0 / static_cast<double>(block);
-	for (auto [a, b] : ranges)
-		for (size_t s = a; s + block <= b; s += block) {
-			// One pass on values relative to the block's first sample (noise scale).
-			const double *X = x[s].data();
-			const double x0 = X[0], x1 = X[1], x2 = X[2];
-			double s0 = 0, s1 = 0, s2 = 0, q = 0;
-			for (size_t i = 0; i < block; ++i) {
-				const double d0 = X[3 * i] - x0, d1 = X[3 * i + 1] - x1,
-				             d2 = X[3 * i + 2] - x2;
-				s0 += d0;
-				s1 += d1;
-				s2 += d2;
-				q += d0 * d0 + d1 * d1 + d2 * d2;
-			}
-			const double v = q - (s0 * s0 + s1 * s1 + s2 * s2) * inv_block;
-			blocks.push_back({s, v,
-			                  Eigen::Vector3d(x0 + s0 * inv_block, x1 + s1 * inv_block,
-			                                  x2 + s2 * inv_block)});
+	for (const Eigen::Vector3d *start : starts) {
+		// One pass on values relative to the block's first sample (noise scale).
+		const double *X = start->data();
+		const double x0 = X[0], x1 = X[1], x2 = X[2];
+		double s0 = 0, s1 = 0, s2 = 0, q = 0;
+		for (size_t i = 0; i < block; ++i) {
+			const double d0 = X[3 * i] - x0, d1 = X[3 * i + 1] - x1,
+			             d2 = X[3 * i + 2] - x2;
+			s0 += d0;
+			s1 += d1;
+			s2 += d2;
+			q += d0 * d0 + d1 * d1 + d2 * d2;
 		}
+		const double v = q - (s0 * s0 + s1 * s1 + s2 * s2) * inv_block;
+		blocks.push_back({start, v,
+		                  Eigen::Vector3d(x0 + s0 * inv_block, x1 + s1 * inv_block,
+		                                  x2 + s2 * inv_block)});
+	}
 	if (blocks.empty())
 		return 1.0;
 	std::vector<double> vs;
@@ -105,7 +106,7 @@ double correlation_time(const std::vector<Eigen::Vector3d> &x,
 	std::vector<Eigen::Vector3d> d(block);
 	for (const auto &b : use) {
 		for (size_t i = 0; i < block; ++i)
-			d[i] = x[b.s + i] - b.m;
+			d[i] = b.x[i] - b.m;
 		for (int j = 0; j < kFirst; ++j) {
 			const size_t k = static_cast<size_t>(j + 1);
 			double ck = cfirst[j];
@@ -128,14 +129,27 @@ double correlation_time(const std::vector<Eigen::Vector3d> &x,
 			ck = cfirst[k - 1];
 		else
 			for (const auto &b : use)
-				for (size_t i = b.s; i + static_cast<size_t>(k) < b.s + block; ++i)
-					ck += (x[i] - b.m).dot(x[i + static_cast<size_t>(k)] - b.m);
+				for (size_t i = 0; i + static_cast<size_t>(k) < block; ++i)
+					ck += (b.x[i] - b.m)
+					          .dot(b.x[i + static_cast<size_t>(k)] - b.m);
 		R += ck / c0 * nb / (nb - k);
 		tau = (1.0 + 2.0 * R) / (1.0 + 2.0 * (R - k) / nb);
 		if (k >= 5.0 * tau)
 			break;
 	}
 	return std::max(tau, 0.25); // guards against an anti-correlated estimate
+}
+
+// The same on the blocks that fit in each range of x, one after the other.
+double correlation_time(const std::vector<Eigen::Vector3d> &x,
+                        const std::vector<std::pair<size_t, size_t>> &ranges, size_t block)
+{
+	block = std::max(block, kCorrelationMinBlock);
+	std::vector<const Eigen::Vector3d *> starts;
+	for (auto [a, b] : ranges)
+		for (size_t s = a; s + block <= b; s += block)
+			starts.push_back(&x[s]);
+	return correlation_time(starts, block);
 }
 
 } // namespace
@@ -474,7 +488,8 @@ struct StreamDetector::Impl {
 		D.window = w;
 		edge = static_cast<size_t>(std::lround(o.edge_s * fs));
 		gap_thr = gap_threshold_s(period);
-		blk = std::max<size_t>(static_cast<size_t>(std::lround(4.0 * fs)), 8 * 64);
+		blk = std::max<size_t>(static_cast<size_t>(std::lround(4.0 * fs)),
+		                       kCorrelationMinBlock);
 		if (pre.size() < w + 2)
 			throw InputError(source + ": " + std::to_string(pre.size()) +
 			                 " samples is shorter than one " + fmt(o.window_s) +
@@ -848,7 +863,8 @@ struct StreamDetector::Impl {
 			return;
 		kept_blocks.push_back(std::move(b));
 		if (kept_blocks.size() > kKeepBlocks) {
-			for (size_t k = 0; 2 * k < kept_blocks.size(); ++k)
+			// from k = 1: block 0 stays where it is (a move onto itself would empty it)
+			for (size_t k = 1; 2 * k < kept_blocks.size(); ++k)
 				kept_blocks[k] = std::move(kept_blocks[2 * k]);
 			kept_blocks.resize((kept_blocks.size() + 1) / 2);
 			stride *= 2;
@@ -950,16 +966,17 @@ struct StreamDetector::Impl {
 		// The correlation time is a property of the sensor's filter setting: pooled
 		// over the still runs so each pose's standard error does not carry its own
 		// noisy estimate of it.
-		std::vector<std::pair<size_t, size_t>> ranges;
-		std::vector<Eigen::Vector3d> xa, xg;
-		for (auto &b : kept_blocks) {
-			ranges.emplace_back(xa.size(), xa.size() + b.first.size());
-			xa.insert(xa.end(), b.first.begin(), b.first.end());
-			xg.insert(xg.end(), b.second.begin(), b.second.end());
+		// Each kept block is blk samples (blk >= kCorrelationMinBlock), read where
+		// it lies.
+		std::vector<const Eigen::Vector3d *> starts_a, starts_g;
+		for (const auto &b : kept_blocks) {
+			starts_a.push_back(b.first.data());
+			if (gyro)
+				starts_g.push_back(b.second.data());
 		}
+		D.accel_tau = correlation_time(starts_a, blk);
+		D.gyro_tau = gyro ? correlation_time(starts_g, blk) : 1.0;
 		kept_blocks.clear();
-		D.accel_tau = correlation_time(xa, ranges, blk);
-		D.gyro_tau = gyro ? correlation_time(xg, ranges, blk) : 1.0;
 
 		const double g_unit =
 		    accel_unit == AccelUnit::G ? 1.0 : MPCAL_STANDARD_GRAVITY_MPS2;
