@@ -61,6 +61,7 @@ struct FitArgs {
 	std::string turns_file; // --turns: the turns given by time
 	std::string temperature_model = "auto";
 	double max_tempco_sigma = 2e-4, max_gyro_tempco_sigma = 0.005;
+	double max_gyro_scale_tempco_sigma = 1e-4;
 };
 
 // The temperature models of a fit: the accelerometer's joint fit and the gyro bias's
@@ -451,7 +452,8 @@ GyroMethod choose_gyro_method(const FitArgs &a, const Loaded &L, std::string &wh
 }
 
 MotionCalResult fit_gyro_motions(const FitArgs &a, const Loaded &L, const AccelCalResult &acc,
-                                 GyroMethod method, const TriadWander &chosen, std::ostream &o)
+                                 GyroMethod method, const TriadWander &chosen,
+                                 const GyroTempResult *gyro_temp, std::ostream &o)
 {
 	MotionCalOptions mo;
 	mo.method = method;
@@ -466,6 +468,11 @@ MotionCalResult fit_gyro_motions(const FitArgs &a, const Loaded &L, const AccelC
 	mo.jackknife = !a.no_jackknife;
 	mo.max_sigma = a.max_sigma;
 	mo.wander = chosen.wander;
+	if (gyro_temp) {
+		mo.temperature_order = gyro_temp->order;
+		mo.reference_c = gyro_temp->reference_c;
+		mo.max_scale_tempco_sigma = a.max_gyro_scale_tempco_sigma;
+	}
 	MotionCalResult r = calibrate_gyro_motions(L.dets, acc, mo);
 	const std::string gu = unit_name(L.series[0].gyro_unit);
 	for (const auto &n : r.not_used)
@@ -496,6 +503,20 @@ MotionCalResult fit_gyro_motions(const FitArgs &a, const Loaded &L, const AccelC
 	              r.converged ? "converged" : "NOT converged", r.iterations, r.chi2, r.dof,
 	              r.rms_rad);
 	o << b;
+	if (gyro_temp) {
+		o << "  gyro scale_tempco: " << r.scale_tempco_note << "\n";
+		for (int k = 1; k <= r.scale_tempco_order; ++k)
+			for (int i = 0; i < 3; ++i) {
+				std::snprintf(
+				    b, sizeof b,
+				    "  gyro scale_tempco%s %c: %+.4e 1/C%s  sigma %.2e  "
+				    "sigma_white %.2e  jackknife %.2e (reference %.2f C)\n",
+				    k == 2 ? "2" : "", "xyz"[i], r.ks(i, k - 1), k == 2 ? "^2" : "",
+				    r.ks_sigma(i, k - 1), r.ks_sigma_white(i, k - 1),
+				    r.ks_sigma_jackknife(i, k - 1), r.reference_c);
+				o << b;
+			}
+	}
 	o << "  sigma: the motions' and rests' noise (" +
 	         (chosen.wander ? chosen.origin + ", bias wander in the weights"
 	                        : std::string("white, measured on the rests")) +
@@ -1002,6 +1023,7 @@ int run_fit(FitArgs &a)
 		                                : "No temperature model in this calibration.";
 		in.accel_temperature = tm.accel ? &*tm.accel : nullptr;
 		in.gyro_temperature = tm.gyro ? &*tm.gyro : nullptr;
+		in.gyro_motion = gyro_motion ? &*gyro_motion : nullptr;
 		in.accel_unit = unit;
 		in.gyro_unit = gu;
 		in.kf = report_kf(L, rest.model, in.kf_absent);
@@ -1034,7 +1056,8 @@ int run_fit(FitArgs &a)
 			                 "--gyro-only");
 		if (!a.plate_rates.empty())
 			throw UsageError("--plate-rate is for --gyro-method plate");
-		gyro_motion = fit_gyro_motions(a, L, acc, method, chosen.gyro, o);
+		gyro_motion = fit_gyro_motions(a, L, acc, method, chosen.gyro,
+		                               tm.gyro ? &*tm.gyro : nullptr, o);
 		if (!gyro_motion->converged) {
 			std::cerr << "mpcal: the gyro fit did not converge: not writing "
 			          << (a.report_only ? "a calibration" : a.output) << "\n";
@@ -1084,8 +1107,11 @@ int run_fit(FitArgs &a)
 		    L.series[0].accel_unit == AccelUnit::G ? 1.0 : MPCAL_STANDARD_GRAVITY_MPS2);
 	if (tm.accel && cal.accelerometer)
 		set_temperature_model(*cal.accelerometer, *tm.accel);
-	if (tm.gyro && cal.gyroscope)
+	if (tm.gyro && cal.gyroscope) {
 		set_temperature_model(*cal.gyroscope, *tm.gyro);
+		if (gyro_motion)
+			set_scale_temperature_terms(*cal.gyroscope, *gyro_motion);
+	}
 	cal = cal.in_units(
 	    a.accel_unit_out.empty() ? L.series[0].accel_unit : parse_accel_unit(a.accel_unit_out),
 	    a.gyro_unit_out.empty() ? L.series[0].gyro_unit : parse_gyro_unit(a.gyro_unit_out));
@@ -1139,6 +1165,12 @@ void add_fit_options(CLI::App *fit, const std::shared_ptr<FitArgs> &fa)
 	fit->add_option("--max-gyro-tempco-sigma", fa->max_gyro_tempco_sigma,
 	                "Worst acceptable sigma of a gyro bias temperature coefficient, deg/s "
 	                "per C")
+	    ->group(TG)
+	    ->capture_default_str();
+	fit->add_option("--max-gyro-scale-tempco-sigma", fa->max_gyro_scale_tempco_sigma,
+	                "Worst acceptable sigma of a gyro scale temperature coefficient, per C "
+	                "(--gyro-method poses or turns); else the coefficients are not fitted "
+	                "and the fit says how many C the rotations must span")
 	    ->group(TG)
 	    ->capture_default_str();
 	fit->add_option("inputs", fa->inputs, "Session files");

@@ -584,6 +584,22 @@ void set_temperature_model(TriadCalibration &t, const GyroTempResult &g)
 	t.temperature = T;
 }
 
+void set_scale_temperature_terms(TriadCalibration &t, const MotionCalResult &m)
+{
+	if (!t.temperature || m.scale_tempco_order <= 0)
+		return;
+	TemperatureTerms &T = *t.temperature;
+	// the rests' reference, which the motion fit was given
+	T.ks = m.ks.col(0);
+	T.sigma.col(1) = m.ks_sigma.col(0);
+	T.sigma_jackknife.col(1) = m.ks_sigma_jackknife.col(0);
+	if (m.scale_tempco_order == 2 && T.order == 2) {
+		T.ks2 = m.ks.col(1);
+		T.sigma.col(3) = m.ks_sigma.col(1);
+		T.sigma_jackknife.col(3) = m.ks_sigma_jackknife.col(1);
+	}
+}
+
 int Calibration::version() const
 {
 	// the temperature block's members beyond reference_c and the two tempcos

@@ -169,6 +169,9 @@ void set_temperature_model(TriadCalibration &t, const TempFitResult &r);
 // compensated with it: its bias is the one at the reference temperature). The scale's
 // coefficients are not determined at rest: zero, their sigma null.
 void set_temperature_model(TriadCalibration &t, const GyroTempResult &g);
+// The scale's coefficients the rotations determined (m.scale_tempco_order > 0) into the
+// gyro's temperature block set from the rests; nothing when they were not fitted.
+void set_scale_temperature_terms(TriadCalibration &t, const MotionCalResult &m);
 
 std::string iso8601_now();
 

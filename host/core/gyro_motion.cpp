@@ -125,6 +125,7 @@ struct Rest {
 	double t0 = 0, t1 = 0;
 	double q = 0; // angle variance rate of the gyro's white noise, rad^2/s (per axis)
 	size_t number = 0;
+	double temp = NAN, dT = 0; // mean temperature (C), and minus the reference
 	// The rests a session's usable motions link share one heading: chain numbers them,
 	// C0 is the attitude (this rest's frame to the chain's first rest's frame).
 	int chain = 0;
@@ -143,6 +144,7 @@ struct MotionRef {
 	size_t a = 0, b = 0;   // rests
 	std::string label;
 	double T = 0, sign = 1;
+	double temp = NAN, dT = 0; // its rests' mean temperature (C), and minus the reference
 };
 
 // The accelerometer calibration's f = M^-1 (l - b) and its derivative by the nine
@@ -180,6 +182,9 @@ struct Problem {
 	// when the latitude is known.
 	std::vector<Eigen::Matrix<double, 3, 2>> chain_basis;
 	int nh = 0;
+	// The scale's temperature coefficients: nt = 3 x order columns after the Earth
+	// rate's, ks of x y z then ks2.
+	int nt = 0;
 	int n = kMotionParams;
 	bool g = false;
 	double ur = 1;       // gyro unit to rad/s
@@ -205,7 +210,33 @@ struct Problem {
 	}
 	int cols() const
 	{
-		return n + nh;
+		return n + nh + nt;
+	}
+	int tempco_col(int order, int axis) const
+	{
+		return n + nh + 3 * (order - 1) + axis;
+	}
+
+	// The parameters with the scales at the temperature dT from the reference: the
+	// coefficients enter K's diagonal as the scales do.
+	VectorXd at_temperature(const VectorXd &p, double dT) const
+	{
+		if (!nt)
+			return p;
+		VectorXd q = p;
+		for (int k = 1; 3 * k <= nt; ++k)
+			for (int a = 0; a < 3; ++a)
+				q[3 + a] += p[tempco_col(k, a)] * std::pow(dT, k);
+		return q;
+	}
+	// The coefficients' Jacobian columns of the rows [row, row + len) of a block at
+	// dT: the scale's columns times dT^k.
+	void tempco_columns(MatrixXd &Jr, int row, int len, double dT) const
+	{
+		for (int k = 1; 3 * k <= nt; ++k)
+			for (int a = 0; a < 3; ++a)
+				Jr.block(row, tempco_col(k, a), len, 1) =
+				    std::pow(dT, k) * Jr.block(row, 3 + a, len, 1);
 	}
 
 	// The horizontal Earth rate of chain c in a frame whose attitude to the chain's
@@ -389,16 +420,18 @@ struct Problem {
 		int row = 0;
 		for (const Rest &R : rests) {
 			const Vector3d e = earth_up * R.u + earth_horizontal(R, p);
-			rr.segment<3>(row) = R.g - b - Gm * R.f - Kp * e;
+			const Matrix3d KR = nt ? K(at_temperature(p, R.dT)) : Kp;
+			rr.segment<3>(row) = R.g - b - Gm * R.f - KR * e;
 			if (nh)
 				Jr.block<3, 2>(row, n + 2 * R.chain) =
-				    -Kp * earth_horizontal_basis(R);
+				    -KR * earth_horizontal_basis(R);
 			Jr.block<3, 3>(row, 0) = -Matrix3d::Identity();
 			for (int j = 0; j < 9; ++j)
 				Jr(row + kK[j].r, 3 + j) = -kK[j].sign * e[kK[j].c];
 			if (g)
 				for (int k = 0; k < 9; ++k)
 					Jr(row + k / 3, kMotionParams + k) = -R.f[k % 3];
+			tempco_columns(Jr, row, 3, R.dT);
 			if (with_accel)
 				Jar.block<3, 9>(row, 0) = -Gm * R.df_dpa;
 			cov.block<3, 3>(row, row) = R.gcov;
@@ -410,7 +443,7 @@ struct Problem {
 		MatrixXd S, Sphi;
 		for (const MotionRef &mr : motions) {
 			const Rest &A = rests[mr.a], &B = rests[mr.b];
-			integrate(mr, p, C, Phi, S, Sphi, Mh);
+			integrate(mr, at_temperature(p, mr.dT), C, Phi, S, Sphi, Mh);
 			const double q = 0.5 * (A.q + B.q) * mr.T;
 			const std::pair<double, double> span = {mr.m->samples[mr.i0].t,
 			                                        mr.m->samples[mr.i1 - 1].t};
@@ -421,6 +454,7 @@ struct Problem {
 				    Phi - turn * mr.sign * A.u -
 				    ur * (earth_up * mr.T * A.u + Mh * earth_horizontal(A, p));
 				Jr.block(row, 0, 3, n) = Sphi;
+				tempco_columns(Jr, row, 3, mr.dT);
 				if (nh)
 					Jr.block<3, 2>(row, n + 2 * A.chain) =
 					    -ur * Mh * earth_horizontal_basis(A);
@@ -439,6 +473,7 @@ struct Problem {
 			const Eigen::Matrix<double, 3, 2> E = tangent_basis(B.u);
 			rr.segment<2>(row) = E.transpose() * (v - B.u);
 			Jr.block(row, 0, 2, n) = E.transpose() * skew(v) * C.transpose() * S;
+			tempco_columns(Jr, row, 2, mr.dT);
 			if (with_accel)
 				Jar.block<2, 9>(row, 0) =
 				    E.transpose() * (C.transpose() * A.du_dpa - B.du_dpa);
@@ -522,6 +557,95 @@ std::string missing_what(const std::vector<int> &bad, GyroMethod method, const V
 		s += std::string(s.empty() ? "" : "; ") +
 		     "add rests with gravity along more directions (or --gyro-g-sensitivity off)";
 	return s;
+}
+
+// The rotations' temperatures and their reference; the scale's coefficients among the
+// parameters when every rest used has a temperature and the rotations span some.
+void setup_scale_tempco(Problem &P, const MotionCalOptions &o, MotionCalResult &res)
+{
+	if (o.temperature_order <= 0) {
+		res.scale_tempco_note = "not fitted (no temperature model)";
+		return;
+	}
+	double tmin = INFINITY, tmax = -INFINITY, sum = 0;
+	size_t with = 0;
+	for (const MotionRef &mr : P.motions)
+		if (std::isfinite(mr.temp)) {
+			tmin = std::min(tmin, mr.temp);
+			tmax = std::max(tmax, mr.temp);
+			sum += mr.temp;
+			++with;
+		}
+	if (with < P.motions.size() || with == 0) {
+		res.scale_tempco_note = "not fitted: " + std::to_string(P.motions.size() - with) +
+		                        " of the rotations have a rest without a temperature";
+		return;
+	}
+	res.rotation_tmin = tmin;
+	res.rotation_tmax = tmax;
+	res.reference_c = std::isfinite(o.reference_c)
+	                      ? o.reference_c
+	                      : std::round(10.0 * sum / static_cast<double>(with)) / 10.0;
+	for (MotionRef &mr : P.motions)
+		mr.dT = mr.temp - res.reference_c;
+	for (Rest &R : P.rests)
+		R.dT = std::isfinite(R.temp) ? R.temp - res.reference_c : 0.0;
+	// below this the coefficient's column is the scale's times a constant: no fit can
+	// tell them apart
+	constexpr double kMinSpanC = 0.1;
+	if (tmax - tmin < kMinSpanC) {
+		res.scale_tempco_note = "not fitted: the rotations span " + fmt(tmax - tmin, 2) +
+		                        " C (" + fmt(tmin, 2) + " to " + fmt(tmax, 2) + " C)";
+		return;
+	}
+	P.nt = 3 * std::min(o.temperature_order, 2);
+}
+
+// The observability rule: the coefficients' formal sigma from the Jacobian at the
+// starting values (the rotations' geometry sets it, hardly the parameters); beyond
+// max_scale_tempco_sigma they are left out, saying the span that would do (the sigma
+// falls as 1/span^order for rotations spread the same way; a tenth more than that).
+void check_scale_tempco_sigma(Problem &P, const MotionCalOptions &o, VectorXd &p,
+                              MotionCalResult &res)
+{
+	if (P.nh)
+		P.chain_attitudes(p);
+	P.evaluate(p, false);
+	const MatrixXd A = P.J.transpose() * P.J;
+	const MatrixXd Ai = A.ldlt().solve(MatrixXd::Identity(A.rows(), A.cols()));
+	const int order = P.nt / 3;
+	double worst = 0;
+	for (int k = 1; k <= order; ++k)
+		for (int a = 0; a < 3; ++a) {
+			const double v = Ai(P.tempco_col(k, a), P.tempco_col(k, a));
+			worst =
+			    std::max(worst, std::isfinite(v) && v >= 0 ? std::sqrt(v) : INFINITY);
+		}
+	const double span = res.rotation_tmax - res.rotation_tmin;
+	if (o.max_scale_tempco_sigma > 0 && !(worst <= o.max_scale_tempco_sigma)) {
+		const double need =
+		    std::isfinite(worst)
+		        ? 1.1 * span * std::pow(worst / o.max_scale_tempco_sigma, 1.0 / order)
+		        : INFINITY;
+		char b[400];
+		std::snprintf(b, sizeof b,
+		              "not fitted: the rotations span %.2f C (%.2f to %.2f C), a scale "
+		              "coefficient's sigma would be %.3g per C%s, more than "
+		              "--max-gyro-scale-tempco-sigma %.3g; rotations spread over about "
+		              "%.1f C are needed (or more of them)",
+		              span, res.rotation_tmin, res.rotation_tmax, worst,
+		              order == 2 ? " (per C^2 for ks2)" : "", o.max_scale_tempco_sigma,
+		              std::max(need, span));
+		res.scale_tempco_note = b;
+		P.nt = 0;
+		p.conservativeResize(P.cols());
+		return;
+	}
+	res.scale_tempco_order = order;
+	char b[200];
+	std::snprintf(b, sizeof b, "fitted: the rotations span %.2f C (%.2f to %.2f C)", span,
+	              res.rotation_tmin, res.rotation_tmax);
+	res.scale_tempco_note = b;
 }
 
 } // namespace
@@ -674,6 +798,7 @@ MotionCalResult calibrate_gyro_motions(const std::vector<Detection> &dets,
 			R.t0 = iv.t0;
 			R.t1 = iv.t1;
 			R.number = number;
+			R.temp = iv.temp_mean;
 			R.q = R.gcov.trace() / 3.0 * (iv.t1 - iv.t0) * P.ur * P.ur;
 			rest_of[d][i] = static_cast<long>(P.rests.size());
 			P.rests.push_back(R);
@@ -700,6 +825,7 @@ MotionCalResult calibrate_gyro_motions(const std::vector<Detection> &dets,
 		mr.a = a;
 		mr.b = b;
 		mr.T = m.samples[i1 - 1].t - m.samples[i0].t;
+		mr.temp = 0.5 * (P.rests[a].temp + P.rests[b].temp);
 		Vector3d phi = Vector3d::Zero();
 		for (size_t i = i0; i + 1 < i1; ++i)
 			for (int k = 0; k < 3; ++k)
@@ -899,6 +1025,8 @@ MotionCalResult calibrate_gyro_motions(const std::vector<Detection> &dets,
 	}
 	P.nh = o.latitude_deg ? 2 * chains : 0;
 
+	setup_scale_tempco(P, o, res);
+
 	// start: K = I, the bias (and G) from the rests alone
 	VectorXd p = VectorXd::Zero(P.cols());
 	{
@@ -916,8 +1044,10 @@ MotionCalResult calibrate_gyro_motions(const std::vector<Detection> &dets,
 		const VectorXd x = A.colPivHouseholderQr().solve(y);
 		p.head<3>() = x.head<3>();
 		if (P.g)
-			p.tail<9>() = x.tail<9>();
+			p.segment<9>(kMotionParams) = x.tail<9>();
 	}
+	if (P.nt)
+		check_scale_tempco_sigma(P, o, p, res);
 
 	// Levenberg-Marquardt, twice: the chains' attitudes from the starting values, then
 	// again from the first solution's
@@ -1029,6 +1159,15 @@ MotionCalResult calibrate_gyro_motions(const std::vector<Detection> &dets,
 	res.cov = res.cov_white + Sa * P.cov_a * Sa.transpose();
 	res.sigma = res.cov.diagonal().cwiseMax(0).cwiseSqrt();
 	res.sigma_white = res.cov_white.diagonal().cwiseMax(0).cwiseSqrt();
+	for (int k = 1; 3 * k <= P.nt; ++k)
+		for (int a = 0; a < 3; ++a) {
+			const int c = P.tempco_col(k, a);
+			const VectorXd s = -(cov_all.row(c) * P.J.transpose() * P.Ja).transpose();
+			res.ks(a, k - 1) = p[c];
+			res.ks_sigma_white(a, k - 1) = std::sqrt(std::max(0.0, cov_all(c, c)));
+			res.ks_sigma(a, k - 1) =
+			    std::sqrt(std::max(0.0, cov_all(c, c) + s.dot(P.cov_a * s)));
+		}
 	res.chi2 = P.r.squaredNorm();
 	res.dof = P.rows() - P.cols();
 	double ss = 0;
@@ -1043,7 +1182,7 @@ MotionCalResult calibrate_gyro_motions(const std::vector<Detection> &dets,
 		Vector3d Phi;
 		MatrixXd S, Sphi;
 		for (const MotionRef &mr : P.motions) {
-			P.integrate(mr, p, C, Phi, S, Sphi, Mh);
+			P.integrate(mr, P.at_temperature(p, mr.dT), C, Phi, S, Sphi, Mh);
 			const Rest &Ra = P.rests[mr.a], &Rb = P.rests[mr.b];
 			const Vector3d earth =
 			    P.ur * (P.earth_up * mr.T * Ra.u + Mh * P.earth_horizontal(Ra, p));
@@ -1062,20 +1201,24 @@ MotionCalResult calibrate_gyro_motions(const std::vector<Detection> &dets,
 	if (o.jackknife && P.motions.size() >= 3) {
 		const VectorXd gr = P.J.transpose() * P.r;
 		std::vector<VectorXd> est;
-		VectorXd mean = VectorXd::Zero(P.n);
+		VectorXd mean = VectorXd::Zero(P.cols());
 		for (const auto &[row, len] : P.blocks) {
 			const MatrixXd Jm = P.J.middleRows(row, len);
 			const VectorXd rm = P.r.segment(row, len);
 			const MatrixXd Am = A - Jm.transpose() * Jm;
 			const VectorXd d = Am.ldlt().solve(-(gr - Jm.transpose() * rm));
-			est.push_back((p + d).head(P.n));
+			est.push_back(p + d);
 			mean += est.back() / static_cast<double>(P.blocks.size());
 		}
-		VectorXd var = VectorXd::Zero(P.n);
+		VectorXd var = VectorXd::Zero(P.cols());
 		for (const VectorXd &e : est)
 			var += (e - mean).cwiseAbs2();
 		const double N = static_cast<double>(est.size());
-		res.sigma_jackknife = (var * (N - 1) / N).cwiseSqrt();
+		const VectorXd sj = (var * (N - 1) / N).cwiseSqrt();
+		res.sigma_jackknife = sj.head(P.n);
+		for (int k = 1; 3 * k <= P.nt; ++k)
+			for (int a = 0; a < 3; ++a)
+				res.ks_sigma_jackknife(a, k - 1) = sj[P.tempco_col(k, a)];
 	}
 	return res;
 }

@@ -67,6 +67,15 @@ struct MotionCalOptions {
 	// Largest acceptable formal sigma of the scales and angles (rad), and of the
 	// bias times one second (rad), before a direction counts as undetermined.
 	double max_sigma = 5e-3;
+	// The scale's temperature coefficients (1: ks, 2: ks and ks2; 0: none): K's diagonal
+	// 1 + s + ks dT + ks2 dT^2, dT a motion's (turn's) temperature, the mean of its two
+	// rests', minus reference_c (NaN: the rests' mean, rounded to 0.1 C). Fitted only
+	// when the rotations span enough temperature for every coefficient's formal sigma
+	// to be at most max_scale_tempco_sigma (per C; per C^2 for ks2), else left out
+	// with the span needed said (MotionCalResult::scale_tempco_note).
+	int temperature_order = 0;
+	double reference_c = NAN;
+	double max_scale_tempco_sigma = 1e-4;
 };
 
 struct MotionIteration {
@@ -93,6 +102,17 @@ struct MotionCalResult {
 	std::vector<double> residual_sigmas; // |normalised residual| per motion (rms of its rows)
 	std::vector<MotionIteration> history;
 	std::string g_note; // why G was or was not fitted
+	// The scale's temperature coefficients: column k-1 holds ks (k = 1) or ks2 (k = 2)
+	// of x, y, z; sigma of the fit (noise of the motions and rests, the accelerometer
+	// calibration's), of the gyro's noise alone and of the jackknife over the motions.
+	int scale_tempco_order = 0; // 0: not fitted (scale_tempco_note says why)
+	double reference_c = NAN;
+	double rotation_tmin = NAN, rotation_tmax = NAN; // the used rotations' temperatures
+	Eigen::Matrix<double, 3, 2> ks = Eigen::Matrix<double, 3, 2>::Zero();
+	Eigen::Matrix<double, 3, 2> ks_sigma = Eigen::Matrix<double, 3, 2>::Constant(NAN);
+	Eigen::Matrix<double, 3, 2> ks_sigma_white = Eigen::Matrix<double, 3, 2>::Constant(NAN);
+	Eigen::Matrix<double, 3, 2> ks_sigma_jackknife = Eigen::Matrix<double, 3, 2>::Constant(NAN);
+	std::string scale_tempco_note; // fitted, or why not and the span needed
 	// The file's eq. 1 parameters (b, s, lower angles) and the upper terms.
 	Vec9 eq1() const;
 	Mat9 eq1_cov() const;

@@ -619,6 +619,21 @@ void temperature_section(Page &pg, const ReportInput &in)
 			                        return d;
 		                        });
 	}
+	if (const MotionCalResult *m = in.gyro_motion; m && in.gyro_temperature) {
+		pg.body << "<p>"
+		        << html_escape(
+		               "Gyro scale temperature coefficients: " + m->scale_tempco_note + ".")
+		        << "</p>\n";
+		if (m->scale_tempco_order > 0)
+			temperature_model_chart(
+			    pg, "temperature-gyro-scale", "gyro scale", "ppm", m->reference_c,
+			    m->rotation_tmin, m->rotation_tmax, {}, [m](int a, double dT) {
+				    double d = 0;
+				    for (int k = 1; k <= m->scale_tempco_order; ++k)
+					    d += m->ks(a, k - 1) * std::pow(dT, k);
+				    return d * 1e6;
+			    });
+	}
 }
 
 void kf_section(Page &pg, const ReportInput &in)

@@ -16,6 +16,7 @@
 
 #include "core/drift_budget.hpp"
 #include "core/fit.hpp"
+#include "core/gyro_motion.hpp"
 #include "core/noise_fit.hpp"
 #include "core/series.hpp"
 #include "core/temperature.hpp"
@@ -60,6 +61,8 @@ struct ReportInput {
 	// The fitted temperature models (null: none), their biases in the sensors' units.
 	const TempFitResult *accel_temperature = nullptr;
 	const GyroTempResult *gyro_temperature = nullptr;
+	// The gyro fit from the motions or turns: its scale coefficients, or why none.
+	const MotionCalResult *gyro_motion = nullptr;
 	std::string accel_unit, gyro_unit;
 	std::optional<ReportKf> kf;
 	std::string kf_absent; // why there is no Kalman filter section

@@ -54,7 +54,7 @@ add_dependencies(test_gyro_chain adisd mpcal)
 
 # The temperature model through adisd: calibrate on the ramp, apply at other ambients.
 mpcal_add_gtest(test_temperature_chain SOURCES test_temperature_chain.cpp
-                LIBS nlohmann_json::nlohmann_json LABELS chain host long)
+                LIBS mpcal_core nlohmann_json::nlohmann_json LABELS chain host long)
 target_compile_definitions(test_temperature_chain PRIVATE
   ADISD_EXE="$<TARGET_FILE:adisd>" MPCAL_EXE="$<TARGET_FILE:mpcal>")
 add_dependencies(test_temperature_chain adisd mpcal)

@@ -3,12 +3,21 @@
 // temperature model; adisd applies each file to sessions at 15 C and 35 C ambient
 // (inside the ramp's range): mpcal check passes with the model, for the static norms
 // and the gyro at rest, and fails without it. A session hotter than the range is
-// flagged and counted by adisd, and refused by mpcal apply.
+// flagged and counted by adisd, and refused by mpcal apply. The gyro's scale
+// coefficients, fitted from the ramp's motions between the poses, recover the
+// scenario's and adisd applies them: the attitude integrated across the motions of a
+// session at another ambient carries the up direction closer to the next pose's with
+// them than without.
+#include "core/detect.hpp"
+#include "core/gyro_motion.hpp"
+#include "core/input.hpp"
 #include "run_command.hpp"
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <sstream>
 #include <string>
@@ -74,7 +83,82 @@ class TemperatureChain : public ::testing::Test
 	}
 };
 
+// The RMS angle (rad) between the up direction the calibrated gyro carries across each
+// motion of a stream adisd calibrated and the next pose's measured one.
+double motion_rms_angle(const std::string &log)
+{
+	mpcal::InputOptions io;
+	io.keep_calibrated = true;
+	const mpcal::Series s = mpcal::read_input(log, io);
+	mpcal::DetectOptions d;
+	d.keep_motions = true;
+	const mpcal::Detection det = mpcal::detect(s, d);
+	double ss = 0;
+	int n = 0;
+	for (const mpcal::Motion &m : det.motions) {
+		if (!m.unusable.empty() || m.samples.size() < 2)
+			continue;
+		std::vector<double> t;
+		std::vector<Eigen::Vector3d> w;
+		for (const mpcal::MotionSample &x : m.samples) {
+			t.push_back(x.t);
+			w.push_back(Eigen::Vector3d(x.gyr[0], x.gyr[1], x.gyr[2]) * M_PI / 180);
+		}
+		const Eigen::Matrix3d C = mpcal::integrate_attitude(t, w);
+		const Eigen::Vector3d a = det.intervals[m.from].acc_mean.normalized(),
+		                      b = det.intervals[m.to].acc_mean.normalized();
+		ss += std::pow(std::asin(std::min(1.0, (C.transpose() * a).cross(b).norm())), 2);
+		++n;
+	}
+	EXPECT_GE(n, 20) << log;
+	return n ? std::sqrt(ss / n) : INFINITY;
+}
+
 } // namespace
+
+TEST_F(TemperatureChain, TheRampsMotionsGiveTheGyroScaleCoefficients)
+{
+	// the ramp's gyro is fitted from the motions (it has no plate segments)
+	EXPECT_NE(fit_out().find("gyro method: poses"), std::string::npos) << fit_out();
+	EXPECT_NE(fit_out().find("gyro scale_tempco: fitted"), std::string::npos) << fit_out();
+	std::ifstream in(path("linear.json"));
+	const nlohmann::json j = nlohmann::json::parse(in);
+	const auto &T = j["gyroscope"]["temperature"];
+	const double truth[3] = {600e-6, -400e-6, 300e-6}; // ramp.scn
+	for (int i = 0; i < 3; ++i) {
+		ASSERT_TRUE(T["sigma"]["scale_tempco"][i].is_number()) << T.dump();
+		ASSERT_TRUE(T["sigma_jackknife"]["scale_tempco"][i].is_number()) << T.dump();
+		const double ks = T["scale_tempco"][i], sigma = T["sigma"]["scale_tempco"][i];
+		std::printf("gyro scale_tempco %c: %+.4e (truth %+.4e) sigma %.2e jackknife %.2e\n",
+		            "xyz"[i], ks, truth[i], sigma,
+		            T["sigma_jackknife"]["scale_tempco"][i].get<double>());
+		EXPECT_GT(sigma, 0);
+		EXPECT_LT(sigma, 1e-4);
+		EXPECT_NEAR(ks, truth[i], 3 * sigma) << "xyz"[i];
+	}
+}
+
+TEST_F(TemperatureChain, AdisdAppliesTheGyroScaleCoefficients)
+{
+	// the same file with the scale's coefficients zeroed
+	nlohmann::json j;
+	{
+		std::ifstream in(path("linear.json"));
+		j = nlohmann::json::parse(in);
+	}
+	j["gyroscope"]["temperature"]["scale_tempco"] = {0.0, 0.0, 0.0};
+	std::ofstream(path("no_scale_tempco.json")) << j.dump(1);
+	// ambient15: the poses about 8 C below the ramp's reference temperature, a scale
+	// error of 0.5 % on x without the coefficients
+	ASSERT_EQ(adisd(kScn + "ambient15.scn", "linear.json", "a15_ks.log").code, 0);
+	ASSERT_EQ(adisd(kScn + "ambient15.scn", "no_scale_tempco.json", "a15_no_ks.log").code, 0);
+	const double with = motion_rms_angle(path("a15_ks.log")),
+	             without = motion_rms_angle(path("a15_no_ks.log"));
+	std::printf("ambient15: motion RMS angle %.3g rad with the scale coefficients, %.3g "
+	            "without\n",
+	            with, without);
+	EXPECT_LT(with, 0.7 * without);
+}
 
 TEST_F(TemperatureChain, TheFileCarriesTheModelOfBothTriads)
 {
