@@ -13,6 +13,7 @@
 #include "core/input.hpp"
 #include "run_command.hpp"
 
+#include <Eigen/Geometry>
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 

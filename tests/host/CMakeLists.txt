@@ -66,6 +66,9 @@ target_compile_options(mpcal_host_gyro_motion PRIVATE ${MPCAL_HOST_DEBUG_OPT})
 mpcal_add_gtest(mpcal_host_temperature SOURCES test_temperature.cpp LIBS mpcal_core LABELS host)
 mpcal_add_gtest(mpcal_host_temperature_montecarlo SOURCES test_temperature_montecarlo.cpp
                 LIBS mpcal_core mpcal_emu LABELS host montecarlo long)
-# The gyro scale's temperature coefficients from the ramp's motions.
+# The gyro scale's temperature coefficients from the ramp's motions; their Monte Carlo
+# with the gyro bias's over 200 seeds of the ramp, the bound computed in the test.
 mpcal_add_gtest(mpcal_host_gyro_temperature SOURCES test_gyro_temperature.cpp
                 LIBS mpcal_core mpcal_emu LABELS host)
+mpcal_add_gtest(mpcal_host_gyro_temperature_montecarlo SOURCES test_gyro_temperature_montecarlo.cpp
+                LIBS mpcal_core mpcal_emu LABELS host montecarlo long)

@@ -23,7 +23,8 @@ namespace tempsession
 
 struct Result {
 	mpcal::Series s;
-	mpcal::Detection det;
+	mpcal::Detection raw; // as detected, before the temperature models were folded in
+	mpcal::Detection det; // as the gyro fit saw it
 	mpcal::AccelCalResult acc;
 	mpcal::TempFitResult accel_temp;
 	mpcal::GyroTempResult gyro_temp;
@@ -54,6 +55,7 @@ inline Result run(const adis_emu_scenario &sc, uint64_t seed, int order,
 	DetectOptions d;
 	d.keep_motions = true;
 	r.det = detect(r.s, d);
+	r.raw = r.det;
 	const double g = sc.gravity_mps2 / MPCAL_STANDARD_GRAVITY_MPS2;
 	AccelCalOptions ao;
 	ao.fit.jackknife = false;
