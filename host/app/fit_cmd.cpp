@@ -1070,6 +1070,11 @@ int run_fit(FitArgs &a)
 		FitOptions gfit = ao.fit;
 		gfit.wander = chosen.gyro.wander;
 		gyro = fit_gyroscope(a, L, gfit, chosen.gyro, o);
+		if (tm.gyro)
+			o << "  gyro scale_tempco: not fitted (the plate's segments give constant "
+			     "scales; --gyro-method poses or turns fit them from rotations spread "
+			     "over "
+			     "temperature)\n";
 		warn_dominant(gyro->fit, "gyro");
 		if (!gyro->fit.converged) {
 			std::cerr << "mpcal: the gyro fit did not converge: not writing "
