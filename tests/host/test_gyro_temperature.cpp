@@ -1,8 +1,9 @@
 // The gyro scale's temperature coefficients (core/gyro_motion): fitted from the motions
 // between the poses of the ramp scenario (common/scenarios/ramp.scn, about 30 C of
-// poses, the gyro's scale tempco 600, -400 and 300 ppm/C) jointly with the other gyro
-// parameters; left out, with the span needed said, when the rotations' temperatures do
-// not determine them to the sigma asked; applied by mpcal apply.
+// poses, the gyro's scale tempco 600, -400 and 300 ppm/C) and from known-angle turns on
+// a temperature ramp, jointly with the other gyro parameters; left out, with the span needed said,
+// when the rotations' temperatures do not determine them to the sigma asked; applied by mpcal
+// apply.
 #include "core/calibration.hpp"
 #include "temperature_session.hpp"
 
@@ -10,6 +11,8 @@
 
 #include <cmath>
 #include <cstdio>
+#include <fstream>
+#include <sstream>
 #include <string>
 
 using namespace mpcal;
@@ -55,6 +58,50 @@ TEST(GyroScaleTempco, RampMotionsRecoverTheCoefficients)
 		EXPECT_NEAR(r.gyro_temp.kb(i, 0), sc->gyro.bias_tempco[i],
 		            3 * r.gyro_temp.kb_sigma(i, 0))
 		    << "xyz"[i];
+	}
+}
+
+// turns.scn's poses and faces, its faces repeated in four rounds (one turn each way about
+// each axis vertical per round, the up faces and the down faces in turn) on an ambient
+// ramp of 36 C: each axis' turns spread over the ramp.
+TEST(GyroScaleTempco, TurnsAcrossTemperatureRecoverTheCoefficients)
+{
+	std::ifstream in(kScn + "turns.scn");
+	std::stringstream text;
+	std::string line;
+	while (std::getline(in, line) && line.rfind("pose 0 0 0", 0) != 0)
+		text << line << "\n"; // up to the faces
+	const char *faces[2][3] = {
+	    {"pose 0 0 0 6 label=zup", "pose 0 -90 0 6 label=xup", "pose -90 0 0 6 label=yup"},
+	    {"pose 180 0 0 6 label=zdown", "pose 0 90 0 6 label=xdown",
+	     "pose 90 0 0 6 label=ydown"}};
+	for (int round = 0; round < 4; ++round)
+		for (int a = 0; a < 3; ++a) {
+			const char ax = "zxy"[a];
+			text << faces[round % 2][a] << "\nturn " << ax << " 360 4\nrest 6\nturn "
+			     << ax << " -360 4\nrest 6\n";
+		}
+	text << "temperature ambient_at 0 0\ntemperature ambient_at 450 36\n"
+	        "gyro scale_tempco 600e-6 -400e-6 300e-6\n"
+	        "gyro bias_tempco 0.1 -0.07 0.04\n"
+	        "gyro bias_instability 0 100\naccel bias_instability 0 100\n";
+	const std::string path = std::string(MPCAL_BINARY_DIR) + "/tests/host/turns_ramp.scn";
+	std::ofstream(path) << text.str();
+	const emu::Scenario sc = emu::load(path);
+	MotionCalOptions mo;
+	mo.method = GyroMethod::Turns;
+	mo.turn_angle_deg = 360;
+	const tempsession::Result r = tempsession::run(*sc, 3, 1, mo);
+	ASSERT_TRUE(r.gyro.converged);
+	ASSERT_EQ(r.gyro.scale_tempco_order, 1) << r.gyro.scale_tempco_note;
+	EXPECT_GE(r.gyro.used.size(), 12u);
+	for (int i = 0; i < 3; ++i) {
+		const double ks = r.gyro.ks(i, 0), sigma = r.gyro.ks_sigma(i, 0),
+		             truth = sc->gyro.scale_tempco[i];
+		std::printf("turns ks %c: %+.4e truth %+.4e sigma %.2e jackknife %.2e\n", "xyz"[i],
+		            ks, truth, sigma, r.gyro.ks_sigma_jackknife(i, 0));
+		EXPECT_GT(sigma, 0);
+		EXPECT_NEAR(ks, truth, 3 * sigma) << "xyz"[i];
 	}
 }
 
