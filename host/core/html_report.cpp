@@ -510,11 +510,13 @@ void allan_section(Page &pg, const ReportInput &in)
 
 // The fitted model's bias change b(T) - b(T0) (which = 0, in the sensor's unit) or
 // scale change s(T) - s(T0) (which = 1, in ppm) of each axis over the fitted range
-// and its margin, with the poses' temperatures marked on the curves.
+// and its margin, with the poses' temperatures marked on the curves; without them the
+// range is that of the observations named by range_of.
 void temperature_model_chart(Page &pg, const std::string &id, const std::string &what,
                              const std::string &unit, double t0, double tmin, double tmax,
                              const std::vector<double> &poses,
-                             const std::function<double(int axis, double dT)> &change)
+                             const std::function<double(int axis, double dT)> &change,
+                             const char *range_of = "rests")
 {
 	Chart c;
 	c.id = id;
@@ -538,7 +540,7 @@ void temperature_model_chart(Page &pg, const std::string &id, const std::string 
 	}
 	pg.canvas(c, html_escape("The fitted " + what + " change of each axis over the " +
 	                         num(tmin, 4) + " to " + num(tmax, 4) + " C of the " +
-	                         (poses.empty() ? "rests" : "poses") + " and the " +
+	                         (poses.empty() ? range_of : "poses") + " and the " +
 	                         num(kTempMarginC, 2) +
 	                         " C margin in which a calibration still applies" +
 	                         (poses.empty() ? "." : "; the markers are the poses.")));
@@ -627,12 +629,14 @@ void temperature_section(Page &pg, const ReportInput &in)
 		if (m->scale_tempco_order > 0)
 			temperature_model_chart(
 			    pg, "temperature-gyro-scale", "gyro scale", "ppm", m->reference_c,
-			    m->rotation_tmin, m->rotation_tmax, {}, [m](int a, double dT) {
+			    m->rotation_tmin, m->rotation_tmax, {},
+			    [m](int a, double dT) {
 				    double d = 0;
 				    for (int k = 1; k <= m->scale_tempco_order; ++k)
 					    d += m->ks(a, k - 1) * std::pow(dT, k);
 				    return d * 1e6;
-			    });
+			    },
+			    "rotations");
 	}
 }
 
