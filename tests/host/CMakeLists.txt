@@ -62,7 +62,13 @@ mpcal_add_gtest(mpcal_host_gyro_motion SOURCES test_gyro_motion.cpp LIBS mpcal_c
 target_compile_options(mpcal_host_gyro_motion PRIVATE ${MPCAL_HOST_DEBUG_OPT})
 
 # The temperature model: the joint fit on synthetic poses, the file's block, the
-# warm-up; and its Monte Carlo over 200 seeds of the ramp scenario (in-process).
+# warm-up; and its Monte Carlo over 1500 seeds of the ramp scenario (in-process).
 mpcal_add_gtest(mpcal_host_temperature SOURCES test_temperature.cpp LIBS mpcal_core LABELS host)
 mpcal_add_gtest(mpcal_host_temperature_montecarlo SOURCES test_temperature_montecarlo.cpp
                 LIBS mpcal_core mpcal_emu LABELS host montecarlo long TIMEOUT 3600)
+# The gyro scale's temperature coefficients from the ramp's motions; their Monte Carlo
+# with the gyro bias's over 200 seeds of the ramp, the bound computed in the test.
+mpcal_add_gtest(mpcal_host_gyro_temperature SOURCES test_gyro_temperature.cpp
+                LIBS mpcal_core mpcal_emu LABELS host)
+mpcal_add_gtest(mpcal_host_gyro_temperature_montecarlo SOURCES test_gyro_temperature_montecarlo.cpp
+                LIBS mpcal_core mpcal_emu LABELS host montecarlo long)
