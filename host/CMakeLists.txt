@@ -11,6 +11,7 @@ add_library(mpcal_core STATIC
   core/fit.cpp
   core/wander.cpp
   core/temperature.cpp
+  core/temperature_fold.cpp
   core/noise_source.cpp
   core/calibrate.cpp
   core/gyro_motion.cpp

@@ -15,6 +15,7 @@
 #include "core/quote.hpp"
 #include "core/report.hpp"
 #include "core/temperature.hpp"
+#include "core/temperature_fold.hpp"
 #include "core/user_file.hpp"
 #include "kf_series.hpp"
 
@@ -120,97 +121,17 @@ void print_temperature_fit(std::ostream &o, const TempFitResult &t, const std::s
 		}
 }
 
-// The gyro's temperature model from the rests, and the gyro samples, rest means and
-// motions compensated with it, so that the gyro fits see the bias at the reference
-// temperature.
+// The gyro bias's temperature model taken out of the series' gyro samples too (the
+// steps after the gyro fit read them).
 void compensate_gyro_temperature(Loaded &L, const GyroTempResult &g)
 {
-	for (size_t d = 0; d < L.series.size(); ++d) {
-		Series &s = L.series[d];
+	for (Series &s : L.series) {
 		const bool temps = s.has_temp() && s.temp.size() == s.gyr.size();
 		for (size_t k = 0; temps && k < s.gyr.size(); ++k)
 			if (std::isfinite(s.temp[k]))
 				s.gyr[k] -= g.at(s.temp[k]) - g.bias;
-		Detection &det = L.dets[d];
-		for (Interval &iv : det.intervals)
-			if (std::isfinite(iv.temp_mean))
-				iv.gyr_mean -= g.at(iv.temp_mean) - g.bias;
-		for (Motion &m : det.motions) {
-			// the motion's temperature: between its two rests'
-			const double t0 = det.intervals[m.from].temp_mean,
-			             t1 = det.intervals[m.to].temp_mean;
-			if (!std::isfinite(t0) || !std::isfinite(t1) || m.samples.empty())
-				continue;
-			const double a = m.samples.front().t, e = m.samples.back().t;
-			for (MotionSample &x : m.samples) {
-				const double f = e > a ? (x.t - a) / (e - a) : 0.0;
-				const Eigen::Vector3d c = g.at(t0 + f * (t1 - t0)) - g.bias;
-				for (int i = 0; i < 3; ++i)
-					x.gyr[i] = static_cast<float>(x.gyr[i] - c[i]);
-			}
-		}
 	}
-}
-
-// The accelerometer's temperature model folded into the data the later steps read (the
-// gyro fits' gravity directions, the drift budget): every pose mean and motion sample
-// moved to what it would read at the reference temperature, l' = M0 f + b0 with f
-// calibrated at its own temperature, and the fit's constant parameters those at the
-// reference.
-void fold_accel_temperature(Loaded &L, AccelCalResult &acc, const TempFitResult &t)
-{
-	const Vec9 p0 = t.constant();
-	auto fold = [&](const Eigen::Vector3d &l, double T) {
-		return std::isfinite(T) ? Eigen::Vector3d(forward(p0, calibrate(t.at(T), l))) : l;
-	};
-	for (size_t d = 0; d < L.dets.size(); ++d) {
-		Detection &det = L.dets[d];
-		for (Interval &iv : det.intervals)
-			iv.acc_mean = fold(iv.acc_mean, iv.temp_mean);
-		for (Motion &m : det.motions) {
-			const double t0 = det.intervals[m.from].temp_mean,
-			             t1 = det.intervals[m.to].temp_mean;
-			if (m.samples.empty())
-				continue;
-			const double a = m.samples.front().t, e = m.samples.back().t;
-			for (MotionSample &x : m.samples) {
-				const double f = e > a ? (x.t - a) / (e - a) : 0.0;
-				const Eigen::Vector3d v =
-				    fold(Eigen::Vector3d(x.acc[0], x.acc[1], x.acc[2]),
-				         t0 + f * (t1 - t0));
-				for (int i = 0; i < 3; ++i)
-					x.acc[i] = static_cast<float>(v[i]);
-			}
-		}
-	}
-	for (Observation &o : acc.obs)
-		o.mean = fold(o.mean, o.temp);
-	acc.fit.p = p0;
-	acc.fit.cov = t.cov.topLeftCorner<9, 9>();
-	acc.fit.sigma = t.sigma.head<9>();
-	acc.fit.sigma_jackknife = t.sigma_jackknife.head<9>();
-}
-
-std::vector<Observation> gyro_rests(const std::vector<Detection> &dets, double g,
-                                    std::vector<Eigen::Vector3d> *f)
-{
-	std::vector<Observation> r;
-	for (size_t d = 0; d < dets.size(); ++d)
-		for (const Interval &iv : dets[d].intervals) {
-			if (!iv.kept || iv.kind != IntervalKind::Static)
-				continue;
-			Observation o;
-			o.mean = iv.gyr_mean;
-			o.cov = iv.gyr_cov;
-			o.t0 = iv.t0;
-			o.t1 = iv.t1;
-			o.session = static_cast<int>(d);
-			o.temp = iv.temp_mean;
-			o.label = "rest at " + std::to_string(iv.t0) + " s";
-			r.push_back(o);
-			f->push_back(iv.acc_mean / g);
-		}
-	return r;
+	compensate_gyro_temperature(L.dets, g);
 }
 
 std::vector<size_t> parse_index_list(const std::string &s)
@@ -939,7 +860,7 @@ int run_fit(FitArgs &a)
 	warn_dominant(acc.fit, "accelerometer");
 	if (tm.order) {
 		std::vector<Eigen::Vector3d> rest_f;
-		const std::vector<Observation> rests = gyro_rests(L.dets, L.target, &rest_f);
+		const std::vector<Observation> rests = gyro_rests(L.dets, L.target, rest_f);
 		char b[300];
 		try {
 			if (tm.order && !a.gyro_only) {
@@ -954,7 +875,7 @@ int run_fit(FitArgs &a)
 				to.wander = temp_wander.accel.wander;
 				tm.accel = fit_temperature_model(acc.obs, to, acc.fit.p);
 				print_temperature_fit(o, *tm.accel, unit);
-				fold_accel_temperature(L, acc, *tm.accel);
+				fold_accel_temperature(L.dets, acc, *tm.accel);
 			}
 			if (tm.order && (a.gyro || a.gyro_only) && L.series[0].has_gyro()) {
 				const double earth =

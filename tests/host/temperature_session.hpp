@@ -1,9 +1,9 @@
 // A session on a temperature ramp taken through the steps of `mpcal fit --gyro
 // --temperature-model linear|quadratic` (host/app/fit_cmd.cpp) in-process: detection
 // with the motions kept, the accelerometer's constant fit and its temperature model,
-// the accelerometer's poses and motion samples folded to the reference temperature, the
-// gyro bias's model from the rests, the gyro's rest means and motion samples compensated
-// with it, then the gyro fit from the motions with the scale's coefficients.
+// folded into the detection (core/temperature_fold), the gyro bias's model from the
+// rests taken out of it, then the gyro fit from the motions with the scale's
+// coefficients.
 #pragma once
 
 #include "core/calibrate.hpp"
@@ -11,6 +11,7 @@
 #include "core/gyro_motion.hpp"
 #include "core/model.hpp"
 #include "core/temperature.hpp"
+#include "core/temperature_fold.hpp"
 #include "emu_session.hpp"
 
 #include "mpcal/physics.h"
@@ -30,21 +31,6 @@ struct Result {
 	mpcal::GyroTempResult gyro_temp;
 	mpcal::MotionCalResult gyro;
 };
-
-// The temperature a motion's sample is taken at: between its two rests', linearly in
-// time, as mpcal fit takes it.
-template <class F> void for_motion_samples(mpcal::Detection &det, F &&f)
-{
-	for (mpcal::Motion &m : det.motions) {
-		const double t0 = det.intervals[m.from].temp_mean,
-		             t1 = det.intervals[m.to].temp_mean;
-		if (!std::isfinite(t0) || !std::isfinite(t1) || m.samples.empty())
-			continue;
-		const double a = m.samples.front().t, e = m.samples.back().t;
-		for (mpcal::MotionSample &x : m.samples)
-			f(x, t0 + (e > a ? (x.t - a) / (e - a) : 0.0) * (t1 - t0));
-	}
-}
 
 inline Result run(const adis_emu_scenario &sc, uint64_t seed, int order,
                   const mpcal::MotionCalOptions &motion_options)
@@ -68,53 +54,15 @@ inline Result run(const adis_emu_scenario &sc, uint64_t seed, int order,
 	to.g_scale = g;
 	to.jackknife = motion_options.jackknife;
 	r.accel_temp = fit_temperature_model(r.acc.obs, to, r.acc.fit.p);
-	const Vec9 p0 = r.accel_temp.constant();
-	const auto fold = [&](const Eigen::Vector3d &l, double T) {
-		return std::isfinite(T)
-		           ? Eigen::Vector3d(forward(p0, calibrate(r.accel_temp.at(T), l)))
-		           : l;
-	};
-	for (Interval &iv : r.det.intervals)
-		iv.acc_mean = fold(iv.acc_mean, iv.temp_mean);
-	for_motion_samples(r.det, [&](MotionSample &x, double T) {
-		const Eigen::Vector3d v = fold(Eigen::Vector3d(x.acc[0], x.acc[1], x.acc[2]), T);
-		for (int i = 0; i < 3; ++i)
-			x.acc[i] = static_cast<float>(v[i]);
-	});
-	for (Observation &o : r.acc.obs)
-		o.mean = fold(o.mean, o.temp);
-	r.acc.fit.p = p0;
-	r.acc.fit.cov = r.accel_temp.cov.topLeftCorner<9, 9>();
-	r.acc.fit.sigma = r.accel_temp.sigma.head<9>();
-
-	std::vector<Observation> rests;
+	std::vector<Detection> dets{r.det};
+	fold_accel_temperature(dets, r.acc, r.accel_temp);
 	std::vector<Eigen::Vector3d> rest_f;
-	for (const Interval &iv : r.det.intervals) {
-		if (!iv.kept || iv.kind != IntervalKind::Static)
-			continue;
-		Observation o;
-		o.mean = iv.gyr_mean;
-		o.cov = iv.gyr_cov;
-		o.t0 = iv.t0;
-		o.t1 = iv.t1;
-		o.temp = iv.temp_mean;
-		rests.push_back(o);
-		rest_f.push_back(iv.acc_mean / g);
-	}
+	const std::vector<Observation> rests = gyro_rests(dets, g, rest_f);
 	const double earth_dps = MPCAL_EARTH_RATE_RADPS * 180.0 / M_PI;
 	r.gyro_temp = fit_gyro_bias_temperature(rests, order, r.accel_temp.reference_c,
 	                                        std::nullopt, earth_dps, 0, &rest_f);
-	const auto bias_change = [&](double T) {
-		return Eigen::Vector3d(r.gyro_temp.at(T) - r.gyro_temp.bias);
-	};
-	for (Interval &iv : r.det.intervals)
-		if (std::isfinite(iv.temp_mean))
-			iv.gyr_mean -= bias_change(iv.temp_mean);
-	for_motion_samples(r.det, [&](MotionSample &x, double T) {
-		const Eigen::Vector3d c = bias_change(T);
-		for (int i = 0; i < 3; ++i)
-			x.gyr[i] = static_cast<float>(x.gyr[i] - c[i]);
-	});
+	compensate_gyro_temperature(dets, r.gyro_temp);
+	r.det = std::move(dets[0]);
 
 	MotionCalOptions mo = motion_options;
 	mo.temperature_order = order;
