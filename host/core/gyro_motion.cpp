@@ -871,6 +871,7 @@ MotionCalResult calibrate_gyro_motions(const std::vector<Detection> &dets,
 		}
 	if (o.method == GyroMethod::Turns && !o.turn_intervals.empty()) {
 		std::vector<TurnInterval> given = o.turn_intervals;
+		std::vector<const Motion *> with_turn;
 		for (size_t k = 0; k < given.size(); ++k) {
 			const TurnInterval &ti = given[k];
 			const std::string where =
@@ -913,6 +914,7 @@ MotionCalResult calibrate_gyro_motions(const std::vector<Detection> &dets,
 				throw UsageError(given_s +
 				                 " does not lie between two rests (a turn "
 				                 "starts after one pose and ends before the next)");
+			with_turn.push_back(m);
 			const long a = rest_of[ti.input][m->from], b = rest_of[ti.input][m->to];
 			if (!m->unusable.empty()) {
 				res.not_used.push_back(label + ": " + m->unusable);
@@ -934,6 +936,20 @@ MotionCalResult calibrate_gyro_motions(const std::vector<Detection> &dets,
 			}
 			take(label, *m, static_cast<size_t>(a), static_cast<size_t>(b), i0, i1);
 		}
+		// the motions between rests that no given turn lies in: listed, not silently
+		// passed over
+		size_t mnum = 0;
+		for (size_t d = 0; d < dets.size(); ++d)
+			for (const Motion &m : dets[d].motions) {
+				++mnum;
+				if (std::find(with_turn.begin(), with_turn.end(), &m) !=
+				    with_turn.end())
+					continue;
+				res.not_used.push_back("motion " + std::to_string(mnum) + " (" +
+				                       fmt(dets[d].intervals[m.from].t1, 1) + "-" +
+				                       fmt(dets[d].intervals[m.to].t0, 1) +
+				                       " s): no turn of --turns in it");
+			}
 	} else {
 		size_t mnum = 0;
 		for (size_t d = 0; d < dets.size(); ++d)

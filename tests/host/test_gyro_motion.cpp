@@ -321,8 +321,11 @@ TEST(GyroTurns, TurnsGivenByTimeRecoverTheTruth)
 	const MotionCalResult r = calibrate_gyro_motions({S.det}, S.acc, o);
 	EXPECT_TRUE(r.converged);
 	EXPECT_EQ(r.used.size(), 12u);
-	// the moves between the poses are no turns: not listed
-	EXPECT_TRUE(r.not_used.empty()) << r.not_used[0];
+	// the moves between the poses are no turns: listed as not used, none of the turns
+	EXPECT_FALSE(r.not_used.empty());
+	for (const std::string &s : r.not_used)
+		EXPECT_NE(s.find("no turn of --turns in it"), std::string::npos) << s;
+	std::printf("%zu motions without a given turn\n", r.not_used.size());
 	expect_truth(r, motion_truth(*sc, true));
 	// the same turns as the ones found between the rests, integrated over 0.4 s less of
 	// their still ends (another draw of those samples' noise): the same fit within
