@@ -61,6 +61,25 @@ GSensitivity parse_g_sensitivity(const std::string &s)
 	throw UsageError("--gyro-g-sensitivity must be auto, on or off (got '" + s + "')");
 }
 
+Eigen::Vector3d wander_mean_covariance(const TriadNoise &t, const std::pair<double, double> &x,
+                                       const std::pair<double, double> &y)
+{
+	Eigen::Vector3d c;
+	for (int a = 0; a < 3; ++a) {
+		AxisNoise ax = t.axis[a];
+		const double rw = ax.has_random_walk() ? ax.random_walk : 0.0;
+		ax.white = ax.random_walk = NAN;
+		if (x == y)
+			c[a] = dwell_mean_variance(ax, x.first, x.second) +
+			       rw * rw * (x.second - x.first) / 3.0;
+		else if (x.second <= y.first)
+			c[a] = dwell_mean_covariance(ax, x.first, x.second, y.first, y.second);
+		else
+			c[a] = dwell_mean_covariance(ax, y.first, y.second, x.first, x.second);
+	}
+	return c;
+}
+
 namespace
 {
 
@@ -121,6 +140,7 @@ Eigen::Matrix<double, 3, 2> tangent_basis(const Vector3d &u)
 struct Rest {
 	Vector3d f, u, g; // calibrated accelerometer mean, its direction, gyro mean
 	Matrix3d cov_u, gcov;
+	Matrix3d du_dl; // the direction's derivative by the raw accelerometer mean
 	Mat39 du_dpa, df_dpa;
 	double t0 = 0, t1 = 0;
 	double q = 0; // angle variance rate of the gyro's white noise, rad^2/s (per axis)
@@ -154,7 +174,8 @@ void calibrated_direction(const Vec9 &pa, const Vector3d &l, const Matrix3d &lco
 	const double n = r.f.norm();
 	r.u = r.f / n;
 	const Matrix3d P = (Matrix3d::Identity() - r.u * r.u.transpose()) / n;
-	r.cov_u = P * Mi * lcov * Mi.transpose() * P.transpose();
+	r.du_dl = P * Mi;
+	r.cov_u = r.du_dl * lcov * r.du_dl.transpose();
 	r.df_dpa.leftCols<3>() = -Mi;
 	// the accelerometer's M entries: sx, sy, sz, theta_yz, theta_zx, theta_zy
 	for (int j = 0; j < 6; ++j) {
@@ -165,6 +186,14 @@ void calibrated_direction(const Vec9 &pa, const Vector3d &l, const Matrix3d &lco
 	r.du_dpa = P * r.df_dpa;
 }
 
+bool wanders(const TriadNoise &t)
+{
+	for (const AxisNoise &a : t.axis)
+		if (a.has_bias() || a.has_random_walk())
+			return true;
+	return false;
+}
+
 struct Problem {
 	explicit Problem(const MotionCalOptions &opt) : o(opt)
 	{
@@ -172,6 +201,9 @@ struct Problem {
 	const MotionCalOptions &o;
 	Vec9 pa = Vec9::Zero();
 	Mat9 cov_a = Mat9::Zero();
+	// The accelerometer's bias wander (its input unit): it tilts every rest's up direction,
+	// correlated over the session, and a turn's or a motion's residual with it.
+	std::optional<TriadNoise> accel_wander;
 	std::vector<Rest> rests;
 	std::vector<MotionRef> motions;
 	std::vector<Link> links;
@@ -338,29 +370,11 @@ struct Problem {
 				T.col(kMotionParams + q) = (-ur) * (mf[q % 3] * Ki.col(q / 3));
 	}
 
-	// The covariance of the wander's means over two spans of time, per gyro axis (the
-	// white noise is in the blocks' own covariance): the Gauss-Markov bias correlated
-	// as it is; of the random walk only its part within a span, on the diagonal (what
-	// it accumulated before is common to the neighbouring spans, as the bias is).
+	// The covariance of the gyro's wander means over two spans of time, per axis.
 	Vector3d wander_cov(const std::pair<double, double> &x,
 	                    const std::pair<double, double> &y) const
 	{
-		Vector3d c;
-		for (int a = 0; a < 3; ++a) {
-			AxisNoise ax = o.wander->axis[a];
-			const double rw = ax.has_random_walk() ? ax.random_walk : 0.0;
-			ax.white = ax.random_walk = NAN;
-			if (x == y)
-				c[a] = dwell_mean_variance(ax, x.first, x.second) +
-				       rw * rw * (x.second - x.first) / 3.0;
-			else if (x.second <= y.first)
-				c[a] =
-				    dwell_mean_covariance(ax, x.first, x.second, y.first, y.second);
-			else
-				c[a] =
-				    dwell_mean_covariance(ax, y.first, y.second, x.first, x.second);
-		}
-		return c;
+		return wander_mean_covariance(*o.wander, x, y);
 	}
 
 	// The residuals, their Jacobian and covariance, then whitened together: a rest's
@@ -462,6 +476,26 @@ struct Problem {
 				for (const auto &[bj, Dj] : seen[k])
 					cov.block(bi->row, bj->row, bi->len, bj->len) +=
 					    *Di * rests[k].cov_u * Dj->transpose();
+		// the accelerometer's wander: the rests' directions correlated, through every
+		// block that sees them (a face's turns see its rests' tilts, and an up and a
+		// down face's turns see them with opposite signs, so the wander between the
+		// two does not cancel as the accelerometer's constant bias does)
+		if (accel_wander)
+			for (size_t k = 0; k < rests.size(); ++k)
+				for (size_t j = 0; j < rests.size(); ++j) {
+					if (seen[k].empty() || seen[j].empty())
+						continue;
+					const Vector3d c = wander_mean_covariance(
+					    *accel_wander, {rests[k].t0, rests[k].t1},
+					    {rests[j].t0, rests[j].t1});
+					const Matrix3d U = rests[k].du_dl * c.asDiagonal() *
+					                   rests[j].du_dl.transpose();
+					for (const auto &[bi, Di] : seen[k])
+						for (const auto &[bj, Dj] : seen[j])
+							cov.block(bi->row, bj->row, bi->len,
+							          bj->len) +=
+							    *Di * U * Dj->transpose();
+				}
 		// the bias wander: a block moves by minus its bias derivative times the
 		// wander's mean over its span
 		if (o.wander)
@@ -647,6 +681,8 @@ MotionCalResult calibrate_gyro_motions(const std::vector<Detection> &dets,
 	Problem P(o);
 	P.pa = accel.fit.p;
 	P.cov_a = accel.fit.cov;
+	if (wanders(accel.wander))
+		P.accel_wander = accel.wander;
 	P.ur = o.unit == GyroUnit::DPS ? MPCAL_DEG2RAD : 1.0;
 	if (o.latitude_deg)
 		P.earth_up =

@@ -21,6 +21,7 @@
 #include <array>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace mpcal
@@ -40,6 +41,15 @@ extern const std::array<const char *, kMotionParamsG> kMotionParamNames;
 
 // K of the parameters (the first twelve of p).
 Eigen::Matrix3d motion_gyro_matrix(const Eigen::VectorXd &p);
+
+// The covariance of a triad's bias wander means over two spans of time [first, second]
+// (seconds, disjoint or the same), per axis, as the fit's weights take it: the
+// Gauss-Markov bias correlated as it is; of the random walk only its part within a
+// span, on the diagonal (what it accumulated before is common to the neighbouring
+// spans, as the bias is). The gyro's enters the rests' and the motions' rows, the
+// accelerometer's the rests' up directions.
+Eigen::Vector3d wander_mean_covariance(const TriadNoise &t, const std::pair<double, double> &x,
+                                       const std::pair<double, double> &y);
 
 // A turn given by time: [t0, t1] seconds on the time axis of input number input
 // (0-based in the detections), lying between two rests.

@@ -375,3 +375,64 @@ TEST(GyroTurns, ATurnGivenByTimeMustLieBetweenTwoRests)
 	m = turn_interval_error("turn z 360 4\n", {0, -3.9, -0.1});
 	EXPECT_NE(m.find("does not lie between two rests"), std::string::npos) << m;
 }
+
+// The wander's covariance the fit weights with, against the process it models: a
+// first-order Gauss-Markov bias stepped as the emulator steps it (the gaps between the
+// spans in one exact step), its means over a 6 s rest, a 4 s turn 1 s after it and a
+// rest 60 s later (correlations 0.96 to 0.5).
+TEST(GyroWander, MeanCovarianceMatchesASimulatedGaussMarkovBias)
+{
+	const double sigma = 0.015, tau = 100, ts = 0.02;
+	TriadNoise t;
+	for (AxisNoise &a : t.axis) {
+		a.bias_sigma = sigma;
+		a.bias_tau_s = tau;
+	}
+	const std::pair<double, double> rest = {0, 6}, turn = {7, 11}, later = {71, 77};
+	const double phi = std::exp(-ts / tau), q = sigma * std::sqrt(1 - phi * phi);
+	std::mt19937_64 rng(11);
+	std::normal_distribution<double> gauss;
+	const int runs = 20000;
+	double s_rr = 0, s_tt = 0, s_rt = 0, s_rl = 0;
+	// the mean of the bias over [t0, t1] stepped from t0, the bias left at t1
+	const auto mean_over = [&](double &b, double t0, double t1) {
+		double m = 0;
+		int n = 0;
+		for (double ti = t0; ti <= t1 + 1e-9; ti += ts) {
+			m += b;
+			++n;
+			b = phi * b + q * gauss(rng);
+		}
+		return m / n;
+	};
+	// the bias after a gap of g seconds, in one step
+	const auto jump = [&](double &b, double g) {
+		const double f = std::exp(-g / tau);
+		b = f * b + sigma * std::sqrt(1 - f * f) * gauss(rng);
+	};
+	for (int k = 0; k < runs; ++k) {
+		double b = sigma * gauss(rng);
+		const double m_r = mean_over(b, rest.first, rest.second);
+		jump(b, turn.first - rest.second - ts);
+		const double m_t = mean_over(b, turn.first, turn.second);
+		jump(b, later.first - turn.second - ts);
+		const double m_l = mean_over(b, later.first, later.second);
+		s_rr += m_r * m_r;
+		s_tt += m_t * m_t;
+		s_rt += m_r * m_t;
+		s_rl += m_r * m_l;
+	}
+	// the estimates' relative standard deviations are 1 % (variances) to 1.6 %
+	const auto near = [](double simulated, double model) {
+		EXPECT_NEAR(simulated / model, 1.0, 0.05) << simulated << " vs " << model;
+	};
+	for (int a = 0; a < 3; ++a) {
+		near(s_rr / runs, wander_mean_covariance(t, rest, rest)[a]);
+		near(s_tt / runs, wander_mean_covariance(t, turn, turn)[a]);
+		near(s_rt / runs, wander_mean_covariance(t, rest, turn)[a]);
+		near(s_rt / runs, wander_mean_covariance(t, turn, rest)[a]);
+		near(s_rl / runs, wander_mean_covariance(t, rest, later)[a]);
+	}
+	// without a wander nothing correlates
+	EXPECT_EQ(wander_mean_covariance(TriadNoise{}, rest, turn).norm(), 0.0);
+}
