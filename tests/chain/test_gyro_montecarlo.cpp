@@ -11,10 +11,14 @@
 // linked rests), their Jacobians by central differences at the truth in the parameters
 // (the gyro's 21, the Earth rate's two, the accelerometer's nine) and in every noise
 // source (each rest's accelerometer and gyro means, each motion's integrated white gyro
-// noise), the sources' variances the emulator's configured noise densities over the
-// rests' and motions' durations. The residuals' covariance is the noise's carried
-// through that Jacobian, with every correlation (a rest's direction in both of its
-// motions and in the accelerometer's fit). mpcal fits in two steps, the accelerometer
+// noise and, with the bias instability, each motion's mean gyro bias wander), the
+// sources' covariance the emulator's configured noise: the white densities over the
+// rests' and motions' durations, and its first-order Gauss-Markov biases (sigma, tau)
+// correlating the means of the rests and motions over the session, the accelerometer's
+// over the rests (it tilts their up directions), the gyro's over the rests and motions.
+// The residuals' covariance is the noise's carried through that Jacobian, with every
+// correlation (a rest's direction in both of its motions and in the accelerometer's
+// fit). mpcal fits in two steps, the accelerometer
 // and then the gyro with its result, so the bound checked is that of the best two-step
 // estimator: each step weighted by its rows' exact covariance, its error linear in the
 // noise sources, the accelerometer's error carried into the gyro's; the joint problem's
@@ -23,15 +27,15 @@
 // motions would also refine the accelerometer's angles). Both are averaged over the
 // seeds.
 //
-// Over 200 seeds, with the emulated unit's bias instability off: every parameter's RMS
-// error within 1.2 times its bound; the 95 % interval from the fit's reported sigma
-// covers the truth in 93-97 % of the cases pooled over the parameters, and per
-// parameter in 177-199 of 200 seeds (coverage_band). MPCAL_MC_SEEDS sets fewer seeds
-// (no checks then); MPCAL_MC_BIAS_INSTABILITY=1 keeps the scenario's bias instability
-// (the fits then weight with the data sheet's noise model, as for adisd's streams;
-// printed, not checked: the bound is the white noise's).
+// Over 200 seeds, each scenario with the emulated unit's bias instability off and on
+// (the emulator's default, the data sheet's: the fits then weight with the data sheet's
+// noise model, as for adisd's streams): every parameter's RMS error within 1.2 times its
+// bound; the 95 % interval from the fit's reported sigma covers the truth in 93-97 % of
+// the cases pooled over the parameters, and per parameter in 177-199 of 200 seeds
+// (coverage_band). MPCAL_MC_SEEDS sets fewer seeds (no checks then).
 //
-// Long (labels montecarlo, long): about 1 s per seed, adisd and the bound.
+// Long (labels montecarlo, long): 0.5 s (turns.scn) to 1 s (handheld.scn) per seed,
+// adisd and the bound.
 #include "adisd_monte_carlo.hpp"
 #include "core/calibrate.hpp"
 #include "core/detect.hpp"
@@ -49,6 +53,7 @@
 #include <Eigen/Geometry>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -68,24 +73,23 @@ namespace
 
 const std::string kScn = std::string(MPCAL_SOURCE_DIR) + "/common/scenarios/";
 const int kSeeds = std::getenv("MPCAL_MC_SEEDS") ? std::atoi(std::getenv("MPCAL_MC_SEEDS")) : 200;
-const bool kInstability = std::getenv("MPCAL_MC_BIAS_INSTABILITY") &&
-                          std::string(std::getenv("MPCAL_MC_BIAS_INSTABILITY")) == "1";
 
 std::string work_dir()
 {
 	return testmc::scratch_dir("gyro_mc");
 }
 
-// The shipped scenario, with the bias instability off unless asked for.
-std::string scenario_copy(const std::string &name)
+// The shipped scenario, with its bias instability (the data sheet's, the emulator's
+// default) or with it off.
+std::string scenario_copy(const std::string &name, bool wander)
 {
 	std::ifstream in(kScn + name);
 	std::stringstream text;
 	text << in.rdbuf();
-	const std::string path = work_dir() + "/mc_" + name;
+	const std::string path = work_dir() + (wander ? "/mc_wander_" : "/mc_") + name;
 	std::ofstream out(path);
 	out << text.str();
-	if (!kInstability)
+	if (!wander)
 		out << "gyro bias_instability 0 100\naccel bias_instability 0 100\n";
 	return path;
 }
@@ -130,8 +134,8 @@ Matrix3d gyro_k(const VectorXd &p)
 // The bound's model of one session, re-implemented: its rests, motions and turns.
 struct BoundModel {
 	struct Rest {
-		Vector3d acc, gyr; // means, series unit
-		double T = 0;      // s
+		Vector3d acc, gyr;     // means, series unit
+		double t0 = 0, t1 = 0; // s
 		Matrix3d C0 = Matrix3d::Identity();
 	};
 	struct Move {
@@ -142,6 +146,8 @@ struct BoundModel {
 	bool turns = false;
 	double g = 1, turn = 2 * M_PI, earth_up = 0; // g, rad, deg/s
 	double gyro_density = 0, accel_density = 0;  // deg/s/sqrt(Hz), g/sqrt(Hz)
+	// the emulator's first-order Gauss-Markov biases: sigma (deg/s, g), tau (s)
+	double gyro_wander = 0, accel_wander = 0, gyro_tau = 1, accel_tau = 1;
 	std::vector<Rest> rests;
 	std::vector<Move> moves; // the residuals' motions or turns
 	std::vector<Move> links; // every motion: the chain's attitudes
@@ -183,28 +189,83 @@ struct BoundModel {
 	}
 
 	// The noise sources: per rest its accelerometer and gyro means, per motion its
-	// integrated white gyro noise (rad, an isotropic rotation of the start frame).
+	// integrated white gyro noise (rad, an isotropic rotation of the start frame), then
+	// with the gyro's wander, per motion its mean over the motion (deg/s, in the body
+	// frame).
 	int sources() const
 	{
-		return 6 * static_cast<int>(rests.size()) + 3 * static_cast<int>(moves.size());
+		return 6 * static_cast<int>(rests.size()) +
+		       (gyro_wander > 0 ? 6 : 3) * static_cast<int>(moves.size());
 	}
-	VectorXd source_variances() const
+	int wander_source(size_t move) const
 	{
-		VectorXd v(sources());
+		return 6 * static_cast<int>(rests.size()) + 3 * static_cast<int>(moves.size()) +
+		       3 * static_cast<int>(move);
+	}
+	static std::pair<double, double> span(const Move &mv)
+	{
+		return {mv.m->samples.front().t, mv.m->samples.back().t};
+	}
+	// The covariance of a Gauss-Markov process's (sigma, tau) means over two disjoint
+	// spans or one: (1 / T1 T2) int int sigma^2 exp(-|s - t| / tau) ds dt.
+	static double gauss_markov_means(double sigma, double tau, std::pair<double, double> x,
+	                                 std::pair<double, double> y)
+	{
+		if (!(sigma > 0))
+			return 0;
+		const double tx = x.second - x.first, ty = y.second - y.first;
+		if (x == y) {
+			const double a = tx / tau;
+			return sigma * sigma * 2 / (a * a) * (a - 1 + std::exp(-a));
+		}
+		if (y.first < x.first)
+			std::swap(x, y);
+		const double gap = std::max(0.0, y.first - x.second);
+		return sigma * sigma * tau * tau / (tx * ty) * std::exp(-gap / tau) *
+		       (1 - std::exp(-tx / tau)) * (1 - std::exp(-ty / tau));
+	}
+	MatrixXd source_covariance() const
+	{
+		const int ns = sources();
+		MatrixXd c = MatrixXd::Zero(ns, ns);
 		int k = 0;
 		for (const Rest &R : rests) {
 			// a white density N (one-sided) gives a mean over T the variance N^2 / 2T
-			v.segment<3>(k).setConstant(accel_density * accel_density / (2 * R.T));
-			v.segment<3>(k + 3).setConstant(gyro_density * gyro_density / (2 * R.T));
+			const double T = R.t1 - R.t0;
+			c.diagonal().segment<3>(k).setConstant(accel_density * accel_density /
+			                                       (2 * T));
+			c.diagonal().segment<3>(k + 3).setConstant(gyro_density * gyro_density /
+			                                           (2 * T));
 			k += 6;
 		}
 		for (const Move &mv : moves) {
 			const double T = mv.m->samples.back().t - mv.m->samples.front().t;
-			v.segment<3>(k).setConstant(std::pow(gyro_density * MPCAL_DEG2RAD, 2) * T /
-			                            2);
+			c.diagonal().segment<3>(k).setConstant(
+			    std::pow(gyro_density * MPCAL_DEG2RAD, 2) * T / 2);
 			k += 3;
 		}
-		return v;
+		// the wander: the accelerometer's over the rests, the gyro's over the rests
+		// and the motions, each axis its own process
+		std::vector<std::pair<int, std::pair<double, double>>> gyro_sites, accel_sites;
+		for (size_t r = 0; r < rests.size(); ++r) {
+			accel_sites.push_back(
+			    {6 * static_cast<int>(r), {rests[r].t0, rests[r].t1}});
+			gyro_sites.push_back(
+			    {6 * static_cast<int>(r) + 3, {rests[r].t0, rests[r].t1}});
+		}
+		if (gyro_wander > 0)
+			for (size_t j = 0; j < moves.size(); ++j)
+				gyro_sites.push_back({wander_source(j), span(moves[j])});
+		const auto add = [&](const auto &sites, double sigma, double tau) {
+			for (const auto &[i, x] : sites)
+				for (const auto &[j, y] : sites)
+					for (int a = 0; a < 3; ++a)
+						c(i + a, j + a) +=
+						    gauss_markov_means(sigma, tau, x, y);
+		};
+		add(accel_sites, accel_wander, accel_tau);
+		add(gyro_sites, gyro_wander, gyro_tau);
+		return c;
 	}
 
 	// The residuals at the parameters th with the noise sources moved by e (the motion
@@ -241,14 +302,24 @@ struct BoundModel {
 			const Move &mv = moves[j];
 			const Vector3d d =
 			    e.segment<3>(6 * static_cast<int>(nr) + 3 * static_cast<int>(j));
+			// the wander's bias over the motion, rad/s in the body frame
+			const Vector3d w =
+			    gyro_wander > 0
+			        ? Vector3d(K.inverse() * e.segment<3>(wander_source(j)) *
+			                   MPCAL_DEG2RAD)
+			        : Vector3d::Zero();
 			if (turns) {
 				const Vector3d earth =
 				    MPCAL_DEG2RAD * (earth_up * I[j].T * u[mv.a] +
 				                     I[j].Mh * rests[mv.a].C0.transpose() * E0 * h);
-				r.segment<3>(row) = I[j].phi + d - turn * mv.sign * u[mv.a] - earth;
+				r.segment<3>(row) =
+				    I[j].phi + d + w * I[j].T - turn * mv.sign * u[mv.a] - earth;
 				row += 3;
 			} else {
-				const Vector3d v = (rotation(d) * I[j].C).transpose() * u[mv.a];
+				// a rate fixed in the body turns the start frame by Mh^T times it
+				const Vector3d v =
+				    (rotation(d + I[j].Mh.transpose() * w) * I[j].C).transpose() *
+				    u[mv.a];
 				r.segment<2>(row) =
 				    across(rests[mv.b].acc.normalized()).transpose() *
 				    (v - u[mv.b]);
@@ -290,15 +361,15 @@ struct BoundModel {
 			    (residuals(tp, integrals(tp), e0) - residuals(tm, integrals(tm), e0)) /
 			    (2 * step[k]);
 		}
-		const VectorXd var = source_variances();
+		const MatrixXd var = source_covariance();
 		for (int k = 0; k < sources(); ++k) {
 			VectorXd ep = e0, em = e0;
-			const double s = std::sqrt(var[k]);
+			const double s = std::sqrt(var(k, k));
 			ep[k] = s;
 			em[k] = -s;
 			D.col(k) = (residuals(th, I0, ep) - residuals(th, I0, em)) / (2 * s);
 		}
-		const MatrixXd cov_r = D * var.asDiagonal() * D.transpose();
+		const MatrixXd cov_r = D * var * D.transpose();
 		const Eigen::LLT<MatrixXd> llt(cov_r);
 		const MatrixXd W = llt.matrixL().solve(J);
 		const MatrixXd F = W.transpose() * W;
@@ -318,7 +389,7 @@ struct BoundModel {
 				Y.row(static_cast<int>(i)) = X.row(idx[i]);
 			return Y;
 		};
-		const MatrixXd Sd = var.cwiseSqrt().asDiagonal();
+		const MatrixXd Sd = Eigen::LLT<MatrixXd>(var).matrixL();
 		const MatrixXd Da = pick(D, ra) * Sd, Dg = pick(D, rg) * Sd; // unit noise
 		const MatrixXd Jaa = pick(J, ra).rightCols(kAccel);
 		const MatrixXd Jgg = pick(J, rg).leftCols(kGyro + kEarth),
@@ -343,13 +414,17 @@ BoundModel bound_model(const Detection &det, const emu::Scenario &sc, GyroMethod
 	    MPCAL_EARTH_RATE_RADPS * std::sin(sc->latitude_deg * MPCAL_DEG2RAD) / MPCAL_DEG2RAD;
 	M.gyro_density = sc->gyro_noise.density;
 	M.accel_density = sc->accel_noise.density;
+	M.gyro_wander = sc->gyro_noise.bias_instability;
+	M.gyro_tau = sc->gyro_noise.bias_tau_s;
+	M.accel_wander = sc->accel_noise.bias_instability;
+	M.accel_tau = sc->accel_noise.bias_tau_s;
 	std::vector<long> rest_of(det.intervals.size(), -1);
 	for (size_t i = 0; i < det.intervals.size(); ++i) {
 		const Interval &iv = det.intervals[i];
 		if (!iv.kept || iv.kind != IntervalKind::Static)
 			continue;
 		rest_of[i] = static_cast<long>(M.rests.size());
-		M.rests.push_back({iv.acc_mean, iv.gyr_mean, iv.t1 - iv.t0, Matrix3d::Identity()});
+		M.rests.push_back({iv.acc_mean, iv.gyr_mean, iv.t0, iv.t1, Matrix3d::Identity()});
 	}
 	Vector3d b0 = Vector3d::Zero();
 	for (const auto &R : M.rests)
@@ -383,9 +458,9 @@ BoundModel bound_model(const Detection &det, const emu::Scenario &sc, GyroMethod
 
 // What `mpcal fit` gives the fits for an ADIS16350 stream when the bias instability is
 // on: the data sheet's bias wander.
-std::optional<NoiseModel> data_sheet_noise()
+std::optional<NoiseModel> data_sheet_noise(bool wander)
 {
-	if (!kInstability)
+	if (!wander)
 		return std::nullopt;
 	return adis16350_datasheet_noise(AccelUnit::G, GyroUnit::DPS);
 }
@@ -412,10 +487,13 @@ std::pair<int, int> coverage_band(int seeds)
 	return {lo, hi};
 }
 
-void gyro_monte_carlo(const std::string &name, GyroMethod method, size_t min_used)
+void gyro_monte_carlo(const std::string &name, GyroMethod method, size_t min_used, bool wander)
 {
-	const std::string scenario = scenario_copy(name);
+	const std::string scenario = scenario_copy(name, wander);
 	const emu::Scenario sc = emu::load(scenario);
+	// the bound models the white noise and the Gauss-Markov bias, no random walk
+	ASSERT_EQ(sc->gyro_noise.random_walk, 0.0);
+	ASSERT_EQ(sc->accel_noise.random_walk, 0.0);
 	VectorXd truth = VectorXd::Zero(BoundModel::kTheta);
 	truth.head<9>() = emu::gyro_truth(*sc);
 	for (int k = 0; k < 9; ++k)
@@ -431,7 +509,7 @@ void gyro_monte_carlo(const std::string &name, GyroMethod method, size_t min_use
 	VectorXd sq = VectorXd::Zero(n), crb = VectorXd::Zero(n), crb_joint = VectorXd::Zero(n),
 	         mean = VectorXd::Zero(n);
 	std::vector<int> inside(n, 0);
-	const std::optional<NoiseModel> sheet = data_sheet_noise();
+	const std::optional<NoiseModel> sheet = data_sheet_noise(wander);
 	for (int seed = 1; seed <= kSeeds; ++seed) {
 		const Series s = through_adisd(scenario, seed);
 		DetectOptions d;
@@ -476,7 +554,7 @@ void gyro_monte_carlo(const std::string &name, GyroMethod method, size_t min_use
 		pooled += c;
 	const double coverage = static_cast<double>(pooled) / (static_cast<double>(n) * kSeeds);
 	std::printf("%s, %d seeds%s: 95 %% coverage %.4f pooled over %d parameters\n", name.c_str(),
-	            kSeeds, kInstability ? ", bias instability on" : "", coverage, n);
+	            kSeeds, wander ? ", bias instability on" : "", coverage, n);
 	const std::pair<int, int> band = coverage_band(kSeeds);
 	std::printf("  per parameter: %d to %d of %d seeds inside\n", band.first, band.second,
 	            kSeeds);
@@ -490,13 +568,13 @@ void gyro_monte_carlo(const std::string &name, GyroMethod method, size_t min_use
 		std::printf("  %-10s %11.4g %11.4g %7.3f %+10.3f %9.3f %11.4g %5.3f\n", pname, rms,
 		            bound, rms / bound, mean[k] / kSeeds / bound, cov_k, joint_bound,
 		            rms / joint_bound);
-		if (kSeeds >= 200 && !kInstability) {
+		if (kSeeds >= 200) {
 			EXPECT_LE(rms, 1.2 * bound) << pname;
 			EXPECT_GE(inside[static_cast<size_t>(k)], band.first) << pname;
 			EXPECT_LE(inside[static_cast<size_t>(k)], band.second) << pname;
 		}
 	}
-	if (kSeeds >= 200 && !kInstability) {
+	if (kSeeds >= 200) {
 		EXPECT_GE(coverage, 0.93);
 		EXPECT_LE(coverage, 0.97);
 	}
@@ -506,10 +584,20 @@ void gyro_monte_carlo(const std::string &name, GyroMethod method, size_t min_use
 
 TEST(GyroMonteCarlo, HandHeldMotionsThroughAdisdCoverAndReachTheBound)
 {
-	gyro_monte_carlo("handheld.scn", GyroMethod::Poses, 38);
+	gyro_monte_carlo("handheld.scn", GyroMethod::Poses, 38, false);
 }
 
 TEST(GyroMonteCarlo, KnownAngleTurnsThroughAdisdCoverAndReachTheBound)
 {
-	gyro_monte_carlo("turns.scn", GyroMethod::Turns, 12);
+	gyro_monte_carlo("turns.scn", GyroMethod::Turns, 12, false);
+}
+
+TEST(GyroMonteCarlo, HandHeldMotionsUnderBiasInstabilityCoverAndReachTheBound)
+{
+	gyro_monte_carlo("handheld.scn", GyroMethod::Poses, 38, true);
+}
+
+TEST(GyroMonteCarlo, KnownAngleTurnsUnderBiasInstabilityCoverAndReachTheBound)
+{
+	gyro_monte_carlo("turns.scn", GyroMethod::Turns, 12, true);
 }
