@@ -32,7 +32,8 @@
 // noise model, as for adisd's streams): every parameter's RMS error within 1.2 times its
 // bound; the 95 % interval from the fit's reported sigma covers the truth in 93-97 % of
 // the cases pooled over the parameters, and per parameter in 177-199 of 200 seeds
-// (coverage_band). MPCAL_MC_SEEDS sets fewer seeds (no checks then).
+// (coverage_band). MPCAL_MC_SEEDS sets fewer seeds (no checks then), MPCAL_MC_FIRST_SEED
+// the first (1).
 //
 // Long (labels montecarlo, long): 0.5 s (turns.scn) to 1 s (handheld.scn) per seed,
 // adisd and the bound.
@@ -73,6 +74,8 @@ namespace
 
 const std::string kScn = std::string(MPCAL_SOURCE_DIR) + "/common/scenarios/";
 const int kSeeds = std::getenv("MPCAL_MC_SEEDS") ? std::atoi(std::getenv("MPCAL_MC_SEEDS")) : 200;
+const int kFirstSeed =
+    std::getenv("MPCAL_MC_FIRST_SEED") ? std::atoi(std::getenv("MPCAL_MC_FIRST_SEED")) : 1;
 
 std::string work_dir()
 {
@@ -507,10 +510,10 @@ void gyro_monte_carlo(const std::string &name, GyroMethod method, size_t min_use
 	const double g = sc->gravity_mps2 / MPCAL_STANDARD_GRAVITY_MPS2;
 	const int n = kMotionParamsG;
 	VectorXd sq = VectorXd::Zero(n), crb = VectorXd::Zero(n), crb_joint = VectorXd::Zero(n),
-	         mean = VectorXd::Zero(n);
+	         mean = VectorXd::Zero(n), reported = VectorXd::Zero(n);
 	std::vector<int> inside(n, 0);
 	const std::optional<NoiseModel> sheet = data_sheet_noise(wander);
-	for (int seed = 1; seed <= kSeeds; ++seed) {
+	for (int seed = kFirstSeed; seed < kFirstSeed + kSeeds; ++seed) {
 		const Series s = through_adisd(scenario, seed);
 		DetectOptions d;
 		d.keep_motions = true;
@@ -542,6 +545,7 @@ void gyro_monte_carlo(const std::string &name, GyroMethod method, size_t min_use
 			mean[k] += e;
 			crb[k] += B(k, k);
 			crb_joint[k] += joint(k, k);
+			reported[k] += r.sigma[k] * r.sigma[k];
 			inside[static_cast<size_t>(k)] += std::fabs(e) <= 1.959964 * r.sigma[k];
 			if (std::fabs(e) > 3.5 * r.sigma[k]) // 1 in 2000 for a normal error
 				std::printf("  seed %d: %s off by %.1f sigma\n", seed,
@@ -553,20 +557,24 @@ void gyro_monte_carlo(const std::string &name, GyroMethod method, size_t min_use
 	for (int c : inside)
 		pooled += c;
 	const double coverage = static_cast<double>(pooled) / (static_cast<double>(n) * kSeeds);
-	std::printf("%s, %d seeds%s: 95 %% coverage %.4f pooled over %d parameters\n", name.c_str(),
-	            kSeeds, wander ? ", bias instability on" : "", coverage, n);
+	std::printf("%s, %d seeds from %d%s: 95 %% coverage %.4f pooled over %d parameters\n",
+	            name.c_str(), kSeeds, kFirstSeed, wander ? ", bias instability on" : "",
+	            coverage, n);
 	const std::pair<int, int> band = coverage_band(kSeeds);
 	std::printf("  per parameter: %d to %d of %d seeds inside\n", band.first, band.second,
 	            kSeeds);
+	// sigma/bound: the fit's reported sigma (RMS over the seeds) against the bound, so
+	// that an estimator worse than the bound and a sigma too small tell apart
 	std::printf("  parameter    RMS error       bound   ratio  mean/bound  coverage  "
-	            "joint CRB ratio\n");
+	            "sigma/bound  joint CRB ratio\n");
 	for (int k = 0; k < n; ++k) {
 		const double rms = std::sqrt(sq[k] / kSeeds), bound = std::sqrt(crb[k] / kSeeds);
 		const double cov_k = static_cast<double>(inside[static_cast<size_t>(k)]) / kSeeds;
 		const char *pname = kMotionParamNames[static_cast<size_t>(k)];
 		const double joint_bound = std::sqrt(crb_joint[k] / kSeeds);
-		std::printf("  %-10s %11.4g %11.4g %7.3f %+10.3f %9.3f %11.4g %5.3f\n", pname, rms,
-		            bound, rms / bound, mean[k] / kSeeds / bound, cov_k, joint_bound,
+		std::printf("  %-10s %11.4g %11.4g %7.3f %+10.3f %9.3f %12.3f %11.4g %5.3f\n",
+		            pname, rms, bound, rms / bound, mean[k] / kSeeds / bound, cov_k,
+		            std::sqrt(reported[k] / kSeeds) / bound, joint_bound,
 		            rms / joint_bound);
 		if (kSeeds >= 200) {
 			EXPECT_LE(rms, 1.2 * bound) << pname;
