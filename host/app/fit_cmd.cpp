@@ -875,7 +875,7 @@ int run_fit(FitArgs &a)
 				to.wander = temp_wander.accel.wander;
 				tm.accel = fit_temperature_model(acc.obs, to, acc.fit.p);
 				print_temperature_fit(o, *tm.accel, unit);
-				fold_accel_temperature(L.dets, acc, *tm.accel);
+				fold_accel_temperature(L.dets, acc, *tm.accel, to.wander);
 			}
 			if (tm.order && (a.gyro || a.gyro_only) && L.series[0].has_gyro()) {
 				const double earth =

@@ -29,7 +29,7 @@ template <class F> void for_motion_samples(Detection &det, F &&f)
 } // namespace
 
 void fold_accel_temperature(std::vector<Detection> &dets, AccelCalResult &acc,
-                            const TempFitResult &t)
+                            const TempFitResult &t, const std::optional<TriadNoise> &wander)
 {
 	const Vec9 p0 = t.constant();
 	const auto fold = [&](const Eigen::Vector3d &l, double T) {
@@ -51,6 +51,7 @@ void fold_accel_temperature(std::vector<Detection> &dets, AccelCalResult &acc,
 	acc.fit.cov = t.cov.topLeftCorner<9, 9>();
 	acc.fit.sigma = t.sigma.head<9>();
 	acc.fit.sigma_jackknife = t.sigma_jackknife.head<9>();
+	acc.wander = wander ? *wander : TriadNoise{};
 }
 
 void compensate_gyro_temperature(std::vector<Detection> &dets, const GyroTempResult &g)

@@ -11,6 +11,7 @@
 #include "core/temperature.hpp"
 
 #include <Eigen/Core>
+#include <optional>
 #include <vector>
 
 namespace mpcal
@@ -19,8 +20,11 @@ namespace mpcal
 // Every pose mean and motion sample moved to what it would read at the reference
 // temperature, l' = M0 f + b0 with f calibrated at its own temperature; acc's
 // observations too, and its parameters, covariance and sigmas those at the reference.
+// acc's bias wander becomes the one the temperature fit was made with (none when it had
+// none): a wander the constant fit estimated from its residuals is mostly the
+// temperature's drift, and would tilt the gyro fits' up directions by that much.
 void fold_accel_temperature(std::vector<Detection> &dets, AccelCalResult &acc,
-                            const TempFitResult &t);
+                            const TempFitResult &t, const std::optional<TriadNoise> &wander);
 
 // The gyro bias's change from the reference taken out of the rests' means and the
 // motions' samples.

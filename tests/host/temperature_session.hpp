@@ -55,7 +55,7 @@ inline Result run(const adis_emu_scenario &sc, uint64_t seed, int order,
 	to.jackknife = motion_options.jackknife;
 	r.accel_temp = fit_temperature_model(r.acc.obs, to, r.acc.fit.p);
 	std::vector<Detection> dets{r.det};
-	fold_accel_temperature(dets, r.acc, r.accel_temp);
+	fold_accel_temperature(dets, r.acc, r.accel_temp, to.wander);
 	std::vector<Eigen::Vector3d> rest_f;
 	const std::vector<Observation> rests = gyro_rests(dets, g, rest_f);
 	const double earth_dps = MPCAL_EARTH_RATE_RADPS * 180.0 / M_PI;
