@@ -226,6 +226,20 @@ static unsigned prod_shift(int x)
 	return x < 1 ? 1u : (x > 62 ? 62u : (unsigned)x);
 }
 
+/* round(m * w / 2^s), ties to even, for 1 <= s <= 62 and |m w| < 2^95 (a gain
+ * mantissa times a column entry), as a 128-bit integer: the sum below is at
+ * most 2^95 + 2^62 in magnitude, far from the 128-bit limits. */
+#ifdef MPCAL_FX_NATIVE_I128
+static inline mpcal_fx_n128 gain_prod(int32_t m, int64_t w, unsigned s)
+{
+	const mpcal_fx_n128 p = (mpcal_fx_n128)w * (int64_t)m;
+	/* half - 1 plus the parity bit of the quotient (bit s, in the low word):
+	 * the floor shift then rounds to nearest, ties to even */
+	const uint64_t bias = ((UINT64_C(1) << (s - 1u)) - 1u) + (((uint64_t)p >> s) & 1u);
+	return (p + (mpcal_fx_n128)bias) >> s;
+}
+#endif
+
 /* The covariance step: gains from the predicted acceleration column, the
  * column's measurement update, and the increments of the velocity/position
  * block. Returns whether the column came out unchanged (its fixed point). */
@@ -282,6 +296,11 @@ static int covariance_step(struct kf_fixed *kf, struct kf_fixed_step *st)
 	 * B+ = Phi B Phi^T (exact additions) + the column terms - K w^T; the
 	 * products are below 2^94, every sum is bounded. */
 	const unsigned bv = prod_shift(st->xv), bp = prod_shift(st->xp);
+#ifdef MPCAL_FX_NATIVE_I128
+	st->d_ppp = mpcal_i128_from_native(-gain_prod(st->mp, wp, bp));
+	st->d_ppv = mpcal_i128_from_native((mpcal_fx_n128)wp - gain_prod(st->mp, wv, bp));
+	st->d_pvv = mpcal_i128_from_native((mpcal_fx_n128)pva + wv - gain_prod(st->mv, wv, bv));
+#else
 	st->d_ppp = mpcal_i128_neg(mpcal_i128_rshift_round(mpcal_i128_mul64(st->mp, wp), bp));
 	st->d_ppv = mpcal_i128_add_bounded(
 	    mpcal_i128_from64(wp),
@@ -289,6 +308,7 @@ static int covariance_step(struct kf_fixed *kf, struct kf_fixed_step *st)
 	st->d_pvv = mpcal_i128_add_bounded(
 	    mpcal_i128_add_bounded(mpcal_i128_from64(pva), mpcal_i128_from64(wv)),
 	    mpcal_i128_neg(mpcal_i128_rshift_round(mpcal_i128_mul64(st->mv, wv), bv)));
+#endif
 
 	/* shifts of the state products K y: K_a y to Q24, K_v y to Q4, K_p y to
 	 * units of 2^8, from y in Q5 */

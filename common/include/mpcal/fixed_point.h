@@ -98,6 +98,16 @@ static inline int64_t mpcal_fx_clamp64(int64_t v, int64_t lo, int64_t hi, uint32
 
 static inline int64_t mpcal_fx_add64(int64_t a, int64_t b, uint32_t *sat)
 {
+#if defined(__GNUC__) || defined(__clang__)
+	/* one add and a branch on the overflow flag; the sum overflows only
+	 * towards the sign of b */
+	int64_t r;
+	if (__builtin_add_overflow(a, b, &r)) {
+		mpcal_fx_note_sat(sat);
+		return b > 0 ? INT64_MAX : INT64_MIN;
+	}
+	return r;
+#else
 	if (b > 0 && a > INT64_MAX - b) {
 		mpcal_fx_note_sat(sat);
 		return INT64_MAX;
@@ -107,6 +117,7 @@ static inline int64_t mpcal_fx_add64(int64_t a, int64_t b, uint32_t *sat)
 		return INT64_MIN;
 	}
 	return a + b;
+#endif
 }
 
 static inline int64_t mpcal_fx_sub64(int64_t a, int64_t b, uint32_t *sat)
@@ -587,7 +598,9 @@ static inline struct mpcal_i128 mpcal_i128_sub(struct mpcal_i128 a, struct mpcal
 static inline int32_t mpcal_fx_mant31(int64_t v, unsigned *e)
 {
 	const uint64_t u = (uint64_t)v;
-	const unsigned nb = mpcal_fx_bitlen(u);
+	/* u | 1 has the bit length of u except for u = 0, which returns 0 below
+	 * either way: no zero test */
+	const unsigned nb = mpcal_fx_bitlen(u | 1u);
 	if (nb <= 31u) {
 		*e = 0;
 		return (int32_t)v;
