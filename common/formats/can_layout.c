@@ -21,7 +21,19 @@ void mpcal_can_config_default(struct mpcal_can_config *cfg)
 	cfg->timeref_every = 200;
 }
 
+/* The packers' own copies of the exported checks and conversions, so that
+ * they inline into the per-sample path (an exported function of a
+ * position-independent build may be interposed and is called, never inlined). */
+static inline int config_check(const struct mpcal_can_config *cfg);
+static inline uint8_t status_of(const struct mpcal_sample *s);
+static inline int16_t temp_to_wire(uint16_t raw_word);
+
 int mpcal_can_config_check(const struct mpcal_can_config *cfg)
+{
+	return config_check(cfg);
+}
+
+static inline int config_check(const struct mpcal_can_config *cfg)
 {
 	if (!cfg)
 		return MPCAL_CAN_E_CONFIG;
@@ -56,6 +68,11 @@ const char *mpcal_can_strerror(int err)
 
 uint8_t mpcal_can_status(const struct mpcal_sample *s)
 {
+	return status_of(s);
+}
+
+static inline uint8_t status_of(const struct mpcal_sample *s)
+{
 	return mpcal_can_flags_to_bits(s->flags, mpcal_can_status_map, MPCAL_CAN_STATUS_MAP_N);
 }
 
@@ -86,6 +103,11 @@ int16_t mpcal_can_to_wire(int32_t v, int32_t units_per_bit, bool *sat)
 }
 
 int16_t mpcal_can_temp_to_wire(uint16_t raw_word)
+{
+	return temp_to_wire(raw_word);
+}
+
+static inline int16_t temp_to_wire(uint16_t raw_word)
 {
 	/* 0.01 degC absolute: 2500 + raw * 14.53, rounded half away from zero.
 	 * |raw| <= 2048 keeps this inside int16. */
@@ -135,8 +157,8 @@ static void put_temps(struct mpcal_can_frame *f, size_t off, const struct mpcal_
 {
 	for (size_t i = 0; i < 3; i++) {
 		unsigned idx = (unsigned)MPCAL_RAW_TEMP_X + (unsigned)i;
-		int16_t w = (s->present & MPCAL_P_RAW(idx)) ? mpcal_can_temp_to_wire(s->raw[idx])
-		                                            : MPCAL_CAN_WIRE_NA;
+		int16_t w =
+		    (s->present & MPCAL_P_RAW(idx)) ? temp_to_wire(s->raw[idx]) : MPCAL_CAN_WIRE_NA;
 		mpcal_put_le16s(&f->data[off + 2 * i], w);
 	}
 }
@@ -181,7 +203,7 @@ static void pack_fd(const struct mpcal_sample *s, const struct mpcal_can_config 
 		               (s->present & MPCAL_P_STATUS) ? s->status : 0u);
 		mpcal_put_le16(&f->data[MPCAL_CAN_AT_FD_KF_SAT], s->kf_sat);
 	}
-	uint8_t st = mpcal_can_status(s);
+	uint8_t st = status_of(s);
 	if (sat)
 		st |= MPCAL_CAN_ST_SAT;
 	if (s->flags & (MPCAL_SF_ACCEL_CAL | MPCAL_SF_GYRO_CAL))
@@ -193,7 +215,7 @@ size_t mpcal_can_pack_timeref(uint32_t seq, uint64_t t_ns, uint8_t status,
                               const struct mpcal_can_config *cfg, struct mpcal_can_frame *out,
                               size_t max)
 {
-	if (mpcal_can_config_check(cfg) != 0 || max < 2 || !out)
+	if (config_check(cfg) != 0 || max < 2 || !out)
 		return 0;
 	status &= (uint8_t) ~(MPCAL_CAN_ST_SAT | MPCAL_CAN_ST_CAL);
 	frame_init(&out[0], MPCAL_CAN_ID_TIMEREF, cfg, 8, seq, status);
@@ -220,7 +242,7 @@ static inline void triplet_frame(struct mpcal_can_frame *f, uint32_t base,
 size_t mpcal_can_pack_sample(const struct mpcal_sample *s, const struct mpcal_can_config *cfg,
                              struct mpcal_can_frame *out, size_t max)
 {
-	if (!s || !out || mpcal_can_config_check(cfg) != 0)
+	if (!s || !out || config_check(cfg) != 0)
 		return 0;
 	if (cfg->mode == MPCAL_CAN_FDMODE) {
 		if (max < 1)
@@ -236,7 +258,7 @@ size_t mpcal_can_pack_sample(const struct mpcal_sample *s, const struct mpcal_ca
 	                    ((kf & MPCAL_P_KF_POS) ? 1u : 0u);
 	if (max < need)
 		return 0;
-	const uint8_t st = mpcal_can_status(s);
+	const uint8_t st = status_of(s);
 	const uint32_t seq = s->seq;
 	size_t n = 0;
 	if (timeref)
@@ -267,7 +289,7 @@ size_t mpcal_can_pack_health_page(const struct mpcal_can_health *h, unsigned pag
                                   uint8_t status, const struct mpcal_can_config *cfg,
                                   struct mpcal_can_frame *out)
 {
-	if (!h || !out || mpcal_can_config_check(cfg) != 0)
+	if (!h || !out || config_check(cfg) != 0)
 		return 0;
 	if (page < MPCAL_CAN_HP_MISSED || page >= MPCAL_CAN_HP_COUNT)
 		return 0;
