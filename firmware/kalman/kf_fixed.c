@@ -507,20 +507,26 @@ static inline uint32_t micro_si(const struct kf_fixed *kf, const int32_t acc_q4[
                                 const int64_t v[3], const int64_t x[3], int32_t acc[3],
                                 int32_t vel[3], int32_t pos[3])
 {
-	const struct si_conv cv = si_conv_of(kf, 0), cp = si_conv_of(kf, 1);
+	/* one quantity at a time, with only its own constants live */
+	uint32_t flags = 0;
 	const int32_t am = kf->par.si_acc_mul;
 	const unsigned as = kf->par.si_acc_shift;
-	uint32_t flags = 0;
 	for (int i = 0; i < 3; i++) {
-		uint32_t s0 = 0, s1 = 0, s2 = 0;
-		const int32_t a = mpcal_fx_mul32x32_sat32(acc_q4[i], am, as, &s0);
-		const int32_t ve = hi_word_sat32(&cv, v[i], &s1);
-		const int32_t po = hi_word_sat32(&cp, x[i], &s2);
-		acc[i] = a;
-		vel[i] = ve;
-		pos[i] = po;
-		flags |= ((s0 != 0) * KF_FLAG_ACC(i)) | ((s1 != 0) * KF_FLAG_VEL(i)) |
-		         ((s2 != 0) * KF_FLAG_POS(i));
+		uint32_t s = 0;
+		acc[i] = mpcal_fx_mul32x32_sat32(acc_q4[i], am, as, &s);
+		flags |= (s != 0) * KF_FLAG_ACC(i);
+	}
+	const struct si_conv cv = si_conv_of(kf, 0);
+	for (int i = 0; i < 3; i++) {
+		uint32_t s = 0;
+		vel[i] = hi_word_sat32(&cv, v[i], &s);
+		flags |= (s != 0) * KF_FLAG_VEL(i);
+	}
+	const struct si_conv cp = si_conv_of(kf, 1);
+	for (int i = 0; i < 3; i++) {
+		uint32_t s = 0;
+		pos[i] = hi_word_sat32(&cp, x[i], &s);
+		flags |= (s != 0) * KF_FLAG_POS(i);
 	}
 	return flags;
 }
