@@ -411,34 +411,51 @@ void kf_fixed_update(struct kf_fixed *kf, const int32_t accel_in[3], struct kf_f
 	/* Per axis. With |v|, |p| <= their limits <= KF_STATE_LIMIT_MAX = 2^62 and
 	 * |a| <= 2^51, no sum below can overflow (the increments are < 2^50), so
 	 * each state is range-checked once, at its limit. */
-	const int32_t mp = st->mp, mv = st->mv, ma = st->ma;
-	const unsigned sp = st->sp, sv = st->sv, sa = st->sa;
-	const int64_t vlim = kf->par.vel_limit, plim = kf->par.pos_limit;
+	/* Per axis. With |v|, |p| <= their limits <= KF_STATE_LIMIT_MAX = 2^62 and
+	 * |a| <= 2^51, no sum below can overflow (the increments are < 2^50), so
+	 * each state is range-checked once, at its limit. One state at a time over
+	 * the three axes, each with only its own gain and shift live; the
+	 * predictions p += v, v += a (dt-normalised) use the states before this
+	 * update, so the order is y, p, v, a. */
+	int32_t y[3];
+	uint32_t zsat[3] = {0, 0, 0}, vsat[3] = {0, 0, 0}, psat[3] = {0, 0, 0};
 	for (int i = 0; i < 3; i++) {
-		uint32_t zsat = 0, vsat = 0, psat = 0;
-		const int64_t a = kf->a[i]; /* Q24 */
-		/* innovation in Q5: (z - gravity) (ug, |.| < 2^32) * 32 - a rounded to Q5 */
+		/* innovation in Q5: (z - gravity) (ug, |.| < 2^32) * 32 - a (Q24) rounded to Q5 */
 		const int64_t y64 =
 		    ((int64_t)accel_in[i] - kf->gravity_ug[i]) * (1 << KF_INNOV_FRAC) -
-		    mpcal_fx_rshift_round62(a, KF_STATE_A_FRAC - KF_INNOV_FRAC);
-		const int32_t y = mpcal_fx_sat32(y64, &zsat);
-		/* prediction p += v, v += a (dt-normalised), then the update */
+		    mpcal_fx_rshift_round62(kf->a[i], KF_STATE_A_FRAC - KF_INNOV_FRAC);
+		y[i] = mpcal_fx_sat32(y64, &zsat[i]);
+	}
+	const int32_t mp = st->mp;
+	const unsigned sp = st->sp;
+	const int64_t plim = kf->par.pos_limit;
+	for (int i = 0; i < 3; i++) {
 		const int64_t p =
 		    kf->p[i] + mpcal_fx_rshift_round62(kf->v[i], KF_ACC_FRAC + KF_POS_UNIT_SHIFT) +
-		    mpcal_fx_rshift_round62((int64_t)mp * y, sp);
-		const int64_t v = kf->v[i] +
-		                  mpcal_fx_rshift_round62(a, KF_STATE_A_FRAC - KF_ACC_FRAC) +
-		                  mpcal_fx_rshift_round62((int64_t)mv * y, sv);
-		kf->a[i] = mpcal_fx_clamp64(a + mpcal_fx_rshift_round62((int64_t)ma * y, sa),
-		                            -KF_STATE_A_LIMIT, KF_STATE_A_LIMIT, &zsat);
-		kf->v[i] = mpcal_fx_clamp64(v, -vlim, vlim, &vsat);
-		kf->p[i] = mpcal_fx_clamp64(p, -plim, plim, &psat);
-		if (zsat | vsat | psat) {
-			count(kf, zsat, KF_FLAG_ACC(i));
-			count(kf, vsat, KF_FLAG_VEL(i));
-			count(kf, psat, KF_FLAG_POS(i));
-		}
+		    mpcal_fx_rshift_round62((int64_t)mp * y[i], sp);
+		kf->p[i] = mpcal_fx_clamp64(p, -plim, plim, &psat[i]);
 	}
+	const int32_t mv = st->mv;
+	const unsigned sv = st->sv;
+	const int64_t vlim = kf->par.vel_limit;
+	for (int i = 0; i < 3; i++) {
+		const int64_t v = kf->v[i] +
+		                  mpcal_fx_rshift_round62(kf->a[i], KF_STATE_A_FRAC - KF_ACC_FRAC) +
+		                  mpcal_fx_rshift_round62((int64_t)mv * y[i], sv);
+		kf->v[i] = mpcal_fx_clamp64(v, -vlim, vlim, &vsat[i]);
+	}
+	const int32_t ma = st->ma;
+	const unsigned sa = st->sa;
+	for (int i = 0; i < 3; i++)
+		kf->a[i] =
+		    mpcal_fx_clamp64(kf->a[i] + mpcal_fx_rshift_round62((int64_t)ma * y[i], sa),
+		                     -KF_STATE_A_LIMIT, KF_STATE_A_LIMIT, &zsat[i]);
+	for (int i = 0; i < 3; i++)
+		if (zsat[i] | vsat[i] | psat[i]) {
+			count(kf, zsat[i], KF_FLAG_ACC(i));
+			count(kf, vsat[i], KF_FLAG_VEL(i));
+			count(kf, psat[i], KF_FLAG_POS(i));
+		}
 	kf->n++;
 	if (out) {
 		for (int i = 0; i < 3; i++) {
