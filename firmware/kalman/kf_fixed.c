@@ -418,44 +418,50 @@ void kf_fixed_update(struct kf_fixed *kf, const int32_t accel_in[3], struct kf_f
 	 * predictions p += v, v += a (dt-normalised) use the states before this
 	 * update, so the order is y, p, v, a. */
 	int32_t y[3];
-	uint32_t zsat[3] = {0, 0, 0}, vsat[3] = {0, 0, 0}, psat[3] = {0, 0, 0};
 	for (int i = 0; i < 3; i++) {
+		uint32_t zsat = 0;
 		/* innovation in Q5: (z - gravity) (ug, |.| < 2^32) * 32 - a (Q24) rounded to Q5 */
 		const int64_t y64 =
 		    ((int64_t)accel_in[i] - kf->gravity_ug[i]) * (1 << KF_INNOV_FRAC) -
 		    mpcal_fx_rshift_round62(kf->a[i], KF_STATE_A_FRAC - KF_INNOV_FRAC);
-		y[i] = mpcal_fx_sat32(y64, &zsat[i]);
+		y[i] = mpcal_fx_sat32(y64, &zsat);
+		if (zsat)
+			count(kf, zsat, KF_FLAG_ACC(i));
 	}
 	const int32_t mp = st->mp;
 	const unsigned sp = st->sp;
 	const int64_t plim = kf->par.pos_limit;
 	for (int i = 0; i < 3; i++) {
+		uint32_t psat = 0;
 		const int64_t p =
 		    kf->p[i] + mpcal_fx_rshift_round62(kf->v[i], KF_ACC_FRAC + KF_POS_UNIT_SHIFT) +
 		    mpcal_fx_rshift_round62((int64_t)mp * y[i], sp);
-		kf->p[i] = mpcal_fx_clamp64(p, -plim, plim, &psat[i]);
+		kf->p[i] = mpcal_fx_clamp64(p, -plim, plim, &psat);
+		if (psat)
+			count(kf, psat, KF_FLAG_POS(i));
 	}
 	const int32_t mv = st->mv;
 	const unsigned sv = st->sv;
 	const int64_t vlim = kf->par.vel_limit;
 	for (int i = 0; i < 3; i++) {
+		uint32_t vsat = 0;
 		const int64_t v = kf->v[i] +
 		                  mpcal_fx_rshift_round62(kf->a[i], KF_STATE_A_FRAC - KF_ACC_FRAC) +
 		                  mpcal_fx_rshift_round62((int64_t)mv * y[i], sv);
-		kf->v[i] = mpcal_fx_clamp64(v, -vlim, vlim, &vsat[i]);
+		kf->v[i] = mpcal_fx_clamp64(v, -vlim, vlim, &vsat);
+		if (vsat)
+			count(kf, vsat, KF_FLAG_VEL(i));
 	}
 	const int32_t ma = st->ma;
 	const unsigned sa = st->sa;
-	for (int i = 0; i < 3; i++)
+	for (int i = 0; i < 3; i++) {
+		uint32_t zsat = 0;
 		kf->a[i] =
 		    mpcal_fx_clamp64(kf->a[i] + mpcal_fx_rshift_round62((int64_t)ma * y[i], sa),
-		                     -KF_STATE_A_LIMIT, KF_STATE_A_LIMIT, &zsat[i]);
-	for (int i = 0; i < 3; i++)
-		if (zsat[i] | vsat[i] | psat[i]) {
-			count(kf, zsat[i], KF_FLAG_ACC(i));
-			count(kf, vsat[i], KF_FLAG_VEL(i));
-			count(kf, psat[i], KF_FLAG_POS(i));
-		}
+		                     -KF_STATE_A_LIMIT, KF_STATE_A_LIMIT, &zsat);
+		if (zsat)
+			count(kf, zsat, KF_FLAG_ACC(i));
+	}
 	kf->n++;
 	if (out) {
 		for (int i = 0; i < 3; i++) {
