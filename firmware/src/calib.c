@@ -666,8 +666,8 @@ int adisd_calib_load(const char *path, int32_t gyro_units_per_lsb, struct adisd_
  * 5 g by the load limits, with the temperature terms too) and |Minv| < 2^31 in Q30,
  * so a row sum stays below 2^62.6: the cheap rounding shift by 30 cannot overflow
  * (it needs v + 2^29 < 2^63). */
-static void apply_triad(const struct adisd_calib_triad *t, const uint16_t *raw3, int32_t out[3],
-                        uint32_t *sat)
+static inline void apply_triad(const struct adisd_calib_triad *t, const uint16_t *raw3,
+                               int32_t out[3], uint32_t *sat)
 {
 	int64_t d[3];
 	for (int j = 0; j < 3; j++)
