@@ -240,9 +240,10 @@ static inline mpcal_fx_n128 gain_prod(int32_t m, int64_t w, unsigned s)
 }
 #endif
 
-/* The covariance step: gains from the predicted acceleration column, the
- * column's measurement update, and the increments of the velocity/position
- * block. Returns whether the column came out unchanged (its fixed point). */
+/* The covariance step: gains from the predicted acceleration column (into
+ * kf->km, kf->kx), the column's measurement update, and the increments of the
+ * velocity/position block. Returns whether the column came out unchanged (its
+ * fixed point). */
 static int covariance_step(struct kf_fixed *kf, struct kf_fixed_step *st)
 {
 	uint32_t csat = 0;
@@ -269,11 +270,20 @@ static int covariance_step(struct kf_fixed *kf, struct kf_fixed_step *st)
 	const int32_t mwv = mpcal_fx_mant31(wv, &ewv);
 	const int32_t mwp = mpcal_fx_mant31(wp, &ewp);
 	int xr;
-	st->ma = gain_mant(mwa, ewa, inv, sh, &st->xa);               /* K_a = w_a / S */
-	st->mv = gain_mant(mwv, ewv, inv, sh, &st->xv);               /* K_v = w_v / S */
-	st->mp = gain_mant(mwp, ewp, inv, sh, &st->xp);               /* K_p = w_p / S */
+	/* each gain stored as soon as it is known: grouped at the end, the six
+	 * stores were packed into vector registers at a cost of more instructions */
+	int xa, xv, xp;
+	const int32_t ma = gain_mant(mwa, ewa, inv, sh, &xa); /* K_a = w_a / S */
+	kf->km[2] = ma;
+	kf->kx[2] = xa;
+	const int32_t mv = gain_mant(mwv, ewv, inv, sh, &xv); /* K_v = w_v / S */
+	kf->km[1] = mv;
+	kf->kx[1] = xv;
+	const int32_t mp = gain_mant(mwp, ewp, inv, sh, &xp); /* K_p = w_p / S */
+	kf->km[0] = mp;
+	kf->kx[0] = xp;
 	const int32_t mr = gain_mant(kf->r_m, kf->r_e, inv, sh, &xr); /* alpha = r / S */
-	if (st->xv < 0 || st->xp < 0)
+	if (xv < 0 || xp < 0)
 		csat++; /* a gain >= 2^31 (dt-normalised): clamped below */
 
 	/* Measurement update of the acceleration column: P+ = P- * r / S (the
@@ -295,26 +305,26 @@ static int covariance_step(struct kf_fixed *kf, struct kf_fixed_step *st)
 	/* Increments of the velocity/position block besides its own entries:
 	 * B+ = Phi B Phi^T (exact additions) + the column terms - K w^T; the
 	 * products are below 2^94, every sum is bounded. */
-	const unsigned bv = prod_shift(st->xv), bp = prod_shift(st->xp);
+	const unsigned bv = prod_shift(xv), bp = prod_shift(xp);
 #ifdef MPCAL_FX_NATIVE_I128
-	st->d_ppp = mpcal_i128_from_native(-gain_prod(st->mp, wp, bp));
-	st->d_ppv = mpcal_i128_from_native((mpcal_fx_n128)wp - gain_prod(st->mp, wv, bp));
-	st->d_pvv = mpcal_i128_from_native((mpcal_fx_n128)pva + wv - gain_prod(st->mv, wv, bv));
+	st->d_ppp = mpcal_i128_from_native(-gain_prod(mp, wp, bp));
+	st->d_ppv = mpcal_i128_from_native((mpcal_fx_n128)wp - gain_prod(mp, wv, bp));
+	st->d_pvv = mpcal_i128_from_native((mpcal_fx_n128)pva + wv - gain_prod(mv, wv, bv));
 #else
-	st->d_ppp = mpcal_i128_neg(mpcal_i128_rshift_round(mpcal_i128_mul64(st->mp, wp), bp));
+	st->d_ppp = mpcal_i128_neg(mpcal_i128_rshift_round(mpcal_i128_mul64(mp, wp), bp));
 	st->d_ppv = mpcal_i128_add_bounded(
 	    mpcal_i128_from64(wp),
-	    mpcal_i128_neg(mpcal_i128_rshift_round(mpcal_i128_mul64(st->mp, wv), bp)));
+	    mpcal_i128_neg(mpcal_i128_rshift_round(mpcal_i128_mul64(mp, wv), bp)));
 	st->d_pvv = mpcal_i128_add_bounded(
 	    mpcal_i128_add_bounded(mpcal_i128_from64(pva), mpcal_i128_from64(wv)),
-	    mpcal_i128_neg(mpcal_i128_rshift_round(mpcal_i128_mul64(st->mv, wv), bv)));
+	    mpcal_i128_neg(mpcal_i128_rshift_round(mpcal_i128_mul64(mv, wv), bv)));
 #endif
 
 	/* shifts of the state products K y: K_a y to Q24, K_v y to Q4, K_p y to
 	 * units of 2^8, from y in Q5 */
-	st->sa = prod_shift(st->xa - (KF_STATE_A_FRAC - KF_INNOV_FRAC));
-	st->sv = prod_shift(st->xv - (KF_ACC_FRAC - KF_INNOV_FRAC));
-	st->sp = prod_shift(st->xp + KF_INNOV_FRAC + KF_POS_UNIT_SHIFT);
+	st->sa = prod_shift(xa - (KF_STATE_A_FRAC - KF_INNOV_FRAC));
+	st->sv = prod_shift(xv - (KF_ACC_FRAC - KF_INNOV_FRAC));
+	st->sp = prod_shift(xp + KF_INNOV_FRAC + KF_POS_UNIT_SHIFT);
 	st->csat = csat;
 	return naa == paa && nva == pva && npa == ppa;
 }
@@ -371,15 +381,8 @@ void kf_fixed_update(struct kf_fixed *kf, const int32_t accel_in[3], struct kf_f
 		}
 		return;
 	}
-	if (!kf->steady) {
+	if (!kf->steady)
 		kf->steady = covariance_step(kf, st);
-		kf->km[0] = st->mp;
-		kf->km[1] = st->mv;
-		kf->km[2] = st->ma;
-		kf->kx[0] = st->xp;
-		kf->kx[1] = st->xv;
-		kf->kx[2] = st->xa;
-	}
 	uint32_t csat = st->csat;
 
 	/* The growing velocity/position block: prediction (exact additions), then
@@ -428,7 +431,7 @@ void kf_fixed_update(struct kf_fixed *kf, const int32_t accel_in[3], struct kf_f
 		if (zsat)
 			count(kf, zsat, KF_FLAG_ACC(i));
 	}
-	const int32_t mp = st->mp;
+	const int32_t mp = kf->km[0];
 	const unsigned sp = st->sp;
 	const int64_t plim = kf->par.pos_limit;
 	for (int i = 0; i < 3; i++) {
@@ -440,7 +443,7 @@ void kf_fixed_update(struct kf_fixed *kf, const int32_t accel_in[3], struct kf_f
 		if (psat)
 			count(kf, psat, KF_FLAG_POS(i));
 	}
-	const int32_t mv = st->mv;
+	const int32_t mv = kf->km[1];
 	const unsigned sv = st->sv;
 	const int64_t vlim = kf->par.vel_limit;
 	for (int i = 0; i < 3; i++) {
@@ -452,7 +455,7 @@ void kf_fixed_update(struct kf_fixed *kf, const int32_t accel_in[3], struct kf_f
 		if (vsat)
 			count(kf, vsat, KF_FLAG_VEL(i));
 	}
-	const int32_t ma = st->ma;
+	const int32_t ma = kf->km[2];
 	const unsigned sa = st->sa;
 	for (int i = 0; i < 3; i++) {
 		uint32_t zsat = 0;

@@ -139,10 +139,9 @@ int kf_params_from_design(struct kf_params *p, const struct kf_design *d);
  * it reaches an exact fixed point (after about 97 000 steps with the default
  * design at 200 Hz, 8 min): from then on the gains, the shifts, the column's
  * own saturation count and the increments of the velocity/position block are
- * the same at every step, and the update reuses them bit for bit. */
+ * the same at every step, and the update reuses them bit for bit (the gains
+ * themselves are struct kf_fixed's km, kx). */
 struct kf_fixed_step {
-	int32_t mp, mv, ma;                    /* gain mantissas K_p, K_v, K_a */
-	int xp, xv, xa;                        /* and exponents: K = m * 2^-x */
 	unsigned sp, sv, sa;                   /* shifts of the state products K y */
 	uint32_t csat;                         /* saturations of the column arithmetic */
 	struct mpcal_i128 d_ppp, d_ppv, d_pvv; /* block increments besides P_pv, P_vv */
