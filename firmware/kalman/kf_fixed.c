@@ -269,19 +269,23 @@ static int covariance_step(struct kf_fixed *kf, struct kf_fixed_step *st)
 	const int32_t mwa = mpcal_fx_mant31(wa, &ewa);
 	const int32_t mwv = mpcal_fx_mant31(wv, &ewv);
 	const int32_t mwp = mpcal_fx_mant31(wp, &ewp);
-	int xr;
-	/* each gain stored as soon as it is known: grouped at the end, the six
-	 * stores were packed into vector registers at a cost of more instructions */
-	int xa, xv, xp;
+	/* The gains K = w / S, each stored with the shift of its state product
+	 * (K_a y to Q24, K_v y to Q4, K_p y to units of 2^8, from y in Q5) as soon
+	 * as it is known: grouped at the end, these stores were packed into vector
+	 * registers at a cost of more instructions than they are. */
+	int xa, xv, xp, xr;
 	const int32_t ma = gain_mant(mwa, ewa, inv, sh, &xa); /* K_a = w_a / S */
 	kf->km[2] = ma;
 	kf->kx[2] = xa;
+	st->sa = prod_shift(xa - (KF_STATE_A_FRAC - KF_INNOV_FRAC));
 	const int32_t mv = gain_mant(mwv, ewv, inv, sh, &xv); /* K_v = w_v / S */
 	kf->km[1] = mv;
 	kf->kx[1] = xv;
+	st->sv = prod_shift(xv - (KF_ACC_FRAC - KF_INNOV_FRAC));
 	const int32_t mp = gain_mant(mwp, ewp, inv, sh, &xp); /* K_p = w_p / S */
 	kf->km[0] = mp;
 	kf->kx[0] = xp;
+	st->sp = prod_shift(xp + KF_INNOV_FRAC + KF_POS_UNIT_SHIFT);
 	const int32_t mr = gain_mant(kf->r_m, kf->r_e, inv, sh, &xr); /* alpha = r / S */
 	if (xv < 0 || xp < 0)
 		csat++; /* a gain >= 2^31 (dt-normalised): clamped below */
@@ -320,11 +324,6 @@ static int covariance_step(struct kf_fixed *kf, struct kf_fixed_step *st)
 	    mpcal_i128_neg(mpcal_i128_rshift_round(mpcal_i128_mul64(mv, wv), bv)));
 #endif
 
-	/* shifts of the state products K y: K_a y to Q24, K_v y to Q4, K_p y to
-	 * units of 2^8, from y in Q5 */
-	st->sa = prod_shift(xa - (KF_STATE_A_FRAC - KF_INNOV_FRAC));
-	st->sv = prod_shift(xv - (KF_ACC_FRAC - KF_INNOV_FRAC));
-	st->sp = prod_shift(xp + KF_INNOV_FRAC + KF_POS_UNIT_SHIFT);
 	st->csat = csat;
 	return naa == paa && nva == pva && npa == ppa;
 }
