@@ -412,9 +412,6 @@ void kf_fixed_update(struct kf_fixed *kf, const int32_t accel_in[3], struct kf_f
 
 	/* Per axis. With |v|, |p| <= their limits <= KF_STATE_LIMIT_MAX = 2^62 and
 	 * |a| <= 2^51, no sum below can overflow (the increments are < 2^50), so
-	 * each state is range-checked once, at its limit. */
-	/* Per axis. With |v|, |p| <= their limits <= KF_STATE_LIMIT_MAX = 2^62 and
-	 * |a| <= 2^51, no sum below can overflow (the increments are < 2^50), so
 	 * each state is range-checked once, at its limit. One state at a time over
 	 * the three axes, each with only its own gain and shift live; the
 	 * predictions p += v, v += a (dt-normalised) use the states before this
