@@ -226,9 +226,24 @@ static unsigned prod_shift(int x)
 	return x < 1 ? 1u : (x > 62 ? 62u : (unsigned)x);
 }
 
-/* The covariance step: gains from the predicted acceleration column, the
- * column's measurement update, and the increments of the velocity/position
- * block. Returns whether the column came out unchanged (its fixed point). */
+/* round(m * w / 2^s), ties to even, for 1 <= s <= 62 and |m w| < 2^95 (a gain
+ * mantissa times a column entry), as a 128-bit integer: the sum below is at
+ * most 2^95 + 2^62 in magnitude, far from the 128-bit limits. */
+#ifdef MPCAL_FX_NATIVE_I128
+static inline mpcal_fx_n128 gain_prod(int32_t m, int64_t w, unsigned s)
+{
+	const mpcal_fx_n128 p = (mpcal_fx_n128)w * (int64_t)m;
+	/* half - 1 plus the parity bit of the quotient (bit s, in the low word):
+	 * the floor shift then rounds to nearest, ties to even */
+	const uint64_t bias = ((UINT64_C(1) << (s - 1u)) - 1u) + (((uint64_t)p >> s) & 1u);
+	return (p + (mpcal_fx_n128)bias) >> s;
+}
+#endif
+
+/* The covariance step: gains from the predicted acceleration column (into
+ * kf->km, kf->kx), the column's measurement update, and the increments of the
+ * velocity/position block. Returns whether the column came out unchanged (its
+ * fixed point). */
 static int covariance_step(struct kf_fixed *kf, struct kf_fixed_step *st)
 {
 	uint32_t csat = 0;
@@ -254,12 +269,25 @@ static int covariance_step(struct kf_fixed *kf, struct kf_fixed_step *st)
 	const int32_t mwa = mpcal_fx_mant31(wa, &ewa);
 	const int32_t mwv = mpcal_fx_mant31(wv, &ewv);
 	const int32_t mwp = mpcal_fx_mant31(wp, &ewp);
-	int xr;
-	st->ma = gain_mant(mwa, ewa, inv, sh, &st->xa);               /* K_a = w_a / S */
-	st->mv = gain_mant(mwv, ewv, inv, sh, &st->xv);               /* K_v = w_v / S */
-	st->mp = gain_mant(mwp, ewp, inv, sh, &st->xp);               /* K_p = w_p / S */
+	/* The gains K = w / S, each stored with the shift of its state product
+	 * (K_a y to Q24, K_v y to Q4, K_p y to units of 2^8, from y in Q5) as soon
+	 * as it is known: grouped at the end, these stores were packed into vector
+	 * registers at a cost of more instructions than they are. */
+	int xa, xv, xp, xr;
+	const int32_t ma = gain_mant(mwa, ewa, inv, sh, &xa); /* K_a = w_a / S */
+	kf->km[2] = ma;
+	kf->kx[2] = xa;
+	st->sa = prod_shift(xa - (KF_STATE_A_FRAC - KF_INNOV_FRAC));
+	const int32_t mv = gain_mant(mwv, ewv, inv, sh, &xv); /* K_v = w_v / S */
+	kf->km[1] = mv;
+	kf->kx[1] = xv;
+	st->sv = prod_shift(xv - (KF_ACC_FRAC - KF_INNOV_FRAC));
+	const int32_t mp = gain_mant(mwp, ewp, inv, sh, &xp); /* K_p = w_p / S */
+	kf->km[0] = mp;
+	kf->kx[0] = xp;
+	st->sp = prod_shift(xp + KF_INNOV_FRAC + KF_POS_UNIT_SHIFT);
 	const int32_t mr = gain_mant(kf->r_m, kf->r_e, inv, sh, &xr); /* alpha = r / S */
-	if (st->xv < 0 || st->xp < 0)
+	if (xv < 0 || xp < 0)
 		csat++; /* a gain >= 2^31 (dt-normalised): clamped below */
 
 	/* Measurement update of the acceleration column: P+ = P- * r / S (the
@@ -281,20 +309,21 @@ static int covariance_step(struct kf_fixed *kf, struct kf_fixed_step *st)
 	/* Increments of the velocity/position block besides its own entries:
 	 * B+ = Phi B Phi^T (exact additions) + the column terms - K w^T; the
 	 * products are below 2^94, every sum is bounded. */
-	const unsigned bv = prod_shift(st->xv), bp = prod_shift(st->xp);
-	st->d_ppp = mpcal_i128_neg(mpcal_i128_rshift_round(mpcal_i128_mul64(st->mp, wp), bp));
+	const unsigned bv = prod_shift(xv), bp = prod_shift(xp);
+#ifdef MPCAL_FX_NATIVE_I128
+	st->d_ppp = mpcal_i128_from_native(-gain_prod(mp, wp, bp));
+	st->d_ppv = mpcal_i128_from_native((mpcal_fx_n128)wp - gain_prod(mp, wv, bp));
+	st->d_pvv = mpcal_i128_from_native((mpcal_fx_n128)pva + wv - gain_prod(mv, wv, bv));
+#else
+	st->d_ppp = mpcal_i128_neg(mpcal_i128_rshift_round(mpcal_i128_mul64(mp, wp), bp));
 	st->d_ppv = mpcal_i128_add_bounded(
 	    mpcal_i128_from64(wp),
-	    mpcal_i128_neg(mpcal_i128_rshift_round(mpcal_i128_mul64(st->mp, wv), bp)));
+	    mpcal_i128_neg(mpcal_i128_rshift_round(mpcal_i128_mul64(mp, wv), bp)));
 	st->d_pvv = mpcal_i128_add_bounded(
 	    mpcal_i128_add_bounded(mpcal_i128_from64(pva), mpcal_i128_from64(wv)),
-	    mpcal_i128_neg(mpcal_i128_rshift_round(mpcal_i128_mul64(st->mv, wv), bv)));
+	    mpcal_i128_neg(mpcal_i128_rshift_round(mpcal_i128_mul64(mv, wv), bv)));
+#endif
 
-	/* shifts of the state products K y: K_a y to Q24, K_v y to Q4, K_p y to
-	 * units of 2^8, from y in Q5 */
-	st->sa = prod_shift(st->xa - (KF_STATE_A_FRAC - KF_INNOV_FRAC));
-	st->sv = prod_shift(st->xv - (KF_ACC_FRAC - KF_INNOV_FRAC));
-	st->sp = prod_shift(st->xp + KF_INNOV_FRAC + KF_POS_UNIT_SHIFT);
 	st->csat = csat;
 	return naa == paa && nva == pva && npa == ppa;
 }
@@ -351,15 +380,8 @@ void kf_fixed_update(struct kf_fixed *kf, const int32_t accel_in[3], struct kf_f
 		}
 		return;
 	}
-	if (!kf->steady) {
+	if (!kf->steady)
 		kf->steady = covariance_step(kf, st);
-		kf->km[0] = st->mp;
-		kf->km[1] = st->mv;
-		kf->km[2] = st->ma;
-		kf->kx[0] = st->xp;
-		kf->kx[1] = st->xv;
-		kf->kx[2] = st->xa;
-	}
 	uint32_t csat = st->csat;
 
 	/* The growing velocity/position block: prediction (exact additions), then
@@ -390,34 +412,54 @@ void kf_fixed_update(struct kf_fixed *kf, const int32_t accel_in[3], struct kf_f
 
 	/* Per axis. With |v|, |p| <= their limits <= KF_STATE_LIMIT_MAX = 2^62 and
 	 * |a| <= 2^51, no sum below can overflow (the increments are < 2^50), so
-	 * each state is range-checked once, at its limit. */
-	const int32_t mp = st->mp, mv = st->mv, ma = st->ma;
-	const unsigned sp = st->sp, sv = st->sv, sa = st->sa;
-	const int64_t vlim = kf->par.vel_limit, plim = kf->par.pos_limit;
+	 * each state is range-checked once, at its limit. One state at a time over
+	 * the three axes, each with only its own gain and shift live; the
+	 * predictions p += v, v += a (dt-normalised) use the states before this
+	 * update, so the order is y, p, v, a. */
+	int32_t y[3];
 	for (int i = 0; i < 3; i++) {
-		uint32_t zsat = 0, vsat = 0, psat = 0;
-		const int64_t a = kf->a[i]; /* Q24 */
-		/* innovation in Q5: (z - gravity) (ug, |.| < 2^32) * 32 - a rounded to Q5 */
+		uint32_t zsat = 0;
+		/* innovation in Q5: (z - gravity) (ug, |.| < 2^32) * 32 - a (Q24) rounded to Q5 */
 		const int64_t y64 =
 		    ((int64_t)accel_in[i] - kf->gravity_ug[i]) * (1 << KF_INNOV_FRAC) -
-		    mpcal_fx_rshift_round62(a, KF_STATE_A_FRAC - KF_INNOV_FRAC);
-		const int32_t y = mpcal_fx_sat32(y64, &zsat);
-		/* prediction p += v, v += a (dt-normalised), then the update */
+		    mpcal_fx_rshift_round62(kf->a[i], KF_STATE_A_FRAC - KF_INNOV_FRAC);
+		y[i] = mpcal_fx_sat32(y64, &zsat);
+		if (zsat)
+			count(kf, zsat, KF_FLAG_ACC(i));
+	}
+	const int32_t mp = kf->km[0];
+	const unsigned sp = st->sp;
+	const int64_t plim = kf->par.pos_limit;
+	for (int i = 0; i < 3; i++) {
+		uint32_t psat = 0;
 		const int64_t p =
 		    kf->p[i] + mpcal_fx_rshift_round62(kf->v[i], KF_ACC_FRAC + KF_POS_UNIT_SHIFT) +
-		    mpcal_fx_rshift_round62((int64_t)mp * y, sp);
-		const int64_t v = kf->v[i] +
-		                  mpcal_fx_rshift_round62(a, KF_STATE_A_FRAC - KF_ACC_FRAC) +
-		                  mpcal_fx_rshift_round62((int64_t)mv * y, sv);
-		kf->a[i] = mpcal_fx_clamp64(a + mpcal_fx_rshift_round62((int64_t)ma * y, sa),
-		                            -KF_STATE_A_LIMIT, KF_STATE_A_LIMIT, &zsat);
-		kf->v[i] = mpcal_fx_clamp64(v, -vlim, vlim, &vsat);
+		    mpcal_fx_rshift_round62((int64_t)mp * y[i], sp);
 		kf->p[i] = mpcal_fx_clamp64(p, -plim, plim, &psat);
-		if (zsat | vsat | psat) {
-			count(kf, zsat, KF_FLAG_ACC(i));
-			count(kf, vsat, KF_FLAG_VEL(i));
+		if (psat)
 			count(kf, psat, KF_FLAG_POS(i));
-		}
+	}
+	const int32_t mv = kf->km[1];
+	const unsigned sv = st->sv;
+	const int64_t vlim = kf->par.vel_limit;
+	for (int i = 0; i < 3; i++) {
+		uint32_t vsat = 0;
+		const int64_t v = kf->v[i] +
+		                  mpcal_fx_rshift_round62(kf->a[i], KF_STATE_A_FRAC - KF_ACC_FRAC) +
+		                  mpcal_fx_rshift_round62((int64_t)mv * y[i], sv);
+		kf->v[i] = mpcal_fx_clamp64(v, -vlim, vlim, &vsat);
+		if (vsat)
+			count(kf, vsat, KF_FLAG_VEL(i));
+	}
+	const int32_t ma = kf->km[2];
+	const unsigned sa = st->sa;
+	for (int i = 0; i < 3; i++) {
+		uint32_t zsat = 0;
+		kf->a[i] =
+		    mpcal_fx_clamp64(kf->a[i] + mpcal_fx_rshift_round62((int64_t)ma * y[i], sa),
+		                     -KF_STATE_A_LIMIT, KF_STATE_A_LIMIT, &zsat);
+		if (zsat)
+			count(kf, zsat, KF_FLAG_ACC(i));
 	}
 	kf->n++;
 	if (out) {
@@ -487,20 +529,26 @@ static inline uint32_t micro_si(const struct kf_fixed *kf, const int32_t acc_q4[
                                 const int64_t v[3], const int64_t x[3], int32_t acc[3],
                                 int32_t vel[3], int32_t pos[3])
 {
-	const struct si_conv cv = si_conv_of(kf, 0), cp = si_conv_of(kf, 1);
+	/* one quantity at a time, with only its own constants live */
+	uint32_t flags = 0;
 	const int32_t am = kf->par.si_acc_mul;
 	const unsigned as = kf->par.si_acc_shift;
-	uint32_t flags = 0;
 	for (int i = 0; i < 3; i++) {
-		uint32_t s0 = 0, s1 = 0, s2 = 0;
-		const int32_t a = mpcal_fx_mul32x32_sat32(acc_q4[i], am, as, &s0);
-		const int32_t ve = hi_word_sat32(&cv, v[i], &s1);
-		const int32_t po = hi_word_sat32(&cp, x[i], &s2);
-		acc[i] = a;
-		vel[i] = ve;
-		pos[i] = po;
-		flags |= ((s0 != 0) * KF_FLAG_ACC(i)) | ((s1 != 0) * KF_FLAG_VEL(i)) |
-		         ((s2 != 0) * KF_FLAG_POS(i));
+		uint32_t s = 0;
+		acc[i] = mpcal_fx_mul32x32_sat32(acc_q4[i], am, as, &s);
+		flags |= (s != 0) * KF_FLAG_ACC(i);
+	}
+	const struct si_conv cv = si_conv_of(kf, 0);
+	for (int i = 0; i < 3; i++) {
+		uint32_t s = 0;
+		vel[i] = hi_word_sat32(&cv, v[i], &s);
+		flags |= (s != 0) * KF_FLAG_VEL(i);
+	}
+	const struct si_conv cp = si_conv_of(kf, 1);
+	for (int i = 0; i < 3; i++) {
+		uint32_t s = 0;
+		pos[i] = hi_word_sat32(&cp, x[i], &s);
+		flags |= (s != 0) * KF_FLAG_POS(i);
 	}
 	return flags;
 }
