@@ -67,7 +67,8 @@ mpcal_add_gtest(mpcal_host_temperature SOURCES test_temperature.cpp LIBS mpcal_c
 mpcal_add_gtest(mpcal_host_temperature_montecarlo SOURCES test_temperature_montecarlo.cpp
                 LIBS mpcal_core mpcal_emu LABELS host montecarlo long TIMEOUT 3600)
 # The gyro scale's temperature coefficients from the ramp's motions; their Monte Carlo
-# with the gyro bias's over 200 seeds of the ramp, the bound computed in the test.
+# with the gyro bias's over 200 seeds of the ramp, the bound computed in the test, and
+# under the bias instability.
 mpcal_add_gtest(mpcal_host_gyro_temperature SOURCES test_gyro_temperature.cpp
                 LIBS mpcal_core mpcal_emu LABELS host)
 mpcal_add_gtest(mpcal_host_gyro_temperature_montecarlo SOURCES test_gyro_temperature_montecarlo.cpp

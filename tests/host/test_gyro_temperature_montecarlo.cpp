@@ -1,9 +1,9 @@
 // Monte Carlo of the gyro's temperature coefficients over 200 seeds of the ramp scenario
 // (common/scenarios/ramp.scn: 60 poses over about 30 C with 3 s motions between them,
 // the gyro's bias tempco 0.1, -0.07, 0.04 deg/s/C and scale tempco 600, -400, 300
-// ppm/C), generated in-process by the emulator's physics path with its bias instability
-// off, and taken through mpcal fit's steps (temperature_session.hpp, the linear model):
-// the bias coefficients kb from the rests, the scale coefficients ks from the motions.
+// ppm/C), generated in-process by the emulator's physics path, and taken through mpcal
+// fit's steps (temperature_session.hpp, the linear model): the bias coefficients kb
+// from the rests, the scale coefficients ks from the motions.
 //
 // The bound is computed here, not taken from the fit: the rests' and motions'
 // residuals are re-implemented (each rest's gyro mean against b + kb dT + G f + K(T)
@@ -18,11 +18,16 @@
 // over the seeds; the accelerometer calibration's own error is left out of it (it adds
 // about 2 % to the scale coefficients' sigma on this scenario).
 //
-// Over 200 seeds: every coefficient's RMS error within 1.2 times its bound; the 95 %
-// interval from the fit's reported sigma covers the truth in 93-97 % of the cases pooled
-// over the six coefficients. MPCAL_MC_SEEDS sets fewer seeds (no checks then).
+// Two cases of 200 seeds. The emulator's bias instability off: every coefficient's RMS
+// error within 1.2 times its bound; the 95 % interval from the fit's reported sigma
+// covers the truth in 93-97 % of the cases pooled over the six coefficients. The bias
+// instability on (0.7 mg and 0.015 deg/s, 100 s) and the fits told of it, as mpcal fit
+// tells them the data sheet's for an adisd stream: the bound above is the white
+// noise's, so the reported sigma is checked, the same coverage and every RMS error
+// within 1.2 times the reported sigma's RMS. MPCAL_MC_SEEDS sets fewer seeds (no checks
+// then).
 //
-// Long (labels montecarlo, long): about 1 s per seed.
+// Long (labels montecarlo, long): about 1 s per seed and case.
 #include "temperature_session.hpp"
 
 #include <Eigen/Cholesky>
@@ -297,22 +302,41 @@ VectorXd truth_at(const adis_emu_scenario &sc, double t0)
 	return th;
 }
 
-} // namespace
+mpcal::TriadNoise triad_wander(const adis_emu_noise &n)
+{
+	mpcal::TriadNoise w;
+	for (auto &a : w.axis) {
+		a.bias_sigma = n.bias_instability;
+		a.bias_tau_s = n.bias_tau_s;
+		a.random_walk = n.random_walk;
+	}
+	return w;
+}
 
-TEST(GyroTemperatureMonteCarlo, RampCoefficientsReachTheBoundAndCover)
+// wander: the emulator's bias instability on and the fits told of it; the bound is
+// the white noise's, so only the reported sigma is checked (its coverage, and the
+// RMS error against the RMS of the reported sigma).
+void run_case(bool wander)
 {
 	emu::Scenario sc = emu::load(std::string(MPCAL_SOURCE_DIR) + "/common/scenarios/ramp.scn");
-	sc->gyro_noise.bias_instability = 0;
-	sc->accel_noise.bias_instability = 0;
+	tempsession::Wander told;
+	if (wander) {
+		told.accel = triad_wander(sc->accel_noise);
+		told.gyro = triad_wander(sc->gyro_noise);
+	} else {
+		sc->gyro_noise.bias_instability = 0;
+		sc->accel_noise.bias_instability = 0;
+	}
 	const char *names[6] = {"ks_x", "ks_y", "ks_z", "kb_x", "kb_y", "kb_z"};
-	VectorXd sq = VectorXd::Zero(6), crb = VectorXd::Zero(6), mean = VectorXd::Zero(6);
+	VectorXd sq = VectorXd::Zero(6), crb = VectorXd::Zero(6), mean = VectorXd::Zero(6),
+	         reported = VectorXd::Zero(6);
 	std::vector<int> inside(6, 0);
 	double span = 0;
 	for (int seed = 1; seed <= kSeeds; ++seed) {
 		MotionCalOptions mo;
 		mo.jackknife = false;
 		const tempsession::Result r =
-		    tempsession::run(*sc, static_cast<uint64_t>(seed), 1, mo);
+		    tempsession::run(*sc, static_cast<uint64_t>(seed), 1, mo, told);
 		ASSERT_TRUE(r.gyro.converged) << "seed " << seed;
 		ASSERT_EQ(r.gyro.scale_tempco_order, 1)
 		    << "seed " << seed << ": " << r.gyro.scale_tempco_note;
@@ -332,6 +356,7 @@ TEST(GyroTemperatureMonteCarlo, RampCoefficientsReachTheBoundAndCover)
 			sq[k] += e * e;
 			mean[k] += e;
 			crb[k] += B(col, col);
+			reported[k] += sigma * sigma;
 			inside[static_cast<size_t>(k)] += std::fabs(e) <= 1.959964 * sigma;
 		}
 	}
@@ -339,21 +364,39 @@ TEST(GyroTemperatureMonteCarlo, RampCoefficientsReachTheBoundAndCover)
 	for (int c : inside)
 		pooled += c;
 	const double coverage = static_cast<double>(pooled) / (6.0 * kSeeds);
-	std::printf("ramp.scn, %d seeds, rotations spanning %.1f C: 95 %% coverage %.4f pooled "
-	            "over 6 coefficients\n",
-	            kSeeds, span, coverage);
-	std::printf("  coefficient   RMS error       bound   ratio  mean/bound  coverage\n");
+	std::printf("ramp.scn, %d seeds, bias instability %s, rotations spanning %.1f C: 95 %% "
+	            "coverage %.4f pooled over 6 coefficients\n",
+	            kSeeds, wander ? "on" : "off", span, coverage);
+	std::printf("  coefficient   RMS error  white bound  ratio  mean/bound  sigma/RMS  "
+	            "coverage\n");
 	for (int k = 0; k < 6; ++k) {
-		const double rms = std::sqrt(sq[k] / kSeeds), bound = std::sqrt(crb[k] / kSeeds);
-		std::printf("  %-10s %11.4g %11.4g %7.3f %+10.3f %9.3f\n", names[k], rms, bound,
-		            rms / bound, mean[k] / kSeeds / bound,
+		const double rms = std::sqrt(sq[k] / kSeeds), bound = std::sqrt(crb[k] / kSeeds),
+		             sigma = std::sqrt(reported[k] / kSeeds);
+		std::printf("  %-10s %11.4g %11.4g %7.3f %+10.3f %9.3f %9.3f\n", names[k], rms,
+		            bound, rms / bound, mean[k] / kSeeds / bound, sigma / rms,
 		            static_cast<double>(inside[static_cast<size_t>(k)]) / kSeeds);
 		if (kSeeds >= 200) {
-			EXPECT_LE(rms, 1.2 * bound) << names[k];
+			if (wander) {
+				EXPECT_LE(rms, 1.2 * sigma) << names[k];
+			} else {
+				EXPECT_LE(rms, 1.2 * bound) << names[k];
+			}
 		}
 	}
 	if (kSeeds >= 200) {
 		EXPECT_GE(coverage, 0.93);
 		EXPECT_LE(coverage, 0.97);
 	}
+}
+
+} // namespace
+
+TEST(GyroTemperatureMonteCarlo, RampCoefficientsReachTheBoundAndCover)
+{
+	run_case(false);
+}
+
+TEST(GyroTemperatureMonteCarlo, UnderTheBiasInstabilityTheReportedSigmaCovers)
+{
+	run_case(true);
 }
