@@ -72,4 +72,4 @@ mpcal_add_gtest(mpcal_host_temperature_montecarlo SOURCES test_temperature_monte
 mpcal_add_gtest(mpcal_host_gyro_temperature SOURCES test_gyro_temperature.cpp
                 LIBS mpcal_core mpcal_emu LABELS host)
 mpcal_add_gtest(mpcal_host_gyro_temperature_montecarlo SOURCES test_gyro_temperature_montecarlo.cpp
-                LIBS mpcal_core mpcal_emu LABELS host montecarlo long)
+                LIBS mpcal_core mpcal_emu LABELS host montecarlo long TIMEOUT 1800)
