@@ -475,8 +475,8 @@ InitialRest initial_rest(const Loaded &L)
 		if (iv.kind != IntervalKind::Static)
 			continue;
 		const size_t end = std::min(iv.i1, s.size());
-		if (s.size() == 0 || iv.t0 - s.t[0] > 5.0 || iv.t1 - iv.t0 < 10.0 ||
-		    end < iv.i0 + 1000)
+		if (s.size() == 0 || iv.t0 - s.t[0] > DetectedInput::kRestLatestStartS ||
+		    iv.t1 - iv.t0 < 10.0 || end < iv.i0 + 1000)
 			return {
 			    0, 0,
 			    "the session does not start with a still interval of at least 10 s"};
@@ -937,7 +937,7 @@ int run_fit(FitArgs &a)
 			                          std::to_string(gyro->obs.size()) +
 			                          " plate segments",
 			                      true, &gyro->fit, &gyro->obs});
-		in.head = &L.heads[0];
+		in.detection = &L.dets[0];
 		in.rest_noise = rest.measurement;
 		in.rest_noise_what = rest.what;
 		in.temperature_model = tm.order ? "Temperature model: " + tm.why + "."

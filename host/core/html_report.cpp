@@ -549,21 +549,22 @@ void temperature_model_chart(Page &pg, const std::string &id, const std::string 
 void temperature_section(Page &pg, const ReportInput &in)
 {
 	pg.body << "<h2 id=\"sec-temperature\">Temperature</h2>\n";
-	const Series *h = in.head;
-	size_t finite = 0;
-	if (h)
-		for (const double x : h->temp)
-			finite += std::isfinite(x);
-	if (!h || h->temp.empty() || finite < 2) {
+	const Detection *det = in.detection;
+	std::vector<double> t, temp;
+	if (det)
+		for (size_t k = 0; k < det->temp_seconds.size(); ++k)
+			if (std::isfinite(det->temp_seconds[k])) {
+				// the middle of second k, from the first sample
+				t.push_back(det->temp_t0 - det->t_first + static_cast<double>(k) +
+				            0.5);
+				temp.push_back(det->temp_seconds[k]);
+			}
+	if (t.size() < 2) {
 		pg.absent("No temperature in the input: no temperature plot.");
 	} else {
-		std::vector<double> t, temp;
-		for (size_t i = 0; i < h->temp.size() && i < h->t.size(); ++i)
-			if (std::isfinite(h->temp[i])) {
-				t.push_back(h->t[i] - h->t[0]);
-				temp.push_back(h->temp[i]);
-			}
-		const double w = temperature_settled_at(t, temp);
+		// the warm-up's end as mpcal detect says it, from the same one-second means
+		const double at = temperature_settled_at(det->temp_t0, det->temp_seconds);
+		const double w = at - det->t_first;
 		Chart c;
 		c.id = "temperature";
 		c.type = "line";
@@ -586,10 +587,10 @@ void temperature_section(Page &pg, const ReportInput &in)
 		                           num(w, 4) + " s"
 		                     : "the temperature did not settle (rate below " +
 		                           num(kTempSettledRateCPerS, 2) + " C/s over " +
-		                           num(kTempSettledWindowS, 2) + " s) in these samples";
+		                           num(kTempSettledWindowS, 2) + " s)";
 		pg.canvas(c,
-		          html_escape("Temperature over the session's first " + num(t.back(), 4) +
-		                      " s (the samples mpcal keeps); " + settled + "."),
+		          html_escape("Temperature over the session (one-second means, " +
+		                      num(t.back() + 0.5, 4) + " s); " + settled + "."),
 		          true);
 	}
 	pg.body << "<p>" << html_escape(in.temperature_model) << "</p>\n";

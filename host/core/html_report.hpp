@@ -14,6 +14,7 @@
 // headless Chromium dumps.
 #pragma once
 
+#include "core/detect.hpp"
 #include "core/drift_budget.hpp"
 #include "core/fit.hpp"
 #include "core/gyro_motion.hpp"
@@ -53,8 +54,9 @@ struct ReportInput {
 	std::string text;                  // what mpcal printed (stdout)
 	std::vector<std::string> warnings; // every warning it said, stdout and stderr
 	std::vector<ReportSensor> sensors;
-	// Samples with the temperature (the session's first samples); null: none kept.
-	const Series *head = nullptr;
+	// The first input's detection: its temperature's one-second means over the whole
+	// session (null or empty: no temperature plot).
+	const Detection *detection = nullptr;
 	std::optional<NoiseMeasurement> rest_noise; // Allan deviation of the initial rest
 	std::string rest_noise_what;                // where, or why there is none
 	std::string temperature_model;              // the fitted model, or why none

@@ -78,17 +78,23 @@ namespace
 {
 
 // Passes every sample to the detector and keeps the first ones, of the columns the
-// session has (known by its first sample, as the detector knows them).
+// session has (known by its first sample, as the detector knows them), until the
+// initial rest is over: once the detector has started, is in no still run and is past
+// the latest start of an initial rest by more than it takes to open a run, every run
+// that could be the initial rest has closed, and the head holds all of it.
 class HeadKeeper : public SampleSink
 {
       public:
-	HeadKeeper(SampleSink &next, const Series &meta, Series &head)
-	    : next_(next), meta_(meta), head_(head)
+	HeadKeeper(StreamDetector &next, const Series &meta, Series &head, const DetectOptions &d)
+	    : next_(next), meta_(meta), head_(head),
+	      // a run opens within a window (and a trimmed edge) of its start; one more
+	      // second of margin
+	      open_by_s_(DetectedInput::kRestLatestStartS + 2.0 * (d.window_s + d.edge_s) + 1.0)
 	{
 	}
 	void add(const SessionSample &x) override
 	{
-		if (head_.t.size() < DetectedInput::kHeadSamples) {
+		if (!rest_over_ && head_.t.size() < DetectedInput::kHeadSamples) {
 			if (head_.t.empty()) {
 				gyro_ = meta_.has_gyro();
 				temp_ = meta_.has_temp();
@@ -108,15 +114,20 @@ class HeadKeeper : public SampleSink
 				head_.gyr.push_back(x.gyr);
 			if (temp_)
 				head_.temp.push_back(x.temp);
+			if (head_.t.size() % 64 == 0 && x.t - head_.t.front() > open_by_s_) {
+				const StreamDetector::Live l = next_.live();
+				rest_over_ = l.started && !l.still;
+			}
 		}
 		next_.add(x);
 	}
 
       private:
-	SampleSink &next_;
+	StreamDetector &next_;
 	const Series &meta_;
 	Series &head_;
-	bool gyro_ = false, temp_ = false;
+	const double open_by_s_;
+	bool gyro_ = false, temp_ = false, rest_over_ = false;
 };
 
 // The head as a Series of its own: the session's metadata, its first samples, the
@@ -141,7 +152,7 @@ DetectedInput detect_input(const std::string &path, const InputOptions &o, const
 	const InputFormat f = o.format == InputFormat::Auto ? sniff_format(path) : o.format;
 	DetectedInput r;
 	StreamDetector det(r.series, d);
-	HeadKeeper keep(det, r.series, r.head);
+	HeadKeeper keep(det, r.series, r.head, d);
 	double rate = 0;
 	switch (f) {
 	case InputFormat::Recording:
@@ -167,7 +178,7 @@ DetectedInput detect_input_pair(const std::string &accel_path, const std::string
 {
 	DetectedInput r;
 	StreamDetector det(r.series, d);
-	HeadKeeper keep(det, r.series, r.head);
+	HeadKeeper keep(det, r.series, r.head, d);
 	stream_text_pair(accel_path, gyro_path, o.text, resolve_units(o.units), r.series, keep);
 	finish_time(r.series, det.time_base(), o.text.rate_hz);
 	r.detection = det.finish();

@@ -66,9 +66,12 @@ void stream_candump(const std::string &path, const InputOptions &o, Series &meta
 struct DetectedInput {
 	Series series;
 	Detection detection;
-	// The session's first samples (at most kHeadSamples), kept for what is measured
-	// on its initial rest (the noise model); series keeps none.
+	// The session's first samples, kept for what is measured on its initial rest (the
+	// noise model, the gyro's raw bias, the Kalman filter's figures): at most
+	// kHeadSamples, and none after the initial rest is over; series keeps none.
 	static constexpr size_t kHeadSamples = 65536;
+	// An initial rest is a still interval that starts within this of the first sample.
+	static constexpr double kRestLatestStartS = 5.0;
 	Series head;
 };
 DetectedInput detect_input(const std::string &path, const InputOptions &o, const DetectOptions &d);

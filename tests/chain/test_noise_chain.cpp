@@ -8,13 +8,14 @@
 #include <cmath>
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
+#include <unistd.h>
 
 namespace
 {
 
 std::string tmp(const std::string &name)
 {
-	return testing::TempDir() + "/noise_chain_" + name;
+	return testing::TempDir() + "/noise_chain_" + std::to_string(::getpid()) + "_" + name;
 }
 
 // static6h.scn: the data sheet's densities (one-sided: Allan's N is sqrt(2) smaller),

@@ -12,6 +12,7 @@
 #include <fstream>
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
+#include <unistd.h>
 
 namespace
 {
@@ -192,7 +193,8 @@ TEST(CalibrationReader, RefusesAFileOf256KiB)
 	EXPECT_EQ(refusal(t + pad), "");
 	EXPECT_TRUE(contains(refusal(t + pad + " "), "shorter than 262144"))
 	    << refusal(t + pad + " ");
-	const std::string path = testing::TempDir() + "/mpcal_calib_256k.json";
+	const std::string path =
+	    testing::TempDir() + "/mpcal_calib_" + std::to_string(::getpid()) + "_256k.json";
 	std::ofstream(path, std::ios::binary) << t << pad << " ";
 	EXPECT_THROW(mpcal::Calibration::load(path), mpcal::InputError);
 }

@@ -29,7 +29,7 @@ Result run_mpcal(const std::string &args)
 
 std::string tmp(const std::string &name)
 {
-	return testing::TempDir() + "/mpcal_cli_" + name;
+	return testing::TempDir() + "/mpcal_cli_" + std::to_string(::getpid()) + "_" + name;
 }
 
 std::string write_session(const std::string &name, const synth::SessionSpec &sp,

@@ -1,5 +1,6 @@
 // Text/CSV sessions: layouts, the number grammar, units and time, the file reader, and
 // every kind of malformed input with its message.
+#include "core/detect.hpp"
 #include "core/errors.hpp"
 #include "core/input.hpp"
 #include "core/plain_line.hpp"
@@ -959,4 +960,50 @@ TEST(Input, SessionPathsAreOpenedWithoutBlockingAndRefusedByKind)
 	}
 	writer.join();
 	std::remove(fifo.c_str());
+}
+
+// A session that starts still for 30 s, then poses 60 s apart: the head keeps the
+// initial rest whole and stops soon after it, not at kHeadSamples.
+TEST(DetectInput, TheHeadEndsWithTheInitialRest)
+{
+	std::mt19937 rng(7);
+	std::normal_distribution<double> noise(0.0, 1e-3);
+	std::string text = "t,ax,ay,az\n";
+	char b[160];
+	const double fs = 200.0;
+	// still (x, y, z) for the given seconds, then a 2 s rotation about x by 90 deg
+	double t = 0, angle = 0;
+	const auto still = [&](double seconds) {
+		for (int i = 0; i < static_cast<int>(seconds * fs); ++i, t += 1.0 / fs) {
+			std::snprintf(b, sizeof b, "%.6f,%.6f,%.6f,%.6f\n", t, noise(rng),
+			              std::sin(angle) + noise(rng), std::cos(angle) + noise(rng));
+			text += b;
+		}
+	};
+	const auto turn = [&]() {
+		for (int i = 0; i < static_cast<int>(2 * fs); ++i, t += 1.0 / fs) {
+			angle += M_PI / 2 / (2 * fs);
+			std::snprintf(b, sizeof b, "%.6f,%.6f,%.6f,%.6f\n", t, noise(rng),
+			              std::sin(angle) + noise(rng), std::cos(angle) + noise(rng));
+			text += b;
+		}
+	};
+	still(30);
+	for (int k = 0; k < 2; ++k) {
+		turn();
+		still(60);
+	}
+	const std::string path = write_temp(text, "mpcal_head.csv");
+	const DetectedInput r = detect_input(path, InputOptions{}, DetectOptions{});
+	std::remove(path.c_str());
+	ASSERT_FALSE(r.detection.intervals.empty());
+	const Interval &rest = r.detection.intervals.front();
+	EXPECT_LT(rest.t0, DetectedInput::kRestLatestStartS);
+	EXPECT_GT(rest.t1 - rest.t0, 25.0);
+	// all of the rest, and not the 30,000 samples of the session
+	EXPECT_GE(r.head.t.size(), rest.i1);
+	EXPECT_EQ(r.head.acc.size(), r.head.t.size());
+	EXPECT_LT(r.head.t.size(), static_cast<size_t>(33 * fs));
+	EXPECT_GT(r.series.samples, static_cast<size_t>(150 * fs));
+	EXPECT_EQ(r.detection.kept_static(), 3u);
 }

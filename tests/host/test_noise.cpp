@@ -18,6 +18,7 @@
 #include <cstring>
 #include <fstream>
 #include <random>
+#include <unistd.h>
 
 using namespace mpcal;
 
@@ -279,7 +280,7 @@ namespace
 
 std::string tmp(const std::string &name)
 {
-	return testing::TempDir() + "/mpcal_noise_" + name;
+	return testing::TempDir() + "/mpcal_noise_" + std::to_string(::getpid()) + "_" + name;
 }
 
 testcmd::Result run_mpcal(const std::string &args)
