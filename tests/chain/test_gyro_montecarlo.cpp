@@ -46,6 +46,7 @@
 #include "core/noise_model.hpp"
 #include "core/noise_source.hpp"
 #include "emu_session.hpp"
+#include "rotation_math.hpp"
 #include "run_command.hpp"
 
 #include "mpcal/physics.h"
@@ -102,29 +103,9 @@ Series through_adisd(const std::string &scenario, int seed)
 	return testmc::through_adisd(work_dir(), scenario, seed);
 }
 
-Matrix3d skew(const Vector3d &v)
-{
-	Matrix3d m;
-	m << 0, -v[2], v[1], v[2], 0, -v[0], -v[1], v[0], 0;
-	return m;
-}
-
-Matrix3d rotation(const Vector3d &th)
-{
-	const double a = th.norm();
-	if (a < 1e-12)
-		return Matrix3d::Identity() + skew(th);
-	return Eigen::AngleAxisd(a, th / a).toRotationMatrix();
-}
-
-Eigen::Matrix<double, 3, 2> across(const Vector3d &u)
-{
-	const Vector3d a = std::fabs(u[0]) < 0.9 ? Vector3d::UnitX() : Vector3d::UnitY();
-	Eigen::Matrix<double, 3, 2> E;
-	E.col(0) = (a - u * u.dot(a)).normalized();
-	E.col(1) = u.cross(E.col(0));
-	return E;
-}
+using testmc::across;
+using testmc::rotation;
+using testmc::skew;
 
 // K of eq. 1's lower triangle and the upper one, as gyro_motion.hpp writes it.
 Matrix3d gyro_k(const VectorXd &p)

@@ -3,6 +3,7 @@
 #pragma once
 
 #include "core/model.hpp"
+#include "core/noise_model.hpp"
 #include "core/series.hpp"
 
 #include "mpcal/adis16350_emu.h"
@@ -52,6 +53,43 @@ inline mpcal::Vec9 accel_truth(const adis_emu_scenario &sc)
 inline mpcal::Vec9 gyro_truth(const adis_emu_scenario &sc)
 {
 	return triad_truth(sc.gyro);
+}
+
+// A triad's temperature model as mpcal fits it, in the mean of the three temperature
+// sensors: the emulator's axis i sees T_mean + (offset_i - mean offset), its
+// coefficients from ADIS_TEMP_C_AT_ZERO. p: eq. 10's nine at reference_c; kb, ks: the
+// bias and scale coefficients per C.
+struct TemperatureTruth {
+	mpcal::Vec9 p;
+	Eigen::Vector3d kb, ks;
+};
+inline TemperatureTruth temperature_truth(const adis_emu_scenario &sc,
+                                          const adis_emu_triad_errors &t, double reference_c)
+{
+	TemperatureTruth r{triad_truth(t), Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()};
+	const double mo =
+	    (sc.temp_axis_offset_c[0] + sc.temp_axis_offset_c[1] + sc.temp_axis_offset_c[2]) / 3.0;
+	for (int i = 0; i < 3; ++i) {
+		const double d = reference_c + sc.temp_axis_offset_c[i] - mo - ADIS_TEMP_C_AT_ZERO;
+		r.p[i] += t.bias_tempco[i] * d;
+		r.p[3 + i] += t.scale_tempco[i] * d;
+		r.kb[i] = t.bias_tempco[i];
+		r.ks[i] = t.scale_tempco[i];
+	}
+	return r;
+}
+
+// A triad's configured bias wander (the Gauss-Markov bias instability and the random
+// walk) as mpcal's noise model carries it, the same on the three axes.
+inline mpcal::TriadNoise wander(const adis_emu_noise &n)
+{
+	mpcal::TriadNoise w;
+	for (auto &a : w.axis) {
+		a.bias_sigma = n.bias_instability;
+		a.bias_tau_s = n.bias_tau_s;
+		a.random_walk = n.random_walk;
+	}
+	return w;
 }
 
 // temperature: also the mean of the three temperature words (deg C), as adisd's

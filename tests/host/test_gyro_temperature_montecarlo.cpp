@@ -28,6 +28,7 @@
 // then).
 //
 // Long (labels montecarlo, long): about 1 s per seed and case.
+#include "rotation_math.hpp"
 #include "temperature_session.hpp"
 
 #include <Eigen/Cholesky>
@@ -50,29 +51,9 @@ namespace
 
 const int kSeeds = std::getenv("MPCAL_MC_SEEDS") ? std::atoi(std::getenv("MPCAL_MC_SEEDS")) : 200;
 
-Matrix3d skew(const Vector3d &v)
-{
-	Matrix3d m;
-	m << 0, -v[2], v[1], v[2], 0, -v[0], -v[1], v[0], 0;
-	return m;
-}
-
-Matrix3d rotation(const Vector3d &th)
-{
-	const double a = th.norm();
-	if (a < 1e-12)
-		return Matrix3d::Identity() + skew(th);
-	return Eigen::AngleAxisd(a, th / a).toRotationMatrix();
-}
-
-Eigen::Matrix<double, 3, 2> across(const Vector3d &u)
-{
-	const Vector3d a = std::fabs(u[0]) < 0.9 ? Vector3d::UnitX() : Vector3d::UnitY();
-	Eigen::Matrix<double, 3, 2> E;
-	E.col(0) = (a - u * u.dot(a)).normalized();
-	E.col(1) = u.cross(E.col(0));
-	return E;
-}
+using testmc::across;
+using testmc::rotation;
+using testmc::skew;
 
 // The parameters: the gyro's 21 (gyro_motion.hpp's order), ks, kb, the Earth rate's
 // horizontal part (deg/s, across the first rest's up direction).
@@ -278,39 +259,21 @@ BoundModel bound_model(const tempsession::Result &r, const adis_emu_scenario &sc
 	return M;
 }
 
-// The truth at the reference temperature t0 in the mean of the three sensors: the
-// emulator's axis i sees T_mean + (offset_i - mean offset), its coefficients from 25 C.
+// The truth at the reference temperature t0 (emu::temperature_truth).
 VectorXd truth_at(const adis_emu_scenario &sc, double t0)
 {
+	const emu::TemperatureTruth tt = emu::temperature_truth(sc, sc.gyro, t0);
 	VectorXd th = VectorXd::Zero(kTheta);
-	th.head<9>() = emu::gyro_truth(sc);
+	th.head<9>() = tt.p;
 	for (int k = 0; k < 9; ++k)
 		th[kMotionParams + k] = sc.gyro_g_sens[k / 3][k % 3];
-	const double mo =
-	    (sc.temp_axis_offset_c[0] + sc.temp_axis_offset_c[1] + sc.temp_axis_offset_c[2]) / 3.0;
-	for (int i = 0; i < 3; ++i) {
-		const double d = t0 + sc.temp_axis_offset_c[i] - mo - ADIS_TEMP_C_AT_ZERO;
-		th[i] += sc.gyro.bias_tempco[i] * d;
-		th[3 + i] += sc.gyro.scale_tempco[i] * d;
-		th[kKs + i] = sc.gyro.scale_tempco[i];
-		th[kKb + i] = sc.gyro.bias_tempco[i];
-	}
+	th.segment<3>(kKs) = tt.ks;
+	th.segment<3>(kKb) = tt.kb;
 	// the horizontal Earth rate's direction hardly moves the Jacobians (it enters them
 	// times the scales): its magnitude along one of the two directions
 	th[kEarth] =
 	    MPCAL_EARTH_RATE_RADPS * std::cos(sc.latitude_deg * MPCAL_DEG2RAD) / MPCAL_DEG2RAD;
 	return th;
-}
-
-mpcal::TriadNoise triad_wander(const adis_emu_noise &n)
-{
-	mpcal::TriadNoise w;
-	for (auto &a : w.axis) {
-		a.bias_sigma = n.bias_instability;
-		a.bias_tau_s = n.bias_tau_s;
-		a.random_walk = n.random_walk;
-	}
-	return w;
 }
 
 // wander: the emulator's bias instability on and the fits told of it; the bound is
@@ -321,8 +284,8 @@ void run_case(bool wander)
 	emu::Scenario sc = emu::load(std::string(MPCAL_SOURCE_DIR) + "/common/scenarios/ramp.scn");
 	tempsession::Wander told;
 	if (wander) {
-		told.accel = triad_wander(sc->accel_noise);
-		told.gyro = triad_wander(sc->gyro_noise);
+		told.accel = emu::wander(sc->accel_noise);
+		told.gyro = emu::wander(sc->gyro_noise);
 	} else {
 		sc->gyro_noise.bias_instability = 0;
 		sc->accel_noise.bias_instability = 0;

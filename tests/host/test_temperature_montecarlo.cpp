@@ -34,21 +34,12 @@ namespace
 const int kSeeds = std::getenv("MPCAL_MC_SEEDS") ? std::atoi(std::getenv("MPCAL_MC_SEEDS")) : 1500;
 constexpr double kT0 = 30.0;
 
-// The fitted model in the mean of the three sensors: the emulator's axis i sees
-// T_mean + (offset_i - mean offset), its coefficients from 25 C.
+// The fitted model's truth (emu::temperature_truth) in the fit's layout.
 Eigen::VectorXd model_truth(const adis_emu_scenario &sc)
 {
-	Eigen::VectorXd t = Eigen::VectorXd::Zero(15);
-	t.head<9>() = emu::accel_truth(sc);
-	const double mo =
-	    (sc.temp_axis_offset_c[0] + sc.temp_axis_offset_c[1] + sc.temp_axis_offset_c[2]) / 3.0;
-	for (int i = 0; i < 3; ++i) {
-		const double d = kT0 + sc.temp_axis_offset_c[i] - mo - ADIS_TEMP_C_AT_ZERO;
-		t[i] += sc.accel.bias_tempco[i] * d;
-		t[3 + i] += sc.accel.scale_tempco[i] * d;
-		t[9 + i] = sc.accel.bias_tempco[i];
-		t[12 + i] = sc.accel.scale_tempco[i];
-	}
+	const emu::TemperatureTruth tt = emu::temperature_truth(sc, sc.accel, kT0);
+	Eigen::VectorXd t(15);
+	t << tt.p, tt.kb, tt.ks;
 	return t;
 }
 
@@ -149,12 +140,7 @@ TEST(TemperatureMonteCarlo, RampCoefficientsHaveTheirSigma)
 	    emu::load(std::string(MPCAL_SOURCE_DIR) + "/common/scenarios/ramp.scn");
 	const Eigen::VectorXd truth = model_truth(*sc);
 	const double g = sc->gravity_mps2 / 9.80665;
-	TriadNoise wander;
-	for (auto &a : wander.axis) {
-		a.bias_sigma = sc->accel_noise.bias_instability;
-		a.bias_tau_s = sc->accel_noise.bias_tau_s;
-		a.random_walk = sc->accel_noise.random_walk;
-	}
+	const TriadNoise wander = emu::wander(sc->accel_noise);
 	// bias and scale, their coefficients: not the angles
 	const std::vector<int> params = {0, 1, 2, 3, 4, 5, 9, 10, 11, 12, 13, 14};
 	const char *names[15] = {"bx", "by",  "bz",  "sx",  "sy",  "sz",  "",   "",
