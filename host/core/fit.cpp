@@ -299,10 +299,7 @@ void add_wander_covariance(FitResult &r, const std::vector<Observation> &obs, co
 	r.cov = Ainv * c.B * Ainv;
 	r.cov = 0.5 * (r.cov + r.cov.transpose()).eval();
 	r.cov_white = inverse(c.white_information);
-	r.wander_modelled = false;
-	if (opt.wander)
-		for (const AxisNoise &a : opt.wander->axis)
-			r.wander_modelled |= a.has_bias() || a.has_random_walk();
+	r.wander_modelled = opt.wander && opt.wander->wanders();
 	r.sigma = standard_deviations(r.cov);
 	r.sigma_white = standard_deviations(r.cov_white);
 	double chi2 = 0;

@@ -188,14 +188,6 @@ void calibrated_direction(const Vec9 &pa, const Vector3d &l, const Matrix3d &lco
 	r.du_dpa = P * r.df_dpa;
 }
 
-bool wanders(const TriadNoise &t)
-{
-	for (const AxisNoise &a : t.axis)
-		if (a.has_bias() || a.has_random_walk())
-			return true;
-	return false;
-}
-
 struct Problem {
 	explicit Problem(const MotionCalOptions &opt) : o(opt)
 	{
@@ -805,7 +797,7 @@ MotionCalResult calibrate_gyro_motions(const std::vector<Detection> &dets,
 	Problem P(o);
 	P.pa = accel.fit.p;
 	P.cov_a = accel.fit.cov;
-	if (wanders(accel.wander))
+	if (accel.wander.wanders())
 		P.accel_wander = accel.wander;
 	P.ur = o.unit == GyroUnit::DPS ? MPCAL_DEG2RAD : 1.0;
 	if (o.latitude_deg)

@@ -78,6 +78,14 @@ inline double dwell_mean_covariance(const AxisNoise &n, double a0, double a1, do
 
 struct TriadNoise {
 	AxisNoise axis[3];
+	// a bias instability or a random walk on some axis
+	bool wanders() const
+	{
+		for (const AxisNoise &a : axis)
+			if (a.has_bias() || a.has_random_walk())
+				return true;
+		return false;
+	}
 };
 
 // Where a noise model came from, said in the report and written to the file.
