@@ -19,6 +19,8 @@ add_library(mpcal_core STATIC
   core/calibration_json.cpp
   core/check.cpp
   core/input.cpp
+  core/sample_pipe.cpp
+  core/parallel.cpp
   core/user_file.cpp
   core/report.cpp
   core/allan.cpp

@@ -437,8 +437,12 @@ struct StreamDetector::Impl {
 	void add(const SessionSample &x)
 	{
 		if (!seen) {
-			// the columns a reader found are known by its first sample
+			// the columns, units and name a reader found are known by its first
+			// sample (not when the detector is made: a reader fills them in)
 			seen = true;
+			source = meta->source;
+			accel_unit = meta->accel_unit;
+			gyro_unit = meta->gyro_unit;
 			gyro = meta->has_gyro();
 			temp = meta->has_temp();
 			known = meta->sensor == "ADIS16350";

@@ -2,6 +2,7 @@
 
 #include "core/errors.hpp"
 #include "core/quote.hpp"
+#include "core/sample_pipe.hpp"
 #include "core/user_file.hpp"
 
 #include <cerrno>
@@ -145,45 +146,58 @@ void finish_head(DetectedInput &r)
 	r.head = std::move(h);
 }
 
-} // namespace
-
-DetectedInput detect_input(const std::string &path, const InputOptions &o, const DetectOptions &d)
+// One session through the detector, read on a second thread when that pays
+// (core/sample_pipe.hpp).
+DetectedInput detect_stream(const SessionReader &read, const std::vector<std::string> &paths,
+                            double rate_hz, const InputOptions &o, const DetectOptions &d)
 {
-	const InputFormat f = o.format == InputFormat::Auto ? sniff_format(path) : o.format;
 	DetectedInput r;
 	StreamDetector det(r.series, d);
 	HeadKeeper keep(det, r.series, r.head, d);
-	double rate = 0;
-	switch (f) {
-	case InputFormat::Recording:
-		stream_recording(path, o, r.series, keep);
-		break;
-	case InputFormat::Candump:
-		stream_candump(path, o, r.series, keep);
-		break;
-	case InputFormat::Text:
-	case InputFormat::Auto:
-		stream_text(path, o.text, resolve_units(o.units), r.series, keep);
-		rate = o.text.rate_hz;
-		break;
-	}
-	finish_time(r.series, det.time_base(), rate);
+	using RT = InputOptions::ReaderThread;
+	const bool piped = o.reader_thread == RT::Auto     ? pipe_pays(paths)
+	                   : o.reader_thread == RT::Always ? regular_files_of(paths, 0)
+	                                                   : false;
+	if (piped)
+		stream_piped(read, r.series, keep);
+	else
+		read(r.series, keep);
+	finish_time(r.series, det.time_base(), rate_hz);
 	r.detection = det.finish();
 	finish_head(r);
 	return r;
 }
 
+} // namespace
+
+DetectedInput detect_input(const std::string &path, const InputOptions &o, const DetectOptions &d)
+{
+	const InputFormat f = o.format == InputFormat::Auto ? sniff_format(path) : o.format;
+	const SessionReader read = [&](Series &meta, SampleSink &sink) {
+		switch (f) {
+		case InputFormat::Recording:
+			stream_recording(path, o, meta, sink);
+			return;
+		case InputFormat::Candump:
+			stream_candump(path, o, meta, sink);
+			return;
+		case InputFormat::Text:
+		case InputFormat::Auto:
+			stream_text(path, o.text, resolve_units(o.units), meta, sink);
+			return;
+		}
+	};
+	const bool text = f == InputFormat::Text || f == InputFormat::Auto;
+	return detect_stream(read, {path}, text ? o.text.rate_hz : 0.0, o, d);
+}
+
 DetectedInput detect_input_pair(const std::string &accel_path, const std::string &gyro_path,
                                 const InputOptions &o, const DetectOptions &d)
 {
-	DetectedInput r;
-	StreamDetector det(r.series, d);
-	HeadKeeper keep(det, r.series, r.head, d);
-	stream_text_pair(accel_path, gyro_path, o.text, resolve_units(o.units), r.series, keep);
-	finish_time(r.series, det.time_base(), o.text.rate_hz);
-	r.detection = det.finish();
-	finish_head(r);
-	return r;
+	const SessionReader read = [&](Series &meta, SampleSink &sink) {
+		stream_text_pair(accel_path, gyro_path, o.text, resolve_units(o.units), meta, sink);
+	};
+	return detect_stream(read, {accel_path, gyro_path}, o.text.rate_hz, o, d);
 }
 
 } // namespace mpcal

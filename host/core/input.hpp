@@ -3,6 +3,7 @@
 #pragma once
 
 #include "core/detect.hpp"
+#include "core/sample_pipe.hpp"
 #include "core/series.hpp"
 #include "core/text_input.hpp"
 #include "core/units.hpp"
@@ -27,6 +28,10 @@ struct InputOptions {
 	// instead of skipping them and counting what was lost (Series::damaged,
 	// lost_samples).
 	bool strict = false;
+	// Whether detect_input reads the session on a second thread (core/sample_pipe.hpp;
+	// the same samples and errors either way): when that pays (pipe_pays), whenever the
+	// inputs are regular files, or never.
+	enum class ReaderThread { Auto, Always, Never } reader_thread = ReaderThread::Auto;
 };
 
 InputFormat parse_format(const std::string &s); // auto|text|candump|recording; UsageError

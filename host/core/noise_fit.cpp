@@ -1,5 +1,7 @@
 #include "core/noise_fit.hpp"
 
+#include "core/parallel.hpp"
+
 #include "core/errors.hpp"
 #include "core/quote.hpp"
 #include "core/sample_collector.hpp"
@@ -605,17 +607,29 @@ Candidate fit_model(std::vector<AllanPoint> &p, size_t k0, bool gm, bool rw,
 	return out;
 }
 
-} // namespace
+// The four models of an axis's backward elimination (below), each fitted on a copy of
+// the points: a fit leaves its noise types and intervals on the points and depends on
+// nothing else they carry, so the fits are independent and the chosen model's copy is
+// the points as that fit left them.
+struct AxisCandidates {
+	static constexpr bool kBias[4] = {true, true, false, false};
+	static constexpr bool kRandomWalk[4] = {true, false, true, false};
+	bool enough = false;
+	size_t k0 = 0;
+	Candidate fit[4];
+	std::vector<AllanPoint> points[4];
+};
 
-AxisNoiseFit fit_axis_noise(std::vector<AllanPoint> &p, const AllanAccumulator &acc)
+AxisNoiseFit choose_axis_noise(std::vector<AllanPoint> &p, const AxisCandidates &f,
+                               const AllanAccumulator &acc)
 {
 	AxisNoiseFit out;
-	if (p.size() < 4) {
+	if (!f.enough) {
 		out.white_reason = out.bias_reason = out.random_walk_reason = out.flicker_reason =
 		    "fewer than 4 octaves of cluster times: the record is too short";
 		return out;
 	}
-	const size_t k0 = first_white_point(p);
+	const size_t k0 = f.k0;
 	out.fit_tau_min_s = p[k0].tau_s;
 	out.fit_tau_max_s = p.back().tau_s;
 	// Backward elimination from the model with both the bias and the random walk: a
@@ -623,15 +637,7 @@ AxisNoiseFit fit_axis_noise(std::vector<AllanPoint> &p, const AllanAccumulator &
 	// octaves' effective units (chi2 over the correlation factor squared). A term the
 	// data cannot tell from another (a short correlation time looks white, a long one
 	// like a random walk) is tested alone against white noise.
-	// Each fit leaves its noise types and intervals on the points, and depends on
-	// nothing else the points carry: the chosen model's points are those kept here.
-	const Candidate full = fit_model(p, k0, true, true, acc);
-	const std::vector<AllanPoint> p_full = p;
-	const Candidate no_rw = fit_model(p, k0, true, false, acc);
-	const std::vector<AllanPoint> p_no_rw = p;
-	const Candidate no_gm = fit_model(p, k0, false, true, acc);
-	const std::vector<AllanPoint> p_no_gm = p;
-	const Candidate white = fit_model(p, k0, false, false, acc);
+	const Candidate &full = f.fit[0], &no_rw = f.fit[1], &no_gm = f.fit[2], &white = f.fit[3];
 	auto gm_in_range = [&](const Candidate &c) {
 		return c.active[1] && c.m.T > out.fit_tau_min_s / 2 &&
 		       c.m.T < out.fit_tau_max_s / 2;
@@ -656,12 +662,7 @@ AxisNoiseFit fit_axis_noise(std::vector<AllanPoint> &p, const AllanAccumulator &
 		best = gm_alone >= rw_alone ? &no_rw : &no_gm;
 	// The noise types and intervals of the chosen model stay on the points.
 	const Candidate chosen = *best;
-	if (best == &full)
-		p = p_full;
-	else if (best == &no_rw)
-		p = p_no_rw;
-	else if (best == &no_gm)
-		p = p_no_gm;
+	p = f.points[best - f.fit];
 	set_types_from_data(p, 0, k0, acc); // not fitted: the model says nothing there
 	const Model &m = chosen.m;
 	const Eigen::VectorXd &sd = chosen.sd;
@@ -723,6 +724,39 @@ AxisNoiseFit fit_axis_noise(std::vector<AllanPoint> &p, const AllanAccumulator &
 		out.flicker_upper = dmin / kFlickerFactor;
 	}
 	return out;
+}
+
+} // namespace
+
+std::vector<AxisNoiseFit> fit_axes_noise(const std::vector<std::vector<AllanPoint> *> &axes,
+                                         const AllanAccumulator &acc)
+{
+	const size_t n = axes.size();
+	std::vector<AxisCandidates> f(n);
+	for (size_t a = 0; a < n; ++a) {
+		f[a].enough = axes[a]->size() >= 4;
+		if (f[a].enough)
+			f[a].k0 = first_white_point(*axes[a]);
+	}
+	// The models with the bias first: their grid of correlation times makes them the
+	// longest, so the two threads end together.
+	run_tasks(4 * n, [&](size_t i) {
+		const size_t a = i % n, j = i / n;
+		if (!f[a].enough)
+			return;
+		f[a].points[j] = *axes[a];
+		f[a].fit[j] = fit_model(f[a].points[j], f[a].k0, AxisCandidates::kBias[j],
+		                        AxisCandidates::kRandomWalk[j], acc);
+	});
+	std::vector<AxisNoiseFit> out(n);
+	for (size_t a = 0; a < n; ++a)
+		out[a] = choose_axis_noise(*axes[a], f[a], acc);
+	return out;
+}
+
+AxisNoiseFit fit_axis_noise(std::vector<AllanPoint> &p, const AllanAccumulator &acc)
+{
+	return fit_axes_noise({&p}, acc)[0];
 }
 
 // ---- measuring: samples in, Allan points and fits out
@@ -909,14 +943,14 @@ void NoiseStream::finish(const std::string &what)
 		for (int k = 0; k < 3; ++k)
 			m_.channels.push_back(
 			    {std::string("temp_") + kAxis[k], "C", acc_->points(c++, m_.rate_hz)});
-	// One axis after the other: threads would take most of the fits off the wall time
-	// on a machine with a core to spare, but cost CPU time of their own (their start,
-	// and each its own chi-squared memo, which the axes share when they run in turn).
-	for (int k = 0; k < 3; ++k) {
-		m_.accel[k] = fit_axis_noise(m_.channels[static_cast<size_t>(k)].points, *acc_);
+	std::vector<std::vector<AllanPoint> *> axes;
+	for (size_t k = 0; k < (gyro_ ? 6u : 3u); ++k)
+		axes.push_back(&m_.channels[k].points);
+	const std::vector<AxisNoiseFit> fits = fit_axes_noise(axes, *acc_);
+	for (size_t k = 0; k < 3; ++k) {
+		m_.accel[k] = fits[k];
 		if (gyro_)
-			m_.gyro[k] =
-			    fit_axis_noise(m_.channels[3 + static_cast<size_t>(k)].points, *acc_);
+			m_.gyro[k] = fits[3 + k];
 	}
 	// Temperatures get no model: the noise type of each point from the measured slope.
 	for (ChannelAllan &ch : m_.channels)

@@ -36,6 +36,10 @@ struct AxisNoiseFit {
 // point's degrees of freedom for the noise type the model says dominates there, which
 // it sets on the points (their intervals change with it).
 AxisNoiseFit fit_axis_noise(std::vector<AllanPoint> &points, const AllanAccumulator &acc);
+// The same for several axes at once, the models fitted on two threads when there is a
+// second CPU (core/parallel.hpp); the same results.
+std::vector<AxisNoiseFit> fit_axes_noise(const std::vector<std::vector<AllanPoint> *> &axes,
+                                         const AllanAccumulator &acc);
 
 // The Allan variance of a first-order Gauss-Markov process of unit variance at
 // x = tau / correlation time.

@@ -7,6 +7,11 @@
 #include "core/quote.hpp"
 #include "core/text_input.hpp"
 
+extern "C" {
+#include "mpcal/adis16350_regs.h"
+#include "mpcal/physics.h"
+}
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -1006,4 +1011,41 @@ TEST(DetectInput, TheHeadEndsWithTheInitialRest)
 	EXPECT_LT(r.head.t.size(), static_cast<size_t>(33 * fs));
 	EXPECT_GT(r.series.samples, static_cast<size_t>(150 * fs));
 	EXPECT_EQ(r.detection.kept_static(), 3u);
+}
+
+// The detector takes the session's name and units from the reader, which fills them in
+// after the detector is made: the data sheet's noise in m/s2 for a session in m/s2, and
+// the file named in the detector's errors.
+TEST(DetectInput, TheDetectorTakesTheReadersNameAndUnits)
+{
+	std::mt19937 rng(3);
+	std::normal_distribution<double> noise(0.0, 0.02);
+	std::string text = "t,ax,ay,az\n";
+	char b[160];
+	for (int i = 0; i < 200 * 30; ++i) {
+		std::snprintf(b, sizeof b, "%.3f,%.5f,%.5f,%.5f\n", i * 0.005, noise(rng),
+		              noise(rng), 9.80665 + noise(rng));
+		text += b;
+	}
+	const std::string path = write_temp(text, "mpcal_mps2.csv");
+	InputOptions o;
+	o.units.accel_unit = "m/s2";
+	DetectOptions d;
+	d.noise = NoiseReference::Datasheet;
+	const DetectedInput r = detect_input(path, o, d);
+	EXPECT_NE(r.detection.reference.find("0.0181 m/s2/sqrt(Hz)"), std::string::npos)
+	    << r.detection.reference;
+	EXPECT_NEAR(r.detection.accel_ref_std[0],
+	            ADIS_ACCEL_NOISE_DENSITY_G_RTHZ * MPCAL_STANDARD_GRAVITY_MPS2 * 10.0, 1e-12);
+	std::remove(path.c_str());
+
+	const std::string short_path = write_temp(lines(60), "mpcal_short.csv");
+	try {
+		detect_input(short_path, InputOptions{}, DetectOptions{});
+		ADD_FAILURE() << "no error";
+	} catch (const InputError &e) {
+		EXPECT_EQ(std::string(e.what()),
+		          short_path + ": 60 samples is shorter than one 0.5 s detector window");
+	}
+	std::remove(short_path.c_str());
 }
