@@ -170,6 +170,8 @@ void register_apply(CLI::App &app, CommandSet &cmds)
 	    "declared in (g or m/s2, deg/s or rad/s), checks that INPUT is plausible for\n"
 	    "them, and writes the calibrated samples in those units as CSV\n"
 	    "(t,ax,ay,az[,gx,gy,gz][,temp]) to OUTPUT ('-' for stdout).");
+	if (!cmds.wants("apply"))
+		return;
 	ap->add_option("calib", aa->calib, "Calibration JSON")->required();
 	ap->add_option("input", aa->input, "Session file")->required();
 	ap->add_option("-o,--output", aa->output, "Output CSV ('-' = stdout)")->required();
@@ -182,6 +184,8 @@ void register_check(CLI::App &app, CommandSet &cmds)
 	auto ca = std::make_shared<CheckArgs>();
 	CLI::App *ck = app.add_subcommand(
 	    "check", "Check a session's static norms against gravity after calibration");
+	if (!cmds.wants("check"))
+		return;
 	ck->add_option("calib", ca->calib, "Calibration JSON")->required();
 	ck->add_option("input", ca->input, "Session file")->required();
 	add_input_options(ck, ca->ia);

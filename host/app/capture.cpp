@@ -395,6 +395,8 @@ void register_capture(CLI::App &app, CommandSet &cmds)
 	    "below --target-sigma. On a terminal it draws a screen with the countdown of the\n"
 	    "pose being held and a map of the orientations; otherwise one line per event.\n"
 	    "Stops on Ctrl-C / SIGTERM, after --duration seconds or at the end of the replay.");
+	if (!cmds.wants("capture"))
+		return;
 	c->add_option("--can", a->iface, "SocketCAN interface, e.g. can0");
 	c->add_option("-o,--output", a->output, "candump log to write (with --can)");
 	c->add_option("--replay", a->replay, "candump log to replay instead of --can");

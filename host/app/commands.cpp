@@ -341,4 +341,30 @@ void register_commands(CLI::App &app, CommandSet &cmds)
 	register_noise(app, cmds);
 }
 
+std::unique_ptr<CLI::App> make_app(int argc, char **argv, CommandSet &cmds)
+{
+	const auto build = [&] {
+		auto app = std::make_unique<CLI::App>(app_description(), "mpcal");
+		register_commands(*app, cmds);
+		return app;
+	};
+	// The command is the first word that is no option: mpcal's own options are flags.
+	for (int i = 1; i < argc; ++i)
+		if (argv[i][0] != '-') {
+			cmds.only = argv[i];
+			break;
+		}
+	std::unique_ptr<CLI::App> app = build();
+	if (!cmds.only.empty()) {
+		bool named = false;
+		for (const CLI::App *c : app->get_subcommands([](CLI::App *) { return true; }))
+			named = named || c->check_name(cmds.only);
+		if (!named) { // not a command: CLI11 says so with everything registered
+			cmds.only.clear();
+			app = build();
+		}
+	}
+	return app;
+}
+
 } // namespace mpcal

@@ -11,6 +11,7 @@
 #include <CLI/CLI.hpp>
 #include <cmath>
 #include <functional>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -19,10 +20,21 @@ namespace mpcal
 
 struct CommandSet {
 	std::function<int()> run = [] { return 0; };
+	// The command named on the command line: only its options are registered (CLI11
+	// checks each new option against all before it, a millisecond for all commands);
+	// empty: every command's.
+	std::string only;
+	bool wants(const char *command) const
+	{
+		return only.empty() || only == command;
+	}
 };
 
 std::string app_description();
 void register_commands(CLI::App &app, CommandSet &cmds);
+// The command line's parser: every command, and the options of the command argv names
+// (of all when it names none: the help and the errors are the same either way).
+std::unique_ptr<CLI::App> make_app(int argc, char **argv, CommandSet &cmds);
 
 // With MPCAL_TIMING set in the environment, the wall time and the minor page faults of each phase
 // go to stderr when the command ends (the breakdown in host/README.md, Performance).

@@ -37,6 +37,8 @@ void register_detect(CLI::App &app, CommandSet &cmds)
 	auto da = std::make_shared<DetectCmdArgs>();
 	CLI::App *det = app.add_subcommand(
 	    "detect", "List every still interval found, kept or rejected, with the reason");
+	if (!cmds.wants("detect"))
+		return;
 	det->add_option("input", da->input, "Session file");
 	add_pair_options(det, da->ia);
 	add_input_options(det, da->ia);

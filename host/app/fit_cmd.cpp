@@ -1246,6 +1246,8 @@ void register_report(CLI::App &app, CommandSet &cmds)
 	    "Kalman filter's Figures 1-5 and the drift budget of eq. 3. Chart.js (Debian's\n"
 	    "libjs-chart.js) is inlined from /usr/share/javascript/chart.js/chart.min.js, or\n"
 	    "from the file $MPCAL_CHARTJS names.");
+	if (!cmds.wants("report"))
+		return;
 	rep->add_option("-o,--output", fa->report, "Report to write (HTML)")->required();
 	add_fit_options(rep, fa);
 	rep->callback([fa, &cmds] { cmds.run = [fa] { return run_fit(*fa); }; });
@@ -1267,9 +1269,11 @@ void register_fit(CLI::App &app, CommandSet &cmds)
 	    "table like Table 1 of the paper (value, variance, sigma, jackknife sigma) with the "
 	    "fit\n"
 	    "statistics and the drift budget of eq. 3, and writes the calibration JSON file.");
-	fit->add_option("-o,--output", fa->output, "Calibration file to write (JSON)");
-	add_fit_options(fit, fa);
-	fit->callback([fa, &cmds] { cmds.run = [fa] { return run_fit(*fa); }; });
+	if (cmds.wants("fit")) {
+		fit->add_option("-o,--output", fa->output, "Calibration file to write (JSON)");
+		add_fit_options(fit, fa);
+		fit->callback([fa, &cmds] { cmds.run = [fa] { return run_fit(*fa); }; });
+	}
 	register_report(app, cmds);
 }
 

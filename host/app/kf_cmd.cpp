@@ -108,6 +108,8 @@ void register_kf(CLI::App &app, CommandSet &cmds)
 	    "Figures 1-5) as CSV in m/s2, m/s and m. Noise from the data sheet unless --r/--q.\n"
 	    "As adisd does, the mean of the first --gravity-rest seconds (the initial rest) is\n"
 	    "removed before integrating: velocity and position are the drift of a still unit.");
+	if (!cmds.wants("kf"))
+		return;
 	c->add_option("input", a->input, "Session file (text, recording or candump log)")
 	    ->required();
 	c->add_option("-o,--output", a->output, "Output CSV ('-' = stdout)")->required();

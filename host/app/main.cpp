@@ -12,9 +12,9 @@
 int main(int argc, char **argv)
 {
 	mpcal::timing_mark("start");
-	CLI::App app{mpcal::app_description(), "mpcal"};
 	mpcal::CommandSet cmds;
-	mpcal::register_commands(app, cmds);
+	const std::unique_ptr<CLI::App> parser = mpcal::make_app(argc, argv, cmds);
+	CLI::App &app = *parser;
 	try {
 		app.parse(argc, argv);
 	} catch (const CLI::CallForHelp &e) {

@@ -55,6 +55,8 @@ void register_noise(CLI::App &app, CommandSet &cmds)
 	CLI::App *c = app.add_subcommand(
 	    "noise", "Allan deviation of a static recording and its noise terms (white, bias "
 	             "instability, random walk), for the fit and for Kalibr");
+	if (!cmds.wants("noise"))
+		return;
 	c->add_option("inputs", na->inputs,
 	              "Static recordings (several: one segment each, in the same units)")
 	    ->required();

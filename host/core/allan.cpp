@@ -1,5 +1,7 @@
 #include "core/allan.hpp"
 
+#include <type_traits>
+
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
@@ -177,20 +179,51 @@ AllanAccumulator::AllanAccumulator(size_t channels) : channels_(channels)
 	reset();
 }
 
+namespace
+{
+
+// One octave's new sum and, from its third, the squared second difference; C the
+// channels, a constant for the usual counts so that the loops unroll.
+template <size_t C>
+void push_sums(double *ring, uint64_t pushed, unsigned lag, unsigned mask, const double *cum,
+               double *sum, uint64_t &terms, size_t channels)
+{
+	const size_t n = C ? C : channels;
+	double *now = &ring[(pushed & mask) * n];
+	for (size_t c = 0; c < n; ++c)
+		now[c] = cum[c];
+	if (pushed >= 2u * lag) {
+		const double *a = &ring[((pushed - lag) & mask) * n];
+		const double *b = &ring[((pushed - 2u * lag) & mask) * n];
+		for (size_t c = 0; c < n; ++c) {
+			const double d = now[c] - 2.0 * a[c] + b[c];
+			sum[c] += d * d;
+		}
+		++terms;
+	}
+}
+
+} // namespace
+
 void AllanAccumulator::push(Octave &o)
 {
-	const size_t C = channels_;
-	double *now = &o.ring[(o.pushed & o.mask) * C];
-	for (size_t c = 0; c < C; ++c)
-		now[c] = cum_[c];
-	if (o.pushed >= 2u * o.lag) {
-		const double *a = &o.ring[((o.pushed - o.lag) & o.mask) * C];
-		const double *b = &o.ring[((o.pushed - 2u * o.lag) & o.mask) * C];
-		for (size_t c = 0; c < C; ++c) {
-			const double d = now[c] - 2.0 * a[c] + b[c];
-			o.sum[c] += d * d;
-		}
-		++o.terms;
+	const auto run = [&](auto fixed) {
+		push_sums<decltype(fixed)::value>(o.ring.data(), o.pushed, o.lag, o.mask,
+		                                  cum_.data(), o.sum.data(), o.terms, channels_);
+	};
+	switch (channels_) {
+	case 3:
+		run(std::integral_constant<size_t, 3>());
+		break;
+	case 6:
+		run(std::integral_constant<size_t, 6>());
+		break;
+	case 9:
+		run(std::integral_constant<size_t, 9>());
+		break;
+	default:
+		run(std::integral_constant<size_t, 0>());
+		break;
 	}
 	++o.pushed;
 }

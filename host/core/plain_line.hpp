@@ -67,6 +67,30 @@ inline const char *digit_run(const char *q, const char *e, uint64_t &m)
 	return q;
 }
 
+// The same, one character at a time from p, before e.
+inline const char *parse_decimal_digits(const char *p, const char *e, double &out)
+{
+	const char *q = p;
+	const bool neg = q < e && *q == '-';
+	if (q < e && (*q == '-' || *q == '+'))
+		++q;
+	uint64_t m = 0; // wraps beyond 19 digits, which are refused below
+	const char *const int0 = q;
+	q = digit_run(q, e, m);
+	ptrdiff_t digits = q - int0, frac = 0;
+	if (q < e && *q == '.') {
+		const char *const frac0 = ++q;
+		q = digit_run(q, e, m);
+		frac = q - frac0;
+		digits += frac;
+	}
+	if (digits == 0 || digits > 19 || m > (uint64_t{1} << 53))
+		return nullptr;
+	const double v = static_cast<double>(m) / kExactPow10[frac];
+	out = neg ? -v : v;
+	return q;
+}
+
 // The plain decimal that starts at p and ends at or before e (the bytes before
 // readable >= e may be read; the byte at e, when e < readable, is no digit and no
 // point): its end, or nullptr when the characters from p are not
@@ -74,20 +98,18 @@ inline const char *digit_run(const char *q, const char *e, uint64_t &m)
 inline const char *parse_plain_decimal(const char *p, const char *e, const char *readable,
                                        double &out)
 {
-	const char *q = p;
-	const bool neg = q < e && *q == '-';
-	if (q < e && (*q == '-' || *q == '+'))
-		++q;
 #if defined(__BYTE_ORDER__) && __BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__
 	// Up to seven digits, a point and up to seven more, eight characters at a time:
 	// the mantissa is then below 10^14, exact. The byte at e is no digit and no point,
-	// so no run passes it.
-	if (readable - q >= 16) {
+	// so no run passes it; it is no '-' either. A leading '+' is the portable code's.
+	if (readable - p >= 17) {
+		const bool neg = *p == '-';
+		const char *const q = p + neg;
 		const uint64_t x = char_word(q);
 		const unsigned i = leading_digits(x);
 		if (i < 8 && q[i] != '.') {
 			if (i == 0)
-				return nullptr;
+				return *p == '+' ? parse_decimal_digits(p, e, out) : nullptr;
 			const double v = digits_value(x, i);
 			out = neg ? -v : v;
 			return q + i;
@@ -121,21 +143,7 @@ inline const char *parse_plain_decimal(const char *p, const char *e, const char 
 #else
 	(void)readable;
 #endif
-	uint64_t m = 0; // wraps beyond 19 digits, which are refused below
-	const char *const int0 = q;
-	q = digit_run(q, e, m);
-	ptrdiff_t digits = q - int0, frac = 0;
-	if (q < e && *q == '.') {
-		const char *const frac0 = ++q;
-		q = digit_run(q, e, m);
-		frac = q - frac0;
-		digits += frac;
-	}
-	if (digits == 0 || digits > 19 || m > (uint64_t{1} << 53))
-		return nullptr;
-	const double v = static_cast<double>(m) / kExactPow10[frac];
-	out = neg ? -v : v;
-	return q;
+	return parse_decimal_digits(p, e, out);
 }
 
 // The plain fields from b, before e (the bytes before readable >= e may be read; the

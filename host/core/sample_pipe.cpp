@@ -3,8 +3,8 @@
 #include "core/parallel.hpp"
 
 #include <condition_variable>
-#include <deque>
 #include <exception>
+#include <memory>
 #include <mutex>
 #include <sys/stat.h>
 #include <system_error>
@@ -42,25 +42,26 @@ struct ReaderStopped {
 };
 
 // 64 KiB of samples a batch: few hand-overs (one per 1 024 samples), and the three
-// buffers' pages stay few and hot.
+// batches' pages stay few and hot.
 constexpr size_t kBatchSamples = 1024;
-constexpr size_t kBuffers = 3;
+constexpr size_t kBatches = 3;
 
+// The batches are slots of one array, filled by the reader and taken by the sink in
+// turn: the reader fills slot published % kBatches while fewer than kBatches are
+// published and not yet released by the sink.
 class Pipe : public SampleSink
 {
       public:
-	Pipe()
+	Pipe() : slots_(new SessionSample[kBatches * kBatchSamples])
 	{
-		for (size_t k = 1; k < kBuffers; ++k)
-			free_.emplace_back();
-		filling_.reserve(kBatchSamples);
+		filling_ = slots_.get();
 	}
 
 	// The reader's side.
 	void add(const SessionSample &x) override
 	{
-		filling_.push_back(x);
-		if (filling_.size() == kBatchSamples)
+		filling_[filled_] = x;
+		if (++filled_ == kBatchSamples)
 			hand_over();
 	}
 
@@ -69,36 +70,38 @@ class Pipe : public SampleSink
 		try {
 			read(produced_, *this);
 			std::lock_guard<std::mutex> lock(m_);
-			if (!filling_.empty())
-				push(std::move(filling_));
+			if (filled_ > 0)
+				publish();
 			done_ = true;
 		} catch (const ReaderStopped &) {
 			std::lock_guard<std::mutex> lock(m_);
 			done_ = true;
 		} catch (...) {
 			std::lock_guard<std::mutex> lock(m_);
-			if (!filling_.empty() && !stop_)
-				push(std::move(filling_));
+			if (filled_ > 0 && !stop_)
+				publish();
 			error_ = std::current_exception();
 			done_ = true;
 		}
 		full_cv_.notify_one();
 	}
 
-	// The sink's side: false when the reader is done and every batch taken.
-	bool take(std::vector<SessionSample> &batch, Series &meta)
+	// The sink's side: the next batch, after releasing the one taken before; false
+	// when the reader is done and every batch taken.
+	bool take(const SessionSample *&batch, size_t &n, Series &meta)
 	{
 		std::unique_lock<std::mutex> lock(m_);
-		if (batch.capacity() > 0) { // the batch taken before
-			batch.clear();
-			free_.push_back(std::move(batch));
+		if (released_ < taken_) {
+			++released_;
 			free_cv_.notify_one();
 		}
-		full_cv_.wait(lock, [&] { return !full_.empty() || done_; });
-		if (full_.empty())
+		full_cv_.wait(lock, [&] { return published_ > taken_ || done_; });
+		if (published_ == taken_)
 			return false;
-		batch = std::move(full_.front());
-		full_.pop_front();
+		const size_t slot = taken_ % kBatches;
+		batch = slots_.get() + slot * kBatchSamples;
+		n = slot_n_[slot];
+		++taken_;
 		if (!meta_given_) {
 			meta = first_meta_;
 			meta_given_ = true;
@@ -124,14 +127,14 @@ class Pipe : public SampleSink
 	}
 
       private:
-	// With m_ held.
-	void push(std::vector<SessionSample> &&batch)
+	// With m_ held: the slot being filled goes to the sink.
+	void publish()
 	{
-		if (!first_meta_taken_) {
+		if (published_ == 0)
 			first_meta_ = produced_;
-			first_meta_taken_ = true;
-		}
-		full_.push_back(std::move(batch));
+		slot_n_[published_ % kBatches] = filled_;
+		++published_;
+		filled_ = 0;
 	}
 
 	void hand_over()
@@ -139,26 +142,24 @@ class Pipe : public SampleSink
 		std::unique_lock<std::mutex> lock(m_);
 		if (stop_)
 			throw ReaderStopped();
-		push(std::move(filling_));
+		publish();
 		full_cv_.notify_one();
-		free_cv_.wait(lock, [&] { return !free_.empty() || stop_; });
+		free_cv_.wait(lock, [&] { return published_ - released_ < kBatches || stop_; });
 		if (stop_)
 			throw ReaderStopped();
-		filling_ = std::move(free_.back());
-		free_.pop_back();
-		filling_.clear();
-		filling_.reserve(kBatchSamples);
+		filling_ = slots_.get() + (published_ % kBatches) * kBatchSamples;
 	}
 
-	std::mutex m_;
+	std::unique_ptr<SessionSample[]> slots_;
+	SessionSample *filling_; // the reader's own
+	size_t filled_ = 0;      // the reader's own
+	Series produced_;        // the reader's own until it has ended
+	std::mutex m_;           // guards what follows
 	std::condition_variable full_cv_, free_cv_;
-	std::deque<std::vector<SessionSample>> full_;
-	std::vector<std::vector<SessionSample>> free_;
-	std::vector<SessionSample> filling_; // the reader's own
-	Series produced_;                    // the reader's own until it has ended
+	size_t published_ = 0, taken_ = 0, released_ = 0;
+	size_t slot_n_[kBatches] = {};
 	Series first_meta_;
-	bool first_meta_taken_ = false, meta_given_ = false;
-	bool done_ = false, stop_ = false;
+	bool meta_given_ = false, done_ = false, stop_ = false;
 	std::exception_ptr error_;
 };
 
@@ -175,10 +176,11 @@ void stream_piped(const SessionReader &read, Series &meta, SampleSink &sink)
 		return;
 	}
 	try {
-		std::vector<SessionSample> batch;
-		while (pipe.take(batch, meta))
-			for (const SessionSample &x : batch)
-				sink.add(x);
+		const SessionSample *batch = nullptr;
+		size_t n = 0;
+		while (pipe.take(batch, n, meta))
+			for (size_t i = 0; i < n; ++i)
+				sink.add(batch[i]);
 	} catch (...) {
 		pipe.stop();
 		reader.join();

@@ -599,8 +599,10 @@ struct Parser {
 		store(v);
 	}
 
-	// A data line of the declared number of fields, its used fields converted.
-	void store(const double *v)
+	// A data line of the declared number of fields, its used fields converted. Inlined
+	// into the short path: once per line, its calls' register saves cost as much as its
+	// work.
+	[[gnu::always_inline]] void store(const double *v)
 	{
 		const int *ix = layout.idx;
 		SessionSample x;
