@@ -1099,6 +1099,13 @@ void StreamDetector::add(const SessionSample &x)
 	p_->add(x);
 }
 
+void StreamDetector::add_batch(const SessionSample *x, size_t n)
+{
+	Impl &d = *p_;
+	for (size_t i = 0; i < n; ++i)
+		d.add(x[i]);
+}
+
 TimeTracker &StreamDetector::time_base()
 {
 	return p_->tt;

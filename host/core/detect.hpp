@@ -121,6 +121,7 @@ class StreamDetector : public SampleSink
 	StreamDetector(const Series &meta, const DetectOptions &o);
 	~StreamDetector() override;
 	void add(const SessionSample &x) override;
+	void add_batch(const SessionSample *x, size_t n) override;
 	// The time base of the samples seen (for finish_time).
 	TimeTracker &time_base();
 	// Throws InputError when the session is shorter than a window, or the rest

@@ -95,7 +95,7 @@ class HeadKeeper : public SampleSink
 	}
 	void add(const SessionSample &x) override
 	{
-		if (!rest_over_ && head_.t.size() < DetectedInput::kHeadSamples) {
+		if (keeping()) {
 			if (head_.t.empty()) {
 				gyro_ = meta_.has_gyro();
 				temp_ = meta_.has_temp();
@@ -122,8 +122,20 @@ class HeadKeeper : public SampleSink
 		}
 		next_.add(x);
 	}
+	void add_batch(const SessionSample *x, size_t n) override
+	{
+		size_t i = 0;
+		for (; i < n && keeping(); ++i)
+			add(x[i]);
+		next_.add_batch(x + i, n - i);
+	}
 
       private:
+	bool keeping() const
+	{
+		return !rest_over_ && head_.t.size() < DetectedInput::kHeadSamples;
+	}
+
 	StreamDetector &next_;
 	const Series &meta_;
 	Series &head_;

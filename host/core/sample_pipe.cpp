@@ -179,8 +179,7 @@ void stream_piped(const SessionReader &read, Series &meta, SampleSink &sink)
 		const SessionSample *batch = nullptr;
 		size_t n = 0;
 		while (pipe.take(batch, n, meta))
-			for (size_t i = 0; i < n; ++i)
-				sink.add(batch[i]);
+			sink.add_batch(batch, n);
 	} catch (...) {
 		pipe.stop();
 		reader.join();

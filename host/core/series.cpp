@@ -16,7 +16,7 @@ double gap_threshold_s(double period_s)
 	return std::max(5.0 * period_s, 0.1);
 }
 
-void TimeTracker::add(double t)
+void TimeTracker::add_unsettled(double t)
 {
 	if (stamps_++ == 0) {
 		first_ = prev_ = t;
@@ -25,17 +25,11 @@ void TimeTracker::add(double t)
 		prefix_t_.reserve(kPrefixSteps);
 		return;
 	}
-	if (!settled_) {
-		// its steps are the differences of its stamps, taken again when needed
-		prev_ = t;
-		prefix_t_.push_back(t);
-		if (prefix_t_.size() >= kPrefixSteps)
-			period();
-		return;
-	}
-	const double d = t - prev_;
+	// its steps are the differences of its stamps, taken again when needed
 	prev_ = t;
-	step(t, d);
+	prefix_t_.push_back(t);
+	if (prefix_t_.size() >= kPrefixSteps)
+		period();
 }
 
 double TimeTracker::prefix_step(size_t i) const
@@ -46,14 +40,19 @@ double TimeTracker::prefix_step(size_t i) const
 void TimeTracker::step(double t, double d)
 {
 	if (d > threshold_) {
-		++gaps_;
-		gap_time_ += d;
-		if (gap_list_.size() < 100)
-			gap_list_.push_back({t, d});
+		gap(t, d);
 		return;
 	}
 	min_step_ = std::min(min_step_, d);
 	max_step_ = std::max(max_step_, d);
+}
+
+void TimeTracker::gap(double t, double d)
+{
+	++gaps_;
+	gap_time_ += d;
+	if (gap_list_.size() < 100)
+		gap_list_.push_back({t, d});
 }
 
 double TimeTracker::period()

@@ -60,6 +60,13 @@ class SampleSink
       public:
 	virtual ~SampleSink() = default;
 	virtual void add(const SessionSample &x) = 0;
+	// n samples in order, as add would take them one by one (a sink that can takes
+	// them without a call per sample).
+	virtual void add_batch(const SessionSample *x, size_t n)
+	{
+		for (size_t i = 0; i < n; ++i)
+			add(x[i]);
+	}
 };
 
 // A hole in the time stamps (see gap_threshold_s): the step ending at t.
@@ -82,7 +89,23 @@ class TimeTracker
 {
       public:
 	static constexpr size_t kPrefixSteps = size_t(1) << 17;
-	void add(double t);
+	// Inline: once per sample of every session.
+	void add(double t)
+	{
+		if (settled_) {
+			++stamps_;
+			const double d = t - prev_;
+			prev_ = t;
+			if (d > threshold_)
+				gap(t, d);
+			else {
+				min_step_ = std::min(min_step_, d);
+				max_step_ = std::max(max_step_, d);
+			}
+			return;
+		}
+		add_unsettled(t);
+	}
 	// The period, settled on the steps seen so far (fixed from then on). 0 when fewer
 	// than two stamps were seen.
 	double period();
@@ -124,7 +147,9 @@ class TimeTracker
 	}
 
       private:
+	void add_unsettled(double t);
 	void step(double t, double d);
+	void gap(double t, double d);
 	double prefix_step(size_t i) const; // the step to the prefix's stamp i
 	std::vector<double> prefix_t_;
 	bool settled_ = false;
