@@ -55,7 +55,9 @@ double gamma_p(double a, double x)
 {
 	if (x <= 0)
 		return 0.0;
-	const double lg = std::lgamma(a);
+	// lgamma_r: lgamma writes the global signgam, a race when two threads fit
+	int sign = 0;
+	const double lg = ::lgamma_r(a, &sign);
 	if (x < a + 1.0) {
 		double term = 1.0 / a, sum = term;
 		for (int n = 1; n < 100000; ++n) {

@@ -20,6 +20,27 @@ unsigned usable_cpus()
 	return n > 1 ? static_cast<unsigned>(n) : 1u;
 }
 
+int current_cpu()
+{
+	return ::sched_getcpu();
+}
+
+void leave_cpu(int cpu)
+{
+	if (cpu < 0 || ::sched_getcpu() != cpu)
+		return;
+	cpu_set_t all;
+	CPU_ZERO(&all);
+	if (::sched_getaffinity(0, sizeof all, &all) != 0 || CPU_COUNT(&all) < 2 ||
+	    !CPU_ISSET(cpu, &all))
+		return;
+	cpu_set_t others = all;
+	CPU_CLR(cpu, &others);
+	// a thread's own affinity: the kernel moves it before the call returns
+	if (::sched_setaffinity(0, sizeof others, &others) == 0)
+		::sched_setaffinity(0, sizeof all, &all);
+}
+
 void run_tasks(size_t n, const std::function<void(size_t)> &task)
 {
 	std::vector<std::exception_ptr> errors(n);
@@ -35,8 +56,12 @@ void run_tasks(size_t n, const std::function<void(size_t)> &task)
 	};
 	std::thread helper;
 	if (n >= 2 && usable_cpus() >= 2) {
+		const int here = current_cpu();
 		try {
-			helper = std::thread(work);
+			helper = std::thread([&] {
+				leave_cpu(here);
+				work();
+			});
 		} catch (const std::system_error &) { // no thread to be had: all on this one
 		}
 	}

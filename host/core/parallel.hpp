@@ -11,6 +11,16 @@ namespace mpcal
 // The CPUs this process may run on (its affinity mask), at least 1.
 unsigned usable_cpus();
 
+// The CPU the calling thread runs on now (-1 when unknown).
+int current_cpu();
+
+// Called first thing by a thread started to work beside the thread that ran on cpu
+// when it started it: the kernel tends to start a thread on its creator's CPU, where
+// the two would take turns until it moved. It moves off that CPU now, when another is
+// usable, and may go anywhere afterwards (the affinity is restored: a CPU busy with
+// something else does not hold it).
+void leave_cpu(int cpu);
+
 // Runs task(0), ..., task(n - 1), each once, on the calling thread and, when there are
 // two or more tasks and a second CPU, on one more thread, the tasks taken in their order
 // by whichever thread is free. Returns when all have run; an exception of a task is

@@ -170,7 +170,11 @@ void stream_piped(const SessionReader &read, Series &meta, SampleSink &sink)
 	Pipe pipe;
 	std::thread reader;
 	try {
-		reader = std::thread([&] { pipe.run_reader(read); });
+		const int here = current_cpu();
+		reader = std::thread([&, here] {
+			leave_cpu(here);
+			pipe.run_reader(read);
+		});
 	} catch (const std::system_error &) { // no thread to be had: the same, on this one
 		read(meta, sink);
 		return;
