@@ -21,6 +21,7 @@ add_library(mpcal_core STATIC
   core/input.cpp
   core/sample_pipe.cpp
   core/parallel.cpp
+  core/mapped_file.cpp
   core/user_file.cpp
   core/report.cpp
   core/allan.cpp

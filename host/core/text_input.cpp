@@ -12,6 +12,7 @@
 #include "core/text_input.hpp"
 
 #include "core/errors.hpp"
+#include "core/mapped_file.hpp"
 #include "core/plain_line.hpp"
 #include "core/quote.hpp"
 #include "core/user_file.hpp"
@@ -714,6 +715,14 @@ struct Parser {
 		return q + 1;
 	}
 
+	// The input's last line, without a newline (what lines leaves of [b, end)).
+	void last_line(const char *b, const char *end)
+	{
+		readable_end = end;
+		if (b < end)
+			line(b, end);
+	}
+
 	// Parses the complete lines of [b, end), and at the end of the input (eof) the
 	// last line without a newline too. Returns where the unparsed rest starts.
 	const char *lines(const char *b, const char *end, bool eof)
@@ -852,17 +861,26 @@ void init_meta(Series &s, const std::string &name, const ResolvedUnits &units)
 constexpr size_t kWindow = 1 << 20; // the longest line accepted
 constexpr size_t kChunk = 64 << 10; // one read: the buffer pages touched stay few and hot
 
-// One text file read chunk by chunk into its parser.
+// One text file read chunk by chunk into its parser: a regular file through windows
+// mapped into memory (core/mapped_file.hpp), a pipe by read() into a buffer. Either
+// way the parser is given at most kWindow bytes past the first unparsed one, so a line
+// of kWindow bytes or more is refused alike.
 class TextReader
 {
       public:
 	TextReader(const std::string &path, const TextInputOptions &topt,
 	           const ResolvedUnits &units, Series &meta, SampleSink &sink)
-	    : path_(path), fd_(open_user_input(path, true)), parser_(topt, units, meta, sink),
-	      // Not value-initialised: pages of the window a short file never reaches are
-	      // never faulted in.
-	      buf_(new char[kWindow])
+	    : path_(path), fd_(open_user_input(path, true)), parser_(topt, units, meta, sink)
 	{
+		struct stat st {
+		};
+		if (::fstat(fd_.get(), &st) == 0 && S_ISREG(st.st_mode))
+			window_ = std::make_unique<MappedWindow>(
+			    fd_.get(), static_cast<uint64_t>(st.st_size), path);
+		else
+			// Not value-initialised: pages of the buffer a short input never reaches
+			// are never faulted in.
+			buf_.reset(new char[kWindow]);
 	}
 
 	// Reads and parses one chunk; false at the end of the file (all parsed).
@@ -870,25 +888,50 @@ class TextReader
 	{
 		if (done_)
 			return false;
-		char *const b = buf_.get();
-		ssize_t r;
-		do
-			r = ::read(fd_.get(), b + have_, std::min(kWindow - have_, kChunk));
-		while (r < 0 && errno == EINTR);
-		if (r < 0)
-			throw Error(kExitIoErr, path_ + ": read: " + std::strerror(errno));
-		have_ += static_cast<size_t>(r);
-		const bool eof = r == 0;
-		const char *rest = parser_.lines(b, b + have_, eof);
-		have_ = static_cast<size_t>(b + have_ - rest);
+		const char *b, *e;
+		bool eof;
+		if (window_) {
+			map_next(b, e, eof);
+		} else {
+			char *const buf = buf_.get();
+			ssize_t r;
+			do
+				r = ::read(fd_.get(), buf + have_,
+				           std::min(kWindow - have_, kChunk));
+			while (r < 0 && errno == EINTR);
+			if (r < 0)
+				throw Error(kExitIoErr, path_ + ": read: " + std::strerror(errno));
+			have_ += static_cast<size_t>(r);
+			b = buf;
+			e = buf + have_;
+			eof = r == 0;
+		}
+		// A mapped file's end is its end when the window was mapped: a log still being
+		// written may have grown since, as a read() would see.
+		const char *rest = parser_.lines(b, e, eof && !window_);
+		if (eof && window_) {
+			if (!grown()) {
+				parser_.last_line(rest, e);
+				done_ = true;
+				return false;
+			}
+			next_ = window_->offset_of(rest);
+			return true;
+		}
 		if (eof) {
 			done_ = true;
 			return false;
 		}
-		if (have_ == kWindow)
+		const size_t unparsed = static_cast<size_t>(e - rest);
+		if (unparsed >= kWindow)
 			throw InputError(path_ + ": line " + std::to_string(parser_.line_no + 1) +
 			                 " is longer than 1 MiB: not a text session");
-		std::memmove(b, rest, have_);
+		if (window_) {
+			next_ = window_->offset_of(rest);
+		} else {
+			have_ = unparsed;
+			std::memmove(buf_.get(), rest, have_);
+		}
 		return true;
 	}
 
@@ -898,11 +941,38 @@ class TextReader
 	}
 
       private:
+	// The text from the first unparsed byte: up to kWindow bytes of it, eof when they
+	// reach the end of the file.
+	void map_next(const char *&b, const char *&e, bool &eof)
+	{
+		window_->map_from(next_, kWindow);
+		b = window_->begin();
+		e = window_->end();
+		eof = window_->at_end();
+		if (static_cast<size_t>(e - b) > kWindow) {
+			e = b + kWindow;
+			eof = false;
+		}
+	}
+
+	bool grown()
+	{
+		struct stat st {
+		};
+		if (::fstat(fd_.get(), &st) != 0 ||
+		    static_cast<uint64_t>(st.st_size) <= window_->file_size())
+			return false;
+		window_->set_size(static_cast<uint64_t>(st.st_size));
+		return true;
+	}
+
 	std::string path_;
 	UniqueFd fd_;
 	Parser parser_;
+	std::unique_ptr<MappedWindow> window_;
+	uint64_t next_ = 0; // mapped: the file offset of the first byte not parsed
 	std::unique_ptr<char[]> buf_;
-	size_t have_ = 0;
+	size_t have_ = 0; // read: the bytes in buf_
 	bool done_ = false;
 };
 

@@ -399,12 +399,17 @@ TEST(BadInput, MissingFileAndDirectory)
 
 TEST(Input, FileReaderMatchesTheMemoryParserAcrossBufferBoundaries)
 {
-	// More than the 1 MiB read window, last line without a newline.
+	// More than two of the 2 MiB mapped windows (and the 1 MiB read window of a pipe),
+	// lines of the short and the general path, CRLF among them, the last line without
+	// a newline.
 	std::string text = "t ax ay az\n";
 	char b[96];
-	for (int i = 0; i < 40000; ++i) {
-		std::snprintf(b, sizeof b, "%.6f %.9f %.9f %.9f\n", i / 200.0, std::sin(i * 0.1),
-		              0.5, -0.25);
+	for (int i = 0; i < 120000; ++i) {
+		if (i % 997 == 0)
+			text += "# a comment\n";
+		std::snprintf(b, sizeof b,
+		              i % 101 == 0 ? "%.6f  %.9e %.9f %.9f\r\n" : "%.6f %.9f %.9f %.9f\n",
+		              i / 200.0, std::sin(i * 0.1), 0.5, -0.25);
 		text += b;
 	}
 	text.pop_back();
@@ -414,10 +419,12 @@ TEST(Input, FileReaderMatchesTheMemoryParserAcrossBufferBoundaries)
 	std::fclose(f);
 	const Series a = read_text(path, {}, resolve_units({}));
 	const Series m = parse(text);
-	ASSERT_EQ(a.size(), 40000u);
+	ASSERT_EQ(a.size(), 120000u);
 	ASSERT_EQ(a.size(), m.size());
-	for (size_t i = 0; i < a.size(); ++i)
+	for (size_t i = 0; i < a.size(); ++i) {
 		ASSERT_EQ(a.acc[i], m.acc[i]) << i;
+		ASSERT_EQ(a.t[i], m.t[i]) << i;
+	}
 	EXPECT_EQ(sniff_format(path), InputFormat::Text);
 	std::remove(path.c_str());
 }
@@ -1048,4 +1055,74 @@ TEST(DetectInput, TheDetectorTakesTheReadersNameAndUnits)
 		          short_path + ": 60 samples is shorter than one 0.5 s detector window");
 	}
 	std::remove(short_path.c_str());
+}
+
+// A file cut short while a window of it is mapped: the process ends with the I/O
+// error's exit code and names the file, instead of dying of SIGBUS.
+TEST(InputDeathTest, AFileCutShortWhileReadNamesItself)
+{
+	GTEST_FLAG_SET(death_test_style, "threadsafe");
+	const std::string path = temp_path("mpcal_cut.csv");
+	{
+		FILE *f = std::fopen(path.c_str(), "wb");
+		ASSERT_TRUE(f != nullptr);
+		for (int i = 0; i < 400000; ++i)
+			std::fprintf(f, "%.3f,0.001,0.002,1.0\n", i * 0.005);
+		std::fclose(f);
+	}
+	struct Cutter : SampleSink {
+		std::string path;
+		size_t n = 0;
+		void add(const SessionSample &) override
+		{
+			if (++n == 1000 && ::truncate(path.c_str(), 0) != 0)
+				std::abort();
+		}
+	};
+	EXPECT_EXIT(
+	    {
+		    Series meta;
+		    Cutter cut;
+		    cut.path = path;
+		    stream_text(path, TextInputOptions{}, resolve_units({}), meta, cut);
+		    std::exit(0); // not reached: the rest of the window is gone
+	    },
+	    testing::ExitedWithCode(kExitIoErr),
+	    "mpcal: .*mpcal_cut.csv: the file was cut short while it was read");
+	std::remove(path.c_str());
+}
+
+// A log still being written grows while it is read: the lines written meanwhile are
+// read too, through the mapped window as through a pipe's reads.
+TEST(Input, AFileThatGrowsWhileReadIsReadToItsNewEnd)
+{
+	const std::string path = temp_path("mpcal_grow.csv");
+	const int first = 30000;
+	{
+		FILE *f = std::fopen(path.c_str(), "wb");
+		ASSERT_TRUE(f != nullptr);
+		std::fputs("t,ax,ay,az\n", f);
+		for (int i = 0; i < first; ++i)
+			std::fprintf(f, "%.3f,0.001,0.002,1.0\n", i * 0.005);
+		std::fclose(f);
+	}
+	struct Appender : SampleSink {
+		std::string path;
+		size_t n = 0;
+		void add(const SessionSample &) override
+		{
+			if (++n != first - 5)
+				return;
+			FILE *f = std::fopen(path.c_str(), "ab");
+			for (int i = first; i < first + 100; ++i)
+				std::fprintf(f, "%.3f,0.001,0.002,1.0\n", i * 0.005);
+			std::fclose(f);
+		}
+	};
+	Series meta;
+	Appender grow;
+	grow.path = path;
+	stream_text(path, TextInputOptions{}, resolve_units({}), meta, grow);
+	EXPECT_EQ(grow.n, static_cast<size_t>(first + 100));
+	std::remove(path.c_str());
 }
