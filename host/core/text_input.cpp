@@ -7,8 +7,9 @@
 // exact division (parse_number), anything else by fast_float::from_chars, which rounds
 // correctly (the value strtod gives), needs no locale, and takes a fifth fewer
 // instructions than libstdc++'s std::from_chars; skipped fields are passed over unread,
-// text or not. The file comes through a 1 MiB window (the longest line accepted), so
-// pipes work as well as regular files, and the samples go to a sink as they are read.
+// text or not. A regular file comes through a window mapped into memory, a pipe through
+// a 1 MiB buffer (either way the longest line accepted is under 1 MiB), and the samples
+// go to a sink as they are read.
 #include "core/text_input.hpp"
 
 #include "core/errors.hpp"
