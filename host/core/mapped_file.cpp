@@ -117,7 +117,7 @@ void MappedWindow::unmap()
 	map_ = nullptr;
 }
 
-void MappedWindow::map_from(uint64_t from, size_t min_bytes)
+bool MappedWindow::map_from(uint64_t from, size_t min_bytes)
 {
 	unmap();
 	static const uint64_t page = static_cast<uint64_t>(::sysconf(_SC_PAGESIZE));
@@ -127,16 +127,17 @@ void MappedWindow::map_from(uint64_t from, size_t min_bytes)
 	at_end_ = base_ + map_len_ == size_;
 	if (map_len_ == 0) {
 		begin_ = end_ = nullptr;
-		return;
+		return true;
 	}
 	void *m = ::mmap(nullptr, map_len_, PROT_READ, MAP_PRIVATE | MAP_POPULATE, fd_,
 	                 static_cast<off_t>(base_));
 	if (m == MAP_FAILED)
-		throw Error(kExitIoErr, path_ + ": mmap: " + std::strerror(errno));
+		return false;
 	map_ = static_cast<char *>(m);
 	begin_ = map_ + (from - base_);
 	end_ = map_ + map_len_;
 	guard_ = guard(map_, end_, path_);
+	return true;
 }
 
 } // namespace mpcal

@@ -24,8 +24,9 @@ class MappedWindow
 
 	// Maps the window that starts at the file's byte `from` (unmapping the last one):
 	// [begin, end) holds at least the file's bytes from `from` up to min(from + min_bytes,
-	// size). at_end: the window reaches the end of the file. Throws Error on failure.
-	void map_from(uint64_t from, size_t min_bytes);
+	// size). at_end: the window reaches the end of the file. False when mmap fails
+	// (errno says why).
+	bool map_from(uint64_t from, size_t min_bytes);
 	const char *begin() const
 	{
 		return begin_;

@@ -875,7 +875,9 @@ class TextReader
 	{
 		struct stat st {
 		};
-		if (::fstat(fd_.get(), &st) == 0 && S_ISREG(st.st_mode))
+		// A regular file that says it is empty may still have text to read (a file of
+		// /proc): read() takes it.
+		if (::fstat(fd_.get(), &st) == 0 && S_ISREG(st.st_mode) && st.st_size > 0)
 			window_ = std::make_unique<MappedWindow>(
 			    fd_.get(), static_cast<uint64_t>(st.st_size), path);
 		else
@@ -889,11 +891,14 @@ class TextReader
 	{
 		if (done_)
 			return false;
-		const char *b, *e;
-		bool eof;
-		if (window_) {
-			map_next(b, e, eof);
-		} else {
+		const char *b = nullptr, *e = nullptr;
+		bool eof = true;
+		if (window_ && !map_next(b, e, eof)) {
+			// a file system that cannot map the file: read() it
+			window_.reset();
+			buf_.reset(new char[kWindow]);
+		}
+		if (!window_) {
 			char *const buf = buf_.get();
 			ssize_t r;
 			do
@@ -944,9 +949,14 @@ class TextReader
       private:
 	// The text from the first unparsed byte: up to kWindow bytes of it, eof when they
 	// reach the end of the file.
-	void map_next(const char *&b, const char *&e, bool &eof)
+	// False when the file's first window cannot be mapped.
+	bool map_next(const char *&b, const char *&e, bool &eof)
 	{
-		window_->map_from(next_, kWindow);
+		if (!window_->map_from(next_, kWindow)) {
+			if (next_ == 0)
+				return false;
+			throw Error(kExitIoErr, path_ + ": mmap: " + std::strerror(errno));
+		}
 		b = window_->begin();
 		e = window_->end();
 		eof = window_->at_end();
@@ -954,6 +964,7 @@ class TextReader
 			e = b + kWindow;
 			eof = false;
 		}
+		return true;
 	}
 
 	bool grown()

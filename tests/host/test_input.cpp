@@ -1126,3 +1126,22 @@ TEST(Input, AFileThatGrowsWhileReadIsReadToItsNewEnd)
 	EXPECT_EQ(grow.n, static_cast<size_t>(first + 100));
 	std::remove(path.c_str());
 }
+
+// A regular file whose size says 0 may still hold text (a file of /proc): it is read,
+// not taken for empty.
+TEST(Input, ARegularFileOfSizeZeroIsReadForWhatItHolds)
+{
+	struct stat st {
+	};
+	ASSERT_EQ(::stat("/proc/self/status", &st), 0);
+	if (!S_ISREG(st.st_mode) || st.st_size != 0)
+		GTEST_SKIP() << "/proc/self/status is not a regular file of size 0 here";
+	try {
+		read_text("/proc/self/status", TextInputOptions{}, resolve_units({}));
+		ADD_FAILURE() << "no error";
+	} catch (const InputError &e) {
+		const std::string m = e.what();
+		EXPECT_NE(m.find("header"), std::string::npos) << m; // its first line was read
+		EXPECT_EQ(m.find("no samples"), std::string::npos) << m;
+	}
+}
