@@ -1057,19 +1057,24 @@ TEST(DetectInput, TheDetectorTakesTheReadersNameAndUnits)
 	std::remove(short_path.c_str());
 }
 
+// Lines from..to of a still session "t,0.001,0.002,1.0" at 200 Hz, appended to path.
+void append_still_lines(const std::string &path, int from, int to)
+{
+	FILE *f = std::fopen(path.c_str(), "ab");
+	ASSERT_TRUE(f != nullptr);
+	for (int i = from; i < to; ++i)
+		std::fprintf(f, "%.3f,0.001,0.002,1.0\n", i * 0.005);
+	std::fclose(f);
+}
+
 // A file cut short while a window of it is mapped: the process ends with the I/O
 // error's exit code and names the file, instead of dying of SIGBUS.
 TEST(InputDeathTest, AFileCutShortWhileReadNamesItself)
 {
 	GTEST_FLAG_SET(death_test_style, "threadsafe");
 	const std::string path = temp_path("mpcal_cut.csv");
-	{
-		FILE *f = std::fopen(path.c_str(), "wb");
-		ASSERT_TRUE(f != nullptr);
-		for (int i = 0; i < 400000; ++i)
-			std::fprintf(f, "%.3f,0.001,0.002,1.0\n", i * 0.005);
-		std::fclose(f);
-	}
+	std::remove(path.c_str());
+	append_still_lines(path, 0, 400000);
 	struct Cutter : SampleSink {
 		std::string path;
 		size_t n = 0;
@@ -1098,14 +1103,8 @@ TEST(Input, AFileThatGrowsWhileReadIsReadToItsNewEnd)
 {
 	const std::string path = temp_path("mpcal_grow.csv");
 	const int first = 30000;
-	{
-		FILE *f = std::fopen(path.c_str(), "wb");
-		ASSERT_TRUE(f != nullptr);
-		std::fputs("t,ax,ay,az\n", f);
-		for (int i = 0; i < first; ++i)
-			std::fprintf(f, "%.3f,0.001,0.002,1.0\n", i * 0.005);
-		std::fclose(f);
-	}
+	std::remove(path.c_str());
+	append_still_lines(path, 0, first);
 	struct Appender : SampleSink {
 		std::string path;
 		size_t n = 0;
@@ -1113,10 +1112,7 @@ TEST(Input, AFileThatGrowsWhileReadIsReadToItsNewEnd)
 		{
 			if (++n != first - 5)
 				return;
-			FILE *f = std::fopen(path.c_str(), "ab");
-			for (int i = first; i < first + 100; ++i)
-				std::fprintf(f, "%.3f,0.001,0.002,1.0\n", i * 0.005);
-			std::fclose(f);
+			append_still_lines(path, first, first + 100);
 		}
 	};
 	Series meta;
