@@ -58,7 +58,7 @@ void run_tasks(size_t n, const std::function<void(size_t)> &task)
 	if (n >= 2 && usable_cpus() >= 2) {
 		const int here = current_cpu();
 		try {
-			helper = std::thread([&] {
+			helper = std::thread([&work, here] {
 				leave_cpu(here);
 				work();
 			});
