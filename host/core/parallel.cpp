@@ -1,10 +1,13 @@
 #include "core/parallel.hpp"
 
 #include <atomic>
+#include <cstdio>
 #include <exception>
+#include <fcntl.h>
 #include <sched.h>
 #include <system_error>
 #include <thread>
+#include <unistd.h>
 #include <vector>
 
 namespace mpcal
@@ -18,6 +21,25 @@ unsigned usable_cpus()
 		return 1;
 	const int n = CPU_COUNT(&cpus);
 	return n > 1 ? static_cast<unsigned>(n) : 1u;
+}
+
+unsigned idle_cpus()
+{
+	const unsigned usable = usable_cpus();
+	if (usable < 2)
+		return 1;
+	// "0.52 0.61 0.70 2/180 12345": tasks running or runnable / all tasks
+	char b[160] = {0};
+	const int fd = ::open("/proc/loadavg", O_RDONLY | O_CLOEXEC);
+	if (fd < 0)
+		return usable;
+	const ssize_t got = ::read(fd, b, sizeof b - 1);
+	::close(fd);
+	unsigned running = 0;
+	if (got <= 0 || std::sscanf(b, "%*s %*s %*s %u/", &running) != 1 || running == 0)
+		return usable;
+	const unsigned others = running - 1;
+	return others + 1 >= usable ? 1u : usable - others;
 }
 
 int current_cpu()
@@ -55,7 +77,7 @@ void run_tasks(size_t n, const std::function<void(size_t)> &task)
 		}
 	};
 	std::thread helper;
-	if (n >= 2 && usable_cpus() >= 2) {
+	if (n >= 2 && idle_cpus() >= 2) {
 		const int here = current_cpu();
 		try {
 			helper = std::thread([&work, here] {

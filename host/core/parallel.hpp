@@ -11,6 +11,12 @@ namespace mpcal
 // The CPUs this process may run on (its affinity mask), at least 1.
 unsigned usable_cpus();
 
+// The usable CPUs that nothing else runs on now, at least 1: the usable ones less the
+// other tasks the kernel has running or ready to run (/proc/loadavg's count, this one
+// among them). A second thread pays only on such a CPU: beside a busy one the two
+// threads take turns and pay for their hand-overs.
+unsigned idle_cpus();
+
 // The CPU the calling thread runs on now (-1 when unknown).
 int current_cpu();
 
@@ -22,7 +28,7 @@ int current_cpu();
 void leave_cpu(int cpu);
 
 // Runs task(0), ..., task(n - 1), each once, on the calling thread and, when there are
-// two or more tasks and a second CPU, on one more thread, the tasks taken in their order
+// two or more tasks and a second idle CPU, on one more thread, the tasks taken in their order
 // by whichever thread is free. Returns when all have run; an exception of a task is
 // rethrown then (that of the first such task in the order, as one thread running them
 // in turn would meet it first).

@@ -30,7 +30,7 @@ bool regular_files_of(const std::vector<std::string> &paths, uint64_t min_bytes)
 
 bool pipe_pays(const std::vector<std::string> &paths)
 {
-	return regular_files_of(paths, kPipeMinBytes) && usable_cpus() >= 2;
+	return regular_files_of(paths, kPipeMinBytes) && idle_cpus() >= 2;
 }
 
 namespace

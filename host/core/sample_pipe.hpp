@@ -28,9 +28,9 @@ constexpr uint64_t kPipeMinBytes = 256 << 10;
 bool regular_files_of(const std::vector<std::string> &paths, uint64_t min_bytes);
 
 // Whether reading the files at paths on a second thread pays: regular files of at least
-// kPipeMinBytes, and a second CPU to run it (core/parallel.hpp). On a machine whose
-// CPUs are all busy the two threads take turns on one and the hand-overs cost some
-// tenth of the reading time.
+// kPipeMinBytes, and a second CPU idle to run it (core/parallel.hpp: on a busy machine
+// the two threads take turns on one CPU, and the hand-overs make the whole slower than
+// one thread).
 bool pipe_pays(const std::vector<std::string> &paths);
 
 // Runs read on a second thread and gives its samples to sink here, in order. meta is

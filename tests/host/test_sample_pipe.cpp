@@ -159,6 +159,16 @@ TEST(SamplePipe, PaysOnlyForLargeRegularFiles)
 	std::remove(path.c_str());
 }
 
+TEST(RunTasks, IdleCpusAreAmongTheUsableOnes)
+{
+	EXPECT_GE(usable_cpus(), 1u);
+	for (int i = 0; i < 100; ++i) {
+		const unsigned idle = idle_cpus();
+		ASSERT_GE(idle, 1u);
+		ASSERT_LE(idle, usable_cpus());
+	}
+}
+
 TEST(RunTasks, EachTaskOnceAndTheFirstErrorInTheOrder)
 {
 	std::vector<std::atomic<int>> runs(1000);

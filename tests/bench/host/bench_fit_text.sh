@@ -35,9 +35,15 @@ for _ in range(runs):
         w, c, out = run(args(b, i))
         res[i].append((w, c))
         outs[i] = out.replace(f"c{i}.json".encode(), b"c.json")
+def pct(xs, q):
+    xs = sorted(xs)
+    return xs[min(len(xs) - 1, int(q * len(xs)))]
 for i, b in enumerate(bins):
-    w = statistics.median(r[0] for r in res[i]); c = statistics.median(r[1] for r in res[i])
-    print(f"{b}: {runs} runs, median wall {w:.1f} ms, median CPU (user + system) {c:.1f} ms")
+    walls = [r[0] for r in res[i]]
+    w = statistics.median(walls); c = statistics.median(r[1] for r in res[i])
+    # the wall time of a two-thread run is bimodal on a machine whose CPUs are shared
+    print(f"{b}: {runs} runs, median wall {w:.1f} ms (10th-90th percentile "
+          f"{pct(walls, 0.1):.1f}-{pct(walls, 0.9):.1f}), median CPU (user + system) {c:.1f} ms")
 print(f"load {os.getloadavg()[0]:.1f}")
 if len(bins) == 2:
     def body(i):
