@@ -33,10 +33,11 @@ bool regular_files_of(const std::vector<std::string> &paths, uint64_t min_bytes)
 // one thread).
 bool pipe_pays(const std::vector<std::string> &paths);
 
-// Runs read on a second thread and gives its samples to sink here, in order. meta is
-// the reader's as it stood at its first sample before sink takes that sample (what a
-// sink may read of it then: the columns, the source, the units), and as the reader
-// left it once read has returned. An exception of read is rethrown here after sink has
+// Runs read on a second thread and gives its samples to sink here, in order. Before
+// sink takes the first sample, meta is the reader's as it stood when it handed over its
+// first batch (what a sink may read of it then: the columns, the source, the units,
+// which a reader settles before its first sample); once read has returned, as the
+// reader left it. An exception of read is rethrown here after sink has
 // taken the samples before it; one of sink stops the reader and is rethrown once the
 // reader has stopped.
 void stream_piped(const SessionReader &read, Series &meta, SampleSink &sink);
