@@ -42,10 +42,8 @@ unsigned idle_cpus()
 	return others + 1 >= usable ? 1u : usable - others;
 }
 
-int current_cpu()
+namespace
 {
-	return ::sched_getcpu();
-}
 
 void leave_cpu(int cpu)
 {
@@ -63,6 +61,21 @@ void leave_cpu(int cpu)
 		::sched_setaffinity(0, sizeof all, &all);
 }
 
+} // namespace
+
+std::thread start_beside(std::function<void()> work)
+{
+	const int here = ::sched_getcpu();
+	try {
+		return std::thread([here, work = std::move(work)] {
+			leave_cpu(here);
+			work();
+		});
+	} catch (const std::system_error &) {
+		return std::thread();
+	}
+}
+
 void run_tasks(size_t n, const std::function<void(size_t)> &task)
 {
 	std::vector<std::exception_ptr> errors(n);
@@ -77,16 +90,8 @@ void run_tasks(size_t n, const std::function<void(size_t)> &task)
 		}
 	};
 	std::thread helper;
-	if (n >= 2 && idle_cpus() >= 2) {
-		const int here = current_cpu();
-		try {
-			helper = std::thread([&work, here] {
-				leave_cpu(here);
-				work();
-			});
-		} catch (const std::system_error &) { // no thread to be had: all on this one
-		}
-	}
+	if (n >= 2 && idle_cpus() >= 2)
+		helper = start_beside(work);
 	work();
 	if (helper.joinable())
 		helper.join();

@@ -4,6 +4,7 @@
 
 #include <cstddef>
 #include <functional>
+#include <thread>
 
 namespace mpcal
 {
@@ -17,15 +18,12 @@ unsigned usable_cpus();
 // threads take turns and pay for their hand-overs.
 unsigned idle_cpus();
 
-// The CPU the calling thread runs on now (-1 when unknown).
-int current_cpu();
-
-// Called first thing by a thread started to work beside the thread that ran on cpu
-// when it started it: the kernel tends to start a thread on its creator's CPU, where
-// the two would take turns until it moved. It moves off that CPU now, when another is
-// usable, and may go anywhere afterwards (the affinity is restored: a CPU busy with
-// something else does not hold it).
-void leave_cpu(int cpu);
+// A thread running work beside the calling thread, or no thread (not joinable) when the
+// system has none to give (the caller then does the work itself). The kernel starts a
+// thread on its creator's CPU, where the two would take turns until it moved: it moves
+// off that CPU first thing, when another is usable, and may go anywhere afterwards (its
+// affinity is restored: a CPU busy with something else does not hold it).
+std::thread start_beside(std::function<void()> work);
 
 // Runs task(0), ..., task(n - 1), each once, on the calling thread and, when there are
 // two or more tasks and a second idle CPU, on one more thread, the tasks taken in their order

@@ -7,7 +7,6 @@
 #include <memory>
 #include <mutex>
 #include <sys/stat.h>
-#include <system_error>
 #include <thread>
 #include <utility>
 #include <vector>
@@ -168,14 +167,8 @@ class Pipe : public SampleSink
 void stream_piped(const SessionReader &read, Series &meta, SampleSink &sink)
 {
 	Pipe pipe;
-	std::thread reader;
-	try {
-		const int here = current_cpu();
-		reader = std::thread([&, here] {
-			leave_cpu(here);
-			pipe.run_reader(read);
-		});
-	} catch (const std::system_error &) { // no thread to be had: the same, on this one
+	std::thread reader = start_beside([&] { pipe.run_reader(read); });
+	if (!reader.joinable()) { // no thread to be had: the same, on this one
 		read(meta, sink);
 		return;
 	}

@@ -37,16 +37,6 @@ double TimeTracker::prefix_step(size_t i) const
 	return prefix_t_[i] - (i ? prefix_t_[i - 1] : first_);
 }
 
-void TimeTracker::step(double t, double d)
-{
-	if (d > threshold_) {
-		gap(t, d);
-		return;
-	}
-	min_step_ = std::min(min_step_, d);
-	max_step_ = std::max(max_step_, d);
-}
-
 void TimeTracker::gap(double t, double d)
 {
 	++gaps_;

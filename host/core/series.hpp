@@ -96,12 +96,7 @@ class TimeTracker
 			++stamps_;
 			const double d = t - prev_;
 			prev_ = t;
-			if (d > threshold_)
-				gap(t, d);
-			else {
-				min_step_ = std::min(min_step_, d);
-				max_step_ = std::max(max_step_, d);
-			}
+			step(t, d);
 			return;
 		}
 		add_unsettled(t);
@@ -148,7 +143,16 @@ class TimeTracker
 
       private:
 	void add_unsettled(double t);
-	void step(double t, double d);
+	// The step d to the stamp t, a hole or not.
+	void step(double t, double d)
+	{
+		if (d > threshold_) {
+			gap(t, d);
+			return;
+		}
+		min_step_ = std::min(min_step_, d);
+		max_step_ = std::max(max_step_, d);
+	}
 	void gap(double t, double d);
 	double prefix_step(size_t i) const; // the step to the prefix's stamp i
 	std::vector<double> prefix_t_;
