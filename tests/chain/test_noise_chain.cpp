@@ -4,6 +4,7 @@
 // configuration within the reported uncertainties, and the yaml, read by a YAML
 // parser, holds the four figures in Kalibr's units.
 #include "run_command.hpp"
+#include "temp_path.hpp"
 
 #include <cmath>
 #include <gtest/gtest.h>
@@ -15,7 +16,7 @@ namespace
 
 std::string tmp(const std::string &name)
 {
-	return testing::TempDir() + "/noise_chain_" + std::to_string(::getpid()) + "_" + name;
+	return per_process_temp_path("noise_chain_" + name);
 }
 
 // static6h.scn: the data sheet's densities (one-sided: Allan's N is sqrt(2) smaller),

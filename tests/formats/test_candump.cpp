@@ -13,6 +13,7 @@
 
 #include "mpcal/can_layout.h"
 #include "mpcal/candump.h"
+#include "temp_path.hpp"
 #include "util.hpp"
 
 namespace
@@ -395,8 +396,7 @@ namespace
 
 std::string tmp_path(const char *name)
 {
-	return std::string(testing::TempDir()) + "/mpcal_fmt_" + std::to_string(getpid()) + "_" +
-	       name;
+	return per_process_temp_path(std::string("mpcal_fmt_") + name);
 }
 
 bool have_program(const char *prog)

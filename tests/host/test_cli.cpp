@@ -7,6 +7,7 @@
 #include "core/model.hpp"
 #include "run_command.hpp"
 #include "synth.hpp"
+#include "temp_path.hpp"
 
 #include <cstdio>
 #include <fstream>
@@ -29,7 +30,7 @@ Result run_mpcal(const std::string &args)
 
 std::string tmp(const std::string &name)
 {
-	return testing::TempDir() + "/mpcal_cli_" + std::to_string(::getpid()) + "_" + name;
+	return per_process_temp_path("mpcal_cli_" + name);
 }
 
 std::string write_session(const std::string &name, const synth::SessionSpec &sp,

@@ -7,6 +7,8 @@
 #include "core/quote.hpp"
 #include "core/text_input.hpp"
 
+#include "temp_path.hpp"
+
 extern "C" {
 #include "mpcal/adis16350_regs.h"
 #include "mpcal/physics.h"
@@ -55,10 +57,9 @@ std::string error_of(const std::string &text, TextInputOptions t = {}, UnitOptio
 	return "";
 }
 
-// Named after the process: test runs of several build trees share the temp folder.
 std::string temp_path(const char *name)
 {
-	return testing::TempDir() + "/" + std::to_string(::getpid()) + "_" + name;
+	return per_process_temp_path(name);
 }
 
 std::string write_temp(const std::string &text, const char *name)

@@ -11,6 +11,8 @@
 #include "emu_session.hpp"
 #include "run_command.hpp"
 
+#include "temp_path.hpp"
+
 extern "C" {
 #include "mpcal/physics.h"
 }
@@ -34,7 +36,7 @@ constexpr double kRad = M_PI / 180.0;
 
 std::string tmp(const std::string &name)
 {
-	return testing::TempDir() + "/mpcal_layout_" + std::to_string(::getpid()) + "_" + name;
+	return per_process_temp_path("mpcal_layout_" + name);
 }
 
 testcmd::Result run_mpcal(const std::string &args)

@@ -9,6 +9,7 @@
 #include "synth.hpp"
 
 #include "mpcal/recording.h"
+#include "temp_path.hpp"
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -280,7 +281,7 @@ namespace
 
 std::string tmp(const std::string &name)
 {
-	return testing::TempDir() + "/mpcal_noise_" + std::to_string(::getpid()) + "_" + name;
+	return per_process_temp_path("mpcal_noise_" + name);
 }
 
 testcmd::Result run_mpcal(const std::string &args)

@@ -9,6 +9,7 @@
 #include "core/sample_pipe.hpp"
 
 #include "long_session.hpp"
+#include "temp_path.hpp"
 
 #include <atomic>
 #include <cstdint>
@@ -25,10 +26,9 @@ using namespace mpcal;
 namespace
 {
 
-// Named after the process: test runs of several build trees share the temp folder.
 std::string temp_path(const std::string &name)
 {
-	return testing::TempDir() + "/" + std::to_string(::getpid()) + "_" + name;
+	return per_process_temp_path(name);
 }
 
 SessionSample sample_at(size_t i)
