@@ -826,6 +826,7 @@ int run_fit(FitArgs &a)
 	// given, else the initial rest's and the data sheet's (adisd's streams), else
 	// estimated from the session's own pose residuals.
 	const RestNoise rest = initial_rest_noise(L, !a.report.empty());
+	timing_mark("noise");
 	const FitWander chosen = choose_fit_wander(
 	    given, rest.model, series_from_adis16350(L.series), median_pose_dwell_s(L.dets),
 	    L.series[0].accel_unit, L.series[0].gyro_unit);

@@ -327,8 +327,12 @@ struct StreamDetector::Impl {
 	bool committed = false;
 
 	// 4 s blocks of still samples for the correlation time: the current one, those of
-	// a run not yet long enough to be a pose, and every stride-th committed one
+	// a run not yet long enough to be a pose, and every stride-th committed one. A
+	// block of a committed run that is not a stride-th one is counted, not copied: the
+	// stride only doubles, so a block it skips now it skips at the block's end too.
 	std::vector<Eigen::Vector3d> tau_a, tau_g;
+	size_t tau_n = 0;      // samples in the current block
+	bool tau_copy = false; // the current block's samples are copied
 	std::vector<std::pair<std::vector<Eigen::Vector3d>, std::vector<Eigen::Vector3d>>> pending,
 	    kept_blocks;
 	size_t stride = 1, blocks_seen = 0;
@@ -812,6 +816,7 @@ struct StreamDetector::Impl {
 			committed = false;
 			tau_a.clear();
 			tau_g.clear();
+			tau_n = 0;
 			pending.clear();
 		}
 		++count;
@@ -835,18 +840,27 @@ struct StreamDetector::Impl {
 				block_len *= 2;
 			}
 		}
-		tau_a.push_back(x.acc);
-		if (gyro)
-			tau_g.push_back(x.gyr);
-		if (tau_a.size() == blk) {
-			pending.emplace_back(std::move(tau_a), std::move(tau_g));
-			tau_a = {};
-			tau_g = {};
-			tau_a.reserve(blk);
+		if (tau_n == 0)
+			tau_copy = !committed || blocks_seen % stride == 0;
+		if (tau_copy) {
+			tau_a.push_back(x.acc);
 			if (gyro)
-				tau_g.reserve(blk);
-			if (pending.size() > kKeepBlocks)
-				pending.erase(pending.begin());
+				tau_g.push_back(x.gyr);
+		}
+		if (++tau_n == blk) {
+			tau_n = 0;
+			if (!tau_copy) {
+				++blocks_seen; // committed: pending is empty, this block is next
+			} else {
+				pending.emplace_back(std::move(tau_a), std::move(tau_g));
+				tau_a = {};
+				tau_g = {};
+				tau_a.reserve(blk);
+				if (gyro)
+					tau_g.reserve(blk);
+				if (pending.size() > kKeepBlocks)
+					pending.erase(pending.begin());
+			}
 		}
 		if (!committed && t_last - t_first + period >= o.min_dwell_s * (1 - 1e-9) &&
 		    count >= 10) {
@@ -854,7 +868,7 @@ struct StreamDetector::Impl {
 			if (o.keep_motions && gyro)
 				motion_commit();
 		}
-		if (committed) {
+		if (committed && !pending.empty()) {
 			for (auto &b : pending)
 				keep_block(std::move(b));
 			pending.clear();

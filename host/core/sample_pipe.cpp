@@ -7,7 +7,6 @@
 #include <memory>
 #include <mutex>
 #include <sys/stat.h>
-#include <thread>
 #include <utility>
 #include <vector>
 
@@ -167,8 +166,8 @@ class Pipe : public SampleSink
 void stream_piped(const SessionReader &read, Series &meta, SampleSink &sink)
 {
 	Pipe pipe;
-	std::thread reader = start_beside([&] { pipe.run_reader(read); });
-	if (!reader.joinable()) { // no thread to be had: the same, on this one
+	BesideThread reader([&] { pipe.run_reader(read); }, "mpcal-reader");
+	if (!reader.running()) { // no thread to be had: the same, on this one
 		read(meta, sink);
 		return;
 	}

@@ -16,6 +16,7 @@
 #include <cstdio>
 #include <cstring>
 #include <gtest/gtest.h>
+#include <sched.h>
 #include <sstream>
 #include <string>
 #include <unistd.h>
@@ -167,6 +168,35 @@ TEST(RunTasks, IdleCpusAreAmongTheUsableOnes)
 		ASSERT_GE(idle, 1u);
 		ASSERT_LE(idle, usable_cpus());
 	}
+}
+
+TEST(BesideThread, RunsTheWorkOnceWithItsCreatorsWholeAffinity)
+{
+	cpu_set_t creator;
+	CPU_ZERO(&creator);
+	ASSERT_EQ(sched_getaffinity(0, sizeof creator, &creator), 0);
+	std::atomic<int> runs{0};
+	cpu_set_t seen;
+	CPU_ZERO(&seen);
+	{
+		BesideThread t(
+		    [&] {
+			    // the other CPUs only while it started; the whole mask back before the
+			    // work
+			    sched_getaffinity(0, sizeof seen, &seen);
+			    ++runs;
+		    },
+		    "mpcal-test");
+		ASSERT_TRUE(t.running());
+	} // the destructor joins
+	EXPECT_EQ(runs.load(), 1);
+	EXPECT_TRUE(CPU_EQUAL(&seen, &creator));
+
+	BesideThread joined([&] { ++runs; }, "mpcal-test");
+	joined.join();
+	EXPECT_FALSE(joined.running());
+	EXPECT_EQ(runs.load(), 2);
+	joined.join(); // a second join is no error
 }
 
 TEST(RunTasks, EachTaskOnceAndTheFirstErrorInTheOrder)
