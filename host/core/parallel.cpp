@@ -100,7 +100,7 @@ BesideThread::BesideThread(std::function<void()> work, const char *name)
 	CPU_ZERO(&start->all);
 	const int here = ::sched_getcpu();
 	pthread_attr_t attr;
-	bool have_attr = ::pthread_attr_init(&attr) == 0;
+	const bool have_attr = ::pthread_attr_init(&attr) == 0;
 	if (have_attr && here >= 0 && ::sched_getaffinity(0, sizeof start->all, &start->all) == 0 &&
 	    CPU_COUNT(&start->all) >= 2 && CPU_ISSET(here, &start->all)) {
 		cpu_set_t others = start->all;

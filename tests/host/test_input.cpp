@@ -57,14 +57,9 @@ std::string error_of(const std::string &text, TextInputOptions t = {}, UnitOptio
 	return "";
 }
 
-std::string temp_path(const char *name)
-{
-	return per_process_temp_path(name);
-}
-
 std::string write_temp(const std::string &text, const char *name)
 {
-	const std::string path = temp_path(name);
+	const std::string path = per_process_temp_path(name);
 	FILE *f = std::fopen(path.c_str(), "wb");
 	EXPECT_TRUE(f != nullptr);
 	std::fwrite(text.data(), 1, text.size(), f);
@@ -94,7 +89,7 @@ Outcome read_file(const std::string &text, TextInputOptions t = {}, UnitOptions 
 // The memory parser under the file's name.
 Outcome parse_ref(const std::string &text, TextInputOptions t = {}, UnitOptions u = {})
 {
-	const std::string path = temp_path("mpcal_file.csv");
+	const std::string path = per_process_temp_path("mpcal_file.csv");
 	Outcome o;
 	try {
 		o.s = parse_text(text.data(), text.size(), path, t, resolve_units(u));
@@ -414,7 +409,7 @@ TEST(Input, FileReaderMatchesTheMemoryParserAcrossBufferBoundaries)
 		text += b;
 	}
 	text.pop_back();
-	const std::string path = temp_path("mpcal_big.txt");
+	const std::string path = per_process_temp_path("mpcal_big.txt");
 	FILE *f = std::fopen(path.c_str(), "w");
 	std::fwrite(text.data(), 1, text.size(), f);
 	std::fclose(f);
@@ -434,7 +429,7 @@ TEST(Input, PipeNeedsAnExplicitFormatAndLosesNothing)
 {
 	// Sniffing would consume the start of a pipe: the reader opening it again lost the
 	// first 8 KiB. Now a pipe needs --format, and then every sample arrives.
-	const std::string path = temp_path("mpcal_fifo");
+	const std::string path = per_process_temp_path("mpcal_fifo");
 	std::remove(path.c_str());
 	ASSERT_EQ(::mkfifo(path.c_str(), 0600), 0);
 	std::string text = "t,ax,ay,az\n";
@@ -935,7 +930,7 @@ TEST(Input, SessionPathsAreOpenedWithoutBlockingAndRefusedByKind)
 {
 	// A FIFO with no writer: sniffing refuses it at once; a directory or a device is
 	// refused by its kind, with or without --format.
-	const std::string fifo = temp_path("mpcal_nowriter");
+	const std::string fifo = per_process_temp_path("mpcal_nowriter");
 	std::remove(fifo.c_str());
 	ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
 	EXPECT_THROW(read_input(fifo, {}), UsageError);
@@ -1073,7 +1068,7 @@ void append_still_lines(const std::string &path, int from, int to)
 TEST(InputDeathTest, AFileCutShortWhileReadNamesItself)
 {
 	GTEST_FLAG_SET(death_test_style, "threadsafe");
-	const std::string path = temp_path("mpcal_cut.csv");
+	const std::string path = per_process_temp_path("mpcal_cut.csv");
 	std::remove(path.c_str());
 	append_still_lines(path, 0, 400000);
 	struct Cutter : SampleSink {
@@ -1102,7 +1097,7 @@ TEST(InputDeathTest, AFileCutShortWhileReadNamesItself)
 // read too, through the mapped window as through a pipe's reads.
 TEST(Input, AFileThatGrowsWhileReadIsReadToItsNewEnd)
 {
-	const std::string path = temp_path("mpcal_grow.csv");
+	const std::string path = per_process_temp_path("mpcal_grow.csv");
 	const int first = 30000;
 	std::remove(path.c_str());
 	append_still_lines(path, 0, first);

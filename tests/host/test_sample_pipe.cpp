@@ -27,11 +27,6 @@ using namespace mpcal;
 namespace
 {
 
-std::string temp_path(const std::string &name)
-{
-	return per_process_temp_path(name);
-}
-
 SessionSample sample_at(size_t i)
 {
 	SessionSample x;
@@ -144,7 +139,7 @@ TEST(SamplePipe, ASinksErrorStopsTheReader)
 
 TEST(SamplePipe, PaysOnlyForLargeRegularFiles)
 {
-	const std::string path = temp_path("mpcal_pipe_size.csv");
+	const std::string path = per_process_temp_path("mpcal_pipe_size.csv");
 	FILE *f = std::fopen(path.c_str(), "wb");
 	ASSERT_TRUE(f != nullptr);
 	const std::string line(1023, 'x');
@@ -155,7 +150,7 @@ TEST(SamplePipe, PaysOnlyForLargeRegularFiles)
 	EXPECT_FALSE(regular_files_of({path}, 201 << 10));
 	EXPECT_TRUE(regular_files_of({path, path}, 400 << 10));
 	EXPECT_FALSE(regular_files_of({path, "/dev/null"}, 0)); // not a regular file
-	EXPECT_FALSE(regular_files_of({temp_path("mpcal_pipe_missing.csv")}, 0));
+	EXPECT_FALSE(regular_files_of({per_process_temp_path("mpcal_pipe_missing.csv")}, 0));
 	EXPECT_FALSE(pipe_pays({path})); // below kPipeMinBytes
 	std::remove(path.c_str());
 }
@@ -222,7 +217,7 @@ namespace
 std::string write_long(const std::string &fmt, double hours)
 {
 	const std::string path =
-	    temp_path("mpcal_pipe." + std::string(fmt == "text" ? "csv" : fmt));
+	    per_process_temp_path("mpcal_pipe." + std::string(fmt == "text" ? "csv" : fmt));
 	FILE *f = std::fopen(path.c_str(), "wb");
 	EXPECT_TRUE(f != nullptr);
 	long_session::write(fmt, f, hours);
@@ -314,8 +309,8 @@ TEST(DetectInput, ReadOnASecondThreadOrNotTheSameInEveryFormat)
 TEST(DetectInput, ImuTksTwoFilesReadOnASecondThreadOrNotTheSame)
 {
 	const std::string text = write_long("text", 0.05);
-	const std::string acc = temp_path("mpcal_pipe_acc.txt"),
-	                  gyr = temp_path("mpcal_pipe_gyr.txt");
+	const std::string acc = per_process_temp_path("mpcal_pipe_acc.txt"),
+	                  gyr = per_process_temp_path("mpcal_pipe_gyr.txt");
 	{
 		FILE *in = std::fopen(text.c_str(), "rb");
 		FILE *fa = std::fopen(acc.c_str(), "wb"), *fg = std::fopen(gyr.c_str(), "wb");
