@@ -296,10 +296,12 @@ void add_detect_options(CLI::App *c, DetectArgs &a)
 	    ->check(CLI::PositiveNumber);
 }
 
-Loaded load_and_detect(const std::vector<std::string> &inputs, InputArgs &ia, const DetectArgs &da)
+Loaded load_and_detect(const std::vector<std::string> &inputs, InputArgs &ia, const DetectArgs &da,
+                       bool measure_rest_noise)
 {
 	Loaded L;
-	const InputOptions io = ia.resolved();
+	InputOptions io = ia.resolved();
+	io.measure_rest_noise = measure_rest_noise;
 	const DetectOptions dopt = da.resolved();
 	L.gravity = resolve_gravity(ia.gravity_options());
 	if (ia.accel_file.empty() != ia.gyro_file.empty())
@@ -309,6 +311,9 @@ Loaded load_and_detect(const std::vector<std::string> &inputs, InputArgs &ia, co
 	// Read and detected in one pass each: no input's samples are kept.
 	auto add = [&](DetectedInput r) {
 		print_damage(std::cerr, r.series);
+		if (L.series.empty())
+			L.rest_noise = std::move(r.rest_noise);
+		io.measure_rest_noise = false; // the first input's rest only
 		L.series.push_back(std::move(r.series));
 		L.dets.push_back(std::move(r.detection));
 		L.heads.push_back(std::move(r.head));

@@ -77,10 +77,15 @@ struct Loaded {
 	std::vector<Series> series;
 	std::vector<Detection> dets;
 	std::vector<Series> heads; // each input's first samples (DetectedInput::head)
+	// the first input's initial rest measured while it was read (DetectedInput::rest_noise)
+	std::shared_ptr<StagedNoiseMeasurement> rest_noise;
 	Gravity gravity;
 	double target = 0; // gravity in the inputs' accelerometer unit
 };
-Loaded load_and_detect(const std::vector<std::string> &inputs, InputArgs &ia, const DetectArgs &da);
+// measure_rest_noise: begin the first input's initial rest's noise measurement while
+// it is read (InputOptions::measure_rest_noise).
+Loaded load_and_detect(const std::vector<std::string> &inputs, InputArgs &ia, const DetectArgs &da,
+                       bool measure_rest_noise = false);
 
 void register_fit(CLI::App &app, CommandSet &cmds);
 void register_detect(CLI::App &app, CommandSet &cmds);

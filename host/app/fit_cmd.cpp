@@ -461,28 +461,10 @@ MotionCalResult fit_gyro_motions(const FitArgs &a, const Loaded &L, const AccelC
 	return r;
 }
 
-// The first input's initial rest: its first still interval, when it starts the
-// session and holds at least 10 s, the part of it within the first samples kept
-// ([i0, i1) of L.heads[0]); why there is none otherwise.
-struct InitialRest {
-	size_t i0 = 0, i1 = 0;
-	std::string absent;
-};
+// The first input's initial rest (core/input.hpp).
 InitialRest initial_rest(const Loaded &L)
 {
-	const Series &s = L.heads[0];
-	for (const Interval &iv : L.dets[0].intervals) {
-		if (iv.kind != IntervalKind::Static)
-			continue;
-		const size_t end = std::min(iv.i1, s.size());
-		if (s.size() == 0 || iv.t0 - s.t[0] > DetectedInput::kRestLatestStartS ||
-		    iv.t1 - iv.t0 < 10.0 || end < iv.i0 + 1000)
-			return {
-			    0, 0,
-			    "the session does not start with a still interval of at least 10 s"};
-		return {iv.i0, end, ""};
-	}
-	return {0, 0, "the session has no still interval"};
+	return initial_rest(L.dets[0].intervals, L.heads[0]);
 }
 
 // The noise the calibration file records, measured on the initial rest, or none;
@@ -502,7 +484,11 @@ RestNoise initial_rest_noise(const Loaded &L, bool keep_measurement)
 	}
 	const Series &s = L.heads[0];
 	try {
-		NoiseMeasurement m = measure_noise(s, rest.i0, rest.i1);
+		// begun while the session was read, on the rest the detector had closed then
+		NoiseMeasurement m = L.rest_noise && L.rest_noise->begin() == rest.i0 &&
+		                             L.rest_noise->end() == rest.i1
+		                         ? L.rest_noise->result(s, s)
+		                         : measure_noise(s, rest.i0, rest.i1);
 		std::ostringstream o;
 		o.precision(4);
 		o << "measured on " << s.source << " " << s.t[rest.i0] << "-" << s.t[rest.i1 - 1]
@@ -767,7 +753,7 @@ int run_fit(FitArgs &a)
 	if (a.gyro || a.gyro_only)
 		a.da.d.keep_motions = true; // the gyro from the motions needs their samples
 	const TempModel tmodel = parse_temperature_model(a.temperature_model);
-	Loaded L = load_and_detect(a.inputs, a.ia, a.da);
+	Loaded L = load_and_detect(a.inputs, a.ia, a.da, true);
 	std::ostream &o = std::cout;
 	const std::string unit = unit_name(L.series[0].accel_unit);
 	if (L.gravity.assumed)

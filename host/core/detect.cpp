@@ -1130,6 +1130,11 @@ Detection StreamDetector::finish()
 	return p_->finish();
 }
 
+const std::vector<Interval> &StreamDetector::closed_intervals() const
+{
+	return p_->D.intervals;
+}
+
 StreamDetector::Live StreamDetector::live() const
 {
 	const Impl &d = *p_;

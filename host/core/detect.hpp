@@ -141,6 +141,10 @@ class StreamDetector : public SampleSink
 		size_t closed = 0; // still runs closed so far (kept, too short or unlisted)
 	};
 	Live live() const;
+	// The still runs closed so far, as finish() lists them before its last judgements
+	// (the rotation test, the correlation time): what may be the initial rest before
+	// the session ends.
+	const std::vector<Interval> &closed_intervals() const;
 	// The detection as finish would give it if the session had ended before the open
 	// still run: every closed run with its verdict and statistics (the correlation
 	// time and the rotation test on what has been seen so far). The detector keeps

@@ -1,6 +1,7 @@
 #include "core/input.hpp"
 
 #include "core/errors.hpp"
+#include "core/noise_fit.hpp"
 #include "core/quote.hpp"
 #include "core/sample_pipe.hpp"
 #include "core/user_file.hpp"
@@ -75,6 +76,22 @@ Series read_input(const std::string &path, const InputOptions &o)
 	return read_text(path, o.text, resolve_units(o.units));
 }
 
+InitialRest initial_rest(const std::vector<Interval> &intervals, const Series &head)
+{
+	for (const Interval &iv : intervals) {
+		if (iv.kind != IntervalKind::Static)
+			continue;
+		const size_t end = std::min(iv.i1, head.size());
+		if (head.size() == 0 || iv.t0 - head.t[0] > DetectedInput::kRestLatestStartS ||
+		    iv.t1 - iv.t0 < 10.0 || end < iv.i0 + 1000)
+			return {
+			    0, 0,
+			    "the session does not start with a still interval of at least 10 s"};
+		return {iv.i0, end, ""};
+	}
+	return {0, 0, "the session has no still interval"};
+}
+
 namespace
 {
 
@@ -82,12 +99,15 @@ namespace
 // session has (known by its first sample, as the detector knows them), until the
 // initial rest is over: once the detector has started, is in no still run and is past
 // the latest start of an initial rest by more than it takes to open a run, every run
-// that could be the initial rest has closed, and the head holds all of it.
+// that could be the initial rest has closed, and the head holds all of it. Asked to
+// (InputOptions::measure_rest_noise), it then measures the noise of the initial rest
+// closed by then in the waits for the reading thread, a step at a time.
 class HeadKeeper : public SampleSink
 {
       public:
-	HeadKeeper(StreamDetector &next, const Series &meta, Series &head, const DetectOptions &d)
-	    : next_(next), meta_(meta), head_(head),
+	HeadKeeper(StreamDetector &next, const Series &meta, Series &head, const DetectOptions &d,
+	           bool measure_rest_noise)
+	    : next_(next), meta_(meta), head_(head), measure_rest_noise_(measure_rest_noise),
 	      // a run opens within a window (and a trimmed edge) of its start; one more
 	      // second of margin
 	      open_by_s_(DetectedInput::kRestLatestStartS + 2.0 * (d.window_s + d.edge_s) + 1.0)
@@ -129,6 +149,25 @@ class HeadKeeper : public SampleSink
 			add(x[i]);
 		next_.add_batch(x + i, n - i);
 	}
+	// Once the head is complete, the initial rest the detector has closed by then is
+	// measured, a step at a time.
+	bool idle_work() override
+	{
+		if (!rest_noise_) {
+			if (!measure_rest_noise_ || keeping() || rest_looked_)
+				return false;
+			rest_looked_ = true;
+			const InitialRest r = initial_rest(next_.closed_intervals(), head_);
+			if (!r.absent.empty())
+				return false;
+			rest_noise_ = std::make_shared<StagedNoiseMeasurement>(r.i0, r.i1);
+		}
+		return rest_noise_->step(meta_, head_);
+	}
+	std::shared_ptr<StagedNoiseMeasurement> rest_noise() const
+	{
+		return rest_noise_;
+	}
 
       private:
 	bool keeping() const
@@ -139,8 +178,10 @@ class HeadKeeper : public SampleSink
 	StreamDetector &next_;
 	const Series &meta_;
 	Series &head_;
+	const bool measure_rest_noise_;
 	const double open_by_s_;
-	bool gyro_ = false, temp_ = false, rest_over_ = false;
+	bool gyro_ = false, temp_ = false, rest_over_ = false, rest_looked_ = false;
+	std::shared_ptr<StagedNoiseMeasurement> rest_noise_;
 };
 
 // The head as a Series of its own: the session's metadata, its first samples, the
@@ -165,7 +206,7 @@ DetectedInput detect_stream(const SessionReader &read, const std::vector<std::st
 {
 	DetectedInput r;
 	StreamDetector det(r.series, d);
-	HeadKeeper keep(det, r.series, r.head, d);
+	HeadKeeper keep(det, r.series, r.head, d, o.measure_rest_noise);
 	using RT = InputOptions::ReaderThread;
 	const bool piped = o.reader_thread == RT::Auto     ? pipe_pays(paths)
 	                   : o.reader_thread == RT::Always ? regular_files_of(paths, 0)
@@ -177,6 +218,7 @@ DetectedInput detect_stream(const SessionReader &read, const std::vector<std::st
 	finish_time(r.series, det.time_base(), rate_hz);
 	r.detection = det.finish();
 	finish_head(r);
+	r.rest_noise = keep.rest_noise();
 	return r;
 }
 

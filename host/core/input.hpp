@@ -8,10 +8,13 @@
 #include "core/text_input.hpp"
 #include "core/units.hpp"
 
+#include <memory>
 #include <string>
 
 namespace mpcal
 {
+
+class StagedNoiseMeasurement;
 
 enum class InputFormat { Auto, Text, Candump, Recording };
 
@@ -32,6 +35,9 @@ struct InputOptions {
 	// the same samples and errors either way): when that pays (pipe_pays), whenever the
 	// inputs are regular files, or never.
 	enum class ReaderThread { Auto, Always, Never } reader_thread = ReaderThread::Auto;
+	// detect_input begins the noise measurement of the initial rest (for mpcal fit)
+	// where the reader's thread keeps the detector waiting: DetectedInput::rest_noise.
+	bool measure_rest_noise = false;
 };
 
 InputFormat parse_format(const std::string &s); // auto|text|candump|recording; UsageError
@@ -78,7 +84,22 @@ struct DetectedInput {
 	// An initial rest is a still interval that starts within this of the first sample.
 	static constexpr double kRestLatestStartS = 5.0;
 	Series head;
+	// The noise measurement of the initial rest (measure_noise on head), begun when the
+	// head was complete and continued while the reading thread had the detector
+	// waiting (core/sample_pipe.hpp): on the initial rest the detector saw then, which
+	// its caller checks against initial_rest(detection.intervals, head) before taking
+	// it; null when there was none or no such wait.
+	std::shared_ptr<StagedNoiseMeasurement> rest_noise;
 };
+
+// The initial rest of a session: its first still interval, when it starts within
+// DetectedInput::kRestLatestStartS of the first sample and holds at least 10 s, the
+// part of it within the head ([i0, i1) of head); why there is none otherwise.
+struct InitialRest {
+	size_t i0 = 0, i1 = 0;
+	std::string absent;
+};
+InitialRest initial_rest(const std::vector<Interval> &intervals, const Series &head);
 DetectedInput detect_input(const std::string &path, const InputOptions &o, const DetectOptions &d);
 // imu_tk's two-file layout (stream_text_pair).
 DetectedInput detect_input_pair(const std::string &accel_path, const std::string &gyro_path,

@@ -129,8 +129,11 @@ bool MappedWindow::map_from(uint64_t from, size_t min_bytes)
 		begin_ = end_ = nullptr;
 		return true;
 	}
-	void *m = ::mmap(nullptr, map_len_, PROT_READ, MAP_PRIVATE | MAP_POPULATE, fd_,
-	                 static_cast<off_t>(base_));
+	// Not MAP_POPULATE: populating a whole window at once held the reader for 0.2-0.5
+	// ms at each slide, longer than the detector on the other thread waits well, and
+	// mapped the windows' overlap twice; the pages fault in as the parser reaches them,
+	// 64 KiB at a time (the kernel's fault-around).
+	void *m = ::mmap(nullptr, map_len_, PROT_READ, MAP_PRIVATE, fd_, static_cast<off_t>(base_));
 	if (m == MAP_FAILED)
 		return false;
 	map_ = static_cast<char *>(m);

@@ -15,8 +15,11 @@ extern "C" {
 #include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
+#include <exception>
 #include <limits>
+#include <memory>
 #include <sstream>
 
 namespace mpcal
@@ -728,30 +731,57 @@ AxisNoiseFit choose_axis_noise(std::vector<AllanPoint> &p, const AxisCandidates 
 
 } // namespace
 
+struct AxesNoiseFit::State {
+	std::vector<std::vector<AllanPoint> *> axes;
+	const AllanAccumulator &acc;
+	std::vector<AxisCandidates> f;
+};
+
+AxesNoiseFit::AxesNoiseFit(const std::vector<std::vector<AllanPoint> *> &axes,
+                           const AllanAccumulator &acc)
+    : s_(new State{axes, acc, std::vector<AxisCandidates>(axes.size())})
+{
+	for (size_t a = 0; a < axes.size(); ++a) {
+		s_->f[a].enough = axes[a]->size() >= 4;
+		if (s_->f[a].enough)
+			s_->f[a].k0 = first_white_point(*axes[a]);
+	}
+}
+
+AxesNoiseFit::~AxesNoiseFit() = default;
+
+size_t AxesNoiseFit::tasks() const
+{
+	return 4 * s_->axes.size();
+}
+
+void AxesNoiseFit::run(size_t i)
+{
+	// The models with the bias first: their grid of correlation times makes them the
+	// longest, so that two threads taking the tasks in turn end together.
+	const size_t n = s_->axes.size(), a = i % n, j = i / n;
+	AxisCandidates &f = s_->f[a];
+	if (!f.enough)
+		return;
+	f.points[j] = *s_->axes[a];
+	f.fit[j] = fit_model(f.points[j], f.k0, AxisCandidates::kBias[j],
+	                     AxisCandidates::kRandomWalk[j], s_->acc);
+}
+
+std::vector<AxisNoiseFit> AxesNoiseFit::result()
+{
+	std::vector<AxisNoiseFit> out(s_->axes.size());
+	for (size_t a = 0; a < out.size(); ++a)
+		out[a] = choose_axis_noise(*s_->axes[a], s_->f[a], s_->acc);
+	return out;
+}
+
 std::vector<AxisNoiseFit> fit_axes_noise(const std::vector<std::vector<AllanPoint> *> &axes,
                                          const AllanAccumulator &acc)
 {
-	const size_t n = axes.size();
-	std::vector<AxisCandidates> f(n);
-	for (size_t a = 0; a < n; ++a) {
-		f[a].enough = axes[a]->size() >= 4;
-		if (f[a].enough)
-			f[a].k0 = first_white_point(*axes[a]);
-	}
-	// The models with the bias first: their grid of correlation times makes them the
-	// longest, so the two threads end together.
-	run_tasks(4 * n, [&](size_t i) {
-		const size_t a = i % n, j = i / n;
-		if (!f[a].enough)
-			return;
-		f[a].points[j] = *axes[a];
-		f[a].fit[j] = fit_model(f[a].points[j], f[a].k0, AxisCandidates::kBias[j],
-		                        AxisCandidates::kRandomWalk[j], acc);
-	});
-	std::vector<AxisNoiseFit> out(n);
-	for (size_t a = 0; a < n; ++a)
-		out[a] = choose_axis_noise(*axes[a], f[a], acc);
-	return out;
+	AxesNoiseFit fit(axes, acc);
+	run_tasks(fit.tasks(), [&](size_t i) { fit.run(i); });
+	return fit.result();
 }
 
 AxisNoiseFit fit_axis_noise(std::vector<AllanPoint> &p, const AllanAccumulator &acc)
@@ -807,6 +837,14 @@ class NoiseStream
 			acc_->reset();
 	}
 	void finish(const std::string &what);
+	// finish in parts: the channels' points and the axes whose models are fitted, then,
+	// with those fits, the rest.
+	std::vector<std::vector<AllanPoint> *> finish_points(const std::string &what);
+	const AllanAccumulator &accumulator() const
+	{
+		return *acc_;
+	}
+	void finish_with(const std::vector<AxisNoiseFit> &fits, const std::string &what);
 
       private:
 	struct Pending {
@@ -916,7 +954,7 @@ void NoiseStream::feed(double t, const double acc[3], const double gyr[3], const
 
 const char *const kAxis = "xyz";
 
-void NoiseStream::finish(const std::string &what)
+std::vector<std::vector<AllanPoint> *> NoiseStream::finish_points(const std::string &what)
 {
 	if (!acc_ || acc_->samples() < kMinSamples) {
 		const size_t n = acc_ ? acc_->samples() : probe_.size();
@@ -946,7 +984,11 @@ void NoiseStream::finish(const std::string &what)
 	std::vector<std::vector<AllanPoint> *> axes;
 	for (size_t k = 0; k < (gyro_ ? 6u : 3u); ++k)
 		axes.push_back(&m_.channels[k].points);
-	const std::vector<AxisNoiseFit> fits = fit_axes_noise(axes, *acc_);
+	return axes;
+}
+
+void NoiseStream::finish_with(const std::vector<AxisNoiseFit> &fits, const std::string &what)
+{
 	for (size_t k = 0; k < 3; ++k) {
 		m_.accel[k] = fits[k];
 		if (gyro_)
@@ -979,6 +1021,12 @@ void NoiseStream::finish(const std::string &what)
 		                      " gaps in time: the record was split into " +
 		                      std::to_string(m_.segments) +
 		                      " segments, and only clusters within one are differenced");
+}
+
+void NoiseStream::finish(const std::string &what)
+{
+	const std::vector<std::vector<AllanPoint> *> axes = finish_points(what);
+	finish_with(fit_axes_noise(axes, *acc_), what);
 }
 
 // A recording's samples into the stream.
@@ -1111,25 +1159,133 @@ NoiseMeasurement measure_noise(const std::vector<std::string> &inputs, const Inp
 	return m;
 }
 
+struct StagedNoiseMeasurement::State {
+	State(size_t b, size_t e) : begin(b), end(e)
+	{
+	}
+	size_t begin, end;
+	NoiseMeasurement m;
+	NoiseStream st{m};
+	bool meta = false;
+	size_t next = 0;
+	enum class Stage { Feed, Points, Fits, Fitted, Failed } stage = Stage::Feed;
+	std::unique_ptr<AxesNoiseFit> fit;
+	size_t next_task = 0;
+	std::exception_ptr error;
+
+	std::string what(const Series &meta_of) const
+	{
+		return meta_of.source + " samples " + std::to_string(begin) + "-" +
+		       std::to_string(end);
+	}
+	void take_meta(const Series &s)
+	{
+		if (meta)
+			return;
+		m.sources.push_back(s.source);
+		m.format = s.format;
+		m.accel_unit = s.accel_unit;
+		m.gyro_unit = s.gyro_unit;
+		next = begin;
+		meta = true;
+	}
+	// Up to n more samples into the stream; true when all are in.
+	bool feed(const Series &s, size_t n)
+	{
+		const double nan3[3] = {NAN, NAN, NAN};
+		const size_t stop = std::min(end, s.size());
+		for (; next < stop && n > 0; ++next, --n) {
+			const double a[3] = {s.acc[next][0], s.acc[next][1], s.acc[next][2]};
+			double g[3] = {NAN, NAN, NAN};
+			if (s.has_gyro())
+				for (int k = 0; k < 3; ++k)
+					g[k] = s.gyr[next][k];
+			st.sample(s.t[next], a, g, nan3);
+		}
+		return next >= stop;
+	}
+};
+
+StagedNoiseMeasurement::StagedNoiseMeasurement(size_t begin, size_t end)
+    : s_(std::make_unique<State>(begin, end))
+{
+}
+
+StagedNoiseMeasurement::~StagedNoiseMeasurement() = default;
+
+size_t StagedNoiseMeasurement::begin() const
+{
+	return s_->begin;
+}
+
+size_t StagedNoiseMeasurement::end() const
+{
+	return s_->end;
+}
+
+bool StagedNoiseMeasurement::step(const Series &meta, const Series &samples)
+{
+	using Stage = State::Stage;
+	State &z = *s_;
+	try {
+		z.take_meta(meta);
+		switch (z.stage) {
+		case Stage::Feed:
+			// a few hundred samples: about 0.05 ms of Allan sums
+			if (z.feed(samples, 256))
+				z.stage = Stage::Points;
+			return true;
+		case Stage::Points:
+			z.fit = std::make_unique<AxesNoiseFit>(z.st.finish_points(z.what(meta)),
+			                                       z.st.accumulator());
+			z.stage = Stage::Fits;
+			return true;
+		case Stage::Fits:
+			if (z.next_task < z.fit->tasks()) {
+				z.fit->run(z.next_task++);
+				return true;
+			}
+			z.stage = Stage::Fitted;
+			return false;
+		case Stage::Fitted:
+		case Stage::Failed:
+			return false;
+		}
+	} catch (...) {
+		// measure_noise would have thrown the same: result() does
+		z.error = std::current_exception();
+		z.stage = Stage::Failed;
+	}
+	return false;
+}
+
+NoiseMeasurement StagedNoiseMeasurement::result(const Series &meta, const Series &samples)
+{
+	using Stage = State::Stage;
+	State &z = *s_;
+	if (z.error)
+		std::rethrow_exception(z.error);
+	z.take_meta(meta);
+	if (z.stage == Stage::Feed) {
+		z.feed(samples, SIZE_MAX);
+		z.stage = Stage::Points;
+	}
+	if (z.stage == Stage::Points) {
+		z.fit = std::make_unique<AxesNoiseFit>(z.st.finish_points(z.what(meta)),
+		                                       z.st.accumulator());
+		z.stage = Stage::Fits;
+	}
+	const size_t done = z.next_task;
+	run_tasks(z.fit->tasks() - done, [&](size_t i) { z.fit->run(done + i); });
+	z.next_task = z.fit->tasks();
+	z.st.finish_with(z.fit->result(), z.what(meta));
+	z.stage = Stage::Fitted;
+	return std::move(z.m);
+}
+
 NoiseMeasurement measure_noise(const Series &s, size_t begin, size_t end)
 {
-	NoiseMeasurement m;
-	m.sources.push_back(s.source);
-	m.format = s.format;
-	m.accel_unit = s.accel_unit;
-	m.gyro_unit = s.gyro_unit;
-	NoiseStream st(m);
-	const double nan3[3] = {NAN, NAN, NAN};
-	for (size_t i = begin; i < end && i < s.size(); ++i) {
-		const double a[3] = {s.acc[i][0], s.acc[i][1], s.acc[i][2]};
-		double g[3] = {NAN, NAN, NAN};
-		if (s.has_gyro())
-			for (int k = 0; k < 3; ++k)
-				g[k] = s.gyr[i][k];
-		st.sample(s.t[i], a, g, nan3);
-	}
-	st.finish(s.source + " samples " + std::to_string(begin) + "-" + std::to_string(end));
-	return m;
+	return StagedNoiseMeasurement(begin, end).result(s, s);
 }
 
 NoiseModel noise_model_of(const NoiseMeasurement &m, const std::string &origin)

@@ -10,6 +10,7 @@
 #include "core/noise_model.hpp"
 #include "core/series.hpp"
 
+#include <memory>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
@@ -40,6 +41,27 @@ AxisNoiseFit fit_axis_noise(std::vector<AllanPoint> &points, const AllanAccumula
 // second CPU (core/parallel.hpp); the same results.
 std::vector<AxisNoiseFit> fit_axes_noise(const std::vector<std::vector<AllanPoint> *> &axes,
                                          const AllanAccumulator &acc);
+
+// fit_axes_noise in parts, for a caller that runs them where it has the time: the
+// candidate models are tasks() independent fits, run(i) runs each once (on any thread,
+// at once or not), then result() chooses each axis's model. The same results. The
+// axes' points and acc must outlive it.
+class AxesNoiseFit
+{
+      public:
+	AxesNoiseFit(const std::vector<std::vector<AllanPoint> *> &axes,
+	             const AllanAccumulator &acc);
+	~AxesNoiseFit();
+	AxesNoiseFit(const AxesNoiseFit &) = delete;
+	AxesNoiseFit &operator=(const AxesNoiseFit &) = delete;
+	size_t tasks() const;
+	void run(size_t i);
+	std::vector<AxisNoiseFit> result();
+
+      private:
+	struct State;
+	std::unique_ptr<State> s_;
+};
 
 // The Allan variance of a first-order Gauss-Markov process of unit variance at
 // x = tau / correlation time.
@@ -74,6 +96,31 @@ NoiseMeasurement measure_noise(const std::vector<std::string> &inputs, const Inp
 
 // The same on samples [begin, end) of a series (the initial rest of a session).
 NoiseMeasurement measure_noise(const Series &s, size_t begin, size_t end);
+
+// measure_noise(s, begin, end) in steps, for a caller with idle moments while it does
+// other work (the initial rest measured while the rest of the session is still being
+// read): each step() does a bounded part (the Allan sums of 256 samples, about 0.05
+// ms, then one candidate model's fit, about 0.2 ms) and is false once only result()'s
+// part is left; result() does what is left, the remaining fits on two threads where
+// there is a second CPU, and gives what measure_noise gives, or throws what it throws.
+// meta gives the source, format and units, samples the samples [begin, end); neither
+// is kept between the calls (they may move), and neither may change.
+class StagedNoiseMeasurement
+{
+      public:
+	StagedNoiseMeasurement(size_t begin, size_t end);
+	~StagedNoiseMeasurement();
+	StagedNoiseMeasurement(const StagedNoiseMeasurement &) = delete;
+	StagedNoiseMeasurement &operator=(const StagedNoiseMeasurement &) = delete;
+	size_t begin() const;
+	size_t end() const;
+	bool step(const Series &meta, const Series &samples);
+	NoiseMeasurement result(const Series &meta, const Series &samples);
+
+      private:
+	struct State;
+	std::unique_ptr<State> s_;
+};
 
 // The model the fit takes: the resolved terms, source Measured.
 NoiseModel noise_model_of(const NoiseMeasurement &m, const std::string &origin);

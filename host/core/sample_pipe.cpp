@@ -39,10 +39,12 @@ namespace
 struct ReaderStopped {
 };
 
-// 64 KiB of samples a batch: few hand-overs (one per 1 024 samples), and the three
-// batches' pages stay few and hot.
+// 64 KiB of samples a batch: few hand-overs (one per 1 024 samples), and the batches'
+// pages stay few and hot. Six of them let the reader run 6 144 samples (0.3-0.5 ms of
+// parsing) ahead, so that a step of the sink's idle work (up to 0.25 ms) or a burst of
+// the detector's (its start) does not hold the reader.
 constexpr size_t kBatchSamples = 1024;
-constexpr size_t kBatches = 3;
+constexpr size_t kBatches = 6;
 
 // The batches are slots of one array, filled by the reader and taken by the sink in
 // turn: the reader fills slot published % kBatches while fewer than kBatches are
@@ -85,15 +87,23 @@ class Pipe : public SampleSink
 	}
 
 	// The sink's side: the next batch, after releasing the one taken before; false
-	// when the reader is done and every batch taken.
-	bool take(const SessionSample *&batch, size_t &n, Series &meta)
+	// when the reader is done and every batch taken. Until one is ready the sink may
+	// do its own work (SampleSink::idle_work).
+	bool take(const SessionSample *&batch, size_t &n, Series &meta, SampleSink &sink)
 	{
 		std::unique_lock<std::mutex> lock(m_);
 		if (released_ < taken_) {
 			++released_;
 			free_cv_.notify_one();
 		}
-		full_cv_.wait(lock, [&] { return published_ > taken_ || done_; });
+		// While the reader is behind, the sink's own work takes the wait.
+		while (!(published_ > taken_ || done_)) {
+			lock.unlock();
+			const bool worked = sink.idle_work();
+			lock.lock();
+			if (!worked)
+				full_cv_.wait(lock, [&] { return published_ > taken_ || done_; });
+		}
 		if (published_ == taken_)
 			return false;
 		const size_t slot = taken_ % kBatches;
@@ -174,7 +184,7 @@ void stream_piped(const SessionReader &read, Series &meta, SampleSink &sink)
 	try {
 		const SessionSample *batch = nullptr;
 		size_t n = 0;
-		while (pipe.take(batch, n, meta))
+		while (pipe.take(batch, n, meta, sink))
 			sink.add_batch(batch, n);
 	} catch (...) {
 		pipe.stop();

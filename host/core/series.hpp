@@ -67,6 +67,13 @@ class SampleSink
 		for (size_t i = 0; i < n; ++i)
 			add(x[i]);
 	}
+	// Called, on the sink's thread, when the samples come from another thread and none
+	// is ready: a bounded piece of the sink's own work (a fraction of a millisecond), so
+	// that the wait is not lost; false when it has none now.
+	virtual bool idle_work()
+	{
+		return false;
+	}
 };
 
 // A hole in the time stamps (see gap_threshold_s): the step ending at t.

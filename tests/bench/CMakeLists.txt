@@ -39,6 +39,7 @@ if(MPCAL_BUILD_HOST)
   # and so does the writer of the session the whole-process figures run on.
   mpcal_add_benchmark(host mpcal_bench_fit SOURCES host/bench_fit.cpp LIBS mpcal_core)
   mpcal_add_benchmark(host mpcal_make_session SOURCES host/make_session.cpp LIBS mpcal_core)
+  mpcal_add_benchmark(host mpcal_bench_read_text SOURCES host/bench_read_text.cpp LIBS mpcal_core)
   target_include_directories(mpcal_bench_fit PRIVATE ${PROJECT_SOURCE_DIR}/tests/host)
   target_include_directories(mpcal_make_session PRIVATE ${PROJECT_SOURCE_DIR}/tests/host)
   # Sessions of any length in each input format, written sample by sample.

@@ -490,6 +490,65 @@ void write_recording(const std::string &path, size_t n, size_t skip_from = 0, si
 
 } // namespace
 
+// The measurement in steps (while a session is still being read) against the one at
+// once: the same bit for bit wherever the steps stop and result() takes over, with the
+// series moved between the steps, and the same error for a rest too short.
+TEST(NoiseMeasurementInSteps, TheSameAsAtOnceWhereverTheStepsStop)
+{
+	std::mt19937_64 g(21);
+	Series s;
+	s.source = "rest.csv";
+	s.format = "text";
+	Synth ax(0.002, 0.0004, 400, 0, g), gx(0.05, 0, 0, 0.0005, g);
+	for (size_t i = 0; i < 9000; ++i) {
+		s.t.push_back(static_cast<double>(i) * 0.005);
+		s.acc.emplace_back(ax.next(g), 0.001 * ax.next(g), 1.0 + ax.next(g));
+		s.gyr.emplace_back(gx.next(g), gx.next(g), 0.3 + gx.next(g));
+	}
+	const size_t b = 700, e = 8800;
+	const std::string at_once = noise_json(measure_noise(s, b, e)).dump();
+	size_t all_steps = 0;
+	{
+		StagedNoiseMeasurement z(b, e);
+		while (z.step(s, s))
+			++all_steps;
+		EXPECT_EQ(noise_json(z.result(s, s)).dump(), at_once);
+	}
+	// the Allan sums 256 samples a step, the points, one model fit a step (4 per axis)
+	EXPECT_EQ(all_steps, (e - b + 255) / 256 + 1 + 6 * 4);
+	for (const size_t stop : {size_t{0}, size_t{1}, size_t{31}, size_t{32}, size_t{33},
+	                          size_t{40}, all_steps - 1}) {
+		SCOPED_TRACE(stop);
+		StagedNoiseMeasurement z(b, e);
+		Series moving = s;
+		for (size_t k = 0; k < stop; ++k) {
+			ASSERT_TRUE(z.step(moving, moving));
+			Series next = std::move(moving); // the caller's series may move in between
+			moving = std::move(next);
+		}
+		EXPECT_EQ(noise_json(z.result(moving, moving)).dump(), at_once);
+	}
+	// too short a rest: the error measure_noise gives, after steps or not
+	std::string want;
+	try {
+		measure_noise(s, 0, 600);
+	} catch (const InputError &x) {
+		want = x.what();
+	}
+	ASSERT_NE(want.find("too short a record"), std::string::npos) << want;
+	for (const size_t stop : {size_t{0}, size_t{2}, size_t{10}}) {
+		StagedNoiseMeasurement z(0, 600);
+		for (size_t k = 0; k < stop && z.step(s, s); ++k) {
+		}
+		try {
+			z.result(s, s);
+			ADD_FAILURE() << "no error";
+		} catch (const InputError &x) {
+			EXPECT_EQ(x.what(), want);
+		}
+	}
+}
+
 TEST(NoiseRecording, StreamedSamplesGiveTheAllanPointsOfTheWholeSeries)
 {
 	const std::string path = tmp("white.rec");

@@ -4,6 +4,7 @@
 #include "core/detect.hpp"
 #include "core/errors.hpp"
 #include "core/input.hpp"
+#include "core/noise_fit.hpp"
 #include "core/parallel.hpp"
 #include "core/report.hpp"
 #include "core/sample_pipe.hpp"
@@ -19,6 +20,7 @@
 #include <sched.h>
 #include <sstream>
 #include <string>
+#include <thread>
 #include <unistd.h>
 #include <vector>
 
@@ -135,6 +137,51 @@ TEST(SamplePipe, ASinksErrorStopsTheReader)
 	EXPECT_EQ(rec.t.size(), 3000u);
 	// stopped at its next batch: not the 100 million
 	EXPECT_LT(given.load(), 3000u + 8 * 1024u);
+}
+
+// A sink with work of its own does it while the reader is behind, on its own thread,
+// between the batches, and every sample still comes in order.
+TEST(SamplePipe, TheSinksIdleWorkFillsTheReadersDelaysOnTheSinksThread)
+{
+	const size_t n = 4 * 1024;
+	std::thread::id reader_thread;
+	const SessionReader read = [&](Series &meta, SampleSink &sink) {
+		reader_thread = std::this_thread::get_id();
+		meta.source = "slow reader";
+		for (size_t i = 0; i < n; ++i) {
+			if (i % 1024 == 0)
+				usleep(3000);
+			sink.add(sample_at(i));
+		}
+	};
+	class Busy : public Recorder
+	{
+	      public:
+		using Recorder::Recorder;
+		bool idle_work() override
+		{
+			if (std::this_thread::get_id() != sink_thread)
+				++elsewhere;
+			if (t.size() != last_seen) { // samples came since the last piece
+				last_seen = t.size();
+				++between_batches;
+			}
+			return ++pieces < 40; // then no more work
+		}
+		std::thread::id sink_thread = std::this_thread::get_id();
+		size_t pieces = 0, elsewhere = 0, between_batches = 0, last_seen = SIZE_MAX;
+	};
+	Series meta;
+	Busy rec(meta);
+	stream_piped(read, meta, rec);
+	ASSERT_EQ(rec.t.size(), n);
+	for (size_t i = 0; i < n; ++i)
+		ASSERT_EQ(rec.t[i], sample_at(i).t);
+	if (reader_thread == std::this_thread::get_id())
+		GTEST_SKIP() << "no second thread to be had: the reader ran on this one";
+	EXPECT_GE(rec.pieces, 40u);         // the work went on until it had none left
+	EXPECT_EQ(rec.elsewhere, 0u);       // always on the sink's thread
+	EXPECT_GE(rec.between_batches, 2u); // in the waits before several batches
 }
 
 TEST(SamplePipe, PaysOnlyForLargeRegularFiles)
@@ -304,6 +351,36 @@ TEST(DetectInput, ReadOnASecondThreadOrNotTheSameInEveryFormat)
 		expect_same(a, b);
 		std::remove(path.c_str());
 	}
+}
+
+// The initial rest's noise measured while the session is read (mpcal fit): on the rest
+// the final detection gives, the same measurement bit for bit as measure_noise on the
+// head; only when asked for and when the reader had the detector waiting.
+TEST(DetectInput, TheInitialRestMeasuredWhileReadingIsTheHeadsMeasurement)
+{
+	const std::string path = write_long("text", 0.1);
+	DetectOptions d;
+	InputOptions asked = piped_options();
+	asked.measure_rest_noise = true;
+	EXPECT_FALSE(detect_input(path, piped_options(), d).rest_noise); // not asked
+	InputOptions serial = serial_options();
+	serial.measure_rest_noise = true;
+	EXPECT_FALSE(detect_input(path, serial, d).rest_noise); // no waits on one thread
+	size_t begun = 0;
+	for (int run = 0; run < 5; ++run) {
+		const DetectedInput r = detect_input(path, asked, d);
+		if (!r.rest_noise)
+			continue; // the reader kept ahead of the detector the whole time
+		++begun;
+		const InitialRest rest = initial_rest(r.detection.intervals, r.head);
+		ASSERT_EQ(rest.absent, "");
+		EXPECT_EQ(r.rest_noise->begin(), rest.i0);
+		EXPECT_EQ(r.rest_noise->end(), rest.i1);
+		EXPECT_EQ(noise_json(r.rest_noise->result(r.head, r.head)).dump(),
+		          noise_json(measure_noise(r.head, rest.i0, rest.i1)).dump());
+	}
+	RecordProperty("runs_with_the_rest_begun_while_reading", static_cast<int>(begun));
+	std::remove(path.c_str());
 }
 
 TEST(DetectInput, ImuTksTwoFilesReadOnASecondThreadOrNotTheSame)
