@@ -6,6 +6,7 @@ add_library(mpcal_core STATIC
   core/units.cpp
   core/series.cpp
   core/text_input.cpp
+  core/block_pool.cpp
   core/detect.cpp
   core/model.cpp
   core/fit.cpp

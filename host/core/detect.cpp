@@ -1,5 +1,6 @@
 #include "core/detect.hpp"
 
+#include "core/block_pool.hpp"
 #include "core/errors.hpp"
 
 extern "C" {
@@ -9,6 +10,7 @@ extern "C" {
 
 #include <algorithm>
 #include <cmath>
+#include <memory>
 #include <sstream>
 
 namespace mpcal
@@ -202,6 +204,68 @@ void set_gyr(Interval &iv, const Moments &m, const Eigen::Vector3d &c, double ta
 namespace
 {
 
+// One correlation-time block of the pool: blk accelerometer samples, then as many gyro
+// ones when there is a gyro; back to the pool when it goes. A copy (the detector's
+// snapshot) takes a block of its own from the same pool.
+class TauBlock
+{
+      public:
+	TauBlock() = default;
+	TauBlock(const std::shared_ptr<BlockPool> &pool, size_t blk, bool gyro)
+	    : pool_(pool), n_(gyro ? 2 * blk : blk), a_(take(*pool, n_))
+	{
+		g_ = gyro ? a_ + blk : nullptr;
+	}
+	TauBlock(const TauBlock &o) : pool_(o.pool_), n_(o.n_)
+	{
+		if (o.a_) {
+			a_ = take(*pool_, n_);
+			std::copy_n(o.a_, n_, a_);
+			g_ = o.g_ ? a_ + (o.g_ - o.a_) : nullptr;
+		}
+	}
+	TauBlock(TauBlock &&o) noexcept : pool_(std::move(o.pool_)), n_(o.n_), a_(o.a_), g_(o.g_)
+	{
+		o.a_ = o.g_ = nullptr;
+	}
+	TauBlock &operator=(TauBlock o) noexcept
+	{
+		std::swap(pool_, o.pool_);
+		std::swap(n_, o.n_);
+		std::swap(a_, o.a_);
+		std::swap(g_, o.g_);
+		return *this;
+	}
+	~TauBlock()
+	{
+		if (a_)
+			pool_->give(a_); // Vector3d: nothing to destroy
+	}
+	explicit operator bool() const
+	{
+		return a_ != nullptr;
+	}
+	Eigen::Vector3d *a() const
+	{
+		return a_;
+	}
+	Eigen::Vector3d *g() const
+	{
+		return g_;
+	}
+
+      private:
+	static Eigen::Vector3d *take(BlockPool &pool, size_t n)
+	{
+		auto *v = static_cast<Eigen::Vector3d *>(pool.take());
+		std::uninitialized_default_construct_n(v, n);
+		return v;
+	}
+	std::shared_ptr<BlockPool> pool_;
+	size_t n_ = 0;
+	Eigen::Vector3d *a_ = nullptr, *g_ = nullptr;
+};
+
 // Sliding sums of one triad over the window, and of its two halves (the centre shared
 // out), relative to a centre value c that keeps them at noise scale.
 struct WindowSums {
@@ -330,11 +394,11 @@ struct StreamDetector::Impl {
 	// a run not yet long enough to be a pose, and every stride-th committed one. A
 	// block of a committed run that is not a stride-th one is counted, not copied: the
 	// stride only doubles, so a block it skips now it skips at the block's end too.
-	std::vector<Eigen::Vector3d> tau_a, tau_g;
+	std::shared_ptr<BlockPool> tau_pool; // blocks of blk samples of each triad
+	TauBlock tau;
 	size_t tau_n = 0;      // samples in the current block
 	bool tau_copy = false; // the current block's samples are copied
-	std::vector<std::pair<std::vector<Eigen::Vector3d>, std::vector<Eigen::Vector3d>>> pending,
-	    kept_blocks;
+	std::vector<TauBlock> pending, kept_blocks;
 	size_t stride = 1, blocks_seen = 0;
 	static constexpr size_t kKeepBlocks = 96;
 
@@ -520,9 +584,8 @@ struct StreamDetector::Impl {
 			r <<= 1;
 		ring.resize(r);
 		mask = r - 1;
-		tau_a.reserve(blk);
-		if (gyro)
-			tau_g.reserve(blk);
+		tau_pool =
+		    std::make_shared<BlockPool>(blk * sizeof(Eigen::Vector3d) * (gyro ? 2 : 1));
 		std::vector<SessionSample> p;
 		p.swap(pre);
 		for (const auto &x : p)
@@ -814,9 +877,7 @@ struct StreamDetector::Impl {
 			block_len = 1;
 			temp_sum = 0;
 			committed = false;
-			tau_a.clear();
-			tau_g.clear();
-			tau_n = 0;
+			tau_n = 0; // the current block, if any, is filled again
 			pending.clear();
 		}
 		++count;
@@ -843,21 +904,18 @@ struct StreamDetector::Impl {
 		if (tau_n == 0)
 			tau_copy = !committed || blocks_seen % stride == 0;
 		if (tau_copy) {
-			tau_a.push_back(x.acc);
+			if (!tau)
+				tau = TauBlock(tau_pool, blk, gyro);
+			tau.a()[tau_n] = x.acc;
 			if (gyro)
-				tau_g.push_back(x.gyr);
+				tau.g()[tau_n] = x.gyr;
 		}
 		if (++tau_n == blk) {
 			tau_n = 0;
 			if (!tau_copy) {
 				++blocks_seen; // committed: pending is empty, this block is next
 			} else {
-				pending.emplace_back(std::move(tau_a), std::move(tau_g));
-				tau_a = {};
-				tau_g = {};
-				tau_a.reserve(blk);
-				if (gyro)
-					tau_g.reserve(blk);
+				pending.push_back(std::move(tau));
 				if (pending.size() > kKeepBlocks)
 					pending.erase(pending.begin());
 			}
@@ -875,7 +933,7 @@ struct StreamDetector::Impl {
 		}
 	}
 
-	void keep_block(std::pair<std::vector<Eigen::Vector3d>, std::vector<Eigen::Vector3d>> &&b)
+	void keep_block(TauBlock &&b)
 	{
 		if (blocks_seen++ % stride != 0)
 			return;
@@ -988,9 +1046,9 @@ struct StreamDetector::Impl {
 		// it lies.
 		std::vector<const Eigen::Vector3d *> starts_a, starts_g;
 		for (const auto &b : kept_blocks) {
-			starts_a.push_back(b.first.data());
+			starts_a.push_back(b.a());
 			if (gyro)
-				starts_g.push_back(b.second.data());
+				starts_g.push_back(b.g());
 		}
 		D.accel_tau = correlation_time(starts_a, blk);
 		D.gyro_tau = gyro ? correlation_time(starts_g, blk) : 1.0;

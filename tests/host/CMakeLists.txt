@@ -11,6 +11,7 @@ target_compile_options(mpcal_host_montecarlo PRIVATE ${MPCAL_HOST_DEBUG_OPT})
 
 mpcal_add_gtest(mpcal_host_input SOURCES test_input.cpp LIBS mpcal_core LABELS host)
 mpcal_add_gtest(mpcal_host_collector SOURCES test_collector.cpp LIBS mpcal_core LABELS host)
+mpcal_add_gtest(mpcal_host_block_pool SOURCES test_block_pool.cpp LIBS mpcal_core LABELS host)
 mpcal_add_gtest(mpcal_host_sample_pipe SOURCES test_sample_pipe.cpp LIBS mpcal_core mpcal_formats LABELS host)
 
 mpcal_add_gtest(mpcal_host_emulator SOURCES test_emulator.cpp LIBS mpcal_core mpcal_emu LABELS host long)
