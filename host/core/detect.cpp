@@ -532,6 +532,11 @@ struct StreamDetector::Impl {
 			}
 		}
 		if (!started) {
+			// Its whole length at once: growing it copied it and touched twice its
+			// pages (a fault each) while the reader waited; the pages a prefix does
+			// not reach are never touched.
+			if (pre.empty())
+				pre.reserve(kMaxPrefix);
 			pre.push_back(x);
 			if (pre.size() >= kMaxPrefix || x.t - pre.front().t >= kPrefixSeconds)
 				start();

@@ -6,7 +6,9 @@
 #include <exception>
 #include <memory>
 #include <mutex>
+#include <new>
 #include <sys/stat.h>
+#include <type_traits>
 #include <utility>
 #include <vector>
 
@@ -52,15 +54,18 @@ constexpr size_t kBatches = 6;
 class Pipe : public SampleSink
 {
       public:
-	Pipe() : slots_(new SessionSample[kBatches * kBatchSamples])
+	// The slots' storage is not initialised: the reader constructs each sample where
+	// it goes, so the pages are first touched as it fills them, in the time the
+	// detector takes to start, not all before the reader has begun.
+	Pipe() : slots_(new SampleStorage[kBatches * kBatchSamples])
 	{
-		filling_ = slots_.get();
+		filling_ = slot(0);
 	}
 
 	// The reader's side.
 	void add(const SessionSample &x) override
 	{
-		filling_[filled_] = x;
+		new (filling_ + filled_) SessionSample(x); // trivially destructible: none to end
 		if (++filled_ == kBatchSamples)
 			hand_over();
 	}
@@ -107,7 +112,7 @@ class Pipe : public SampleSink
 		if (published_ == taken_)
 			return false;
 		const size_t slot = taken_ % kBatches;
-		batch = slots_.get() + slot * kBatchSamples;
+		batch = this->slot(slot);
 		n = slot_n_[slot];
 		++taken_;
 		if (!meta_given_) {
@@ -155,10 +160,18 @@ class Pipe : public SampleSink
 		free_cv_.wait(lock, [&] { return published_ - released_ < kBatches || stop_; });
 		if (stop_)
 			throw ReaderStopped();
-		filling_ = slots_.get() + (published_ % kBatches) * kBatchSamples;
+		filling_ = slot(published_ % kBatches);
 	}
 
-	std::unique_ptr<SessionSample[]> slots_;
+	using SampleStorage = std::aligned_storage_t<sizeof(SessionSample), alignof(SessionSample)>;
+	static_assert(std::is_trivially_destructible<SessionSample>::value,
+	              "samples are constructed over the ones before in a slot");
+	SessionSample *slot(size_t k) const
+	{
+		return reinterpret_cast<SessionSample *>(slots_.get() + k * kBatchSamples);
+	}
+
+	std::unique_ptr<SampleStorage[]> slots_;
 	SessionSample *filling_; // the reader's own
 	size_t filled_ = 0;      // the reader's own
 	Series produced_;        // the reader's own until it has ended
