@@ -2,6 +2,8 @@
 
 #include "core/parallel.hpp"
 
+#include <atomic>
+#include <chrono>
 #include <condition_variable>
 #include <exception>
 #include <memory>
@@ -48,6 +50,52 @@ struct ReaderStopped {
 constexpr size_t kBatchSamples = 1024;
 constexpr size_t kBatches = 6;
 
+// Either side waits up to this long for the other without sleeping: a thread asleep on a
+// condition variable is woken through the kernel, which on a VM whose other vCPU has
+// halted took tens of microseconds a batch, as long as the batch itself; a batch takes
+// 50-90 us to parse.
+constexpr auto kSpin = std::chrono::microseconds(100);
+
+inline void cpu_relax()
+{
+#if defined(__x86_64__) || defined(__i386__)
+	__builtin_ia32_pause();
+#elif defined(__aarch64__)
+	asm volatile("yield");
+#endif
+}
+
+// One side's spinning: true once ready() is, within kSpin. A spin that ran out means the
+// other side is slower than a batch or without a CPU: the next kRestAfterMiss waits
+// then sleep at once, so that a CPU turned busy since the start is not taken from it.
+class Spinner
+{
+      public:
+	template <class Ready> bool until(Ready ready)
+	{
+		if (rest_ > 0) {
+			--rest_;
+			return ready();
+		}
+		const auto end = std::chrono::steady_clock::now() + kSpin;
+		for (;;) {
+			for (int i = 0; i < 64; ++i) {
+				if (ready())
+					return true;
+				cpu_relax();
+			}
+			if (std::chrono::steady_clock::now() >= end) {
+				rest_ = kRestAfterMiss;
+				return ready();
+			}
+		}
+	}
+
+      private:
+	static constexpr int kRestAfterMiss = 16;
+	int rest_ = 0;
+};
+
 // The batches are slots of one array, filled by the reader and taken by the sink in
 // turn: the reader fills slot published % kBatches while fewer than kBatches are
 // published and not yet released by the sink.
@@ -77,16 +125,16 @@ class Pipe : public SampleSink
 			std::lock_guard<std::mutex> lock(m_);
 			if (filled_ > 0)
 				publish();
-			done_ = true;
+			set_done();
 		} catch (const ReaderStopped &) {
 			std::lock_guard<std::mutex> lock(m_);
-			done_ = true;
+			set_done();
 		} catch (...) {
 			std::lock_guard<std::mutex> lock(m_);
 			if (filled_ > 0 && !stop_)
 				publish();
 			error_ = std::current_exception();
-			done_ = true;
+			set_done();
 		}
 		full_cv_.notify_one();
 	}
@@ -99,14 +147,19 @@ class Pipe : public SampleSink
 		std::unique_lock<std::mutex> lock(m_);
 		if (released_ < taken_) {
 			++released_;
+			released_seen_.store(released_, std::memory_order_release);
 			free_cv_.notify_one();
 		}
-		// While the reader is behind, the sink's own work takes the wait.
+		// While the reader is behind, the sink's own work takes the wait, else a spin,
+		// else sleep.
 		while (!(published_ > taken_ || done_)) {
 			lock.unlock();
-			const bool worked = sink.idle_work();
+			const bool ready = sink.idle_work() || sink_spin_.until([&] {
+				return published_seen_.load(std::memory_order_acquire) > taken_ ||
+				       over_.load(std::memory_order_acquire);
+			});
 			lock.lock();
-			if (!worked)
+			if (!ready)
 				full_cv_.wait(lock, [&] { return published_ > taken_ || done_; });
 		}
 		if (published_ == taken_)
@@ -127,6 +180,7 @@ class Pipe : public SampleSink
 		{
 			std::lock_guard<std::mutex> lock(m_);
 			stop_ = true;
+			over_.store(true, std::memory_order_release);
 		}
 		free_cv_.notify_one();
 	}
@@ -147,7 +201,15 @@ class Pipe : public SampleSink
 			first_meta_ = produced_;
 		slot_n_[published_ % kBatches] = filled_;
 		++published_;
+		published_seen_.store(published_, std::memory_order_release);
 		filled_ = 0;
+	}
+
+	// With m_ held.
+	void set_done()
+	{
+		done_ = true;
+		over_.store(true, std::memory_order_release);
 	}
 
 	void hand_over()
@@ -157,6 +219,15 @@ class Pipe : public SampleSink
 			throw ReaderStopped();
 		publish();
 		full_cv_.notify_one();
+		if (published_ - released_ >= kBatches && !stop_) {
+			lock.unlock();
+			reader_spin_.until([&] {
+				return published_ - released_seen_.load(std::memory_order_acquire) <
+				           kBatches ||
+				       over_.load(std::memory_order_acquire);
+			});
+			lock.lock();
+		}
 		free_cv_.wait(lock, [&] { return published_ - released_ < kBatches || stop_; });
 		if (stop_)
 			throw ReaderStopped();
@@ -178,6 +249,10 @@ class Pipe : public SampleSink
 	std::mutex m_;           // guards what follows
 	std::condition_variable full_cv_, free_cv_;
 	size_t published_ = 0, taken_ = 0, released_ = 0;
+	// published_, released_ and done_ || stop_ as the other side's spin reads them
+	std::atomic<size_t> published_seen_{0}, released_seen_{0};
+	std::atomic<bool> over_{false};
+	Spinner sink_spin_, reader_spin_; // each side's own
 	size_t slot_n_[kBatches] = {};
 	Series first_meta_;
 	bool meta_given_ = false, done_ = false, stop_ = false;
