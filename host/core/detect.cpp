@@ -211,8 +211,17 @@ class TauBlock
 {
       public:
 	TauBlock() = default;
+	// What one block holds: its samples, and the pool's block size.
+	static size_t samples(size_t blk, bool gyro)
+	{
+		return gyro ? 2 * blk : blk;
+	}
+	static size_t bytes(size_t blk, bool gyro)
+	{
+		return samples(blk, gyro) * sizeof(Eigen::Vector3d);
+	}
 	TauBlock(const std::shared_ptr<BlockPool> &pool, size_t blk, bool gyro)
-	    : pool_(pool), n_(gyro ? 2 * blk : blk), a_(take(*pool, n_))
+	    : pool_(pool), n_(samples(blk, gyro)), a_(take(*pool, n_))
 	{
 		g_ = gyro ? a_ + blk : nullptr;
 	}
@@ -589,8 +598,7 @@ struct StreamDetector::Impl {
 			r <<= 1;
 		ring.resize(r);
 		mask = r - 1;
-		tau_pool =
-		    std::make_shared<BlockPool>(blk * sizeof(Eigen::Vector3d) * (gyro ? 2 : 1));
+		tau_pool = std::make_shared<BlockPool>(TauBlock::bytes(blk, gyro));
 		std::vector<SessionSample> p;
 		p.swap(pre);
 		for (const auto &x : p)

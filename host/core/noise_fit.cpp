@@ -1160,14 +1160,14 @@ NoiseMeasurement measure_noise(const std::vector<std::string> &inputs, const Inp
 }
 
 struct StagedNoiseMeasurement::State {
-	State(size_t b, size_t e) : begin(b), end(e)
+	State(size_t b, size_t e) : begin(b), end(e), next(b)
 	{
 	}
 	size_t begin, end;
 	NoiseMeasurement m;
 	NoiseStream st{m};
 	bool meta = false;
-	size_t next = 0;
+	size_t next; // the next sample to feed
 	enum class Stage { Feed, Points, Fits, Fitted, Failed } stage = Stage::Feed;
 	std::unique_ptr<AxesNoiseFit> fit;
 	size_t next_task = 0;
@@ -1186,7 +1186,6 @@ struct StagedNoiseMeasurement::State {
 		m.format = s.format;
 		m.accel_unit = s.accel_unit;
 		m.gyro_unit = s.gyro_unit;
-		next = begin;
 		meta = true;
 	}
 	// Up to n more samples into the stream; true when all are in.
@@ -1203,6 +1202,13 @@ struct StagedNoiseMeasurement::State {
 			st.sample(s.t[next], a, g, nan3);
 		}
 		return next >= stop;
+	}
+	// The samples all in: the channels' points, and the candidate models to fit.
+	void begin_fits(const Series &meta_of)
+	{
+		fit = std::make_unique<AxesNoiseFit>(st.finish_points(what(meta_of)),
+		                                     st.accumulator());
+		stage = Stage::Fits;
 	}
 };
 
@@ -1236,9 +1242,7 @@ bool StagedNoiseMeasurement::step(const Series &meta, const Series &samples)
 				z.stage = Stage::Points;
 			return true;
 		case Stage::Points:
-			z.fit = std::make_unique<AxesNoiseFit>(z.st.finish_points(z.what(meta)),
-			                                       z.st.accumulator());
-			z.stage = Stage::Fits;
+			z.begin_fits(meta);
 			return true;
 		case Stage::Fits:
 			if (z.next_task < z.fit->tasks()) {
@@ -1270,11 +1274,8 @@ NoiseMeasurement StagedNoiseMeasurement::result(const Series &meta, const Series
 		z.feed(samples, SIZE_MAX);
 		z.stage = Stage::Points;
 	}
-	if (z.stage == Stage::Points) {
-		z.fit = std::make_unique<AxesNoiseFit>(z.st.finish_points(z.what(meta)),
-		                                       z.st.accumulator());
-		z.stage = Stage::Fits;
-	}
+	if (z.stage == Stage::Points)
+		z.begin_fits(meta);
 	const size_t done = z.next_task;
 	run_tasks(z.fit->tasks() - done, [&](size_t i) { z.fit->run(done + i); });
 	z.next_task = z.fit->tasks();
